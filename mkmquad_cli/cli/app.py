@@ -1,0 +1,137 @@
+"""``mkmquad``: quadruped gait analysis and motion preprocessing.
+
+Each command is a thin face over the Python API (``mkmquad_cli``): the functions it calls are the
+ones a notebook user imports.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .. import __version__
+from ..info import describe, format_text
+from ..io.points_table import write_points
+from .common import (
+    ColumnsOpt,
+    DimsOpt,
+    FormatOpt,
+    FpsOpt,
+    InputFile,
+    JsonOpt,
+    LikelihoodOpt,
+    LimbFileOpt,
+    LimbOpt,
+    UnitsOpt,
+    UpOpt,
+    handle_errors,
+    limb_map_for,
+    load_input,
+    print_json,
+    track_options,
+)
+
+app = typer.Typer(
+    name="mkmquad",
+    help="Quadruped gait analysis and motion preprocessing (MKM-quad): read BVH motion capture "
+    "and video-derived tracks, find the legs, and (in the commands to come) detect supports, "
+    "classify gaits, encode motions and animate them.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"mkmquad {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+):
+    pass
+
+
+@app.command()
+@handle_errors
+def info(
+    file: InputFile,
+    json_out: JsonOpt = False,
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+    limb: LimbOpt = None,
+    limbs: LimbFileOpt = None,
+):
+    """Describe a file: format, frame rate, frames, units, skeleton or keypoints, the limbs found
+    (LF RF LH RH, each chain from shoulder/hip to extremity with its length) and anything
+    suspicious.
+
+    Examples:
+
+      mkmquad info sample_data/dog_D1_009_pace_trot.bvh
+
+      mkmquad info horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m --up z
+
+      mkmquad info tracks.h5 --fps 15 --json
+    """
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    limb_map, limb_error = None, None
+    from ..errors import LimbMapError
+
+    try:
+        limb_map = limb_map_for(src, limb, limbs)
+    except LimbMapError as e:
+        if limb or limbs:
+            raise
+        limb_error = e.message
+    report = describe(src, limb_map, limb_error)
+    if json_out:
+        print_json(report)
+    else:
+        typer.echo(format_text(report))
+
+
+@app.command()
+@handle_errors
+def points(
+    file: InputFile,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output table: .csv, .parquet "
+                                         "or .npy (structured array).", show_default=False)],
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+):
+    """Write the world position of every point, one row per frame: frame, time, then
+    <point>_x, <point>_y[, <point>_z] (and <point>_conf where the source has a confidence).
+
+    For a BVH the points are every joint and end site (end sites are named after their parent,
+    e.g. LeftHand_end), computed by forward kinematics.
+
+    Example:
+
+      mkmquad points sample_data/dog_D1_009_pace_trot.bvh -o dog_points.parquet
+    """
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    write_points(src.points, output)
+    typer.echo(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}",
+               err=True)
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,62 @@
+"""`Points` as a table: one row per frame, ``frame, time, <point>_x, _y[, _z][, <point>_conf]``.
+
+CSV for people and spreadsheets, Parquet for pipelines, ``.npy`` (a structured array with the
+same field names) for numpy users. Floats are written in their shortest exact form.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import MkmquadError
+from ..points import Points
+from .atomic import atomic_path, atomic_write
+
+TABLE_SUFFIXES = (".csv", ".parquet", ".npy")
+
+
+def points_frame(points: Points) -> pd.DataFrame:
+    """The table as a DataFrame (the same columns every writer uses)."""
+    n, _, dims = points.positions.shape
+    data: dict[str, np.ndarray] = {
+        "frame": np.arange(n, dtype=np.int64),
+        "time": np.arange(n, dtype=np.float64) / points.fps,
+    }
+    axes = "xyz"[:dims]
+    for k, name in enumerate(points.names):
+        for d, a in enumerate(axes):
+            data[f"{name}_{a}"] = points.positions[:, k, d]
+        if points.confidence is not None:
+            data[f"{name}_conf"] = points.confidence[:, k]
+    return pd.DataFrame(data)
+
+
+def write_points(points: Points, path: str | Path) -> None:
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in TABLE_SUFFIXES:
+        raise MkmquadError(f"output must end in {', '.join(TABLE_SUFFIXES)}", path)
+    df = points_frame(points)
+    if suffix == ".csv":
+        with atomic_write(path, "w", newline="") as f:
+            df.to_csv(f, index=False, float_format=None, na_rep="")
+    elif suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(df, preserve_index=False)
+        meta = {b"mkmquad.fps": repr(points.fps).encode(), b"mkmquad.units": points.units.encode(),
+                b"mkmquad.up_axis": points.up_axis.encode(), b"mkmquad.source": points.source.encode()}
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+        with atomic_path(path) as tmp:
+            pq.write_table(table, tmp)
+    else:
+        rec = np.empty(len(df), dtype=[(c, df[c].dtype) for c in df.columns])
+        for c in df.columns:
+            rec[c] = df[c].to_numpy()
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.save(f, rec, allow_pickle=False)

@@ -1,0 +1,409 @@
+"""Track and marker tables into `Points`.
+
+Sources: DeepLabCut CSV (3-row header, or 4 rows for multi-animal projects) and H5 (pandas HDF,
+through PyTables); SLEAP files through the optional ``sleap-io``; C3D through the optional
+``ezc3d``; plain marker tables (CSV/TSV/whitespace, with or without a header) described by options.
+
+Confidence is kept as read; samples under ``min_likelihood`` become NaN positions (missing), never
+dropped rows, so frame numbers stay those of the source. 2-D tracks stay 2-D.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import TrackFormatError, UnsupportedFormatError
+from ..points import UP_AXES, Points
+
+#: DeepLabCut's own default p-cutoff for plotting and analysis.
+DEFAULT_MIN_LIKELIHOOD = 0.6
+#: Used only when neither the file, an option nor a video beside it gives a frame rate.
+FALLBACK_FPS = 30.0
+
+
+@dataclass(frozen=True)
+class TrackOptions:
+    """What a table does not say about itself. ``None`` means: infer or use the default."""
+
+    fps: float | None = None
+    units: str | None = None
+    up_axis: str | None = None
+    columns: tuple[str, ...] | None = None  # point names of a plain marker table, in order
+    dims: int | None = None  # coordinates per point in a plain marker table
+    min_likelihood: float = DEFAULT_MIN_LIKELIHOOD
+    individual: str | None = None  # multi-animal DLC / SLEAP: which animal (default: the first)
+
+
+# --------------------------------------------------------------------------- DeepLabCut
+
+
+def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    path = Path(path)
+    head = _head_lines(path, 4)
+    if len(head) < 4 or not head[0].lower().startswith("scorer"):
+        raise TrackFormatError("not a DeepLabCut CSV (first row must start with 'scorer')", path, 1)
+    levels = [0, 1, 2, 3] if head[1].lower().startswith("individuals") else [0, 1, 2]
+    try:
+        df = pd.read_csv(path, header=levels, index_col=0)
+    except (ValueError, pd.errors.ParserError) as e:
+        raise TrackFormatError(f"unreadable DeepLabCut CSV: {_first_line(e)}", path) from None
+    return _from_dlc_frame(df, path, options)
+
+
+def read_dlc_h5(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    path = Path(path)
+    try:
+        df = pd.read_hdf(path)
+    except (ValueError, KeyError, OSError, TypeError) as e:
+        raise TrackFormatError(f"not a DeepLabCut H5 table: {_first_line(e)}", path) from None
+    if not isinstance(df, pd.DataFrame):
+        raise TrackFormatError("the H5 file holds no table", path)
+    return _from_dlc_frame(df, path, options)
+
+
+def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Points:
+    cols = df.columns
+    if not isinstance(cols, pd.MultiIndex) or cols.nlevels not in (3, 4):
+        raise TrackFormatError("expected DeepLabCut columns (scorer, [individuals,] bodyparts, coords)", path)
+    if cols.nlevels == 4:
+        individuals = list(dict.fromkeys(cols.get_level_values(1)))
+        who = options.individual or individuals[0]
+        if who not in individuals:
+            raise TrackFormatError(f"no individual {who!r}; the file has {individuals}", path)
+        df = df.xs(who, axis=1, level=1)
+        cols = df.columns
+    parts = list(dict.fromkeys(cols.get_level_values(1)))
+    coords = set(cols.get_level_values(2))
+    dims = 3 if "z" in coords else 2
+    needed = ["x", "y", "z"][:dims]
+    n = len(df)
+    pos = np.empty((n, len(parts), dims))
+    conf = np.ones((n, len(parts)))
+    scorer = cols.get_level_values(0)[0]
+    try:
+        for k, part in enumerate(parts):
+            for d, c in enumerate(needed):
+                pos[:, k, d] = pd.to_numeric(df[(scorer, part, c)], errors="raise").to_numpy(float)
+            if (scorer, part, "likelihood") in df.columns:
+                conf[:, k] = pd.to_numeric(df[(scorer, part, "likelihood")]).to_numpy(float)
+    except KeyError as e:
+        raise TrackFormatError(f"bodypart {part!r} lacks coordinate {e.args[0][-1]!r}", path) from None
+    except (ValueError, TypeError) as e:
+        raise TrackFormatError(f"bodypart {part!r}: non-numeric value ({_first_line(e)})", path) from None
+    pos[conf < options.min_likelihood] = np.nan
+    pos[~np.isfinite(pos)] = np.nan
+    fps, fps_source = _fps(options, path)
+    return Points(
+        names=tuple(str(p) for p in parts),
+        positions=pos,
+        fps=fps,
+        up_axis=options.up_axis or ("-y" if dims == 2 else "z"),
+        units=options.units or ("px" if dims == 2 else "unknown"),
+        confidence=conf,
+        source=str(path),
+        format="dlc",
+        meta={"fps_source": fps_source, "min_likelihood": options.min_likelihood},
+    )
+
+
+def _video_beside(path: Path) -> Path | None:
+    """DeepLabCut names its output ``<video stem>DLC_<model>...``: find that video."""
+    m = re.match(r"(.*?)DLC_", path.name)
+    if not m:
+        return None
+    for ext in (".mp4", ".avi", ".mov", ".mkv", ".MP4", ".AVI", ".MOV"):
+        cand = path.with_name(m.group(1) + ext)
+        if cand.exists():
+            return cand
+    return None
+
+
+def _video_fps(video: Path) -> float | None:
+    import cv2
+
+    cap = cv2.VideoCapture(str(video))
+    try:
+        fps = cap.get(cv2.CAP_PROP_FPS) if cap.isOpened() else 0.0
+    finally:
+        cap.release()
+    return fps if fps and math.isfinite(fps) and fps > 0 else None
+
+
+def _fps(options: TrackOptions, path: Path) -> tuple[float, str]:
+    """The frame rate and where it came from: the option, a video beside the file, or a guess."""
+    if options.fps is not None:
+        if not (math.isfinite(options.fps) and options.fps > 0):
+            raise TrackFormatError(f"fps must be positive, got {options.fps}", path)
+        return float(options.fps), "option"
+    video = _video_beside(path)
+    fps = _video_fps(video) if video is not None else None
+    if fps:
+        return fps, f"video {video.name}"
+    return FALLBACK_FPS, f"assumed {FALLBACK_FPS:g} (pass --fps)"
+
+
+# --------------------------------------------------------------------------- plain tables
+
+
+def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    """A CSV/TSV/whitespace table of marker coordinates, one row per frame.
+
+    With a header, columns named ``<point>_x``/``<point>_y``[/``<point>_z``] (also ``<point> X`` or
+    ``<point>.x``) are grouped into points, ``<point>_conf``/``_likelihood`` kept as confidence,
+    and ``frame``/``time`` columns skipped. Without one, ``options.columns`` names the points and
+    ``options.dims`` (default 3) says how many coordinates each takes.
+    """
+    path = Path(path)
+    head = _head_lines(path, 2)
+    if not head:
+        raise TrackFormatError("empty file", path, 1)
+    sep = _sniff_separator(head[0])
+    first = _split(head[0], sep)
+    has_header = any(not _is_number(tok) for tok in first)
+    try:
+        df = pd.read_csv(
+            path, sep=sep, header=0 if has_header else None, skipinitialspace=True,
+        )
+    except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as e:
+        raise TrackFormatError(f"unreadable table: {_first_line(e)}", path) from None
+    if len(df) == 0:
+        raise TrackFormatError("the table has no rows", path)
+    if has_header:
+        names, blocks, conf_cols = _group_header(list(map(str, df.columns)), path)
+    else:
+        names, blocks, conf_cols = _group_positional(df.shape[1], options, path)
+    dims = len(blocks[0])
+    values = df.to_numpy()
+    try:
+        values = values.astype(float)
+    except (ValueError, TypeError):
+        bad_row, bad_col = _first_non_numeric(df)
+        raise TrackFormatError(
+            f"column {df.columns[bad_col]!r} holds a non-numeric value", path,
+            bad_row + 1 + int(has_header),
+        ) from None
+    pos = np.stack([values[:, b] for b in blocks], axis=1)
+    conf = None
+    if any(c is not None for c in conf_cols):
+        conf = np.stack(
+            [values[:, c] if c is not None else np.ones(len(values)) for c in conf_cols], axis=1
+        )
+        pos[conf < options.min_likelihood] = np.nan
+    pos[~np.isfinite(pos)] = np.nan
+    up = options.up_axis or ("-y" if dims == 2 else "y")
+    if up not in UP_AXES:
+        raise TrackFormatError(f"up axis must be one of {UP_AXES}", path)
+    fps, fps_source = _fps(options, path)
+    return Points(
+        names=tuple(names),
+        positions=pos,
+        fps=fps,
+        up_axis=up,
+        units=options.units or ("px" if dims == 2 else "unknown"),
+        confidence=conf,
+        source=str(path),
+        format="table",
+        meta={"fps_source": fps_source},
+    )
+
+
+_COORD = re.compile(r"^(.*?)[\s_.:-]*\(?([xyzXYZ])\)?$")
+_CONF = re.compile(r"^(.*?)[\s_.:-]*(conf|confidence|likelihood|score)$", re.IGNORECASE)
+_SKIP = {"frame", "frames", "time", "t", "index", "", "unnamed: 0"}
+
+
+def _group_header(cols: list[str], path: Path):
+    order: list[str] = []
+    coords: dict[str, dict[str, int]] = {}
+    conf: dict[str, int] = {}
+    for i, c in enumerate(cols):
+        c = c.strip()
+        if c.lower() in _SKIP:
+            continue
+        m = _CONF.match(c)
+        if m and m.group(1):
+            conf[m.group(1)] = i
+            continue
+        m = _COORD.match(c)
+        if not m or not m.group(1):
+            raise TrackFormatError(
+                f"column {c!r} is not <point>_x/_y/_z, <point>_conf, frame or time", path, 1
+            )
+        name, axis = m.group(1), m.group(2).lower()
+        if name not in coords:
+            coords[name] = {}
+            order.append(name)
+        coords[name][axis] = i
+    if not order:
+        raise TrackFormatError("no coordinate columns in the header", path, 1)
+    dims = 3 if any("z" in v for v in coords.values()) else 2
+    want = "xyz"[:dims]
+    for name in order:
+        missing = [a for a in want if a not in coords[name]]
+        if missing:
+            raise TrackFormatError(f"point {name!r} has no {'/'.join(missing)} column", path, 1)
+    blocks = [[coords[n][a] for a in want] for n in order]
+    return order, blocks, [conf.get(n) for n in order]
+
+
+def _group_positional(n_cols: int, options: TrackOptions, path: Path):
+    dims = options.dims or 3
+    if options.columns:
+        names = list(options.columns)
+        if len(names) * dims != n_cols:
+            raise TrackFormatError(
+                f"{len(names)} point names × {dims} coordinates = {len(names) * dims} columns, "
+                f"but the table has {n_cols}", path, 1,
+            )
+    else:
+        if n_cols % dims:
+            raise TrackFormatError(
+                f"{n_cols} columns is not a multiple of {dims} coordinates; pass --columns/--dims",
+                path, 1,
+            )
+        names = [f"p{k}" for k in range(n_cols // dims)]
+    blocks = [list(range(k * dims, (k + 1) * dims)) for k in range(len(names))]
+    return names, blocks, [None] * len(names)
+
+
+def _sniff_separator(line: str) -> str:
+    if "\t" in line:
+        return "\t"
+    try:
+        return csv.Sniffer().sniff(line, delimiters=",;").delimiter
+    except csv.Error:
+        return r"\s+"
+
+
+def _split(line: str, sep: str) -> list[str]:
+    return line.split() if sep == r"\s+" else [t.strip() for t in line.split(sep)]
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return tok.strip().lower() in ("", "nan", "na")
+
+
+def _first_non_numeric(df: pd.DataFrame) -> tuple[int, int]:
+    num = df.apply(pd.to_numeric, errors="coerce")
+    bad = num.isna().to_numpy() & df.notna().to_numpy()
+    r, c = np.argwhere(bad)[0]
+    return int(r), int(c)
+
+
+# --------------------------------------------------------------------------- optional formats
+
+
+def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    """A SLEAP ``.slp`` (or analysis ``.h5``) file, through the optional ``sleap-io``."""
+    path = Path(path)
+    try:
+        import sleap_io
+    except ImportError:
+        raise UnsupportedFormatError(
+            "reading SLEAP files needs the optional extra: pip install 'mkmquad[sleap]'", path
+        ) from None
+    try:
+        labels = sleap_io.load_file(str(path))
+    except Exception as e:  # sleap-io raises many types; all mean "not readable"
+        raise TrackFormatError(f"unreadable SLEAP file: {_first_line(e)}", path) from None
+    arr = labels.numpy(return_confidence=True)  # (frames, tracks, nodes, 3): x, y, score
+    if arr.ndim != 4 or arr.shape[1] == 0:
+        raise TrackFormatError("the SLEAP file holds no tracked instances", path)
+    track = 0
+    if options.individual is not None:
+        names = [t.name for t in labels.tracks]
+        if options.individual not in names:
+            raise TrackFormatError(f"no track {options.individual!r}; the file has {names}", path)
+        track = names.index(options.individual)
+    pos = arr[:, track, :, :2].astype(float)
+    conf = arr[:, track, :, 2].astype(float)
+    conf[~np.isfinite(conf)] = 0.0
+    pos[conf < options.min_likelihood] = np.nan
+    fps = options.fps
+    if fps is None and labels.videos:
+        fps = getattr(labels.videos[0], "fps", None)
+    return Points(
+        names=tuple(n.name for n in labels.skeleton.nodes),
+        positions=pos,
+        fps=float(fps) if fps else FALLBACK_FPS,
+        up_axis=options.up_axis or "-y",
+        units=options.units or "px",
+        confidence=conf,
+        source=str(path),
+        format="sleap",
+    )
+
+
+def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    """A C3D marker file, through the optional ``ezc3d``."""
+    path = Path(path)
+    try:
+        import ezc3d
+    except ImportError:
+        raise UnsupportedFormatError(
+            "reading C3D files needs the optional extra: pip install 'mkmquad[c3d]'", path
+        ) from None
+    try:
+        c = ezc3d.c3d(str(path))
+    except Exception as e:  # ezc3d raises RuntimeError/IOError for any malformed file
+        raise TrackFormatError(f"unreadable C3D file: {_first_line(e)}", path) from None
+    pts = np.asarray(c["data"]["points"], dtype=float)  # (4, markers, frames)
+    names = tuple(c["parameters"]["POINT"]["LABELS"]["value"])
+    if pts.ndim != 3 or pts.shape[1] != len(names):
+        raise TrackFormatError("C3D point block and labels disagree", path)
+    pos = pts[:3].transpose(2, 1, 0).copy()
+    residual = c["data"]["meta_points"]["residuals"][0].T if "meta_points" in c["data"] else None
+    if residual is not None:
+        pos[residual < 0] = np.nan  # C3D marks invalid samples with a negative residual
+    rate = float(c["parameters"]["POINT"]["RATE"]["value"][0])
+    units = options.units
+    if units is None:
+        try:
+            units = str(c["parameters"]["POINT"]["UNITS"]["value"][0])
+        except (KeyError, IndexError):
+            units = "unknown"
+    return Points(
+        names=names,
+        positions=pos,
+        fps=float(options.fps or rate),
+        up_axis=options.up_axis or "z",
+        units=units,
+        source=str(path),
+        format="c3d",
+    )
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _head_lines(path: Path, n: int) -> list[str]:
+    try:
+        with open(path, "rb") as f:
+            raw = [f.readline(1 << 20) for _ in range(n)]
+    except OSError as e:
+        raise TrackFormatError(f"cannot open: {e.strerror}", path) from None
+    out = []
+    for k, line in enumerate(raw, start=1):
+        if not line:
+            break
+        try:
+            out.append(line.decode("utf-8-sig").rstrip("\r\n"))
+        except UnicodeDecodeError:
+            raise TrackFormatError("not UTF-8 text", path, k) from None
+    return out
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    return text[0][:200] if text else type(e).__name__
