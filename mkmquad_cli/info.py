@@ -138,7 +138,7 @@ def format_text(info: dict) -> str:
         f"{Path(info['file']).name}",
         f"  format    {info['format']}  ({info['dims']}-D, up axis {info['up_axis']}, "
         f"units {info['units']})",
-        f"  frames    {info['frames']} at {info['fps']:.6g} fps = {info['duration_s']:.2f} s"
+        f"  frames    {info['frames']} at {info['fps']:.5g} fps = {info['duration_s']:.2f} s"
         + (f"  (fps: {info['fps_source']})" if "fps_source" in info else ""),
     ]
     if "skeleton" in info:

@@ -1,0 +1,1 @@
+"""pytest configuration: the helpers live in ``testdata.py`` (on the path via pyproject)."""
