@@ -164,9 +164,15 @@ def main() -> None:
 
         t_pm, (pm_pos, _) = best_of(pm_fk, repeat=2)
         pm_jf = vals.shape[0] * pm_pos.shape[1]
+        rots, p, parents, offsets, _, _ = b.get_data()
+        t_kernel, _ = best_of(lambda: pm_skel.fk_quat(rots, p[:, 0, :], offsets, parents), repeat=2)
         print(f"  pymotion get_data + fk               {pm_jf / t_pm / 1e6:8.1f} M"
-              f"   ({pm_pos.shape[1]} joints, no end sites)")
-        print(f"  ratio mkmquad / pymotion: {(jf / t_fk) / (pm_jf / t_pm):.1f}x  (target >= 5)")
+              f"   (channels -> positions, like ours; {pm_pos.shape[1]} joints, no end sites)")
+        print(f"  pymotion fk_quat alone               {pm_jf / t_kernel / 1e6:8.1f} M"
+              "   (bare kernel, handed ready quaternions: less work than ours)")
+        print(f"  ratio mkmquad / pymotion, same work: {(jf / t_fk) / (pm_jf / t_pm):.1f}x"
+              "  (target >= 5)")
+        print(f"  ratio mkmquad / pymotion bare kernel: {(jf / t_fk) / (pm_jf / t_kernel):.1f}x")
     print(f"  per joint-frame: {t_fk / jf * 1e9:.0f} ns")
 
     # ---- memory
