@@ -50,6 +50,8 @@ MIDSTANCE_EXTENSION = 0.92
 #: Fraction of the shoulder-wrist length that a stance spans (keeps every pose reachable).
 SWING_CLEARANCE_LEGLEN = 0.12
 TRUNK_LEGLEN = 1.1
+#: Correlation time of the angle noise (seconds).
+NOISE_CORRELATION_S = 0.015
 SHOULDER_WIDTH_LEGLEN = 0.30
 HIP_WIDTH_LEGLEN = 0.28
 
@@ -65,7 +67,7 @@ class SynthSpec:
     leg_length_m: float = 0.5
     speed: float | None = None  # body speed in units/s; None = the gait's own (stride/period)
     strides: int = 6
-    noise_deg: float = 0.0  # std of the noise added to every joint angle
+    noise_deg: float = 0.0  # std of the (band-limited) noise added to every joint angle
     heading_deg: float = 0.0  # direction of travel, about the up axis
     slope_deg: float = 0.0  # ground tilt along the direction of travel
     floor: float = 0.0  # ground height at the origin, in units
@@ -278,8 +280,22 @@ def _to_bvh(spec, world, seg, height, girdle_x, width, leg, frames, rng) -> Moti
     if spec.noise_deg > 0:
         rot_cols = [sk.channel_start[i] + k for i in range(len(sk))
                     for k, c in enumerate(sk.channels[i]) if c.endswith("rotation") and i > 0]
-        values[:, rot_cols] += rng.normal(0.0, spec.noise_deg, (frames, len(rot_cols)))
+        values[:, rot_cols] += _jitter(rng, frames, len(rot_cols), spec.fps) * spec.noise_deg
     return Motion(sk, values, 1.0 / spec.fps, source="synth")
+
+
+def _jitter(rng, frames: int, columns: int, fps: float) -> np.ndarray:
+    """Unit-variance noise with a correlation time of NOISE_CORRELATION_S, whatever the frame
+    rate: capture jitter and soft-tissue wobble are not white, and a white noise would make the
+    same motion noisier per frame the faster it is sampled."""
+    from scipy.ndimage import gaussian_filter1d
+
+    white = rng.normal(0.0, 1.0, (frames, columns))
+    sigma = NOISE_CORRELATION_S * fps
+    if sigma < 0.5:
+        return white
+    smooth = gaussian_filter1d(white, sigma, axis=0, mode="nearest")
+    return smooth / smooth.std(axis=0, keepdims=True)
 
 
 def write_synth(spec: SynthSpec, path: str | Path) -> SynthTruth:

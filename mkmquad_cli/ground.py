@@ -1,0 +1,128 @@
+"""The ground under the feet, estimated from the data (never assumed at height 0).
+
+`fit_ground_plane` fits one plane (a line for 2-D side views) through the feet's low, slow samples
+with a contact level per foot: markers sit at different heights on fore and hind paws, and a
+walkway or a camera is seldom level. The result is a small object with one job, heights above the
+ground, so that an uneven-terrain model can take its place later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Samples of each foot used for the fit: its lowest this fraction of frames...
+LOW_FRACTION = 0.3
+#: ... among its slowest this fraction of frames.
+SLOW_FRACTION = 0.5
+#: Residuals beyond this many robust standard deviations are dropped and the fit redone.
+OUTLIER_SIGMA = 3.0
+#: Along a direction where each foot's samples spread less than this (leg lengths, about four
+#: standard deviations), the tilt is not estimated.
+MIN_SPREAD_LEGLEN = 0.3
+
+
+@dataclass(frozen=True)
+class PlaneGround:
+    """``height = up·p − (slope·horizontal(p) + level[foot])``."""
+
+    up: np.ndarray  # unit up vector in the data's coordinates
+    horizontal: np.ndarray  # (k, dims) orthonormal axes spanning the ground, k = dims - 1
+    slope: np.ndarray  # (k,) height gained per unit along each horizontal axis
+    levels: dict[str, float]  # foot -> contact level (height of its marker when down)
+    tilt_deg: float
+
+    def height(self, positions: np.ndarray, foot: str) -> np.ndarray:
+        """Height above this foot's contact level of ``positions`` (..., dims)."""
+        raw = positions @ self.up
+        across = positions @ self.horizontal.T
+        return raw - across @ self.slope - self.levels[foot]
+
+    def along(self, vectors: np.ndarray) -> np.ndarray:
+        """Components of ``vectors`` along the ground's horizontal axes (..., k)."""
+        return vectors @ self.horizontal.T
+
+    def to_dict(self) -> dict:
+        return {"model": "plane", "tilt_deg": self.tilt_deg, "slope": self.slope.tolist(),
+                "levels": dict(self.levels)}
+
+
+def horizontal_axes(up: np.ndarray) -> np.ndarray:
+    """Orthonormal axes perpendicular to ``up`` (one in 2-D, two in 3-D)."""
+    dims = len(up)
+    if dims == 2:
+        a = np.array([-up[1], up[0]])
+        return (a if a[0] >= 0 else -a)[None, :]
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    a = np.cross(up, helper)
+    a /= np.linalg.norm(a)
+    b = np.cross(up, a)
+    return np.stack([a, b])
+
+
+def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.ndarray,
+                     leg_length: float, select: bool = True) -> PlaneGround:
+    """Fit from ``samples[foot] = (positions (F, dims), speed (F,))`` of each foot's lowest point.
+
+    With ``select`` the fit uses each foot's low, slow samples (a guess at which are down);
+    without, every sample given (the supports found by a first detection).
+    """
+    up = np.asarray(up, float)
+    axes = horizontal_axes(up)
+    feet = list(samples)
+    rows, heights, which = [], [], []
+    for k, foot in enumerate(feet):
+        pos, speed = samples[foot]
+        ok = np.isfinite(pos).all(axis=1) & np.isfinite(speed)
+        if ok.sum() < 3:
+            continue
+        h = pos[ok] @ up
+        s = speed[ok]
+        if select:
+            low = h <= np.quantile(h, LOW_FRACTION)
+            slow = s <= np.quantile(s, SLOW_FRACTION)
+            pick = low & slow if (low & slow).sum() >= 3 else low
+        else:
+            pick = np.ones(len(h), bool)
+        rows.append(pos[ok][pick] @ axes.T)
+        heights.append(h[pick])
+        which.append(np.full(pick.sum(), k))
+    if not rows:
+        return PlaneGround(up, axes, np.zeros(len(axes)), {f: 0.0 for f in feet}, 0.0)
+    across = np.concatenate(rows)
+    h = np.concatenate(heights)
+    foot_idx = np.concatenate(which)
+    # A tilt is only measurable along directions in which each foot's own samples spread: across
+    # feet, a level difference between left and right feet looks exactly like a lateral tilt.
+    centred = across.copy()
+    for k in set(foot_idx.tolist()):
+        centred[foot_idx == k] -= across[foot_idx == k].mean(axis=0)
+    evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
+    dirs = evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
+    proj = across @ dirs.T  # (n, d) coordinates along the measurable directions
+    keep = np.ones(len(h), bool)
+    onehot = np.eye(len(feet))[foot_idx]
+    design = np.concatenate([proj, onehot], axis=1)
+    for _ in range(3):
+        coef, *_ = np.linalg.lstsq(design[keep], h[keep], rcond=None)
+        resid = h - design @ coef
+        sigma = 1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep]))) + 1e-12
+        new_keep = np.abs(resid) <= OUTLIER_SIGMA * sigma
+        if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+    d = len(dirs)
+    slope = coef[:d] @ dirs if d else np.zeros(len(axes))
+    levels_coef = coef[d:]
+    present = sorted(set(foot_idx.tolist()))
+    levels = {foot: 0.0 for foot in feet}
+    for k in present:
+        levels[feet[k]] = float(levels_coef[k])
+    missing = [f for f in feet if feet.index(f) not in present]
+    if missing and present:
+        fallback = float(np.median([levels[feet[k]] for k in present]))
+        for f in missing:
+            levels[f] = fallback
+    tilt = float(np.degrees(np.arctan(np.linalg.norm(slope))))
+    return PlaneGround(up, axes, slope, levels, tilt)
