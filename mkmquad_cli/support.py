@@ -73,6 +73,11 @@ class SupportParams:
     #: more than ``bridge_max_move_leglen`` across them.
     bridge_unknown_s: float = 0.15
     bridge_max_move_leglen: float = 0.05
+    #: A "swing" that carries the foot less than this (leg lengths, relative to the belt) and
+    #: is shorter than half the limb's median swing is a tracking artefact, not a step.
+    min_step_leglen: float = 0.1
+    #: Pose-estimation tracks (with a confidence) get a 3-sample median before anything else.
+    despike: bool = True
     pattern_override: str | None = None
 
     def __post_init__(self):
@@ -165,6 +170,8 @@ class Support:
                 "height_exit_leglen": p.height_exit_leglen,
                 "speed_enter_leglen_s": p.speed_enter_leglen_s,
                 "speed_exit_leglen_s": p.speed_exit_leglen_s,
+                "speed_enter_body": p.speed_enter_body,
+                "speed_exit_body": p.speed_exit_body,
                 "min_stance_s": p.min_stance_s,
                 "min_swing_s": p.min_swing_s,
                 "smooth_s": p.smooth_s,
@@ -250,6 +257,8 @@ def detect_support(points: Points, limb_map: LimbMap,
     mean_leg = float(np.mean(list(leg.values())))
 
     pos = points.positions
+    if points.confidence is not None and params.despike:
+        pos = _despike(pos)
     vel = {}
     for k in LIMBS:
         vel[k] = np.stack([_velocity(pos[:, i], fps, params.smooth_s) for i in foot_idx[k]], 1)
@@ -278,7 +287,9 @@ def detect_support(points: Points, limb_map: LimbMap,
             s = _pick(speeds, lowest[k])
             known = np.isfinite(h) & np.isfinite(s)
             stance = _stance(h / leg[k], s / leg[k], body, known, fps, params)
-            stance = _bridge_unknown(stance, known, low_pos[k] / leg[k], params, fps)
+            tip = pos[:, foot_idx[k][-1]] / leg[k]
+            stance = _bridge_unknown(stance, known, tip, params, fps)
+            stance = _fill_non_steps(stance, known, tip, belt / leg[k], params, fps)
             names = [points.names[i] for i in foot_idx[k]]
             point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
                 if stance.any() else names[-1]
@@ -305,6 +316,21 @@ def detect_support(points: Points, limb_map: LimbMap,
         pattern_basis=basis, pattern_fore=fore, pattern_hind=hind, params=params, ground=ground,
         treadmill=treadmill, warnings=warnings,
     )
+
+
+def _despike(pos: np.ndarray) -> np.ndarray:
+    """Three-sample running median per coordinate: pose estimators jump for a single frame
+    (a hoof taken for its neighbour), which would read as a burst of speed. NaNs stay NaN."""
+    from scipy.ndimage import median_filter
+
+    out = pos.copy()
+    finite = np.isfinite(pos)
+    filled = np.where(finite, pos, 0.0)
+    med = median_filter(filled, size=(3, 1, 1), mode="nearest")
+    # only where the three samples are all known
+    ok = finite & np.roll(finite, 1, 0) & np.roll(finite, -1, 0)
+    out[ok] = med[ok]
+    return out
 
 
 def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
@@ -446,8 +472,8 @@ def _mask(intervals, n: int) -> np.ndarray:
 
 def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarray,
                     p: SupportParams, fps: float) -> np.ndarray:
-    """A short unknown gap inside one support (the foot in the same place on both sides) does
-    not split it: the support runs through, and the gap is still listed as unknown."""
+    """A short unknown gap inside one support (the foot's extremity in the same place on both
+    sides) does not split it: the support runs through, and the gap is still listed as unknown."""
     max_gap = max(2, int(round(p.bridge_unknown_s * fps)))
     out = stance.copy()
     for a, b in _runs(~known):
@@ -455,6 +481,31 @@ def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarra
             if np.linalg.norm(pos_leglen[b] - pos_leglen[a - 1]) <= p.bridge_max_move_leglen:
                 out[a:b] = True
     return out
+
+
+def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip_leglen: np.ndarray,
+                    belt_leglen: np.ndarray, p: SupportParams, fps: float) -> np.ndarray:
+    """Merge supports separated by a brief 'swing' that did not carry the foot anywhere."""
+    runs = _runs(stance)
+    if len(runs) < 3:
+        return stance
+    gaps = [(b, a2) for (_, b), (a2, _) in zip(runs, runs[1:], strict=False)]
+    median_swing = np.median([b - a for a, b in gaps])
+    out = stance.copy()
+    for (a0, b0), (a1, b1) in zip(runs, runs[1:], strict=False):
+        if a1 - b0 >= 0.5 * median_swing:
+            continue
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                before = np.nanmedian(tip_leglen[max(a0, b0 - 3):b0], axis=0)
+                after = np.nanmedian(tip_leglen[a1:min(b1, a1 + 3)], axis=0)
+        moved = after - before - belt_leglen * ((a1 - b0) / fps)
+        if np.all(np.isfinite(moved)) and np.linalg.norm(moved) < p.min_step_leglen:
+            out[b0:a1] = True
+    return out & (known | out)
 
 
 def _fill_short(stance: np.ndarray, gaps_ok: np.ndarray, min_len: int) -> np.ndarray:
@@ -676,3 +727,59 @@ def _posture(limbs, roles, foot_idx, pos, ground, params, limb_map, index):
 def _mean_or_none(v):
     return float(np.mean(v)) if v else None
 
+
+
+# --------------------------------------------------------------------------- semi-automatic
+
+
+def _otsu(values: np.ndarray, bins: int = 128) -> float:
+    """Otsu's threshold: the split of a histogram that maximizes the between-class variance."""
+    hist, edges = np.histogram(values, bins=bins)
+    centres = (edges[:-1] + edges[1:]) / 2
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(hist * centres)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu0 = m0 / w0
+        mu1 = (m0[-1] - m0) / w1
+        between = w0 * w1 * (mu0 - mu1) ** 2
+    between[~np.isfinite(between)] = -1
+    return float(centres[int(np.argmax(between))])
+
+
+def propose_thresholds(support: Support) -> tuple[SupportParams, dict]:
+    """MKM's semi-automatic step: thresholds read off the distributions of foot speed and height.
+
+    Foot speed is bimodal (feet at rest, feet swinging): Otsu's split of log speed gives the
+    speed threshold. Among the slow samples (mostly feet at rest), the heights scatter about the
+    contact level: the height threshold sits four robust standard deviations above their median
+    (at least 1% of the leg length). Exit thresholds keep the default hysteresis ratios.
+    Returns the proposal and a report of what was chosen and why.
+    """
+    h, s = [], []
+    for ls in support.limbs.values():
+        ok = np.isfinite(ls.height) & np.isfinite(ls.speed)
+        h.append(ls.height[ok] / ls.leg_length)
+        s.append(ls.speed[ok] / ls.leg_length)
+    h, s = np.concatenate(h), np.concatenate(s)
+    base = support.params
+    if len(s) < 10:
+        return base, {"chosen": False, "reason": "too few samples"}
+    log_s = np.log10(s + 0.05)
+    split = 10 ** _otsu(log_s) - 0.05
+    speed_enter = float(np.clip(split, 0.1, 5.0))
+    slow = h[s < speed_enter]
+    med = float(np.median(slow)) if len(slow) else 0.0
+    mad = float(1.4826 * np.median(np.abs(slow - med))) if len(slow) else 0.0
+    height_enter = float(np.clip(med + 4 * mad, 0.01, 0.25))
+    params = base.with_speeds(speed_enter).with_heights(height_enter)
+    report = {
+        "chosen": True,
+        "speed_enter_leglen_s": params.speed_enter_leglen_s,
+        "speed_exit_leglen_s": params.speed_exit_leglen_s,
+        "height_enter_leglen": params.height_enter_leglen,
+        "height_exit_leglen": params.height_exit_leglen,
+        "how": "speed: Otsu split of log foot speed; height: median + 4 robust SD of the heights "
+               "of slow samples",
+    }
+    return params, report

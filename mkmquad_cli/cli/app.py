@@ -133,5 +133,11 @@ def points(
                err=True)
 
 
+from .detect_cmd import detect, synth  # noqa: E402
+
+app.command()(detect)
+app.command()(synth)
+
+
 def main() -> None:
     app()

@@ -1,0 +1,164 @@
+"""``mkmquad detect`` and ``mkmquad synth``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..detect import format_support_text, run_detect
+from ..io.support_table import write_support_table
+from ..support import SupportParams
+from .common import (
+    ColumnsOpt,
+    DimsOpt,
+    FormatOpt,
+    FpsOpt,
+    InputFile,
+    JsonOpt,
+    LikelihoodOpt,
+    LimbFileOpt,
+    LimbOpt,
+    UnitsOpt,
+    UpOpt,
+    handle_errors,
+    limb_map_for,
+    load_input,
+    print_json,
+    track_options,
+)
+
+
+def detect(
+    file: InputFile,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write one row per support "
+                                                "phase (limb, start_frame, end_frame, start_s, "
+                                                "end_s) to this CSV.")] = None,
+    json_out: JsonOpt = False,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the detector view (foot "
+                                              "height and speed per limb with the thresholds and "
+                                              "supports): .png, .svg or .pdf.")] = None,
+    auto: Annotated[bool, typer.Option("--auto", help="Propose the thresholds from the "
+                                       "distributions of foot speed and height, and say which.")]
+    = False,
+    height: Annotated[float | None, typer.Option("--height", help="Height threshold to enter a "
+                                                 "support, in leg lengths (exit = 1.6x).",
+                                                 min=0.0, max=1.0)] = None,
+    speed: Annotated[float | None, typer.Option("--speed", help="Speed threshold to enter a "
+                                                "support, in leg lengths per second (exit = "
+                                                "1.67x); fixed, not scaled by the body speed.",
+                                                min=0.0, max=10.0)] = None,
+    treadmill: Annotated[float | None, typer.Option("--treadmill", help="Belt speed, in the "
+                                                    "file's units per second (default: detect "
+                                                    "in-place motion).", min=0.0)] = None,
+    pattern: Annotated[str | None, typer.Option("--pattern", help="Override the foot posture: "
+                                                "plantigrade, digitigrade or unguligrade.")] = None,
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+    limb: LimbOpt = None,
+    limbs: LimbFileOpt = None,
+):
+    """Find the support (stance) phases of each limb and the foot posture pattern.
+
+    A foot is in support when its lowest point is under a height threshold above the ground
+    (fitted to the data, with each foot's own contact level) and slower than a speed
+    threshold. Thresholds are fractions of the leg length, so the defaults fit a dog in cm,
+    a horse in m or pixels, at any frame rate. Missing or low-confidence samples are unknown.
+
+    Examples:
+
+      mkmquad detect sample_data/dog_D1_009_pace_trot.bvh --plot view.png
+
+      mkmquad detect walk.h5 --fps 15 -o supports.csv --json
+
+      mkmquad detect horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m
+      --up z --auto
+    """
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    lm = limb_map_for(src, limb, limbs)
+    params = SupportParams(treadmill_speed=treadmill, pattern_override=pattern)
+    if height is not None:
+        params = params.with_heights(height)
+    if speed is not None:
+        params = params.with_speeds(speed)
+    det = run_detect(src, lm, params, auto=auto)
+    if output is not None:
+        write_support_table({k: v.stance for k, v in det.support.limbs.items()},
+                            det.support.fps, output)
+    if plot is not None:
+        from ..plot import detector_view
+
+        detector_view(det.support, plot)
+    if json_out:
+        out = det.support.to_dict()
+        if det.auto is not None:
+            out["auto"] = det.auto
+        print_json(out)
+    else:
+        typer.echo(format_support_text(det))
+
+
+def synth(
+    output: Annotated[Path, typer.Option("-o", "--output", help="BVH to write; the ground truth "
+                                         "goes beside it as <name>.truth.json.",
+                                         show_default=False)],
+    gait: Annotated[str, typer.Option("--gait", help="walk, amble, pace, trot, canter, "
+                                      "transverse_gallop, rotary_gallop, half_bound, bound, "
+                                      "pronk.")] = "walk",
+    posture: Annotated[str, typer.Option("--posture", help="plantigrade, digitigrade or "
+                                         "unguligrade skeleton.")] = "digitigrade",
+    fps: Annotated[float, typer.Option("--fps", min=1.0, max=2000.0)] = 120.0,
+    units: Annotated[str, typer.Option("--units", help="m, cm or mm.")] = "m",
+    leg: Annotated[float, typer.Option("--leg", help="Fore leg length in metres (the animal's "
+                                       "size).", min=0.01, max=10.0)] = 0.5,
+    speed: Annotated[float | None, typer.Option("--speed", help="Body speed in units per second "
+                                                "(default: the gait's own).", min=0.0)] = None,
+    strides: Annotated[int, typer.Option("--strides", min=1, max=10000)] = 6,
+    noise: Annotated[float, typer.Option("--noise", help="Std of the band-limited noise added "
+                                         "to every joint angle, degrees.", min=0.0, max=20.0)]
+    = 0.0,
+    heading: Annotated[float, typer.Option("--heading", help="Direction of travel, degrees "
+                                           "about the up axis.")] = 0.0,
+    slope: Annotated[float, typer.Option("--slope", help="Ground tilt along the direction of "
+                                         "travel, degrees.", min=-45.0, max=45.0)] = 0.0,
+    floor: Annotated[float, typer.Option("--floor", help="Ground height, in units.")] = 0.0,
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+    json_out: JsonOpt = False,
+):
+    """Generate a synthetic quadruped BVH with known footfalls, and its ground truth.
+
+    Every gait of the vocabulary, three foot postures, any frame rate, units, size and speed,
+    optional noise: the motions the tests score the toolkit on, and a way to check it on your
+    own terms. Stance feet do not slide.
+
+    Example:
+
+      mkmquad synth --gait rotary_gallop --posture digitigrade --fps 240 -o gallop.bvh
+    """
+    from ..synth import SynthSpec, write_synth
+
+    try:
+        spec = SynthSpec(gait=gait, posture=posture, fps=fps, units=units, leg_length_m=leg,
+                         speed=speed, strides=strides, noise_deg=noise, heading_deg=heading,
+                         slope_deg=slope, floor=floor, seed=seed)
+    except ValueError as e:
+        raise typer.BadParameter(str(e)) from None
+    truth = write_synth(spec, output)
+    if json_out:
+        import json
+
+        print_json(json.loads(truth.to_json()))
+    else:
+        typer.echo(f"wrote {output} ({truth.frames} frames, {truth.gait}, {truth.posture}, "
+                   f"period {truth.period_s:.3f} s, speed {truth.speed:.3g} {truth.units}/s) and "
+                   f"its truth beside it")
+
+
+detect = handle_errors(detect)
+synth = handle_errors(synth)

@@ -1,0 +1,61 @@
+"""Support phases as a table: one row per support, ``limb, start_frame, end_frame, start_s,
+end_s`` (half-open frame intervals). `detect -o` writes it; `classify` reads it, so a footfall
+table from another tool (hand-labelled, a pressure walkway) can be classified directly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from ..errors import TrackFormatError
+from ..limbs import LIMBS
+from .atomic import atomic_write
+
+COLUMNS = ("limb", "start_frame", "end_frame", "start_s", "end_s")
+
+
+def support_frame(intervals: dict[str, list[tuple[int, int]]], fps: float) -> pd.DataFrame:
+    rows = [(k, a, b, a / fps, b / fps) for k in LIMBS for a, b in intervals.get(k, [])]
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
+                        path: str | Path) -> None:
+    df = support_frame(intervals, fps)
+    with atomic_write(path, "w", newline="") as f:
+        df.to_csv(f, index=False)
+
+
+def read_support_table(path: str | Path) -> tuple[dict[str, list[tuple[int, int]]], float | None]:
+    """Intervals per limb and the frame rate implied by the table (None if it has no times)."""
+    path = Path(path)
+    try:
+        df = pd.read_csv(path)
+    except (OSError, ValueError, pd.errors.ParserError, UnicodeDecodeError) as e:
+        raise TrackFormatError(f"unreadable support table: {str(e).splitlines()[0]}", path) from None
+    missing = [c for c in ("limb", "start_frame", "end_frame") if c not in df.columns]
+    if missing:
+        raise TrackFormatError(f"support table lacks column(s) {', '.join(missing)}", path, 1)
+    out: dict[str, list[tuple[int, int]]] = {k: [] for k in LIMBS}
+    for i, row in enumerate(df.itertuples(index=False), start=2):
+        limb = str(row.limb).strip()
+        if limb not in out:
+            raise TrackFormatError(f"limb {limb!r} is not one of {', '.join(LIMBS)}", path, i)
+        try:
+            a, b = int(row.start_frame), int(row.end_frame)
+        except (TypeError, ValueError):
+            raise TrackFormatError("start_frame and end_frame must be integers", path, i) from None
+        if not 0 <= a < b:
+            raise TrackFormatError(f"interval [{a}, {b}) is empty or negative", path, i)
+        out[limb].append((a, b))
+    for k in LIMBS:
+        out[k].sort()
+    fps = None
+    if "start_s" in df.columns and len(df):
+        frames = df["end_frame"] - df["start_frame"]
+        secs = df["end_s"] - df["start_s"]
+        ok = secs > 0
+        if ok.any():
+            fps = float((frames[ok] / secs[ok]).median())
+    return out, fps

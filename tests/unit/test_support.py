@@ -1,0 +1,235 @@
+"""Support detection scored against synthetic motions with known footfalls, invariances, and
+edge cases; real clips are in tests/integration/test_detect_real.py."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from mkmquad_cli import Motion, find_limb_map
+from mkmquad_cli.limbs import LIMBS
+from mkmquad_cli.support import (
+    DetectionError,
+    SupportParams,
+    _hysteresis,
+    detect_support,
+    foot_roles,
+)
+from mkmquad_cli.synth import POSTURES, SynthSpec, synthesize
+from mkmquad_cli.vocabulary import GAIT_NAMES
+
+FPS = (30, 60, 120, 240)
+UNITS = ("m", "cm", "mm")
+MILD_NOISE_DEG = 0.1  # about 1 mm at the paw of a 50 cm leg: optical motion capture
+
+
+def detect(motion: Motion, params=SupportParams()):
+    pts = motion.points()
+    return detect_support(pts, find_limb_map(pts), params)
+
+
+def boundary_errors(truth, support):
+    """Signed touchdown and lift-off errors (frames) of every interior true support."""
+    td, lo = [], []
+    for limb, info in truth.limbs.items():
+        found = support.limbs[limb].stance
+        for a, b in info["stance"]:
+            if a == 0 or b == truth.frames:
+                continue
+            if not found:
+                td.append(99)
+                lo.append(99)
+                continue
+            s, e = min(found, key=lambda iv: abs(iv[0] - a) + abs(iv[1] - b))
+            td.append(s - a)
+            lo.append(e - b)
+    return np.array(td), np.array(lo)
+
+
+def f1(truth, support, limb):
+    t = np.zeros(truth.frames, bool)
+    d = np.zeros(truth.frames, bool)
+    for a, b in truth.limbs[limb]["stance"]:
+        t[a:b] = True
+    for a, b in support.limbs[limb].stance:
+        d[a:b] = True
+    tp = (t & d).sum()
+    return 2 * tp / (t.sum() + d.sum())
+
+
+CASES = [(g, p, fps, UNITS[(i + j + k) % 3]) for i, g in enumerate(GAIT_NAMES)
+         for j, p in enumerate(POSTURES) for k, fps in enumerate(FPS)]
+
+
+@pytest.fixture(scope="module")
+def grid():
+    """Every gait × posture × frame rate, units rotating, mild noise: detected once."""
+    out = []
+    for gait, posture, fps, units in CASES:
+        motion, truth = synthesize(SynthSpec(gait=gait, posture=posture, fps=fps, units=units,
+                                             noise_deg=MILD_NOISE_DEG, seed=len(out)))
+        out.append(((gait, posture, fps, units), truth, detect(motion)))
+    return out
+
+
+def test_touchdown_and_liftoff_within_one_frame_median_two_p95(grid):
+    td = np.concatenate([boundary_errors(t, s)[0] for _, t, s in grid])
+    lo = np.concatenate([boundary_errors(t, s)[1] for _, t, s in grid])
+    assert len(td) > 1000
+    for name, err in (("touchdown", td), ("lift-off", lo)):
+        assert np.median(np.abs(err)) <= 1, name
+        assert np.percentile(np.abs(err), 95) <= 2, name
+
+
+def test_no_case_is_badly_wrong(grid):
+    for case, truth, sup in grid:
+        td, lo = boundary_errors(truth, sup)
+        assert np.percentile(np.abs(np.concatenate([td, lo])), 90) <= 3, case
+
+
+def test_stance_f1_at_high_frame_rates(grid):
+    for case, truth, sup in grid:
+        if case[2] >= 120:
+            for limb in LIMBS:
+                assert f1(truth, sup, limb) >= 0.95, (case, limb)
+
+
+def test_posture_pattern_right_in_every_case(grid):
+    for case, truth, sup in grid:
+        assert sup.pattern == truth.posture, case
+        assert sup.pattern_basis == "wrist_and_phalanx"
+
+
+# --------------------------------------------------------------------------- invariances
+
+
+def same_supports(a, b, tol=1):
+    for limb in LIMBS:
+        x, y = a.limbs[limb].stance, b.limbs[limb].stance
+        assert len(x) == len(y), limb
+        for (s0, e0), (s1, e1) in zip(x, y, strict=True):
+            assert abs(s0 - s1) <= tol and abs(e0 - e1) <= tol, (limb, (s0, e0), (s1, e1))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    spec = SynthSpec(gait="trot", posture="digitigrade", fps=120, noise_deg=MILD_NOISE_DEG)
+    return spec, detect(synthesize(spec)[0])
+
+
+@pytest.mark.parametrize("change", [
+    {"units": "cm"}, {"units": "mm"}, {"heading_deg": 73.0}, {"heading_deg": 200.0},
+    {"floor": 0.37}, {"floor": -2.0}, {"slope_deg": 6.0},
+])
+def test_invariance(reference, change):
+    spec, ref = reference
+    got = detect(synthesize(replace(spec, **change))[0])
+    same_supports(ref, got)
+    if "slope_deg" in change:
+        assert got.ground.tilt_deg == pytest.approx(change["slope_deg"], abs=0.3)
+
+
+def test_translation_invariance(reference):
+    spec, ref = reference
+    motion, _ = synthesize(spec)
+    values = motion.values.copy()
+    values[:, :3] += [123.0, 4.5, -67.0]  # root position channels
+    same_supports(ref, detect(Motion(motion.skeleton, values, motion.frame_time)))
+
+
+def test_frame_rate_invariance(reference):
+    spec, ref = reference
+    low = detect(synthesize(replace(spec, fps=60))[0])
+    for limb in LIMBS:
+        a = np.array(ref.limbs[limb].stance) / 120.0
+        b = np.array(low.limbs[limb].stance) / 60.0
+        assert a.shape == b.shape
+        assert np.abs(a - b).max() <= 1 / 60 + 1e-9  # within one frame of the lower rate
+
+
+# --------------------------------------------------------------------------- treadmill
+
+
+def in_place(motion: Motion, speed: float) -> Motion:
+    """The same motion on a treadmill: the body stays, the belt carries the feet back."""
+    values = motion.values.copy()
+    values[:, 0] -= speed * np.arange(len(values)) * motion.frame_time
+    return Motion(motion.skeleton, values, motion.frame_time)
+
+
+def test_treadmill_detected_and_given(reference):
+    spec, ref = reference
+    motion, truth = synthesize(spec)
+    belt = in_place(motion, truth.speed)
+    found = detect(belt)
+    assert found.treadmill["mode"] == "detected"
+    assert found.treadmill["belt_speed"] == pytest.approx(truth.speed, rel=0.05)
+    same_supports(ref, found)
+    given = detect(belt, SupportParams(treadmill_speed=truth.speed))
+    assert given.treadmill["mode"] == "given"
+    same_supports(ref, given)
+
+
+# --------------------------------------------------------------------------- unknown samples
+
+
+def test_missing_samples_are_unknown_not_swing(reference):
+    spec, ref = reference
+    motion, _ = synthesize(spec)
+    pts = motion.points()
+    lm = find_limb_map(pts)
+    a, b = ref.limbs["LF"].stance[2]
+    gap = slice(a + 5, a + 9)  # four frames inside a support
+    late = slice(b + 20, b + 30)  # ten frames of swing
+    pos = pts.positions.copy()
+    for i in lm.limbs["LF"].chain[2:]:
+        pos[gap, pts.index[i]] = np.nan
+        pos[late, pts.index[i]] = np.nan
+    sup = detect_support(replace(pts, positions=pos), lm)
+    unknown = sup.limbs["LF"].unknown
+    assert (gap.start, gap.stop) in unknown and (late.start, late.stop) in unknown
+    # the support is not split by the short gap where the foot did not move
+    assert (a, b) in [(s, e) for s, e in sup.limbs["LF"].stance] or any(
+        s <= a + 1 and e >= b - 1 for s, e in sup.limbs["LF"].stance)
+    assert len(sup.limbs["LF"].stance) == len(ref.limbs["LF"].stance)
+
+
+# --------------------------------------------------------------------------- pieces
+
+
+def test_hysteresis_by_hand():
+    enter = np.array([0, 0, 1, 0, 0, 0, 0, 1, 0, 0], bool)
+    keep = np.array([0, 1, 1, 1, 0, 1, 1, 1, 1, 0], bool)
+    # run 1-3 starts at its first enter (2); run 5-8 at 7
+    np.testing.assert_array_equal(_hysteresis(enter, keep),
+                                  [0, 0, 1, 1, 0, 0, 0, 1, 1, 0])
+
+
+def test_foot_roles_from_names_and_position():
+    mann_fore = ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end")
+    r = foot_roles(mann_fore, fore=True)
+    assert (r.wrist, r.phalanx, r.basis) == (3, None, "names")
+    horse = ("LeftKnee", "LeftFrontFetlock", "LeftFrontHoof")
+    r = foot_roles(horse, fore=True)
+    assert (r.wrist, r.phalanx) == (0, 1) or (r.wrist, r.phalanx) == (None, 1)
+    anon = ("a", "b", "c", "d", "e")
+    r = foot_roles(anon, fore=False)
+    assert (r.wrist, r.phalanx, r.basis) == (2, 3, "position")
+    assert foot_roles(("FL",), fore=True).wrist is None
+
+
+@pytest.mark.parametrize("bad", [{"height_enter_leglen": -0.1}, {"speed_enter_leglen_s": 0.0},
+                                 {"height_enter_leglen": 0.2, "height_exit_leglen": 0.1},
+                                 {"pattern_override": "tiptoe"}])
+def test_thresholds_out_of_range_are_refused(bad):
+    with pytest.raises(DetectionError):
+        SupportParams(**bad)
+
+
+def test_too_few_frames():
+    motion, _ = synthesize(SynthSpec(fps=30, strides=1))
+    short = Motion(motion.skeleton, motion.values[:2], motion.frame_time)
+    with pytest.raises(DetectionError, match="too few frames"):
+        detect(short)
