@@ -16,6 +16,8 @@ import numpy as np
 LOW_FRACTION = 0.3
 #: ... among its slowest this fraction of frames.
 SLOW_FRACTION = 0.5
+#: Samples per foot used at most (evenly spread): plenty for a plane, cheap on long files.
+MAX_SAMPLES_PER_FOOT = 4000
 #: Residuals beyond this many robust standard deviations are dropped and the fit redone.
 OUTLIER_SIGMA = 3.0
 #: Along a direction where each foot's samples spread less than this (leg lengths, about four
@@ -37,7 +39,14 @@ class PlaneGround:
         """Height above this foot's contact level of ``positions`` (..., dims)."""
         raw = positions @ self.up
         across = positions @ self.horizontal.T
-        return raw - across @ self.slope - self.levels[foot]
+        tilt = sum(across[..., i] * self.slope[i] for i in range(len(self.slope)))
+        return raw - tilt - self.levels[foot]
+
+    def height_of(self, raw: np.ndarray, across: np.ndarray, foot: str) -> np.ndarray:
+        """`height` from precomputed ``raw = p·up`` and ``across = p·horizontal`` (cheap when
+        the same points are measured against several fits)."""
+        tilt = sum(across[..., i] * self.slope[i] for i in range(len(self.slope)))
+        return raw - tilt - self.levels[foot]
 
     def along(self, vectors: np.ndarray) -> np.ndarray:
         """Components of ``vectors`` along the ground's horizontal axes (..., k)."""
@@ -74,6 +83,8 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     rows, heights, which = [], [], []
     for k, foot in enumerate(feet):
         pos, speed = samples[foot]
+        stride = max(1, len(pos) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
+        pos, speed = pos[::stride], speed[::stride]
         ok = np.isfinite(pos).all(axis=1) & np.isfinite(speed)
         if ok.sum() < 3:
             continue
@@ -85,9 +96,10 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
             pick = low & slow if (low & slow).sum() >= 3 else low
         else:
             pick = np.ones(len(h), bool)
-        rows.append(pos[ok][pick] @ axes.T)
-        heights.append(h[pick])
-        which.append(np.full(pick.sum(), k))
+        step = max(1, int(pick.sum()) // MAX_SAMPLES_PER_FOOT)
+        rows.append((pos[ok][pick] @ axes.T)[::step])
+        heights.append(h[pick][::step])
+        which.append(np.full(len(heights[-1]), k))
     if not rows:
         return PlaneGround(up, axes, np.zeros(len(axes)), {f: 0.0 for f in feet}, 0.0)
     across = np.concatenate(rows)

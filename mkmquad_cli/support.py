@@ -25,8 +25,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.signal import savgol_filter
 
+from . import intervals as iv
 from .errors import MkmquadError
-from .ground import PlaneGround, fit_ground_plane
+from .ground import PlaneGround, fit_ground_plane, horizontal_axes
 from .limbs import LIMBS, LimbMap
 from .points import Points
 
@@ -259,37 +260,40 @@ def detect_support(points: Points, limb_map: LimbMap,
     pos = points.positions
     if points.confidence is not None and params.despike:
         pos = _despike(pos)
-    vel = {}
-    for k in LIMBS:
-        vel[k] = np.stack([_velocity(pos[:, i], fps, params.smooth_s) for i in foot_idx[k]], 1)
-    raw_h = {k: pos[:, foot_idx[k]] @ up for k in LIMBS}  # (F, m)
+    n_frames, dims = pos.shape[0], pos.shape[2]
+    foot = {k: pos[:, foot_idx[k]] for k in LIMBS}  # (F, m, dims) each
+    vel = {k: _velocity(foot[k].reshape(n_frames, -1), fps, params.smooth_s)
+           .reshape(foot[k].shape) for k in LIMBS}
+    axes = horizontal_axes(up)
+    raw_h = {k: foot[k] @ up for k in LIMBS}  # (F, m) heights along the up axis
 
-    # Lowest foot point per frame (NaN-aware), for the ground fit.
+    # Lowest foot point per frame (NaN-aware): the contact point.
     lowest = {k: _lowest(raw_h[k]) for k in LIMBS}
-    low_pos = {k: _pick(pos[:, foot_idx[k]], lowest[k]) for k in LIMBS}
-    low_speed = {k: np.linalg.norm(_pick(vel[k], lowest[k]), axis=-1) for k in LIMBS}
+    low_pos = {k: _pick(foot[k], lowest[k]) for k in LIMBS}
+    low_raw = {k: _pick(raw_h[k], lowest[k]) for k in LIMBS}
+    low_across = {k: low_pos[k] @ axes.T for k in LIMBS}  # (F, dims - 1) ground coordinates
+    low_vel = {k: _pick(vel[k], lowest[k]) for k in LIMBS}
+    low_speed = {k: np.linalg.norm(low_vel[k], axis=-1) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
-    belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_speed, vel,
-                                     lowest, leg, params)
+    belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params)
     body = _body_speed(points, limb_map, ground, belt, params) / mean_leg  # leg lengths/s
+    # Speed of the lowest point relative to the belt; a side view measures motion along the
+    # ground line only (depth is invisible).
+    speed = {}
+    for k in LIMBS:
+        rel = low_vel[k] - belt
+        speed[k] = np.abs(rel @ axes[0]) if dims == 2 else np.linalg.norm(rel, axis=-1)
+    tip = {k: foot[k][:, -1] / leg[k] for k in LIMBS}
 
     def one_pass(ground) -> dict[str, LimbSupport]:
         out = {}
         for k in LIMBS:
-            heights = ground.height(pos[:, foot_idx[k]], k)  # (F, m) above the contact level
-            rel_vel = vel[k] - belt
-            if points.dims == 2:
-                # A side view measures motion along the ground line only (depth is invisible).
-                speeds = np.abs(ground.along(rel_vel)[..., 0])
-            else:
-                speeds = np.linalg.norm(rel_vel, axis=-1)
-            h = _pick(heights, lowest[k])
-            s = _pick(speeds, lowest[k])
+            h = ground.height_of(low_raw[k], low_across[k], k)
+            s = speed[k]
             known = np.isfinite(h) & np.isfinite(s)
             stance = _stance(h / leg[k], s / leg[k], body, known, fps, params)
-            tip = pos[:, foot_idx[k][-1]] / leg[k]
-            stance = _bridge_unknown(stance, known, tip, params, fps)
-            stance = _fill_non_steps(stance, known, tip, belt / leg[k], params, fps)
+            stance = _bridge_unknown(stance, known, tip[k], params, fps)
+            stance = _fill_non_steps(stance, known, tip[k], belt / leg[k], params, fps)
             names = [points.names[i] for i in foot_idx[k]]
             point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
                 if stance.any() else names[-1]
@@ -300,11 +304,13 @@ def detect_support(points: Points, limb_map: LimbMap,
     limbs = one_pass(ground)
     # Second pass: the ground refitted to the feet actually found in support (the first fit can
     # only guess which samples are down).
-    masks = {k: _mask(limbs[k].stance, points.n_frames) for k in LIMBS}
+    masks = {k: iv.cover(*_as_arrays(limbs[k].stance), points.n_frames) for k in LIMBS}
     if all(m.sum() >= 3 for m in masks.values()):
-        ground = fit_ground_plane({k: (low_pos[k][masks[k]], np.zeros(int(masks[k].sum())))
-                                   for k in LIMBS}, up, mean_leg, select=False)
-        limbs = one_pass(ground)
+        refit = fit_ground_plane({k: (low_pos[k][masks[k]], np.zeros(int(masks[k].sum())))
+                                  for k in LIMBS}, up, mean_leg, select=False)
+        if _ground_moved(ground, refit, leg, params):
+            limbs = one_pass(refit)
+        ground = refit
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     _mark_locomotion(limbs, points, foot_idx, belt, params)
@@ -316,6 +322,14 @@ def detect_support(points: Points, limb_map: LimbMap,
         pattern_basis=basis, pattern_fore=fore, pattern_hind=hind, params=params, ground=ground,
         treadmill=treadmill, warnings=warnings,
     )
+
+
+def _ground_moved(a: PlaneGround, b: PlaneGround, leg: dict, params: SupportParams) -> bool:
+    """Whether a refitted ground changes any foot's height by half the refinement floor (over a
+    leg length of travel): only then is a second detection pass worth it."""
+    tol = 0.5 * params.refine_floor_leglen
+    tilt = float(np.linalg.norm(a.slope - b.slope))
+    return tilt > tol or any(abs(a.levels[k] - b.levels[k]) > tol * leg[k] for k in LIMBS)
 
 
 def _despike(pos: np.ndarray) -> np.ndarray:
@@ -334,24 +348,21 @@ def _despike(pos: np.ndarray) -> np.ndarray:
 
 
 def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
-    """Savitzky-Golay derivative (units/s) of (F, dims) positions, NaNs bridged then restored."""
+    """Savitzky-Golay derivative (units/s) of (F, columns) positions, column by column: gaps
+    are bridged by interpolation for the filter, then restored as NaN."""
     n = len(p)
-    ok = np.isfinite(p).all(axis=1)
+    ok = np.isfinite(p)
     out = np.full(p.shape, np.nan)
-    if ok.sum() < 3:
+    if n < 3:
         return out
     filled = p.copy()
-    if not ok.all():
-        t = np.arange(n)
-        for d in range(p.shape[1]):
-            filled[:, d] = np.interp(t, t[ok], p[ok, d])
+    t = np.arange(n)
+    for c in np.flatnonzero(~ok.all(axis=0)):
+        if ok[:, c].sum() >= 2:
+            filled[:, c] = np.interp(t, t[ok[:, c]], p[ok[:, c], c])
     window = max(3, int(round(smooth_s * fps)) | 1)
     window = min(window, n if n % 2 else n - 1)
-    if window < 3:
-        out[1:] = np.diff(filled, axis=0) * fps
-        out[0] = out[1]
-    else:
-        out = savgol_filter(filled, window, 2, deriv=1, delta=1.0 / fps, axis=0)
+    out = savgol_filter(filled, window, 2, deriv=1, delta=1.0 / fps, axis=0)
     out[~ok] = np.nan
     return out
 
@@ -368,25 +379,17 @@ def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    padded = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    return iv.run_list(mask)
 
 
-def _hysteresis(enter: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """True from the first ``enter`` of each run of ``keep`` to the run's end (vectorized)."""
-    keep = keep | enter
-    n = len(keep)
-    starts = np.flatnonzero(keep & ~np.concatenate([[False], keep[:-1]]))
-    run_id = np.cumsum(keep & ~np.concatenate([[False], keep[:-1]])) - 1
-    idx = np.arange(n)
-    first_enter = np.full(len(starts), n)
-    hits = np.flatnonzero(enter)
-    if len(hits):
-        np.minimum.at(first_enter, run_id[hits], hits)
-    out = keep.copy()
-    out[keep] = idx[keep] >= first_enter[run_id[keep]]
-    return out
+def _as_arrays(intervals) -> tuple[np.ndarray, np.ndarray]:
+    if not intervals:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    arr = np.asarray(intervals, np.int64)
+    return arr[:, 0], arr[:, 1]
+
+
+_hysteresis = iv.hysteresis
 
 
 def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np.ndarray]:
@@ -406,11 +409,11 @@ def _stance(h: np.ndarray, s: np.ndarray, body: np.ndarray, known: np.ndarray, f
     stance = _hysteresis(enter, keep)
     min_swing = int(np.ceil(p.min_swing_s * fps))
     # Close short gaps first, so that a contact split by one noisy sample is refined as one.
-    stance = _fill_short(stance, ~stance & known, min_swing)
+    stance = iv.fill_gaps(stance, known, min_swing - 1)
     if p.refine and stance.any():
         stance = _refine(stance, h, s, s_exit, known, p)
-    stance = _fill_short(stance, ~stance & known, min_swing)
-    stance = _drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
+    stance = iv.fill_gaps(stance, known, min_swing - 1)
+    stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
 
 
@@ -422,52 +425,51 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
     or already lifting but still low). During one contact the foot's height scatters about its
     level (marker noise, a paw rolling over its tip), so each contact is trimmed where the foot
     is above ``level + band`` and grown into neighbouring samples below it that are not fast,
-    with level and band measured on that contact alone.
+    with level and band measured on that contact alone (all contacts at once).
     """
-    out = np.zeros_like(stance)
-    runs = _runs(stance)
     n = len(stance)
-    floor = p.refine_floor_leglen
-    for r, (a, b) in enumerate(runs):
-        lo, hi = a, b
-        top = np.inf
-        for _ in range(4):  # the first estimate is widened by the late, lifting samples
-            hr = h[lo:hi]
-            hr = hr[np.isfinite(hr)]
-            if not len(hr):
-                break
-            level = np.median(hr)
-            sigma = 1.4826 * np.median(np.abs(hr - level))
-            new_top = level + max(p.refine_sigma * sigma, floor)
-            if new_top >= top:
-                break
-            top = new_top
-            while lo < hi and not h[lo] <= top:
-                lo += 1
-            while hi > lo and not h[hi - 1] <= top:
-                hi -= 1
-        if hi <= lo or not np.isfinite(top):  # the foot never settles: keep it as detected
-            lo, hi = a, b
-            continue_growing = False
-        else:
-            continue_growing = True
-        prev_end = runs[r - 1][1] if r else 0
-        next_start = runs[r + 1][0] if r + 1 < len(runs) else n
-        while continue_growing and lo > prev_end and known[lo - 1] and h[lo - 1] <= top \
-                and s[lo - 1] < s_exit[lo - 1]:
-            lo -= 1
-        while continue_growing and hi < next_start and known[hi] and h[hi] <= top \
-                and s[hi] < s_exit[hi]:
-            hi += 1
-        out[lo:hi] = True
-    return out
+    a, b = iv.runs(stance)
+    lo, hi = a.copy(), b.copy()
+    top = np.full(len(a), np.inf)
+    for _ in range(3):  # the first estimate is widened by the late, lifting samples
+        level, sigma = iv.clipped_mean_std(h, lo, hi, iterations=3)
+        new_top = level + np.maximum(p.refine_sigma * np.nan_to_num(sigma), p.refine_floor_leglen)
+        better = np.isfinite(new_top) & (new_top < top)
+        if not better.any():
+            break
+        top = np.where(better, new_top, top)
+        with np.errstate(invalid="ignore"):
+            below = np.zeros(n, bool)
+            idx, gid = iv.members(lo, hi)
+            below[idx] = h[idx] <= top[gid]
+        lo, hi = iv.first_last(below, lo, hi)
+    settled = (hi > lo) & np.isfinite(top)  # a foot that never settles stays as detected
+    lo, hi = np.where(settled, lo, a), np.where(settled, hi, b)
+    prev_end = np.concatenate([[0], b[:-1]])
+    next_start = np.concatenate([a[1:], [n]])
+    with np.errstate(invalid="ignore"):
+        fast_ok = known & (s < s_exit)
 
+    def grows(f, r):
+        with np.errstate(invalid="ignore"):
+            return fast_ok[f] & (h[f] <= top[r])
 
-def _mask(intervals, n: int) -> np.ndarray:
-    m = np.zeros(n, bool)
-    for a, b in intervals:
-        m[a:b] = True
-    return m
+    rid = np.arange(len(a))
+    moving = settled & (lo > prev_end)
+    while moving.any():  # backwards, all contacts one frame per step
+        r = rid[moving]
+        ok = grows(lo[r] - 1, r)
+        lo[r[ok]] -= 1
+        moving[r[~ok]] = False
+        moving &= lo > prev_end
+    moving = settled & (hi < next_start)
+    while moving.any():
+        r = rid[moving]
+        ok = grows(hi[r], r)
+        hi[r[ok]] += 1
+        moving[r[~ok]] = False
+        moving &= hi < next_start
+    return iv.cover(lo, hi, n)
 
 
 def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarray,
@@ -475,58 +477,31 @@ def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarra
     """A short unknown gap inside one support (the foot's extremity in the same place on both
     sides) does not split it: the support runs through, and the gap is still listed as unknown."""
     max_gap = max(2, int(round(p.bridge_unknown_s * fps)))
-    out = stance.copy()
-    for a, b in _runs(~known):
-        if 0 < a and b < len(stance) and b - a <= max_gap and stance[a - 1] and stance[b]:
-            if np.linalg.norm(pos_leglen[b] - pos_leglen[a - 1]) <= p.bridge_max_move_leglen:
-                out[a:b] = True
-    return out
+    gs, ge = iv.runs(~known)
+    n = len(stance)
+    inner = (gs > 0) & (ge < n) & (ge - gs <= max_gap)
+    gs, ge = gs[inner], ge[inner]
+    both = stance[gs - 1] & stance[ge]
+    gs, ge = gs[both], ge[both]
+    moved = np.linalg.norm(pos_leglen[ge] - pos_leglen[gs - 1], axis=-1)
+    still = moved <= p.bridge_max_move_leglen
+    return stance | iv.cover(gs[still], ge[still], n)
 
 
 def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip_leglen: np.ndarray,
                     belt_leglen: np.ndarray, p: SupportParams, fps: float) -> np.ndarray:
     """Merge supports separated by a brief 'swing' that did not carry the foot anywhere."""
-    runs = _runs(stance)
-    if len(runs) < 3:
+    a, b = iv.runs(stance)
+    if len(a) < 3:
         return stance
-    gaps = [(b, a2) for (_, b), (a2, _) in zip(runs, runs[1:], strict=False)]
-    median_swing = np.median([b - a for a, b in gaps])
-    out = stance.copy()
-    for (a0, b0), (a1, b1) in zip(runs, runs[1:], strict=False):
-        if a1 - b0 >= 0.5 * median_swing:
-            continue
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                before = np.nanmedian(tip_leglen[max(a0, b0 - 3):b0], axis=0)
-                after = np.nanmedian(tip_leglen[a1:min(b1, a1 + 3)], axis=0)
-        moved = after - before - belt_leglen * ((a1 - b0) / fps)
-        if np.all(np.isfinite(moved)) and np.linalg.norm(moved) < p.min_step_leglen:
-            out[b0:a1] = True
-    return out & (known | out)
-
-
-def _fill_short(stance: np.ndarray, gaps_ok: np.ndarray, min_len: int) -> np.ndarray:
-    """Close swings shorter than ``min_len`` frames between two stances."""
-    if min_len <= 1:
-        return stance
-    out = stance.copy()
-    for a, b in _runs(~stance):
-        if 0 < a and b < len(stance) and b - a < min_len and gaps_ok[a:b].all():
-            out[a:b] = True
-    return out
-
-
-def _drop_short(stance: np.ndarray, min_len: int) -> np.ndarray:
-    if min_len <= 1:
-        return stance
-    out = stance.copy()
-    for a, b in _runs(stance):
-        if b - a < min_len:
-            out[a:b] = False
-    return out
+    gap_start, gap_end = b[:-1], a[1:]
+    short = (gap_end - gap_start) < 0.5 * np.median(gap_end - gap_start)
+    # where the foot was at the end of one contact and at the start of the next
+    moved = (tip_leglen[gap_end] - tip_leglen[gap_start - 1]
+             - belt_leglen * ((gap_end - gap_start) / fps)[:, None])
+    dist = np.linalg.norm(moved, axis=-1)
+    fill = short & np.isfinite(dist) & (dist < p.min_step_leglen)
+    return stance | iv.cover(gap_start[fill], gap_end[fill], len(stance))
 
 
 # --------------------------------------------------------------------------- treadmill
@@ -536,7 +511,9 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
     """Unit forward vector (hind girdle to fore girdle), in the ground's horizontal plane."""
     fore = [points.index[limb_map.limbs[k].chain[0]] for k in ("LF", "RF")]
     hind = [points.index[limb_map.limbs[k].chain[0]] for k in ("LH", "RH")]
-    d = np.nanmean(points.positions[:, fore], axis=1) - np.nanmean(points.positions[:, hind], 1)
+    step = max(1, points.n_frames // 2000)  # a median direction needs no more frames
+    sample = points.positions[::step]
+    d = np.nanmean(sample[:, fore], axis=1) - np.nanmean(sample[:, hind], 1)
     d = d[np.isfinite(d).all(axis=1)]
     if not len(d):
         return np.zeros(points.dims)
@@ -546,7 +523,7 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
     return v / n if n > 0 else v
 
 
-def _belt_velocity(points, limb_map, ground, low_pos, low_speed, vel, lowest, leg, params):
+def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params):
     """Velocity to subtract from foot velocities: the belt's, or zero over ground."""
     dims = points.dims
     forward = _body_axis(points, limb_map, ground)
@@ -565,13 +542,12 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_speed, vel, lowest, le
     if ok.sum() > 1:
         c = centre[ok]
         travel = float(np.linalg.norm(ground.along(c[-1] - c[0])))
-    duration = points.duration_s
     if travel > 0.5 * mean_leg or not np.any(forward):
         return np.zeros(dims), {"mode": "ground", "travel": travel}
     # Stance feet move backwards at the belt speed: the median forward velocity of low feet.
     samples = []
     for k in LIMBS:
-        v = _pick(vel[k], lowest[k]) @ forward
+        v = low_vel[k] @ forward
         h = low_pos[k] @ ground.up
         finite = np.isfinite(v) & np.isfinite(h)
         if finite.sum() < 3:
@@ -583,8 +559,7 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_speed, vel, lowest, le
     v_belt = float(np.median(np.concatenate(samples)))
     if abs(v_belt) < 0.3 * mean_leg:
         return np.zeros(dims), {"mode": "in_place_still", "travel": travel}
-    return v_belt * forward, {"mode": "detected", "belt_speed": abs(v_belt), "travel": travel,
-                              "duration_s": duration}
+    return v_belt * forward, {"mode": "detected", "belt_speed": abs(v_belt), "travel": travel}
 
 
 def _body_speed(points, limb_map, ground, belt, params) -> np.ndarray:
@@ -620,37 +595,29 @@ def _mark_locomotion(limbs, points, foot_idx, belt, params) -> None:
     """
     fps = points.fps
     for k, ls in limbs.items():
-        ext = points.positions[:, foot_idx[k][-1]]
-        iv = ls.stance
-        n = len(iv)
+        n = len(ls.stance)
         if n < params.locomotion_min_steps:
             ls.locomotion_stance = []
             continue
-        dur = np.array([b - a for a, b in iv], float)
-        stepped = np.zeros(n, bool)
-        duty_ok = np.zeros(n, bool)
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                prints = np.array([np.nanmedian(ext[a:b], axis=0) for a, b in iv])
-        for i in range(n - 1):
-            moved = prints[i + 1] - prints[i] - belt * ((iv[i + 1][0] - iv[i][0]) / fps)
-            stepped[i] = np.linalg.norm(moved) >= params.locomotion_min_step_leglen * ls.leg_length
-            duty_ok[i] = dur[i] <= params.locomotion_max_duty * (iv[i + 1][0] - iv[i][0])
+        a = np.array([s for s, _ in ls.stance])
+        b = np.array([e for _, e in ls.stance])
+        dur = (b - a).astype(float)
+        prints = points.positions[(a + b) // 2, foot_idx[k][-1]]  # mid-contact footprints
+        moved = prints[1:] - prints[:-1] - belt * ((a[1:] - a[:-1]) / fps)[:, None]
+        stepped = np.linalg.norm(moved, axis=-1) >= params.locomotion_min_step_leglen * ls.leg_length
+        duty_ok = dur[:-1] <= params.locomotion_max_duty * (a[1:] - a[:-1])
         # The last contact closes the run of the step before it.
-        stepped[-1], duty_ok[-1] = stepped[-2], dur[-1] <= 2 * np.median(dur)
+        stepped = np.append(stepped, stepped[-1])
+        duty_ok = np.append(duty_ok, dur[-1] <= 2 * np.median(dur))
         candidate = stepped & duty_ok
-        member = np.zeros(n, bool)
-        for a, b in _runs(candidate):
-            run_med = np.median(dur[a:b])
-            regular = candidate.copy()
-            regular[a:b] &= dur[a:b] <= 2 * run_med
-            for c, d in _runs(regular[a:b]):
-                if d - c >= params.locomotion_min_steps:
-                    member[a + c:a + d] = True
-        ls.locomotion_stance = [v for v, m in zip(iv, member, strict=True) if m]
+        s0, e0 = iv.runs(candidate)
+        run_median, _ = iv.median_mad(dur, s0, e0)
+        which = np.searchsorted(s0, np.arange(n), side="right") - 1
+        regular = candidate & (dur <= 2 * run_median[np.maximum(which, 0)])
+        s1, e1 = iv.runs(regular)
+        long = e1 - s1 >= params.locomotion_min_steps
+        member = iv.cover(s1[long], e1[long], n)
+        ls.locomotion_stance = [iv_ for iv_, m in zip(ls.stance, member, strict=True) if m]
 
 
 def _posture(limbs, roles, foot_idx, pos, ground, params, limb_map, index):

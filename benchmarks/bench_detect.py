@@ -1,0 +1,68 @@
+"""Support detection cost against reading the file: detection must cost far less than parse + FK.
+
+Run:  python benchmarks/bench_detect.py [--frames 200000]
+
+Uses the same hour-long BVH as bench_io.py (the MANN dog skeleton, real frames tiled with noise)
+and prints parse, FK and detection times measured in this run, and detection as a fraction of
+parse + FK (target < 20%).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_io import make_big_bvh  # noqa: E402
+
+from mkmquad_cli import find_limb_map, forward_kinematics, read_bvh  # noqa: E402
+from mkmquad_cli.points import Points  # noqa: E402
+from mkmquad_cli.support import detect_support  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=200_000)
+    ap.add_argument("--profile", action="store_true", help="print where detection spends time")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="mkmquad-bench-") as tmp:
+        big = Path(tmp) / "big.bvh"
+        make_big_bvh(big, args.frames)
+        t0 = time.perf_counter()
+        motion = read_bvh(big)
+        t1 = time.perf_counter()
+        pos = forward_kinematics(motion.skeleton, motion.values)
+        t2 = time.perf_counter()
+    pts = Points(motion.skeleton.names, pos, motion.fps, parents=motion.skeleton.parents,
+                 source="big.bvh", format="bvh")
+    t3 = time.perf_counter()
+    lm = find_limb_map(pts)
+    t4 = time.perf_counter()
+    if args.profile:
+        prof = cProfile.Profile()
+        prof.enable()
+    sup = detect_support(pts, lm)
+    t5 = time.perf_counter()
+    if args.profile:
+        prof.disable()
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(15)
+    parse, fk, limbs, detect = t1 - t0, t2 - t1, t4 - t3, t5 - t4
+    print(f"{args.frames} frames, {len(pts.names)} points")
+    print(f"  parse            {parse:7.2f} s")
+    print(f"  FK               {fk:7.2f} s")
+    print(f"  limb mapping     {limbs:7.2f} s")
+    print(f"  detect           {detect:7.2f} s  ({sum(len(v.stance) for v in sup.limbs.values())}"
+          " supports)")
+    print(f"  detection / (parse + FK) = {detect / (parse + fk):.1%}  (target < 20%)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""Half-open frame intervals ``[start, end)`` and per-interval statistics, vectorized.
+
+Support detection and the gait analysis handle thousands of contacts in an hour of capture; every
+helper here works on all intervals at once (no Python loop per interval or per frame).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Starts and ends of the runs of True in ``mask``."""
+    m = np.asarray(mask, bool)
+    padded = np.concatenate([[False], m, [False]])
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return edges[::2].astype(np.int64), edges[1::2].astype(np.int64)
+
+
+def run_list(mask: np.ndarray) -> list[tuple[int, int]]:
+    starts, ends = runs(mask)
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def cover(starts: np.ndarray, ends: np.ndarray, n: int) -> np.ndarray:
+    """Mask of length ``n`` that is True inside any of the intervals."""
+    d = np.zeros(n + 1, np.int64)
+    np.add.at(d, np.clip(starts, 0, n), 1)
+    np.add.at(d, np.clip(ends, 0, n), -1)
+    return np.cumsum(d[:-1]) > 0
+
+
+def members(starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frame indices of all intervals concatenated, and the interval each belongs to."""
+    lengths = np.maximum(ends - starts, 0)
+    gid = np.repeat(np.arange(len(starts)), lengths)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if len(lengths) else lengths
+    idx = np.arange(int(lengths.sum())) - np.repeat(offsets, lengths) + np.repeat(starts, lengths)
+    return idx.astype(np.int64), gid
+
+
+def median_mad(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
+    """Median and robust SD (1.4826 MAD) of the finite ``values`` inside each interval (NaN for
+    an interval with none)."""
+    idx, gid = members(starts, ends)
+    v = values[idx]
+    ok = np.isfinite(v)
+    v, gid = v[ok], gid[ok]
+    k = len(starts)
+    med = _grouped_median(v, gid, k)
+    mad = _grouped_median(np.abs(v - med[gid]), gid, k) if len(v) else np.full(k, np.nan)
+    return med, 1.4826 * mad
+
+
+def mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
+    """Mean and standard deviation of the finite ``values`` inside each interval (by bincount:
+    no sorting, so cheap on thousands of intervals)."""
+    idx, gid = members(starts, ends)
+    v = values[idx]
+    ok = np.isfinite(v)
+    k = len(starts)
+    cnt = np.bincount(gid[ok], minlength=k).astype(float)
+    s1 = np.bincount(gid[ok], v[ok], minlength=k)
+    s2 = np.bincount(gid[ok], v[ok] ** 2, minlength=k)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = s1 / cnt
+        var = np.maximum(s2 / cnt - mean**2, 0.0)
+    return mean, np.sqrt(var)
+
+
+def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+                     clip: float = 2.5, iterations: int = 5):
+    """Sigma-clipped mean and SD of the finite ``values`` inside each interval: samples beyond
+    ``clip`` SDs of their interval's mean are set aside and the statistics redone. Robust to a
+    minority of outliers (a lifting foot at a contact's ends), at bincount cost."""
+    idx, gid = members(starts, ends)
+    v = values[idx]
+    use = np.isfinite(v)
+    k = len(starts)
+    mean = np.full(k, np.nan)
+    std = np.full(k, np.nan)
+    for _ in range(iterations):
+        cnt = np.bincount(gid[use], minlength=k).astype(float)
+        s1 = np.bincount(gid[use], v[use], minlength=k)
+        s2 = np.bincount(gid[use], v[use] ** 2, minlength=k)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = s1 / cnt
+            std = np.sqrt(np.maximum(s2 / cnt - mean**2, 0.0))
+            new_use = np.isfinite(v) & (np.abs(v - mean[gid]) <= clip * std[gid] + 1e-300)
+        if np.array_equal(new_use, use):
+            break
+        use = new_use
+    return mean, std
+
+
+def _grouped_median(v: np.ndarray, gid: np.ndarray, k: int) -> np.ndarray:
+    out = np.full(k, np.nan)
+    if not len(v):
+        return out
+    order = np.lexsort((v, gid))
+    v, gid = v[order], gid[order]
+    counts = np.bincount(gid, minlength=k)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    has = counts > 0
+    lo = first[has] + (counts[has] - 1) // 2
+    hi = first[has] + counts[has] // 2
+    out[has] = (v[lo] + v[hi]) / 2
+    return out
+
+
+def segment_mean(values: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """NaN-aware mean of ``values`` (frames, ...) over each interval, by cumulative sums."""
+    v = np.asarray(values, float)
+    ok = np.isfinite(v)
+    c = np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(np.where(ok, v, 0.0), 0)])
+    n = np.concatenate([np.zeros((1,) + v.shape[1:]), np.cumsum(ok, 0)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (c[ends] - c[starts]) / (n[ends] - n[starts])
+
+
+def first_last(ok: np.ndarray, starts: np.ndarray, ends: np.ndarray):
+    """First and last index (exclusive end) of True in ``ok`` within each interval; an interval
+    with none gets ``(end, end)``."""
+    idx, gid = members(starts, ends)
+    k = len(starts)
+    first = ends.copy()
+    last = ends.copy()
+    if len(idx):
+        hit = ok[idx]
+        f = np.full(k, np.iinfo(np.int64).max)
+        np.minimum.at(f, gid[hit], idx[hit])
+        lst = np.full(k, -1)
+        np.maximum.at(lst, gid[hit], idx[hit])
+        found = lst >= 0
+        first[found] = f[found]
+        last[found] = lst[found] + 1
+    return first, last
+
+
+def hysteresis(enter: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """True from the first ``enter`` of each run of ``keep | enter`` to the run's end."""
+    keep = np.asarray(keep, bool) | np.asarray(enter, bool)
+    starts, ends = runs(keep)
+    first, _ = first_last(np.asarray(enter, bool), starts, ends)
+    return cover(first, ends, len(keep))
+
+
+def fill_gaps(mask: np.ndarray, allowed: np.ndarray, max_len: int) -> np.ndarray:
+    """Close the gaps of at most ``max_len`` frames between two runs, where all ``allowed``."""
+    if max_len < 1:
+        return mask
+    gs, ge = runs(~np.asarray(mask, bool))
+    inner = (gs > 0) & (ge < len(mask)) & (ge - gs <= max_len)
+    if np.any(inner):
+        idx, gid = members(gs[inner], ge[inner])
+        bad = np.zeros(int(inner.sum()), bool)
+        np.logical_or.at(bad, gid, ~allowed[idx])
+        keep = ~bad
+        return mask | cover(gs[inner][keep], ge[inner][keep], len(mask))
+    return mask
+
+
+def drop_short(mask: np.ndarray, min_len: int) -> np.ndarray:
+    """Remove the runs shorter than ``min_len`` frames."""
+    if min_len <= 1:
+        return mask
+    s, e = runs(mask)
+    long = e - s >= min_len
+    return cover(s[long], e[long], len(mask))
