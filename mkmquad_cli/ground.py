@@ -37,10 +37,7 @@ class PlaneGround:
 
     def height(self, positions: np.ndarray, foot: str) -> np.ndarray:
         """Height above this foot's contact level of ``positions`` (..., dims)."""
-        raw = positions @ self.up
-        across = positions @ self.horizontal.T
-        tilt = sum(across[..., i] * self.slope[i] for i in range(len(self.slope)))
-        return raw - tilt - self.levels[foot]
+        return self.height_of(positions @ self.up, positions @ self.horizontal.T, foot)
 
     def height_of(self, raw: np.ndarray, across: np.ndarray, foot: str) -> np.ndarray:
         """`height` from precomputed ``raw = p·up`` and ``across = p·horizontal`` (cheap when

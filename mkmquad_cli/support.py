@@ -261,9 +261,13 @@ def detect_support(points: Points, limb_map: LimbMap,
     if points.confidence is not None and params.despike:
         pos = _despike(pos)
     n_frames, dims = pos.shape[0], pos.shape[2]
-    foot = {k: pos[:, foot_idx[k]] for k in LIMBS}  # (F, m, dims) each
-    vel = {k: _velocity(foot[k].reshape(n_frames, -1), fps, params.smooth_s)
-           .reshape(foot[k].shape) for k in LIMBS}
+    # Every foot point of every limb in one gather and one filter pass.
+    all_idx = [i for k in LIMBS for i in foot_idx[k]]
+    all_pos = pos[:, all_idx]
+    all_vel = _velocity(all_pos.reshape(n_frames, -1), fps, params.smooth_s).reshape(all_pos.shape)
+    start = np.cumsum([0] + [len(foot_idx[k]) for k in LIMBS])
+    foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
+    vel = {k: all_vel[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}
     axes = horizontal_axes(up)
     raw_h = {k: foot[k] @ up for k in LIMBS}  # (F, m) heights along the up axis
 
@@ -275,8 +279,10 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_vel = {k: _pick(vel[k], lowest[k]) for k in LIMBS}
     low_speed = {k: np.linalg.norm(low_vel[k], axis=-1) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
-    belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params)
-    body = _body_speed(points, limb_map, ground, belt, params) / mean_leg  # leg lengths/s
+    centre = _girdle_centre(points, limb_map)
+    belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
+                                     centre)
+    body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
     # Speed of the lowest point relative to the belt; a side view measures motion along the
     # ground line only (depth is invisible).
     speed = {}
@@ -285,32 +291,34 @@ def detect_support(points: Points, limb_map: LimbMap,
         speed[k] = np.abs(rel @ axes[0]) if dims == 2 else np.linalg.norm(rel, axis=-1)
     tip = {k: foot[k][:, -1] / leg[k] for k in LIMBS}
 
-    def one_pass(ground) -> dict[str, LimbSupport]:
-        out = {}
-        for k in LIMBS:
-            h = ground.height_of(low_raw[k], low_across[k], k)
-            s = speed[k]
-            known = np.isfinite(h) & np.isfinite(s)
-            stance = _stance(h / leg[k], s / leg[k], body, known, fps, params)
-            stance = _bridge_unknown(stance, known, tip[k], params, fps)
-            stance = _fill_non_steps(stance, known, tip[k], belt / leg[k], params, fps)
-            names = [points.names[i] for i in foot_idx[k]]
-            point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
-                if stance.any() else names[-1]
-            out[k] = LimbSupport(point=point, stance=_runs(stance), unknown=_runs(~known),
-                                 height=h, speed=s, leg_length=leg[k])
-        return out
+    def heights(ground, k):
+        return ground.height_of(low_raw[k], low_across[k], k)
 
-    limbs = one_pass(ground)
-    # Second pass: the ground refitted to the feet actually found in support (the first fit can
-    # only guess which samples are down).
-    masks = {k: iv.cover(*_as_arrays(limbs[k].stance), points.n_frames) for k in LIMBS}
-    if all(m.sum() >= 3 for m in masks.values()):
-        refit = fit_ground_plane({k: (low_pos[k][masks[k]], np.zeros(int(masks[k].sum())))
-                                  for k in LIMBS}, up, mean_leg, select=False)
-        if _ground_moved(ground, refit, leg, params):
-            limbs = one_pass(refit)
-        ground = refit
+    # First, coarse supports (no refinement) only to refit the ground to the feet found down:
+    # the first fit could only guess which samples were.
+    coarse = replace(params, refine=False)
+    stance_samples = {}
+    for k in LIMBS:
+        h = heights(ground, k)
+        known = np.isfinite(h) & np.isfinite(speed[k])
+        m = _stance(h / leg[k], speed[k] / leg[k], body, known, fps, coarse)
+        stance_samples[k] = (low_pos[k][m], np.zeros(int(m.sum())))
+    if all(len(v[0]) >= 3 for v in stance_samples.values()):
+        ground = fit_ground_plane(stance_samples, up, mean_leg, select=False)
+
+    limbs: dict[str, LimbSupport] = {}
+    for k in LIMBS:
+        h = heights(ground, k)
+        s = speed[k]
+        known = np.isfinite(h) & np.isfinite(s)
+        stance = _stance(h / leg[k], s / leg[k], body, known, fps, params)
+        stance = _bridge_unknown(stance, known, tip[k], params, fps)
+        stance = _fill_non_steps(stance, known, tip[k], belt / leg[k], params, fps)
+        names = [points.names[i] for i in foot_idx[k]]
+        point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
+            if stance.any() else names[-1]
+        limbs[k] = LimbSupport(point=point, stance=_runs(stance), unknown=_runs(~known),
+                               height=h, speed=s, leg_length=leg[k])
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     _mark_locomotion(limbs, points, foot_idx, belt, params)
@@ -322,14 +330,6 @@ def detect_support(points: Points, limb_map: LimbMap,
         pattern_basis=basis, pattern_fore=fore, pattern_hind=hind, params=params, ground=ground,
         treadmill=treadmill, warnings=warnings,
     )
-
-
-def _ground_moved(a: PlaneGround, b: PlaneGround, leg: dict, params: SupportParams) -> bool:
-    """Whether a refitted ground changes any foot's height by half the refinement floor (over a
-    leg length of travel): only then is a second detection pass worth it."""
-    tol = 0.5 * params.refine_floor_leglen
-    tilt = float(np.linalg.norm(a.slope - b.slope))
-    return tilt > tol or any(abs(a.levels[k] - b.levels[k]) > tol * leg[k] for k in LIMBS)
 
 
 def _despike(pos: np.ndarray) -> np.ndarray:
@@ -351,20 +351,21 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     """Savitzky-Golay derivative (units/s) of (F, columns) positions, column by column: gaps
     are bridged by interpolation for the filter, then restored as NaN."""
     n = len(p)
-    ok = np.isfinite(p)
-    out = np.full(p.shape, np.nan)
     if n < 3:
-        return out
-    filled = p.copy()
+        return np.full(p.shape, np.nan)
+    rows = np.ascontiguousarray(p.T)  # filtering contiguous rows beats strided columns
+    ok = np.isfinite(rows)
+    gaps = ~ok.all(axis=1)
     t = np.arange(n)
-    for c in np.flatnonzero(~ok.all(axis=0)):
-        if ok[:, c].sum() >= 2:
-            filled[:, c] = np.interp(t, t[ok[:, c]], p[ok[:, c], c])
+    for c in np.flatnonzero(gaps):
+        if ok[c].sum() >= 2:
+            rows[c] = np.interp(t, t[ok[c]], rows[c, ok[c]])
     window = max(3, int(round(smooth_s * fps)) | 1)
     window = min(window, n if n % 2 else n - 1)
-    out = savgol_filter(filled, window, 2, deriv=1, delta=1.0 / fps, axis=0)
-    out[~ok] = np.nan
-    return out
+    out = savgol_filter(rows, window, 2, deriv=1, delta=1.0 / fps, axis=-1)
+    if gaps.any():
+        out[~ok] = np.nan
+    return out.T
 
 
 def _lowest(h: np.ndarray) -> np.ndarray:
@@ -375,7 +376,7 @@ def _lowest(h: np.ndarray) -> np.ndarray:
 
 def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """``a[f, idx[f]]`` for (F, m, ...) arrays."""
-    return np.take_along_axis(a, idx.reshape((-1, 1) + (1,) * (a.ndim - 2)), axis=1)[:, 0]
+    return a[np.arange(len(a)), idx]
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -523,7 +524,20 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
     return v / n if n > 0 else v
 
 
-def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params):
+def _girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
+    """Mean of the four leg roots per frame (NaN where none is known)."""
+    roots = points.positions[:, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]]
+    if np.isfinite(roots).all():
+        return roots.mean(axis=1)
+    with np.errstate(invalid="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return np.nanmean(roots, axis=1)
+
+
+def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, centre):
     """Velocity to subtract from foot velocities: the belt's, or zero over ground."""
     dims = points.dims
     forward = _body_axis(points, limb_map, ground)
@@ -535,8 +549,6 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params):
         belt = -abs(params.treadmill_speed) * forward
         return belt, {"mode": "given", "belt_speed": abs(params.treadmill_speed)}
     # In place: the girdles do not travel while the feet cycle.
-    roots = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
-    centre = np.nanmean(points.positions[:, roots], axis=1)
     ok = np.isfinite(centre).all(axis=1)
     travel = 0.0
     if ok.sum() > 1:
@@ -562,11 +574,9 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params):
     return v_belt * forward, {"mode": "detected", "belt_speed": abs(v_belt), "travel": travel}
 
 
-def _body_speed(points, limb_map, ground, belt, params) -> np.ndarray:
+def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
     """Speed of the girdles' centre over the ground (relative to the belt), smoothed over about a
     stride, in the data's units per second; NaN where it cannot be measured."""
-    roots = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
-    centre = np.nanmean(points.positions[:, roots], axis=1)
     v = _velocity(centre, points.fps, params.smooth_s) - belt
     if points.dims == 2:
         speed = np.abs(ground.along(v)[..., 0])
@@ -641,15 +651,14 @@ def _posture(limbs, roles, foot_idx, pos, ground, params, limb_map, index):
                 idx = getattr(r, role)
                 if idx is None:
                     continue
-                h = ground.height(pos[:, index[chain[idx]]], k)
-                hs = h[mask] / ls.leg_length
+                hs = ground.height(pos[mask, index[chain[idx]]], k) / ls.leg_length
                 hs = hs[np.isfinite(hs)]
                 if len(hs):
                     frac = float(np.mean(hs < h_thr))
                     ls.contact_fraction[chain[idx]] = frac
                     down[role].append(frac)
             ext = foot_idx[k][-1]
-            he = ground.height(pos[:, ext], k)[mask] / ls.leg_length
+            he = ground.height(pos[mask, ext], k) / ls.leg_length
             he = he[np.isfinite(he)]
             if len(he):
                 ls.contact_fraction[chain[-1]] = float(np.mean(he < h_thr))
