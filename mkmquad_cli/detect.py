@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from .io.registry import Source
 from .limbs import LimbMap
+from .points import Points
 from .support import Support, SupportParams, detect_support, propose_thresholds
 
 
@@ -14,6 +15,7 @@ class Detection:
     support: Support
     limb_map: LimbMap
     auto: dict | None = None  # the semi-automatic proposal, when asked for
+    points: Points | None = None
 
 
 def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = SupportParams(),
@@ -25,7 +27,7 @@ def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = Suppor
         proposed, report = propose_thresholds(support)
         if report.get("chosen"):
             support = detect_support(source.points, limb_map, proposed)
-    return Detection(support=support, limb_map=limb_map, auto=report)
+    return Detection(support=support, limb_map=limb_map, auto=report, points=source.points)
 
 
 def format_support_text(det: Detection) -> str:

@@ -60,6 +60,9 @@ class SupportParams:
     #: standard deviations of the stance heights (and at least ``refine_floor_leglen``).
     refine_sigma: float = 3.0
     refine_floor_leglen: float = 0.005
+    #: Touchdown moves to the impact (where the fall stops) when that kink in the height
+    #: exceeds this (leg lengths per frame²).
+    impact_min_leglen: float = 0.004
     #: Belt speed in the data's units per second, or None to detect an in-place motion.
     treadmill_speed: float | None = None
     #: A joint counts as down when under the enter height for this fraction of stance frames.
@@ -470,7 +473,50 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
         hi[r[ok]] += 1
         moving[r[~ok]] = False
         moving &= hi < next_start
+    lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p)
     return iv.cover(lo, hi, n)
+
+
+def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
+            p: SupportParams) -> np.ndarray:
+    """Touchdown at the impact: the frame near each contact's start where the foot's descent
+    stops most sharply (largest upward second difference of its height).
+
+    A paw keeps settling for a few millimetres after it lands (pads compress), so "reached its
+    final level" is late; the end of the fall is not. Candidates are the frames within three of
+    the current start whose height is under the exit threshold; a kink under
+    ``impact_min_leglen`` (noise) changes nothing.
+    """
+    n = len(h)
+    out = lo.copy()
+    if not len(lo):
+        return out
+    offsets = np.arange(-3, 4)
+    cand = lo[:, None] + offsets[None, :]  # (R, 7)
+    valid = (cand >= np.maximum(first, 1)[:, None]) & (cand <= np.minimum(last, n - 3)[:, None])
+    c = np.clip(cand, 1, n - 3)
+    with np.errstate(invalid="ignore"):
+        fall = h[c - 1] - h[c]
+        kink = h[c + 1] - 2 * h[c] + h[c - 1]
+        # a fall that ends at c: the foot came down into c and stays down after it
+        after_hi = np.maximum(h[c + 1], h[c + 2])
+        after_lo = np.minimum(h[c + 1], h[c + 2])
+        fall_pos = np.maximum(fall, 0)
+        stays = (after_hi <= h[c] + 0.25 * fall_pos) & (h[c] - after_lo <= 0.5 * fall_pos)
+        low = (h[c] <= p.height_exit_leglen) & (fall > 0) & stays
+    score = np.where(valid & low & np.isfinite(kink), kink, -np.inf)
+    best = np.argmax(score, axis=1)
+    gain = score[np.arange(len(lo)), best]
+    # The kink must stand out of the noise of a resting foot's height (its second differences
+    # over all contacts), as well as exceed the floor.
+    idx, _ = iv.members(lo, np.maximum(lo, last))
+    idx = idx[(idx >= 1) & (idx <= n - 2)]
+    rest = h[idx + 1] - 2 * h[idx] + h[idx - 1]
+    rest = rest[np.isfinite(rest)]
+    noise = 1.4826 * np.median(np.abs(rest - np.median(rest))) if len(rest) else 0.0
+    strong = np.isfinite(gain) & (gain > max(p.impact_min_leglen, 4 * noise))
+    out[strong] = cand[np.arange(len(lo)), best][strong]
+    return out
 
 
 def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarray,
@@ -621,6 +667,9 @@ def _mark_locomotion(limbs, points, foot_idx, belt, params) -> None:
         duty_ok = np.append(duty_ok, dur[-1] <= 2 * np.median(dur))
         candidate = stepped & duty_ok
         s0, e0 = iv.runs(candidate)
+        if not len(s0):
+            ls.locomotion_stance = []
+            continue
         run_median, _ = iv.median_mad(dur, s0, e0)
         which = np.searchsorted(s0, np.arange(n), side="right") - 1
         regular = candidate & (dur <= 2 * run_median[np.maximum(which, 0)])

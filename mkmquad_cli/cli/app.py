@@ -133,9 +133,10 @@ def points(
                err=True)
 
 
-from .detect_cmd import detect, synth  # noqa: E402
+from .detect_cmd import classify, detect, synth  # noqa: E402
 
 app.command()(detect)
+app.command()(classify)
 app.command()(synth)
 
 

@@ -162,3 +162,64 @@ def synth(
 
 detect = handle_errors(detect)
 synth = handle_errors(synth)
+
+
+def classify(
+    file: InputFile,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the stride table "
+                                                "(one row per stride) to this CSV.")] = None,
+    json_out: JsonOpt = False,
+    reference: Annotated[str, typer.Option("--reference", help="Reference limb whose "
+                                           "touchdowns start the strides.")] = "LH",
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+    limb: LimbOpt = None,
+    limbs: LimbFileOpt = None,
+):
+    """Classify the gait stride by stride (Howell's nine gaits + pronk), then bouts and the
+    transitions between them.
+
+    Per stride: period, duty factor per limb, limb phase D, pair phases, leads, support states,
+    beats, suspensions, speed and stride length where positions allow. A bout is at least two
+    consecutive steady strides of one gait. Accepts everything detect accepts, or a support
+    table written by `mkmquad detect -o` (limb, start_frame, end_frame, start_s, end_s).
+
+    Examples:
+
+      mkmquad classify sample_data/dog_D1_009_pace_trot.bvh
+
+      mkmquad classify supports.csv --json
+    """
+    from ..classify import classify_detection, classify_table, format_gait_text
+    from ..gait import GaitParams
+    from ..io.support_table import looks_like_support_table, read_support_table
+
+    params = GaitParams(reference=reference)
+    if reference not in ("LF", "RF", "LH", "RH"):
+        raise typer.BadParameter("--reference must be LF, RF, LH or RH")
+    if looks_like_support_table(file):
+        intervals, table_fps = read_support_table(file)
+        rate = fps or table_fps
+        if not rate:
+            raise typer.BadParameter("the support table has no times: pass --fps")
+        ga = classify_table(intervals, rate, params)
+    else:
+        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+        det = run_detect(src, limb_map_for(src, limb, limbs))
+        ga = classify_detection(det, params)
+    if output is not None:
+        from ..io.stride_table import write_stride_table
+
+        write_stride_table(ga, output)
+    if json_out:
+        print_json(ga.to_dict(str(file)))
+    else:
+        typer.echo(format_gait_text(ga, str(file)))
+
+
+classify = handle_errors(classify)

@@ -59,3 +59,16 @@ def read_support_table(path: str | Path) -> tuple[dict[str, list[tuple[int, int]
         if ok.any():
             fps = float((frames[ok] / secs[ok]).median())
     return out, fps
+
+
+def looks_like_support_table(path: str | Path) -> bool:
+    """A CSV whose header names limb, start_frame and end_frame."""
+    path = Path(path)
+    if path.suffix.lower() not in (".csv", ".tsv", ".txt"):
+        return False
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            head = f.readline().lower()
+    except OSError:
+        return False
+    return all(c in head for c in ("limb", "start_frame", "end_frame"))

@@ -1,0 +1,41 @@
+"""The stride table of `classify -o`: one row per stride, every parameter a column."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from ..gait import GaitAnalysis
+from ..limbs import LIMBS
+from .atomic import atomic_write
+
+
+def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
+    rows = []
+    bout_of = {}
+    for b_i, b in enumerate(ga.bouts):
+        for s_i in range(b.first_stride, b.first_stride + b.strides):
+            bout_of[s_i] = b_i
+    for i, s in enumerate(ga.strides):
+        row = {
+            "stride": i, "bout": bout_of.get(i), "start_frame": s.start, "end_frame": s.end,
+            "start_s": s.start / ga.fps, "period_s": s.period_s, "gait": s.gait,
+            "subtype": s.subtype, "speed_class": s.speed_class, "steady": s.steady,
+            "unsteady_reason": s.unsteady_reason, "beta": s.duty_hind,
+            "limb_phase": s.limb_phase, "fore_phase": s.fore_phase, "hind_phase": s.hind_phase,
+            "fore_lead": s.fore_lead, "hind_lead": s.hind_lead, "beats": s.beats,
+            "suspensions": s.suspensions, "suspension_fraction": s.suspension_fraction,
+            "frame_pct": s.frame_pct, "speed": s.speed, "stride_length": s.stride_length,
+            "froude": s.froude,
+        }
+        for k in LIMBS:
+            row[f"duty_{k}"] = s.duty_factor[k]
+            row[f"touchdown_{k}"] = s.touchdown[k]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_stride_table(ga: GaitAnalysis, path: str | Path) -> None:
+    with atomic_write(path, "w", newline="") as f:
+        stride_frame(ga).to_csv(f, index=False)
