@@ -36,8 +36,9 @@ from .common import (
 app = typer.Typer(
     name="mkmquad",
     help="Quadruped gait analysis and motion preprocessing (MKM-quad): read BVH motion capture "
-    "and video-derived tracks, find the legs, and (in the commands to come) detect supports, "
-    "classify gaits, encode motions and animate them.",
+    "and video-derived tracks, find the legs, detect supports and foot posture, classify gaits "
+    "after Howell stride by stride, and draw gait diagrams. Start with: mkmquad analyze FILE -o "
+    "OUTDIR.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -133,10 +134,12 @@ def points(
                err=True)
 
 
-from .detect_cmd import classify, detect, synth  # noqa: E402
+from .detect_cmd import analyze, classify, detect, plot, synth  # noqa: E402
 
+app.command()(analyze)
 app.command()(detect)
 app.command()(classify)
+app.command()(plot)
 app.command()(synth)
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import sys
 import traceback
@@ -12,12 +10,12 @@ from functools import wraps
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from ..errors import MkmquadError
 from ..io.registry import FORMATS, Source, load
 from ..io.tracks import DEFAULT_MIN_LIKELIHOOD, TrackOptions
+from ..jsonutil import dumps
 from ..limbs import LimbMap, find_limb_map, parse_limb_options, read_limb_file
 
 # ---- options shared by every command that reads a motion or track file
@@ -77,35 +75,8 @@ def limb_map_for(source: Source, limb: list[str] | None, limb_file: Path | None)
     return find_limb_map(source.points, explicit or None, method=method)
 
 
-def _json_default(o):
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return _finite(float(o))
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serializable: {type(o).__name__}")
-
-
-def _finite(v: float):
-    return v if math.isfinite(v) else None
-
-
-def _clean(o):
-    """NaN/inf are not JSON: they become null."""
-    if isinstance(o, float):
-        return _finite(o)
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_clean(v) for v in o]
-    return o
-
-
 def print_json(obj) -> None:
-    sys.stdout.write(json.dumps(_clean(obj), default=_json_default, indent=2, allow_nan=False))
+    sys.stdout.write(dumps(obj))
     sys.stdout.write("\n")
 
 

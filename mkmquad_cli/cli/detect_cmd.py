@@ -223,3 +223,115 @@ def classify(
 
 
 classify = handle_errors(classify)
+
+
+def plot(
+    file: InputFile,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Figure file: .png, .svg or .pdf.",
+                                         show_default=False)],
+    kind: Annotated[str, typer.Option("--kind", help="footfall (bars per limb over time), "
+                                      "gaitgraph (Hildebrand: hind duty factor vs limb phase), "
+                                      "strip (support-pattern strip) or detector (detector "
+                                      "view).")] = "footfall",
+    order: Annotated[str, typer.Option("--order", help="Limb order of the footfall diagram, top "
+                                       "to bottom.")] = "LH,LF,RF,RH",
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+    limb: LimbOpt = None,
+    limbs: LimbFileOpt = None,
+):
+    """Draw a gait diagram: footfall diagram, Hildebrand gait graph, support-pattern strip or
+    the detector view. Accepts what classify accepts (a file, or a support table).
+
+    Examples:
+
+      mkmquad plot sample_data/dog_D1_009_pace_trot.bvh --kind gaitgraph -o graph.svg
+
+      mkmquad plot supports.csv --kind footfall --order LF,RF,LH,RH -o footfall.pdf
+    """
+    from ..classify import classify_detection, classify_table
+    from ..io.support_table import looks_like_support_table, read_support_table
+    from ..plot import detector_view, footfall_diagram, gait_graph, support_strip
+
+    kinds = ("footfall", "gaitgraph", "strip", "detector")
+    if kind not in kinds:
+        raise typer.BadParameter(f"--kind must be one of {', '.join(kinds)}")
+    limb_order = tuple(x.strip() for x in order.split(","))
+    if sorted(limb_order) != sorted(("LF", "RF", "LH", "RH")):
+        raise typer.BadParameter("--order must list LF, RF, LH and RH once each")
+    det = None
+    if looks_like_support_table(file):
+        if kind == "detector":
+            raise typer.BadParameter("the detector view needs the motion file, not a table")
+        intervals, table_fps = read_support_table(file)
+        rate = fps or table_fps
+        if not rate:
+            raise typer.BadParameter("the support table has no times: pass --fps")
+        ga = classify_table(intervals, rate)
+        n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
+    else:
+        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+        det = run_detect(src, limb_map_for(src, limb, limbs))
+        ga = classify_detection(det)
+        intervals = {k: v.stance for k, v in det.support.limbs.items()}
+        rate, n = det.support.fps, det.support.frames
+    if kind == "footfall":
+        footfall_diagram(intervals, rate, output, ga, order=limb_order)
+    elif kind == "gaitgraph":
+        gait_graph(ga, output)
+    elif kind == "strip":
+        support_strip(intervals, rate, n, output)
+    else:
+        detector_view(det.support, output)
+    typer.echo(f"wrote {output}", err=True)
+
+
+def analyze(
+    file: InputFile,
+    outdir: Annotated[Path, typer.Option("-o", "--output", help="Folder for the report, figures "
+                                         "and tables (created if needed).", show_default=False)],
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    dims: DimsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    fmt: FormatOpt = None,
+    limb: LimbOpt = None,
+    limbs: LimbFileOpt = None,
+    treadmill: Annotated[float | None, typer.Option("--treadmill", help="Belt speed, units/s.",
+                                                    min=0.0)] = None,
+):
+    """The main job: read a file, detect supports and posture, classify gaits stride by stride,
+    draw the figures and write a one-page report (report.md and a self-contained
+    report.html) with the tables (supports.csv, strides.csv) and JSON (detect.json,
+    classify.json) beside it.
+
+    Example:
+
+      mkmquad analyze sample_data/dog_D1_009_pace_trot.bvh -o out/dog
+    """
+    from ..analyze import run_analyze
+
+    steps = ["reading", "detecting supports", "classifying gaits", "writing tables",
+             "drawing figures", "writing the report"]
+    with typer.progressbar(length=len(steps), label="analyzing", file=__import__("sys").stderr,
+                           show_eta=False) as bar:
+        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+        lm = limb_map_for(src, limb, limbs)
+        bar.update(1)
+        a = run_analyze(src, lm, outdir, SupportParams(treadmill_speed=treadmill),
+                        progress=lambda step: bar.update(1))
+    from ..classify import format_gait_text
+
+    typer.echo(format_gait_text(a.gait, str(file)))
+    typer.echo(f"report: {outdir / 'report.html'} (and report.md, figures, tables)")
+
+
+plot = handle_errors(plot)
+analyze = handle_errors(analyze)
