@@ -43,8 +43,14 @@ def _kinematics(det: Detection) -> dict | None:
     # for markers the hind "root" is a hoof and the sacrum height stands in (the leg length).
     if len(lm.limbs["LH"].chain) == 1:
         hip = lm.limbs["LH"].length
+    prints = {}
+    for k in LIMBS:
+        st = np.array([a for a, _ in sup.limbs[k].stance], np.int64)
+        mid = np.array([(a + b) // 2 for a, b in sup.limbs[k].stance], np.int64)
+        ext = pts.index[lm.limbs[k].extremity]
+        prints[k] = (st, pts.positions[mid, ext] if len(mid) else np.zeros((0, pts.dims)))
     return {"centre": centre, "horizontal": ground.horizontal, "hip_height": hip,
-            "units": pts.units}
+            "units": pts.units, "prints": prints}
 
 
 def format_gait_text(ga: GaitAnalysis, source: str) -> str:

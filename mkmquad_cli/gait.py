@@ -70,6 +70,15 @@ class Stride:
     stride_length: float | None = None
     froude: float | None = None
     frame_pct: float = 0.0  # one frame in % of this stride: the resolution of β, D and lags
+    # Symmetry indices, % (0 = symmetric): 200 (L - R) / (L + R) of duty factors, and of the
+    # left->right vs right->left step times within the stride.
+    symmetry: dict[str, float | None] = field(default_factory=dict)
+    # Spatial parameters where positions allow (units of the data): step length (left to right
+    # footprint along the travel), step width (base of support, across it), overreach (hind
+    # footprint ahead of the last ipsilateral fore footprint).
+    step_length: dict[str, float | None] = field(default_factory=dict)
+    step_width: dict[str, float | None] = field(default_factory=dict)
+    overreach: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def duty_hind(self) -> float | None:
@@ -214,6 +223,7 @@ def analyze_gait(intervals: dict[str, list[tuple[int, int]]], fps: float, n_fram
             state_fraction={state_name(s): c / period for s, c in sorted(frac.items())},
             frame_pct=100.0 / period,
         )
+        stride.symmetry = _symmetry(td, duty, period)
         reasons = []
         if any(c == 0 for c in counts.values()):
             reasons.append("a limb has no touchdown")
@@ -301,6 +311,67 @@ def _add_kinematics(strides, kin, fps, params) -> None:
                     s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason, "a turn"]))
         if scale is not None and hip:
             s.froude = (s.speed * scale) ** 2 / (G * hip * scale)
+    if "prints" in kin:
+        _add_spatial(strides, kin)
+
+
+def _symmetry(td, duty, period) -> dict[str, float | None]:
+    def si(left, right):
+        if left is None or right is None or left + right == 0:
+            return None
+        return 200.0 * (left - right) / (left + right)
+
+    out = {"duty_fore": si(duty["LF"], duty["RF"]), "duty_hind": si(duty["LH"], duty["RH"])}
+    for pair, (lk, rk) in (("fore", ("LF", "RF")), ("hind", ("LH", "RH"))):
+        if td[lk] is None or td[rk] is None:
+            out[f"step_time_{pair}"] = None
+            continue
+        left_to_right = (td[rk] - td[lk]) % period
+        out[f"step_time_{pair}"] = si(left_to_right, period - left_to_right)
+    return out
+
+
+def _add_spatial(strides, kin) -> None:
+    """Step length, step width and overreach from the footprints (mid-contact positions)."""
+    axes = np.asarray(kin["horizontal"], float)
+    prints = kin["prints"]  # limb -> (starts (n,), positions (n, dims))
+    centre = np.asarray(kin["centre"], float)
+    ground = {k: (st, pos @ axes.T) for k, (st, pos) in prints.items()}
+
+    def print_at(limb, frame, after=True):
+        st, xy = ground[limb]
+        i = np.searchsorted(st, frame, side="left" if after else "right")
+        i = i if after else i - 1
+        return xy[i] if 0 <= i < len(st) else None
+
+    for s in strides:
+        seg = centre[s.start:s.end + 1] @ axes.T
+        if not np.isfinite(seg[[0, -1]]).all():
+            continue
+        disp = seg[-1] - seg[0]
+        norm = np.linalg.norm(disp)
+        if norm == 0:
+            continue
+        fwd = disp / norm
+        left = np.array([-fwd[1], fwd[0]]) if len(fwd) == 2 else None
+        for pair, (lk, rk) in (("fore", ("LF", "RF")), ("hind", ("LH", "RH"))):
+            if s.touchdown[lk] is None:
+                continue
+            p_l = print_at(lk, s.touchdown[lk])
+            p_r = print_at(rk, s.touchdown[lk])  # the right footfall after the left one
+            if p_l is None or p_r is None:
+                continue
+            s.step_length[pair] = float((p_r - p_l) @ fwd)
+            if left is not None:
+                s.step_width[pair] = float(abs((p_r - p_l) @ left))
+        for side in "LR":
+            hind, fore = f"{side}H", f"{side}F"
+            if s.touchdown[hind] is None:
+                continue
+            p_h = print_at(hind, s.touchdown[hind])
+            p_f = print_at(fore, s.touchdown[hind], after=False)
+            if p_h is not None and p_f is not None:
+                s.overreach[side] = float((p_h - p_f) @ fwd)
 
 
 def classify_stride(s: Stride, p: GaitParams) -> tuple[str | None, str | None, str | None]:

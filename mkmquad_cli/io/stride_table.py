@@ -32,6 +32,10 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
         for k in LIMBS:
             row[f"duty_{k}"] = s.duty_factor[k]
             row[f"touchdown_{k}"] = s.touchdown[k]
+        for name, values in (("symmetry", s.symmetry), ("step_length", s.step_length),
+                             ("step_width", s.step_width), ("overreach", s.overreach)):
+            for key, v in values.items():
+                row[f"{name}_{key}"] = v
         rows.append(row)
     return pd.DataFrame(rows)
 

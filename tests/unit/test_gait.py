@@ -179,3 +179,27 @@ def test_reference_limb_is_selectable():
     t = table(100, 0.4, {"LH": 0, "RF": 0, "RH": .5, "LF": .5})
     ga = analyze_gait(t, 100.0, 800, params=GaitParams(reference="LF"))
     assert ga.strides[0].start == t["LF"][0][0] and ga.gait == "trot"
+
+
+def test_spatial_parameters_and_symmetry_on_synth():
+    """Trot of the synthetic digitigrade: step length is half the stride, the base of support is
+    the skeleton's own girdle width, and left and right are symmetric."""
+    from mkmquad_cli.classify import classify_detection
+    from mkmquad_cli.detect import run_detect
+    from mkmquad_cli.io.registry import Source
+    from mkmquad_cli.synth import HIP_WIDTH_LEGLEN, SHOULDER_WIDTH_LEGLEN
+
+    motion, truth = synthesize(SynthSpec(gait="trot", fps=120, units="cm", strides=8))
+    pts = motion.points(units="cm")
+    ga = classify_detection(run_detect(Source(pts, motion), find_limb_map(pts)))
+    steady = [s for s in ga.strides if s.steady]
+    leg = truth.leg_length
+    stride = truth.speed * truth.period_s
+    for s in steady:
+        assert s.stride_length == pytest.approx(stride, rel=0.02)
+        assert s.speed == pytest.approx(truth.speed, rel=0.02)
+        assert s.step_length["hind"] == pytest.approx(stride / 2, rel=0.05)
+        assert s.step_width["fore"] == pytest.approx(SHOULDER_WIDTH_LEGLEN * leg, rel=0.02)
+        assert s.step_width["hind"] == pytest.approx(HIP_WIDTH_LEGLEN * leg, rel=0.02)
+        assert abs(s.symmetry["duty_hind"]) < 5 and abs(s.symmetry["step_time_hind"]) < 5
+        assert s.froude is not None and 0 < s.froude < 2
