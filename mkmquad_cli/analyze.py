@@ -26,6 +26,7 @@ FIGURES = {
     "footfall.png": "Footfall diagram (stance filled), bouts along the top",
     "gait_graph.png": "Hildebrand gait graph: one point per steady stride",
     "support_strip.png": "Support-pattern strip",
+    "joint_angles.png": "Joint angles per bout against % of stride, mean ± SD",
 }
 
 
@@ -42,7 +43,8 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
                 gait_params: GaitParams = GaitParams(),
                 progress: Callable[[str], None] = lambda step: None) -> Analysis:
     """Detect, classify, draw and report into ``outdir`` (created if needed)."""
-    from .plot import detector_view, footfall_diagram, gait_graph, support_strip
+    from .angles import bout_angle_curves, curves_frame
+    from .plot import detector_view, footfall_diagram, gait_graph, joint_angle_plot, support_strip
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -62,6 +64,10 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
     footfall_diagram(intervals, sup.fps, out / "footfall.png", ga)
     gait_graph(ga, out / "gait_graph.png")
     support_strip(intervals, sup.fps, sup.frames, out / "support_strip.png")
+    curves = bout_angle_curves(source.points, limb_map, ga)
+    joint_angle_plot(curves, out / "joint_angles.png")
+    with atomic_write(out / "joint_angles.csv", newline="") as f:
+        curves_frame(curves).to_csv(f, index=False)
     progress("writing the report")
     analysis = Analysis(source, det, ga, out)
     md = report_markdown(analysis)

@@ -5,6 +5,6 @@ backend so that it works on machines without a display.
 """
 
 from .detector import detector_view
-from .gait_plots import footfall_diagram, gait_graph, support_strip
+from .gait_plots import footfall_diagram, gait_graph, joint_angle_plot, support_strip
 
-__all__ = ["detector_view", "footfall_diagram", "gait_graph", "support_strip"]
+__all__ = ["detector_view", "footfall_diagram", "gait_graph", "joint_angle_plot", "support_strip"]

@@ -103,3 +103,30 @@ def support_strip(intervals: dict, fps: float, n_frames: int, path: str | Path,
     ax.set_title(title or "Support-pattern strip (feet down; white = suspension)", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def joint_angle_plot(curves, path: str | Path, title: str = "") -> None:
+    """Mean ± SD joint angle against % of stride, one panel per limb, one line per joint, for
+    every bout (line style per bout)."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    styles = ["-", "--", ":", "-."]
+    cmap = plt.get_cmap("tab10")
+    for ax, limb in zip(axes.ravel(), ("LF", "RF", "LH", "RH"), strict=True):
+        joints = []
+        for c_i, c in enumerate(curves):
+            for j_i, (joint, (mean, sd)) in enumerate(c.curves.get(limb, {}).items()):
+                colour = cmap(j_i % 10)
+                x = np.linspace(0, 100, len(mean))
+                label = f"{joint} ({c.gait})" if len(curves) > 1 else joint
+                ax.plot(x, mean, styles[c_i % 4], color=colour, lw=1.2, label=label)
+                ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.15, lw=0)
+                joints.append(joint)
+        ax.set_title(limb, fontsize=9)
+        ax.set_ylabel("joint angle (°, 180 = straight)", fontsize=8)
+        if joints:
+            ax.legend(fontsize=6, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("% of stride (from reference touchdown)")
+    fig.suptitle(title or "Joint angles per bout: mean ± SD over its strides", fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path)

@@ -203,3 +203,29 @@ def test_spatial_parameters_and_symmetry_on_synth():
         assert s.step_width["hind"] == pytest.approx(HIP_WIDTH_LEGLEN * leg, rel=0.02)
         assert abs(s.symmetry["duty_hind"]) < 5 and abs(s.symmetry["step_time_hind"]) < 5
         assert s.froude is not None and 0 < s.froude < 2
+
+
+def test_joint_angles_by_hand():
+    from mkmquad_cli.angles import joint_angles
+    from mkmquad_cli.points import Points
+
+    pos = np.array([[[0, 1.0, 0], [0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]]] * 3)
+    pts = Points(("a", "b", "c", "d"), pos, fps=10.0)
+    ang = joint_angles(pts, ("a", "b", "c", "d"))
+    np.testing.assert_allclose(ang["b"], 90.0)  # a right angle
+    np.testing.assert_allclose(ang["c"], 180.0)  # straight
+
+
+def test_bout_angle_curves_on_synth():
+    from mkmquad_cli.angles import PERCENT, bout_angle_curves
+
+    motion, truth = synthesize(SynthSpec(gait="walk", fps=60, strides=6))
+    pts = motion.points()
+    lm = find_limb_map(pts)
+    ga = analyze_gait({k: [tuple(iv) for iv in v["stance"]] for k, v in truth.limbs.items()},
+                      60, truth.frames)
+    (curves,) = bout_angle_curves(pts, lm, ga)
+    mean, sd = curves.curves["LF"]["LeftElbow"]
+    assert mean.shape == PERCENT.shape
+    assert np.median(sd) < 2.0  # the strides repeat (up to where the frames fall in each)
+    assert 90 < mean.min() < mean.max() < 180
