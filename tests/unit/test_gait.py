@@ -228,4 +228,4 @@ def test_bout_angle_curves_on_synth():
     mean, sd = curves.curves["LF"]["LeftElbow"]
     assert mean.shape == PERCENT.shape
     assert np.median(sd) < 2.0  # the strides repeat (up to where the frames fall in each)
-    assert 90 < mean.min() < mean.max() < 180
+    assert 45 < mean.min() < mean.max() < 180 and mean.max() - mean.min() > 30  # it flexes
