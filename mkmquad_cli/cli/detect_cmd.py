@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -164,6 +165,38 @@ detect = handle_errors(detect)
 synth = handle_errors(synth)
 
 
+@dataclass
+class _Footfalls:
+    intervals: dict
+    fps: float
+    frames: int
+    gait: object
+    detection: object = None
+
+
+def _footfalls(file: Path, options, fmt, limb, limbs, params, fps, need_motion=False):
+    """Supports and gaits of a motion/track file, or of a support table (classify and plot)."""
+    from ..classify import classify_detection, classify_table
+    from ..gait import GaitParams
+    from ..io.support_table import looks_like_support_table, read_support_table
+
+    params = params or GaitParams()
+    if looks_like_support_table(file):
+        if need_motion:
+            raise typer.BadParameter("the detector view needs the motion file, not a table")
+        intervals, table_fps = read_support_table(file)
+        rate = fps or table_fps
+        if not rate:
+            raise typer.BadParameter("the support table has no times: pass --fps")
+        n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
+        return _Footfalls(intervals, rate, n, classify_table(intervals, rate, params))
+    src = load_input(file, options, fmt)
+    det = run_detect(src, limb_map_for(src, limb, limbs))
+    sup = det.support
+    return _Footfalls({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
+                      classify_detection(det, params), det)
+
+
 def classify(
     file: InputFile,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the stride table "
@@ -195,23 +228,13 @@ def classify(
 
       mkmquad classify supports.csv --json
     """
-    from ..classify import classify_detection, classify_table, format_gait_text
+    from ..classify import format_gait_text
     from ..gait import GaitParams
-    from ..io.support_table import looks_like_support_table, read_support_table
 
-    params = GaitParams(reference=reference)
     if reference not in ("LF", "RF", "LH", "RH"):
         raise typer.BadParameter("--reference must be LF, RF, LH or RH")
-    if looks_like_support_table(file):
-        intervals, table_fps = read_support_table(file)
-        rate = fps or table_fps
-        if not rate:
-            raise typer.BadParameter("the support table has no times: pass --fps")
-        ga = classify_table(intervals, rate, params)
-    else:
-        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
-        det = run_detect(src, limb_map_for(src, limb, limbs))
-        ga = classify_detection(det, params)
+    ga = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt,
+                    limb, limbs, GaitParams(reference=reference), fps).gait
     if output is not None:
         from ..io.stride_table import write_stride_table
 
@@ -254,8 +277,6 @@ def plot(
 
       mkmquad plot supports.csv --kind footfall --order LF,RF,LH,RH -o footfall.pdf
     """
-    from ..classify import classify_detection, classify_table
-    from ..io.support_table import looks_like_support_table, read_support_table
     from ..plot import detector_view, footfall_diagram, gait_graph, support_strip
 
     kinds = ("footfall", "gaitgraph", "strip", "detector")
@@ -264,22 +285,9 @@ def plot(
     limb_order = tuple(x.strip() for x in order.split(","))
     if sorted(limb_order) != sorted(("LF", "RF", "LH", "RH")):
         raise typer.BadParameter("--order must list LF, RF, LH and RH once each")
-    det = None
-    if looks_like_support_table(file):
-        if kind == "detector":
-            raise typer.BadParameter("the detector view needs the motion file, not a table")
-        intervals, table_fps = read_support_table(file)
-        rate = fps or table_fps
-        if not rate:
-            raise typer.BadParameter("the support table has no times: pass --fps")
-        ga = classify_table(intervals, rate)
-        n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
-    else:
-        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
-        det = run_detect(src, limb_map_for(src, limb, limbs))
-        ga = classify_detection(det)
-        intervals = {k: v.stance for k, v in det.support.limbs.items()}
-        rate, n = det.support.fps, det.support.frames
+    f = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt,
+                   limb, limbs, None, fps, need_motion=(kind == "detector"))
+    intervals, rate, n, ga, det = f.intervals, f.fps, f.frames, f.gait, f.detection
     if kind == "footfall":
         footfall_diagram(intervals, rate, output, ga, order=limb_order)
     elif kind == "gaitgraph":
