@@ -31,8 +31,10 @@ _CANONICAL_CHANNEL = {c.lower(): c for c in CHANNEL_NAMES}
 _TOKEN = re.compile(r"[{}]|[^\s{}]+")
 _FRAMES = re.compile(r"^\s*frames\s*:?\s*(\S*)\s*$", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"^\s*frame\s+time\s*:?\s*(\S*)\s*$", re.IGNORECASE)
-#: Bytes of MOTION text handed to the numeric reader at once (whole lines).
+#: Bytes of MOTION text handed to the numeric reader at once (whole lines), when the file
+#: needs the careful path; the fast path reads this many rows at a time.
 _CHUNK_BYTES = 8 << 20
+_ROWS_PER_BLOCK = 32768
 
 
 def read_bvh(path: str | Path) -> Motion:
@@ -298,6 +300,9 @@ def _read_values(
             path,
             header_end - 1,
         )
+    fast = _read_all(f, n_frames, n_channels)
+    if fast is not None:
+        return fast
     out = np.empty((n_frames, n_channels), dtype=np.float64)
     filled = 0
     line_no = header_end  # number of the last line consumed
@@ -313,7 +318,7 @@ def _read_values(
                 carry = data
                 continue
             data, carry = data[:cut], data[cut:]
-        if data.strip():
+        if data and not data.isspace():
             rows = _parse_rows(data, path, line_no, n_channels)
             if filled + len(rows) > n_frames:
                 extra_line = line_no + _line_of_row(data, n_frames - filled)
@@ -356,6 +361,33 @@ def _read_table(data: bytes) -> np.ndarray:
         engine="c", skip_blank_lines=True,
     )
     return table.to_numpy()
+
+
+def _read_all(f, n_frames: int, n_channels: int) -> np.ndarray | None:
+    """The common case in one pass of pandas' C reader over the rest of the file: single-spaced
+    finite rows of the right width and count, taken in blocks of rows so that memory stays near
+    the size of the table. Anything else returns None, and the chunked reader (which normalizes
+    blanks and names the bad line) takes over from the same place."""
+    start = f.tell()
+    out = np.empty((n_frames, n_channels), dtype=np.float64)
+    filled = 0
+    try:
+        reader = pd.read_csv(f, sep=" ", header=None, dtype=np.float64, na_filter=False,
+                             engine="c", skip_blank_lines=True, chunksize=_ROWS_PER_BLOCK)
+        with reader:
+            for block in reader:
+                rows = block.to_numpy()
+                if (rows.shape[1] != n_channels or filled + len(rows) > n_frames
+                        or not np.isfinite(rows).all()):
+                    raise ValueError("not the common case")
+                out[filled:filled + len(rows)] = rows
+                filled += len(rows)
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        filled = -1
+    if filled != n_frames:
+        f.seek(start)
+        return None
+    return out
 
 
 def _parse_rows(data: bytes, path: Path, line_no: int, n_channels: int) -> np.ndarray:

@@ -188,16 +188,18 @@ def test_zero_frames_is_a_valid_file(tmp_path):
     assert forward_kinematics(m.skeleton, m.values).shape == (0, 3, 3)
 
 
-def test_chunk_boundaries_do_not_change_values(tmp_path, monkeypatch):
-    """Rows that straddle the reader's chunks are parsed whole, line numbers stay right."""
+@pytest.mark.parametrize("sep", [" ", "\t"])  # the fast path, and the careful one
+def test_chunk_boundaries_do_not_change_values(tmp_path, monkeypatch, sep):
+    """Rows that straddle the readers' chunks are parsed whole, line numbers stay right."""
     import mkmquad_cli.io.bvh as bvh
 
     rng = np.random.default_rng(3)
     rows = rng.normal(0, 50, (300, 9)).round(5)
-    p = make(tmp_path, rows=[tuple(r) for r in rows]).read_text().replace("Frames: 2",
-                                                                          "Frames: 300")
+    p = make(tmp_path, rows=[tuple(r) for r in rows], sep=sep).read_text().replace(
+        "Frames: 2", "Frames: 300")
     path = write(tmp_path, p, name="many.bvh")
     whole = read_bvh(path).values
     monkeypatch.setattr(bvh, "_CHUNK_BYTES", 37)
+    monkeypatch.setattr(bvh, "_ROWS_PER_BLOCK", 7)
     np.testing.assert_array_equal(read_bvh(path).values, whole)
     np.testing.assert_array_equal(whole, rows)
