@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import re
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -196,8 +197,6 @@ def _nanmedian(a, axis=None):
     if a.size == 0 or not np.isfinite(a).any():
         return np.nan if axis is None else np.full(np.delete(a.shape, axis), np.nan)
     with np.errstate(all="ignore"):
-        import warnings
-
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             return np.nanmedian(a, axis=axis)

@@ -20,6 +20,7 @@ sustained locomotion only (a sitting dog's hock on the floor is not plantigrade)
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -576,8 +577,6 @@ def _girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     if np.isfinite(roots).all():
         return roots.mean(axis=1)
     with np.errstate(invalid="ignore"):
-        import warnings
-
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             return np.nanmean(roots, axis=1)
