@@ -25,6 +25,12 @@ OUTLIER_SIGMA = 3.0
 MIN_SPREAD_LEGLEN = 0.3
 
 
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` over the last axis of ``a``, without BLAS: on long (frames, 3) arrays times a
+    small matrix, numpy's BLAS call costs ~10x an einsum here (thread hand-off per call)."""
+    return np.einsum("...d,d->...", a, b) if b.ndim == 1 else np.einsum("...d,kd->...k", a, b.T)
+
+
 @dataclass(frozen=True)
 class PlaneGround:
     """``height = up·p − (slope·horizontal(p) + level[foot])``."""
@@ -37,7 +43,7 @@ class PlaneGround:
 
     def height(self, positions: np.ndarray, foot: str) -> np.ndarray:
         """Height above this foot's contact level of ``positions`` (..., dims)."""
-        return self.height_of(positions @ self.up, positions @ self.horizontal.T, foot)
+        return self.height_of(dot(positions, self.up), dot(positions, self.horizontal.T), foot)
 
     def height_of(self, raw: np.ndarray, across: np.ndarray, foot: str) -> np.ndarray:
         """`height` from precomputed ``raw = p·up`` and ``across = p·horizontal`` (cheap when
@@ -47,7 +53,7 @@ class PlaneGround:
 
     def along(self, vectors: np.ndarray) -> np.ndarray:
         """Components of ``vectors`` along the ground's horizontal axes (..., k)."""
-        return vectors @ self.horizontal.T
+        return dot(vectors, self.horizontal.T)
 
     def to_dict(self) -> dict:
         return {"model": "plane", "tilt_deg": self.tilt_deg, "slope": self.slope.tolist(),
@@ -85,7 +91,7 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
         ok = np.isfinite(pos).all(axis=1) & np.isfinite(speed)
         if ok.sum() < 3:
             continue
-        h = pos[ok] @ up
+        h = dot(pos[ok], up)
         s = speed[ok]
         if select:
             low = h <= np.quantile(h, LOW_FRACTION)
@@ -94,7 +100,7 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
         else:
             pick = np.ones(len(h), bool)
         step = max(1, int(pick.sum()) // MAX_SAMPLES_PER_FOOT)
-        rows.append((pos[ok][pick] @ axes.T)[::step])
+        rows.append(dot(pos[ok][pick], axes.T)[::step])
         heights.append(h[pick][::step])
         which.append(np.full(len(heights[-1]), k))
     if not rows:

@@ -28,7 +28,7 @@ from scipy.signal import savgol_filter
 
 from . import intervals as iv
 from .errors import MkmquadError
-from .ground import PlaneGround, fit_ground_plane, horizontal_axes
+from .ground import PlaneGround, dot, fit_ground_plane, horizontal_axes
 from .limbs import LIMBS, LimbMap
 from .points import Points
 
@@ -273,15 +273,15 @@ def detect_support(points: Points, limb_map: LimbMap,
     foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
     vel = {k: all_vel[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}
     axes = horizontal_axes(up)
-    raw_h = {k: foot[k] @ up for k in LIMBS}  # (F, m) heights along the up axis
+    raw_h = {k: dot(foot[k], up) for k in LIMBS}  # (F, m) heights along the up axis
 
     # Lowest foot point per frame (NaN-aware): the contact point.
     lowest = {k: _lowest(raw_h[k]) for k in LIMBS}
     low_pos = {k: _pick(foot[k], lowest[k]) for k in LIMBS}
     low_raw = {k: _pick(raw_h[k], lowest[k]) for k in LIMBS}
-    low_across = {k: low_pos[k] @ axes.T for k in LIMBS}  # (F, dims - 1) ground coordinates
+    low_across = {k: dot(low_pos[k], axes.T) for k in LIMBS}  # (F, dims - 1) ground coordinates
     low_vel = {k: _pick(vel[k], lowest[k]) for k in LIMBS}
-    low_speed = {k: np.linalg.norm(low_vel[k], axis=-1) for k in LIMBS}
+    low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
     centre = _girdle_centre(points, limb_map)
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
@@ -292,7 +292,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     speed = {}
     for k in LIMBS:
         rel = low_vel[k] - belt
-        speed[k] = np.abs(rel @ axes[0]) if dims == 2 else np.linalg.norm(rel, axis=-1)
+        speed[k] = np.abs(dot(rel, axes[0])) if dims == 2 else np.sqrt(dot(rel * rel, np.ones(dims)))
     tip = {k: foot[k][:, -1] / leg[k] for k in LIMBS}
 
     def heights(ground, k):
@@ -604,8 +604,8 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, cent
     # Stance feet move backwards at the belt speed: the median forward velocity of low feet.
     samples = []
     for k in LIMBS:
-        v = low_vel[k] @ forward
-        h = low_pos[k] @ ground.up
+        v = dot(low_vel[k], forward)
+        h = dot(low_pos[k], ground.up)
         finite = np.isfinite(v) & np.isfinite(h)
         if finite.sum() < 3:
             continue
