@@ -326,8 +326,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     _mark_locomotion(limbs, points, foot_idx, belt, params)
-    pattern, basis, fore, hind, w = _posture(limbs, roles, foot_idx, pos, ground, params,
-                                             limb_map, points.index)
+    pattern, basis, fore, hind, w = _posture(limbs, roles, foot, ground, params, limb_map)
     warnings += w
     return Support(
         source=points.source, fps=fps, frames=points.n_frames, limbs=limbs, pattern=pattern,
@@ -357,19 +356,28 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     n = len(p)
     if n < 3:
         return np.full(p.shape, np.nan)
-    rows = np.ascontiguousarray(p.T)  # filtering contiguous rows beats strided columns
-    ok = np.isfinite(rows)
-    gaps = ~ok.all(axis=1)
-    t = np.arange(n)
-    for c in np.flatnonzero(gaps):
-        if ok[c].sum() >= 2:
-            rows[c] = np.interp(t, t[ok[c]], rows[c, ok[c]])
+    ok = np.isfinite(p)
+    gaps = ~ok.all(axis=0)
+    filled = p
+    if gaps.any():
+        filled = p.copy()
+        t = np.arange(n)
+        for c in np.flatnonzero(gaps):
+            if ok[:, c].sum() >= 2:
+                filled[:, c] = np.interp(t, t[ok[:, c]], p[ok[:, c], c])
     window = max(3, int(round(smooth_s * fps)) | 1)
     window = min(window, n if n % 2 else n - 1)
-    out = savgol_filter(rows, window, 2, deriv=1, delta=1.0 / fps, axis=-1)
+    if window == 3:  # Savitzky-Golay (3, 2) is the central difference: no filter call needed
+        out = np.empty(p.shape)
+        out[1:-1] = (filled[2:] - filled[:-2]) * (fps / 2)
+        out[0] = (-3 * filled[0] + 4 * filled[1] - filled[2]) * (fps / 2)
+        out[-1] = (3 * filled[-1] - 4 * filled[-2] + filled[-3]) * (fps / 2)
+    else:  # filtering contiguous rows beats strided columns
+        rows = np.ascontiguousarray(filled.T)
+        out = savgol_filter(rows, window, 2, deriv=1, delta=1.0 / fps, axis=-1).T
     if gaps.any():
         out[~ok] = np.nan
-    return out.T
+    return out
 
 
 def _lowest(h: np.ndarray) -> np.ndarray:
@@ -678,7 +686,7 @@ def _mark_locomotion(limbs, points, foot_idx, belt, params) -> None:
         ls.locomotion_stance = [iv_ for iv_, m in zip(ls.stance, member, strict=True) if m]
 
 
-def _posture(limbs, roles, foot_idx, pos, ground, params, limb_map, index):
+def _posture(limbs, roles, foot, ground, params, limb_map):
     warnings = []
     h_thr = params.height_enter_leglen
     per_pair = {}
@@ -691,22 +699,24 @@ def _posture(limbs, roles, foot_idx, pos, ground, params, limb_map, index):
             ls = limbs[k]
             r = roles[k]
             chain = limb_map.limbs[k].chain
-            mask = np.zeros(len(ls.height), bool)
-            for a, b in ls.locomotion_stance:
-                mask[a:b] = True
-            frames_total += int(mask.sum())
+            a, b = _as_arrays(ls.locomotion_stance)
+            frames, _ = iv.members(a, b)
+            frames_total += len(frames)
+            # heights of every foot point (wrist, phalanx, extremity) on locomotion frames
+            hs_all = ground.height(foot[k][frames], k) / ls.leg_length  # (n, m)
+            column = {i: c for c, i in enumerate(x for x in (r.wrist, r.phalanx, r.extremity)
+                                                 if x is not None)}
             for role in ("wrist", "phalanx"):
                 idx = getattr(r, role)
                 if idx is None:
                     continue
-                hs = ground.height(pos[mask, index[chain[idx]]], k) / ls.leg_length
+                hs = hs_all[:, column[idx]]
                 hs = hs[np.isfinite(hs)]
                 if len(hs):
                     frac = float(np.mean(hs < h_thr))
                     ls.contact_fraction[chain[idx]] = frac
                     down[role].append(frac)
-            ext = foot_idx[k][-1]
-            he = ground.height(pos[mask, ext], k) / ls.leg_length
+            he = hs_all[:, column[r.extremity]]
             he = he[np.isfinite(he)]
             if len(he):
                 ls.contact_fraction[chain[-1]] = float(np.mean(he < h_thr))
