@@ -146,19 +146,22 @@ def test_detected_supports_every_steady_stride_right(gait, posture):
         assert d == pytest.approx(100 * (ex.touchdown["LF"] % 1), abs=2.0)
 
 
-def test_low_frame_rate_gaits_and_resolution():
-    """At 30 fps one frame is 3-6% of a stride: these gaits stay right, and β is within two
-    frames' worth (each end of a contact may be off by one frame). The gallops and the
-    half-bound are left out: a 12% hind lag and a 2% one both sample as one frame there
-    (see the issue note; sub-frame footfall timing is the fix)."""
-    for gait in ("walk", "amble", "pace", "trot", "canter", "bound", "pronk"):
-        ga, _ = synth_case(gait, 30, detect=True)
-        steady = [s for s in ga.strides if s.steady]
-        assert steady and all(s.gait == gait for s in steady), (gait, [s.gait for s in steady])
-        ex = gaits()[gait].example
-        beta = np.mean([s.duty_hind for s in steady])
-        res = np.mean([s.frame_pct for s in steady])
-        assert abs(beta - 100 * ex.duty) <= 2 * res + 2.0
+@pytest.mark.parametrize("gait", GAIT_NAMES)
+@pytest.mark.parametrize("posture", ["plantigrade", "digitigrade", "unguligrade"])
+def test_low_frame_rate_every_steady_stride_right(gait, posture):
+    """At 30 fps one frame is 3-6% of a stride: a gallop's 12% hind lag and a half-bound's 2%
+    both sample as one frame in some strides. Pooling the lags over neighbouring strides keeps
+    them apart; β stays within two frames' worth (each end of a contact may be off by one)."""
+    ga, _ = synth_case(gait, 30, posture, detect=True)
+    steady = [s for s in ga.strides if s.steady]
+    assert len(steady) >= 4
+    assert all(s.gait == gait for s in steady), [s.gait for s in steady]
+    if gait in LEADS:
+        assert all((s.fore_lead, s.hind_lead) == LEADS[gait] for s in steady)
+    ex = gaits()[gait].example
+    beta = np.mean([s.duty_hind for s in steady])
+    res = np.mean([s.frame_pct for s in steady])
+    assert abs(beta - 100 * ex.duty) <= 2 * res + 2.0
 
 
 @pytest.mark.parametrize("change", [{"units": "mm"}, {"fps": 60}, {"heading_deg": 140.0},
