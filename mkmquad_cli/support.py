@@ -551,12 +551,18 @@ def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip_leglen: np.ndarra
     if len(a) < 3:
         return stance
     gap_start, gap_end = b[:-1], a[1:]
-    short = (gap_end - gap_start) < 0.5 * np.median(gap_end - gap_start)
+    gaps = gap_end - gap_start
+    short = gaps < 0.5 * np.median(gaps)
     # where the foot was at the end of one contact and at the start of the next
     moved = (tip_leglen[gap_end] - tip_leglen[gap_start - 1]
-             - belt_leglen * ((gap_end - gap_start) / fps)[:, None])
+             - belt_leglen * (gaps / fps)[:, None])
     dist = np.linalg.norm(moved, axis=-1)
-    fill = short & np.isfinite(dist) & (dist < p.min_step_leglen)
+    # A step carries the foot about a stride; the longer steps of this limb say how far that is
+    # (robust to the fragments being judged), and a quarter of it is no step.
+    finite = dist[np.isfinite(dist)]
+    typical = np.percentile(finite, 75) if len(finite) else 0.0
+    limit = max(p.min_step_leglen, 0.25 * typical)
+    fill = short & np.isfinite(dist) & (dist < limit)
     return stance | iv.cover(gap_start[fill], gap_end[fill], len(stance))
 
 
