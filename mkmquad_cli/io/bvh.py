@@ -67,6 +67,8 @@ def _lines(f, path: Path, first_line: int = 1):
             raise BVHSyntaxError("not UTF-8 text (is this a BVH file?)", path, no) from None
         if "\x00" in text:
             raise BVHSyntaxError("binary data (NUL byte) in the hierarchy", path, no)
+        if no == 1:
+            text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark some editors add
         yield no, text
 
 
