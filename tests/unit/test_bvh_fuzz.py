@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from testdata import DATA, DOG_SAMPLE
 
 from mkmquad_cli import BVHSyntaxError, read_bvh
-from testdata import DATA, DOG_SAMPLE
 
 GOOD = (DATA / "bad" / "good.bvh").read_bytes()
 
