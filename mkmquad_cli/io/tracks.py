@@ -61,7 +61,7 @@ def read_dlc_h5(path: str | Path, options: TrackOptions = TrackOptions()) -> Poi
     path = Path(path)
     try:
         df = pd.read_hdf(path)
-    except (ValueError, KeyError, OSError, TypeError) as e:
+    except Exception as e:  # PyTables raises its own HDF5 errors for any damaged file
         raise TrackFormatError(f"not a DeepLabCut H5 table: {_first_line(e)}", path) from None
     if not isinstance(df, pd.DataFrame):
         raise TrackFormatError("the H5 file holds no table", path)
