@@ -134,9 +134,10 @@ def points(
                err=True)
 
 
-from .detect_cmd import analyze, classify, detect, plot, synth  # noqa: E402
+from .detect_cmd import analyze, batch, classify, detect, plot, synth  # noqa: E402
 
 app.command()(analyze)
+app.command()(batch)
 app.command()(detect)
 app.command()(classify)
 app.command()(plot)

@@ -343,3 +343,65 @@ def analyze(
 
 plot = handle_errors(plot)
 analyze = handle_errors(analyze)
+
+
+def batch(
+    patterns: Annotated[list[str], typer.Argument(help="Files, folders or glob patterns "
+                                                  "('data/**/*.bvh').", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The table: .parquet or .csv; "
+                                         "<name>_bouts, _errors and _timing tables and the "
+                                         "per-file artefacts (<name>_files/) go beside it.",
+                                         show_default=False)],
+    do: Annotated[str, typer.Option("--do", help="detect (a row per support), classify or "
+                                    "analyze (a row per stride, plus the bouts table).")]
+    = "classify",
+    workers: Annotated[int, typer.Option("--workers", help="Local processes (0 = one per core, "
+                                         "1 = serial, no Dask).", min=0)] = 0,
+    scheduler: Annotated[str | None, typer.Option("--scheduler", help="A running Dask "
+                                                  "scheduler, tcp://HOST:PORT.")] = None,
+    fps: FpsOpt = None,
+    units: UnitsOpt = None,
+    up: UpOpt = None,
+    columns: ColumnsOpt = None,
+    min_likelihood: LikelihoodOpt = 0.6,
+    json_out: JsonOpt = False,
+):
+    """Run one pipeline over many files into one tidy table, on local processes or a Dask
+    cluster. A bad file is recorded in the errors table and never stops the others; a batch
+    started again skips the files already done (same content, same options) and ends with the
+    same table as an uninterrupted run.
+
+    Examples:
+
+      mkmquad batch 'mocap/**/*.bvh' -o results.parquet --do classify
+
+      mkmquad batch walkway/ -o supports.csv --do detect --fps 15 --workers 1
+
+      mkmquad batch 'mocap/*.bvh' -o results.parquet --scheduler tcp://10.0.0.5:8786
+    """
+    from ..batch import BatchOptions, expand, run_batch
+
+    files = expand(patterns)
+    if not files:
+        raise typer.BadParameter(f"no file matches {' '.join(patterns)}")
+    opts = track_options(fps, units, up, columns, None, min_likelihood)
+    options = BatchOptions(task=do, fps=opts.fps, units=opts.units, up_axis=opts.up_axis,
+                           columns=opts.columns, min_likelihood=opts.min_likelihood)
+    import sys
+
+    with typer.progressbar(length=len(files), label=f"{do}", file=sys.stderr) as bar:
+        summary = run_batch(files, options, output, workers=workers, scheduler=scheduler,
+                            progress=lambda r: bar.update(1))
+        bar.update(summary.skipped)
+    if json_out:
+        from dataclasses import asdict
+
+        print_json(asdict(summary))
+    else:
+        typer.echo(f"{summary.files} files: {summary.ok} ok, {summary.failed} failed "
+                   f"({summary.skipped} already done); {summary.rows} rows; gaits (bouts): "
+                   + (", ".join(f"{g} {n}" for g, n in summary.gaits.items()) or "none"))
+        typer.echo(f"table: {output}")
+
+
+batch = handle_errors(batch)

@@ -1,0 +1,112 @@
+"""`mkmquad batch`: local processes and a real Dask cluster give the serial run's table; a bad
+file never stops the others; a killed batch restarts to the same table."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+from testdata import DATA
+from typer.testing import CliRunner
+
+from mkmquad_cli.batch import BatchOptions, expand, run_batch
+from mkmquad_cli.cli.app import app
+from mkmquad_cli.synth import SynthSpec, write_synth
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    """Good synthetic clips (a name with a space and non-ASCII letters) and bad files."""
+    d = tmp_path_factory.mktemp("batch in") / "clips été"
+    d.mkdir()
+    for i, gait in enumerate(["walk", "trot", "pace", "rotary_gallop", "bound", "amble"]):
+        write_synth(SynthSpec(gait=gait, fps=30, strides=4, seed=i), d / f"{i:02d} {gait}.bvh")
+    (d / "junk.bvh").write_bytes(b"\x00\xffnot a bvh")
+    (d / "short.bvh").write_bytes((DATA / "bad" / "short_row.bvh").read_bytes())
+    return d
+
+
+def table_bytes(path):
+    return path.read_bytes()
+
+
+def test_serial_batch_records_errors_and_rows(folder, tmp_path):
+    out = tmp_path / "r.parquet"
+    s = run_batch(expand([str(folder / "*.bvh")]), BatchOptions(task="classify"), out, workers=1)
+    assert (s.files, s.ok, s.failed) == (8, 6, 2)
+    errors = pd.read_parquet(tmp_path / "r_errors.parquet")
+    assert sorted(errors["file"].map(lambda p: os.path.basename(p))) == ["junk.bvh", "short.bvh"]
+    assert all(errors["error"] == "BVHSyntaxError")
+    rows = pd.read_parquet(out)
+    assert {"file", "gait", "beta", "limb_phase", "duty_LF"} <= set(rows.columns)
+    bouts = pd.read_parquet(tmp_path / "r_bouts.parquet")
+    by_file = {os.path.basename(f).split(" ")[1][:-4]: g for f, g in zip(bouts["file"],
+                                                                          bouts["gait"])}
+    assert by_file == {"walk": "walk", "trot": "trot", "pace": "pace",
+                       "rotary_gallop": "rotary_gallop", "bound": "bound", "amble": "amble"}
+    assert (tmp_path / "r_files").is_dir()
+
+
+def test_local_dask_cluster_matches_serial(folder, tmp_path):
+    files = expand([str(folder)])
+    run_batch(files, BatchOptions(task="classify"), tmp_path / "serial.parquet", workers=1)
+    run_batch(files, BatchOptions(task="classify"), tmp_path / "dask.parquet", workers=2)
+    assert table_bytes(tmp_path / "serial.parquet") == table_bytes(tmp_path / "dask.parquet")
+    assert table_bytes(tmp_path / "serial_bouts.parquet") == \
+        table_bytes(tmp_path / "dask_bouts.parquet")
+
+
+def test_against_a_running_dask_scheduler(folder, tmp_path):
+    from dask.distributed import LocalCluster
+
+    files = expand([str(folder / "0*.bvh")])
+    run_batch(files, BatchOptions(task="detect"), tmp_path / "serial.csv", workers=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        res = runner.invoke(app, ["batch", str(folder / "0*.bvh"), "-o",
+                                  str(tmp_path / "remote.csv"), "--do", "detect",
+                                  "--scheduler", cluster.scheduler_address])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "serial.csv").read_bytes() == (tmp_path / "remote.csv").read_bytes()
+
+
+def test_killed_batch_restarts_to_the_same_table(folder, tmp_path):
+    full = tmp_path / "full.parquet"
+    run_batch(expand([str(folder)]), BatchOptions(task="classify"), full, workers=1)
+    out = tmp_path / "killed.parquet"
+    cmd = [sys.executable, "-m", "mkmquad_cli", "batch", str(folder), "-o", str(out),
+           "--workers", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parts = tmp_path / "killed_files" / ".parts"
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(parts.glob("*.json"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    done = len(list(parts.glob("*.json")))
+    assert 2 <= done < 8 or proc.returncode == 0  # killed midway (or it finished first)
+    assert not out.exists() or done == 8
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"({done} already done)" in res.stdout
+    assert out.read_bytes() == full.read_bytes()
+
+
+def test_batch_errors_are_clean(tmp_path):
+    res = runner.invoke(app, ["batch", str(tmp_path / "nothing*.bvh"), "-o",
+                              str(tmp_path / "r.parquet")])
+    assert res.exit_code != 0 and "no file matches" in res.output
+    (tmp_path / "a.bvh").write_text("junk")
+    res = runner.invoke(app, ["batch", str(tmp_path / "a.bvh"), "-o", str(tmp_path / "r.xlsx"),
+                              "--workers", "1"])
+    assert res.exit_code == 1 and "must end in .parquet or .csv" in res.stderr
+    res = runner.invoke(app, ["batch", str(tmp_path / "a.bvh"), "-o", str(tmp_path / "r.csv"),
+                              "--do", "encode", "--workers", "1"])
+    assert res.exit_code == 1 and "--do must be one of" in res.stderr
