@@ -47,8 +47,8 @@ def test_serial_batch_records_errors_and_rows(folder, tmp_path):
     rows = pd.read_parquet(out)
     assert {"file", "gait", "beta", "limb_phase", "duty_LF"} <= set(rows.columns)
     bouts = pd.read_parquet(tmp_path / "r_bouts.parquet")
-    by_file = {os.path.basename(f).split(" ")[1][:-4]: g for f, g in zip(bouts["file"],
-                                                                          bouts["gait"])}
+    names = bouts["file"].map(lambda f: os.path.basename(f).split(" ")[1][:-4])
+    by_file = dict(zip(names, bouts["gait"], strict=True))
     assert by_file == {"walk": "walk", "trot": "trot", "pace": "pace",
                        "rotary_gallop": "rotary_gallop", "bound": "bound", "amble": "amble"}
     assert (tmp_path / "r_files").is_dir()
