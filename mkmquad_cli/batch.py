@@ -40,6 +40,7 @@ class BatchOptions:
     up_axis: str | None = None
     columns: tuple[str, ...] | None = None
     min_likelihood: float = 0.6
+    calibration: tuple[float, ...] | None = None
 
     def key(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -86,7 +87,8 @@ def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
     try:
         src = load(path, TrackOptions(fps=options.fps, units=options.units,
                                       up_axis=options.up_axis, columns=options.columns,
-                                      min_likelihood=options.min_likelihood))
+                                      min_likelihood=options.min_likelihood,
+                                      calibration=options.calibration))
         lm = find_limb_map(src.points)
         artefacts = Path(outdir) / _safe_name(path)
         if options.task == "analyze":

@@ -15,6 +15,7 @@ from .. import __version__
 from ..info import describe, format_text
 from ..io.points_table import write_points
 from .common import (
+    CalibrateOpt,
     ColumnsOpt,
     DimsOpt,
     FormatOpt,
@@ -71,6 +72,7 @@ def info(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
     limb: LimbOpt = None,
     limbs: LimbFileOpt = None,
@@ -87,7 +89,7 @@ def info(
 
       mkmquad info tracks.h5 --fps 15 --json
     """
-    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     limb_map, limb_error = None, None
     from ..errors import LimbMapError
 
@@ -116,6 +118,7 @@ def points(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
 ):
     """Write the world position of every point, one row per frame: frame, time, then
@@ -128,7 +131,7 @@ def points(
 
       mkmquad points sample_data/dog_D1_009_pace_trot.bvh -o dog_points.parquet
     """
-    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     write_points(src.points, output)
     typer.echo(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}",
                err=True)

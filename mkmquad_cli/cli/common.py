@@ -47,13 +47,27 @@ LimbFileOpt = Annotated[Path | None, typer.Option("--limbs", help="TOML limb map
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON instead of text.")]
 
 
+CalibrateOpt = Annotated[str | None, typer.Option("--calibrate", help="2-D tracks: pixels to "
+                                                  "metres from a known length in the image, "
+                                                  "X1,Y1,X2,Y2,METRES (two points and their "
+                                                  "distance).")]
+
+
 def track_options(fps=None, units=None, up=None, columns=None, dims=None,
-                  min_likelihood=DEFAULT_MIN_LIKELIHOOD) -> TrackOptions:
+                  min_likelihood=DEFAULT_MIN_LIKELIHOOD, calibrate=None) -> TrackOptions:
     cols = tuple(c.strip() for c in columns.split(",") if c.strip()) if columns else None
     if up is not None and up not in ("x", "y", "z", "-y"):
         raise typer.BadParameter("--up must be x, y, z or -y")
+    cal = None
+    if calibrate:
+        try:
+            cal = tuple(float(v) for v in calibrate.split(","))
+        except ValueError:
+            raise typer.BadParameter("--calibrate expects X1,Y1,X2,Y2,METRES") from None
+        if len(cal) != 5:
+            raise typer.BadParameter("--calibrate expects X1,Y1,X2,Y2,METRES")
     return TrackOptions(fps=fps, units=units, up_axis=up, columns=cols, dims=dims,
-                        min_likelihood=min_likelihood)
+                        min_likelihood=min_likelihood, calibration=cal)
 
 
 def load_input(path: Path, options: TrackOptions, fmt: str | None) -> Source:

@@ -12,6 +12,7 @@ from ..detect import format_support_text, run_detect
 from ..io.support_table import write_support_table
 from ..support import SupportParams
 from .common import (
+    CalibrateOpt,
     ColumnsOpt,
     DimsOpt,
     FormatOpt,
@@ -61,6 +62,7 @@ def detect(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
     limb: LimbOpt = None,
     limbs: LimbFileOpt = None,
@@ -81,7 +83,7 @@ def detect(
       mkmquad detect horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m
       --up z --auto
     """
-    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     lm = limb_map_for(src, limb, limbs)
     params = SupportParams(treadmill_speed=treadmill, pattern_override=pattern)
     if height is not None:
@@ -210,6 +212,7 @@ def classify(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
     limb: LimbOpt = None,
     limbs: LimbFileOpt = None,
@@ -233,7 +236,7 @@ def classify(
 
     if reference not in ("LF", "RF", "LH", "RH"):
         raise typer.BadParameter("--reference must be LF, RF, LH or RH")
-    ga = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt,
+    ga = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt,
                     limb, limbs, GaitParams(reference=reference), fps).gait
     if output is not None:
         from ..io.stride_table import write_stride_table
@@ -264,6 +267,7 @@ def plot(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
     limb: LimbOpt = None,
     limbs: LimbFileOpt = None,
@@ -285,7 +289,7 @@ def plot(
     limb_order = tuple(x.strip() for x in order.split(","))
     if sorted(limb_order) != sorted(("LF", "RF", "LH", "RH")):
         raise typer.BadParameter("--order must list LF, RF, LH and RH once each")
-    f = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt,
+    f = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt,
                    limb, limbs, None, fps, need_motion=(kind == "detector"))
     intervals, rate, n, ga, det = f.intervals, f.fps, f.frames, f.gait, f.detection
     if kind == "footfall":
@@ -309,6 +313,7 @@ def analyze(
     columns: ColumnsOpt = None,
     dims: DimsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     fmt: FormatOpt = None,
     limb: LimbOpt = None,
     limbs: LimbFileOpt = None,
@@ -330,7 +335,7 @@ def analyze(
              "drawing figures", "writing the report"]
     with typer.progressbar(length=len(steps), label="analyzing", file=__import__("sys").stderr,
                            show_eta=False) as bar:
-        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood), fmt)
+        src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
         lm = limb_map_for(src, limb, limbs)
         bar.update(1)
         a = run_analyze(src, lm, outdir, SupportParams(treadmill_speed=treadmill),
@@ -364,6 +369,7 @@ def batch(
     up: UpOpt = None,
     columns: ColumnsOpt = None,
     min_likelihood: LikelihoodOpt = 0.6,
+    calibrate: CalibrateOpt = None,
     json_out: JsonOpt = False,
 ):
     """Run one pipeline over many files into one tidy table, on local processes or a Dask
@@ -384,9 +390,10 @@ def batch(
     files = expand(patterns)
     if not files:
         raise typer.BadParameter(f"no file matches {' '.join(patterns)}")
-    opts = track_options(fps, units, up, columns, None, min_likelihood)
+    opts = track_options(fps, units, up, columns, None, min_likelihood, calibrate)
     options = BatchOptions(task=do, fps=opts.fps, units=opts.units, up_axis=opts.up_axis,
-                           columns=opts.columns, min_likelihood=opts.min_likelihood)
+                           columns=opts.columns, min_likelihood=opts.min_likelihood,
+                           calibration=opts.calibration)
     import sys
 
     with typer.progressbar(length=len(files), label=f"{do}", file=sys.stderr) as bar:

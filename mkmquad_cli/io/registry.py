@@ -72,6 +72,9 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
     """Read any supported file into a `Source`."""
     fmt = fmt or detect_format(path)
     if fmt == "bvh":
+        if options.calibration is not None:
+            raise MkmquadError("a calibration from two image points applies to 2-D tracks, "
+                               "not to a BVH", path)
         motion = read_bvh(path)
         pts = motion.points(up_axis=options.up_axis or "y")
         units = options.units or guess_units_bvh(pts)
@@ -85,7 +88,9 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
     }
     if fmt not in readers:
         raise UnsupportedFormatError(f"unknown format {fmt!r}; one of {', '.join(FORMATS)}", path)
-    return Source(points=readers[fmt](path, options))
+    from .tracks import calibrate
+
+    return Source(points=calibrate(readers[fmt](path, options), options.calibration, path))
 
 
 def _with_units(pts: Points, units: str) -> Points:

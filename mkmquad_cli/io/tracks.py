@@ -39,9 +39,31 @@ class TrackOptions:
     dims: int | None = None  # coordinates per point in a plain marker table
     min_likelihood: float = DEFAULT_MIN_LIKELIHOOD
     individual: str | None = None  # multi-animal DLC / SLEAP: which animal (default: the first)
+    #: 2-D calibration: two image points and the distance between them in metres
+    #: (x1, y1, x2, y2, metres): pixels become metres, so speeds and strides come out in m.
+    calibration: tuple[float, float, float, float, float] | None = None
 
 
 # --------------------------------------------------------------------------- DeepLabCut
+
+
+def calibrate(points: Points, calibration, path) -> Points:
+    """Pixels to metres from a known length in the image (two points and their distance)."""
+    from dataclasses import replace
+
+    if calibration is None:
+        return points
+    if points.dims != 2:
+        raise TrackFormatError("a calibration from two image points applies to 2-D tracks", path)
+    x1, y1, x2, y2, metres = (float(v) for v in calibration)
+    pixels = math.hypot(x2 - x1, y2 - y1)
+    if not (pixels > 0 and metres > 0 and math.isfinite(pixels) and math.isfinite(metres)):
+        raise TrackFormatError("calibration needs two distinct points and a positive distance",
+                               path)
+    scale = metres / pixels
+    meta = dict(points.meta, calibration={"points_px": [x1, y1, x2, y2], "metres": metres,
+                                          "m_per_px": scale})
+    return replace(points, positions=points.positions * scale, units="m", meta=meta)
 
 
 def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:

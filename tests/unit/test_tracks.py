@@ -145,3 +145,17 @@ def test_format_detection(tmp_path):
 
     with pytest.raises(UnsupportedFormatError, match="unknown file type"):
         detect_format(p)
+
+
+def test_2d_calibration_turns_pixels_into_metres(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("hoof_x,hoof_y\n100,200\n400,600\n")
+    pts = load(p, TrackOptions(fps=10, calibration=(0, 0, 300, 400, 2.5))).points  # 500 px
+    assert pts.units == "m" and pts.meta["calibration"]["m_per_px"] == pytest.approx(0.005)
+    np.testing.assert_allclose(pts.positions[1, 0], [2.0, 3.0])
+    with pytest.raises(TrackFormatError, match="two distinct points"):
+        load(p, TrackOptions(fps=10, calibration=(1, 1, 1, 1, 2.0)))
+    from mkmquad_cli.errors import MkmquadError
+
+    with pytest.raises(MkmquadError, match="applies to 2-D tracks"):
+        load(DATA / "bad" / "good.bvh", TrackOptions(calibration=(0, 0, 1, 0, 1.0)))
