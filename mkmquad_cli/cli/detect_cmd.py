@@ -56,6 +56,8 @@ def detect(
                                                     "in-place motion).", min=0.0)] = None,
     pattern: Annotated[str | None, typer.Option("--pattern", help="Override the foot posture: "
                                                 "plantigrade, digitigrade or unguligrade.")] = None,
+    video: VideoOpt = None,
+    overlay: OverlayOpt = None,
     fps: FpsOpt = None,
     units: UnitsOpt = None,
     up: UpOpt = None,
@@ -98,6 +100,7 @@ def detect(
         from ..plot import detector_view
 
         detector_view(det.support, plot)
+    _overlay(video, overlay, det)
     if json_out:
         out = det.support.to_dict()
         if det.auto is not None:
@@ -167,6 +170,24 @@ detect = handle_errors(detect)
 synth = handle_errors(synth)
 
 
+VideoOpt = Annotated[Path | None, typer.Option("--video", help="The video the 2-D tracks "
+                                               "come from (for --overlay).")]
+OverlayOpt = Annotated[Path | None, typer.Option("--overlay", help="Write the video with the "
+                                                 "points, support states and footfall strip "
+                                                 "drawn: .mp4 or .avi.")]
+
+
+def _overlay(video, overlay, det, bouts=None) -> None:
+    if overlay is None and video is None:
+        return
+    if overlay is None or video is None:
+        raise typer.BadParameter("--video and --overlay go together")
+    from ..overlay import write_overlay
+
+    n = write_overlay(video, det.points, det.limb_map, det.support, overlay, bouts)
+    typer.echo(f"wrote {overlay} ({n} frames)", err=True)
+
+
 @dataclass
 class _Footfalls:
     intervals: dict
@@ -206,6 +227,8 @@ def classify(
     json_out: JsonOpt = False,
     reference: Annotated[str, typer.Option("--reference", help="Reference limb whose "
                                            "touchdowns start the strides.")] = "LH",
+    video: VideoOpt = None,
+    overlay: OverlayOpt = None,
     fps: FpsOpt = None,
     units: UnitsOpt = None,
     up: UpOpt = None,
@@ -236,8 +259,16 @@ def classify(
 
     if reference not in ("LF", "RF", "LH", "RH"):
         raise typer.BadParameter("--reference must be LF, RF, LH or RH")
-    ga = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt,
-                    limb, limbs, GaitParams(reference=reference), fps).gait
+    found = _footfalls(file, track_options(fps, units, up, columns, dims, min_likelihood,
+                                           calibrate), fmt, limb, limbs,
+                       GaitParams(reference=reference), fps)
+    ga = found.gait
+    if overlay is not None:
+        if found.detection is None:
+            raise typer.BadParameter("--overlay needs the track file, not a support table")
+        _overlay(video, overlay, found.detection,
+                 {(b.start, b.end): b.gait.replace("_", " ") for b in ga.bouts})
+
     if output is not None:
         from ..io.stride_table import write_stride_table
 
