@@ -137,7 +137,7 @@ def points(
                err=True)
 
 
-from .detect_cmd import analyze, batch, classify, detect, plot, synth  # noqa: E402
+from .detect_cmd import analyze, batch, classify, detect, plot, synth, track  # noqa: E402
 
 app.command()(analyze)
 app.command()(batch)
@@ -145,6 +145,7 @@ app.command()(detect)
 app.command()(classify)
 app.command()(plot)
 app.command()(synth)
+app.command()(track)
 
 
 def main() -> None:

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from ..detect import format_support_text, run_detect
+from ..errors import MkmquadError
 from ..io.support_table import write_support_table
 from ..support import SupportParams
 from .common import (
@@ -443,3 +444,68 @@ def batch(
 
 
 batch = handle_errors(batch)
+
+
+def track(
+    video: Annotated[Path, typer.Argument(help="The video (any format OpenCV reads).",
+                                          show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Tracks out: .csv, .parquet or "
+                                         ".npy (columns frame, time, <point>_x, <point>_y, "
+                                         "<point>_conf).", show_default=False)],
+    init_from: Annotated[Path | None, typer.Option("--init-from", help="A pose file "
+                                                   "(DeepLabCut .h5/.csv, SLEAP, table) whose "
+                                                   "confident samples are kept and whose others "
+                                                   "are refilled from the video.")] = None,
+    keyframes: Annotated[Path | None, typer.Option("--keyframes", help="Keyframes (frame, point, "
+                                                   "x, y) as .csv or .toml; the frames between "
+                                                   "them are filled from the video.")] = None,
+    min_likelihood: Annotated[float, typer.Option("--min-likelihood", help="Samples of "
+                                                  "--init-from under this confidence are "
+                                                  "refilled.", min=0.0, max=1.0)] = 0.9,
+    max_gap: Annotated[int, typer.Option("--max-gap", help="Longest gap (frames) filled by "
+                                         "optical flow; longer ones are interpolated.", min=1)]
+    = 8,
+    json_out: JsonOpt = False,
+):
+    """Fill 2-D tracks from the video: between two trusted positions of a point, pyramidal
+    Lucas-Kanade optical flow forwards from the first and backwards from the second, blended by
+    distance, the straight line where the two disagree; every filled sample gets a confidence.
+
+    Examples:
+
+      mkmquad track walk.avi --init-from "walk DLC_model.h5" -o repaired.csv
+
+      mkmquad track walk.avi --keyframes clicks.csv -o tracks.csv
+    """
+    from ..io.points_table import write_points
+    from ..io.registry import load
+    from ..io.tracks import TrackOptions
+    from ..limbs import find_limb_map
+    from ..track import TrackParams, fill_from_video, keyframe_points, video_info
+
+    if (init_from is None) == (keyframes is None):
+        raise typer.BadParameter("give one of --init-from and --keyframes")
+    n, fps, width, height = video_info(video)
+    if init_from is not None:
+        pts = load(init_from, TrackOptions(fps=fps or None, min_likelihood=min_likelihood)).points
+    else:
+        pts = keyframe_points(keyframes, n, fps or 30.0, width, height)
+    try:
+        scale = find_limb_map(pts).limbs["LF"].length
+    except MkmquadError:
+        scale = 0.25 * height  # no legs known: a quarter of the image height as body scale
+    import sys
+
+    with typer.progressbar(length=n, label="tracking", file=sys.stderr) as bar:
+        filled, report = fill_from_video(video, pts, scale, TrackParams(max_gap_frames=max_gap),
+                                         progress=lambda i: bar.update(1))
+    write_points(filled, output)
+    if json_out:
+        print_json(report.to_dict())
+    else:
+        typer.echo(f"filled {report.filled} samples: {report.by_flow} by optical flow, "
+                   f"{report.by_line} by interpolation where the flow disagreed, "
+                   f"{report.too_long} in gaps longer than {max_gap} frames; wrote {output}")
+
+
+track = handle_errors(track)
