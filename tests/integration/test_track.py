@@ -9,13 +9,13 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 import pytest
+from testdata import shared_file
 from typer.testing import CliRunner
 
 from mkmquad_cli import TrackOptions, find_limb_map, load
 from mkmquad_cli.cli.app import app
 from mkmquad_cli.errors import TrackFormatError
 from mkmquad_cli.track import fill_from_video, keyframe_points
-from testdata import shared_file
 
 cv2 = pytest.importorskip("cv2")
 runner = CliRunner()
