@@ -480,7 +480,9 @@ def _finish(geo: _Geometry, chains: dict[str, tuple[str, ...]], method: str,
 
 def _scale_without_chain(geo: _Geometry, end: str, chains) -> tuple[float, str]:
     feet = [geo.index[chains[k][-1]] for k in LIMBS]
-    ground = np.nanmin(geo.height[:, feet], axis=1)  # lowest foot, frame by frame
+    with warnings.catch_warnings():  # frames where every foot is missing stay NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ground = np.nanmin(geo.height[:, feet], axis=1)  # lowest foot, frame by frame
     leg_points = {n for c in chains.values() for n in c}
     pattern = _WITHERS if end == "F" else _SACRUM
     cand = [i for i, n in enumerate(geo.names) if pattern.search(n) and n not in leg_points]
