@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import LimbMapError
+from .intervals import runs
 from .io.registry import Source
 from .limbs import LimbMap, find_limb_map
 
@@ -115,11 +116,8 @@ def _missing(pts) -> dict:
     out = {}
     if not bad.any():
         return out
-    padded = np.vstack([np.zeros((1, bad.shape[1]), bool), bad, np.zeros((1, bad.shape[1]), bool)])
-    edges = np.diff(padded.astype(np.int8), axis=0)
     for k in np.flatnonzero(bad.any(axis=0)):
-        starts = np.flatnonzero(edges[:, k] == 1)
-        ends = np.flatnonzero(edges[:, k] == -1)
+        starts, ends = runs(bad[:, k])
         lengths = ends - starts
         j = int(np.argmax(lengths))
         out[pts.names[k]] = {

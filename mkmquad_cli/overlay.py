@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MkmquadError
+from .intervals import cover
 from .io.atomic import atomic_path
 from .limbs import LIMBS, LimbMap
 from .points import Points
@@ -118,10 +119,8 @@ def write_overlay(video: str | Path, points: Points, limb_map: LimbMap, support:
 
 
 def _mask(intervals, n: int) -> np.ndarray:
-    m = np.zeros(n, bool)
-    for a, b in intervals:
-        m[a:b] = True
-    return m
+    arr = np.asarray(intervals, np.int64).reshape(-1, 2)
+    return cover(arr[:, 0], arr[:, 1], n)
 
 
 def _draw(frame, pos, chains, stance, unknown, f, radius) -> None:

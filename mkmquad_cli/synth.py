@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .intervals import run_list
 from .io.atomic import atomic_write
 from .io.bvh import write_bvh
 from .limbs import LIMBS
@@ -209,10 +210,8 @@ def _two_bone(top: np.ndarray, end: np.ndarray, l1: float, l2: float, bend_forwa
 
 
 def _runs(mask: np.ndarray) -> list[list[int]]:
-    """Half-open [start, end) runs of True."""
-    padded = np.concatenate([[False], mask, [False]])
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    return [[int(a), int(b)] for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    """Half-open [start, end) runs of True, as JSON-ready lists."""
+    return [list(iv) for iv in run_list(mask)]
 
 
 def _skeleton(seg, height, girdle_x, width, leg) -> Skeleton:
