@@ -24,9 +24,9 @@ def run_list(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def cover(starts: np.ndarray, ends: np.ndarray, n: int) -> np.ndarray:
     """Mask of length ``n`` that is True inside any of the intervals."""
-    d = np.zeros(n + 1, np.int64)
-    np.add.at(d, np.clip(starts, 0, n), 1)
-    np.add.at(d, np.clip(ends, 0, n), -1)
+    starts = np.clip(np.asarray(starts, np.int64), 0, n)
+    ends = np.clip(np.asarray(ends, np.int64), 0, n)
+    d = np.bincount(starts, minlength=n + 1) - np.bincount(ends, minlength=n + 1)
     return np.cumsum(d[:-1]) > 0
 
 
@@ -120,20 +120,22 @@ def segment_mean(values: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np
 
 def first_last(ok: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     """First and last index (exclusive end) of True in ``ok`` within each interval; an interval
-    with none gets ``(end, end)``."""
-    idx, gid = members(starts, ends)
-    k = len(starts)
-    first = ends.copy()
-    last = ends.copy()
-    if len(idx):
-        hit = ok[idx]
-        f = np.full(k, np.iinfo(np.int64).max)
-        np.minimum.at(f, gid[hit], idx[hit])
-        lst = np.full(k, -1)
-        np.maximum.at(lst, gid[hit], idx[hit])
-        found = lst >= 0
-        first[found] = f[found]
-        last[found] = lst[found] + 1
+    with none gets ``(end, end)``. Intervals must be sorted and disjoint."""
+    first = np.asarray(ends, np.int64).copy()
+    last = first.copy()
+    hits = np.flatnonzero(ok)
+    if not len(hits) or not len(starts):
+        return first, last
+    # the interval each hit falls in (by its start), then keep the hits inside it
+    g = np.searchsorted(starts, hits, side="right") - 1
+    inside = (g >= 0) & (hits < np.asarray(ends)[np.maximum(g, 0)])
+    hits, g = hits[inside], g[inside]
+    if not len(hits):
+        return first, last
+    new_group = np.concatenate([[True], g[1:] != g[:-1]])
+    end_group = np.concatenate([g[1:] != g[:-1], [True]])
+    first[g[new_group]] = hits[new_group]
+    last[g[end_group]] = hits[end_group] + 1
     return first, last
 
 
@@ -152,11 +154,10 @@ def fill_gaps(mask: np.ndarray, allowed: np.ndarray, max_len: int) -> np.ndarray
     gs, ge = runs(~np.asarray(mask, bool))
     inner = (gs > 0) & (ge < len(mask)) & (ge - gs <= max_len)
     if np.any(inner):
-        idx, gid = members(gs[inner], ge[inner])
-        bad = np.zeros(int(inner.sum()), bool)
-        np.logical_or.at(bad, gid, ~allowed[idx])
-        keep = ~bad
-        return mask | cover(gs[inner][keep], ge[inner][keep], len(mask))
+        not_allowed = np.concatenate([[0], np.cumsum(~np.asarray(allowed, bool))])
+        a, b = gs[inner], ge[inner]
+        keep = (not_allowed[b] - not_allowed[a]) == 0
+        return mask | cover(a[keep], b[keep], len(mask))
     return mask
 
 
