@@ -26,6 +26,13 @@ def read_or_clean_error(tmp_path, data: bytes, name="f.bvh"):
     return m
 
 
+def test_truncations_of_the_mixamo_file(tmp_path):
+    """600 cuts of a real Mixamo export (names with colons)."""
+    data = (DATA / "human_mixamo_freebvh.bvh").read_bytes()
+    for cut in np.linspace(0, len(data) - 1, 600).astype(int):
+        read_or_clean_error(tmp_path, data[:cut])
+
+
 def test_truncations_of_a_real_file(tmp_path):
     """Cut the real dog file at 400 positions spread over it (the hierarchy densely)."""
     data = DOG_SAMPLE.read_bytes()
@@ -41,20 +48,22 @@ def test_truncations_of_a_real_file(tmp_path):
 
 def test_corrupted_bytes(tmp_path):
     rng = np.random.default_rng(7)
-    for _ in range(300):
+    for _ in range(2000):
         buf = bytearray(GOOD)
         for pos in rng.integers(0, len(buf), size=rng.integers(1, 4)):
             buf[pos] = int(rng.integers(0, 256))
         read_or_clean_error(tmp_path, bytes(buf))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=2000, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(junk=st.binary(max_size=400))
 def test_binary_junk(tmp_path, junk):
     read_or_clean_error(tmp_path, junk)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=2000, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(frames=st.text(alphabet="0123456789-e.", max_size=12),
        frame_time=st.text(alphabet="0123456789-e.naif", max_size=10),
        value=st.text(alphabet="0123456789-+e.naifx ", max_size=10))
