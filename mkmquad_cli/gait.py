@@ -148,10 +148,6 @@ def support_states(intervals: dict[str, list[tuple[int, int]]], n: int) -> np.nd
     return out
 
 
-def _rle(seq: np.ndarray) -> list[int]:
-    return _rle_durations(seq)[0]
-
-
 def _rle_durations(seq: np.ndarray) -> tuple[list[int], list[int]]:
     if not len(seq):
         return [], []

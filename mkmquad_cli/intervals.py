@@ -52,22 +52,6 @@ def median_mad(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     return med, 1.4826 * mad
 
 
-def mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
-    """Mean and standard deviation of the finite ``values`` inside each interval (by bincount:
-    no sorting, so cheap on thousands of intervals)."""
-    idx, gid = members(starts, ends)
-    v = values[idx]
-    ok = np.isfinite(v)
-    k = len(starts)
-    cnt = np.bincount(gid[ok], minlength=k).astype(float)
-    s1 = np.bincount(gid[ok], v[ok], minlength=k)
-    s2 = np.bincount(gid[ok], v[ok] ** 2, minlength=k)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = s1 / cnt
-        var = np.maximum(s2 / cnt - mean**2, 0.0)
-    return mean, np.sqrt(var)
-
-
 def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                      clip: float = 2.5, iterations: int = 5):
     """Sigma-clipped mean and SD of the finite ``values`` inside each interval: samples beyond

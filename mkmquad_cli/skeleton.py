@@ -75,22 +75,3 @@ class Skeleton:
     @cached_property
     def leaves(self) -> tuple[int, ...]:
         return tuple(i for i, k in enumerate(self.children) if not k)
-
-    @cached_property
-    def segment_lengths(self) -> np.ndarray:
-        """Rest length of the bone from each point's parent to it (0 for the root)."""
-        lengths = np.linalg.norm(self.offsets, axis=1)
-        if len(lengths):
-            lengths[0] = 0.0
-        return lengths
-
-    def path_to_root(self, i: int) -> list[int]:
-        """Indices from point ``i`` up to the root, ``i`` first."""
-        path = [i]
-        while self.parents[path[-1]] >= 0:
-            path.append(int(self.parents[path[-1]]))
-        return path
-
-    def tree_lines(self) -> list[str]:
-        """The hierarchy as indented lines, for humans."""
-        return ["  " * int(self.depth[i]) + name for i, name in enumerate(self.names)]
