@@ -19,7 +19,7 @@ from .io.stride_table import write_stride_table
 from .io.support_table import write_support_table
 from .jsonutil import dumps
 from .limbs import LimbMap
-from .support import SupportParams
+from .support import SupportParams, mean_duration_s
 
 FIGURES = {
     "detector_view.png": "Detector view: foot height and speed per limb, thresholds, supports",
@@ -121,7 +121,7 @@ def report_markdown(a: Analysis) -> str:
     lines += ["", "## Supports per limb", "",
               "| limb | point | supports | mean stance (s) | duty factor |", "|---|---|---|---|---|"]
     for k, ls in sup.limbs.items():
-        mean = (sum(b - a for a, b in ls.stance) / len(ls.stance) / sup.fps) if ls.stance else None
+        mean = mean_duration_s(ls.stance, sup.fps)
         lines.append(f"| {k} | {ls.point} | {len(ls.stance)} | {_fmt(mean)} | "
                      f"{_fmt(ls.duty_factor, '.2f')} |")
     lines += ["", "## Figures", ""]

@@ -9,6 +9,7 @@ import numpy as np
 from .detect import Detection
 from .gait import GaitAnalysis, GaitParams, analyze_gait
 from .limbs import LIMBS
+from .support import girdle_centre
 
 
 def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> GaitAnalysis:
@@ -31,9 +32,7 @@ def _kinematics(det: Detection) -> dict | None:
     pts = det.points
     if pts is None:
         return None
-    roots = [pts.index[lm.limbs[k].chain[0]] for k in LIMBS]
-    centre = np.nanmean(pts.positions[:, roots], axis=1) if not np.isfinite(
-        pts.positions[:, roots]).all() else pts.positions[:, roots].mean(axis=1)
+    centre = girdle_centre(pts, lm)
     ground = sup.ground
     hind = [pts.index[lm.limbs[k].chain[0]] for k in ("LH", "RH")]
     hip_h = [np.nanmedian(ground.height(pts.positions[:, i], k)) for i, k in zip(hind, ("LH", "RH"),

@@ -7,7 +7,13 @@ from dataclasses import dataclass
 from .io.registry import Source
 from .limbs import LimbMap
 from .points import Points
-from .support import Support, SupportParams, detect_support, propose_thresholds
+from .support import (
+    Support,
+    SupportParams,
+    detect_support,
+    mean_duration_s,
+    propose_thresholds,
+)
 
 
 @dataclass
@@ -34,7 +40,7 @@ def format_support_text(det: Detection) -> str:
     sup = det.support
     lines = [f"{'limb':4}  {'point':24} {'supports':>8} {'mean stance (s)':>16} {'duty factor':>12}"]
     for k, ls in sup.limbs.items():
-        mean = (sum(b - a for a, b in ls.stance) / len(ls.stance) / sup.fps) if ls.stance else None
+        mean = mean_duration_s(ls.stance, sup.fps)
         df = ls.duty_factor
         lines.append(f"{k:4}  {ls.point[:24]:24} {len(ls.stance):8d} "
                      f"{'-' if mean is None else f'{mean:.3f}':>16} "

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from . import intervals as iv
 from .limbs import LIMBS
 
 #: Four-bit support state: bit order LF, RF, LH, RH (1 = foot down).
@@ -140,11 +141,8 @@ def support_states(intervals: dict[str, list[tuple[int, int]]], n: int) -> np.nd
     """Per frame, the 4-bit mask of feet down."""
     out = np.zeros(n, np.int64)
     for k in LIMBS:
-        m = np.zeros(n + 1, np.int64)
-        for a, b in intervals.get(k, []):
-            m[max(a, 0)] += 1
-            m[min(b, n)] -= 1
-        out |= (np.cumsum(m[:-1]) > 0).astype(np.int64) * STATE_BITS[k]
+        arr = np.asarray(intervals.get(k, []), np.int64).reshape(-1, 2)
+        out |= iv.cover(arr[:, 0], arr[:, 1], n).astype(np.int64) * STATE_BITS[k]
     return out
 
 

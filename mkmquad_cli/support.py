@@ -190,7 +190,7 @@ class Support:
                     "stance": [list(iv) for iv in v.stance],
                     "unknown": [list(iv) for iv in v.unknown],
                     "supports": len(v.stance),
-                    "mean_stance_s": _mean_duration(v.stance, self.fps),
+                    "mean_stance_s": mean_duration_s(v.stance, self.fps),
                     "duty_factor": v.duty_factor,
                     "leg_length": v.leg_length,
                     "contact_fraction": v.contact_fraction,
@@ -202,7 +202,7 @@ class Support:
         }
 
 
-def _mean_duration(intervals, fps) -> float | None:
+def mean_duration_s(intervals, fps) -> float | None:
     return float(np.mean([e - s for s, e in intervals]) / fps) if intervals else None
 
 
@@ -283,7 +283,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_vel = {k: _pick(vel[k], lowest[k]) for k in LIMBS}
     low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
-    centre = _girdle_centre(points, limb_map)
+    centre = girdle_centre(points, limb_map)
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
                                      centre)
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
@@ -585,7 +585,7 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
     return v / n if n > 0 else v
 
 
-def _girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
+def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
     roots = points.positions[:, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]]
     if np.isfinite(roots).all():
