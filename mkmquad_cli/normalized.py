@@ -1,0 +1,189 @@
+"""`NormalizedMotion`: a motion on the dimensionless quadruped skeleton (MISSION.md §1–2).
+
+Every vector is expressed in the **body frame** (columns: forward = hind girdle → fore girdle,
+up = forward × left, right; left from the left minus right shoulders and hips) and every length
+is divided by the **body size** B (mean shoulder/hip–extremity leg length), so the encoding no
+longer depends on the animal it was captured on. Per frame:
+
+* ``root_position`` (world, /B) and ``body_rotation`` (quaternion x, y, z, w);
+* the spine+tail spline: ``spine_points`` (control points = every spine, neck, head and tail
+  point, relative to the root, /B) and ``spine_lateral`` (each joint's rest left axis as it is
+  turned now: the roll a spline through points cannot carry);
+* ``girdle_offsets`` per leg: shoulder/hip relative to the spine point it hangs from, /B (the
+  fixed-length segment from spine to leg) and ``segment_offsets`` for every other point (a
+  scapula, extra leaves), relative to its parent, /B;
+* per leg: ``leg_direction`` (shoulder → extremity, unit), ``leg_scalars`` s1, s2, s3
+  (shoulder–wrist, wrist–extremity, shoulder–extremity as fractions of their maxima), and the
+  reference half-planes ``plane_leg`` (holds the wrist, about the shoulder–extremity axis),
+  ``plane_upper`` (holds the elbow, about shoulder–wrist) and ``plane_distal`` (holds the
+  phalanx joint, about wrist–extremity; zeros when the skeleton has none);
+* constraints: ``support`` per leg and frame (0 swing, 1 stance, 2 unknown), the posture pattern.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .generic import EncodeError, GenericSkeleton
+from .legs import half_plane, inner, unit
+from .limbs import LIMBS
+from .skeleton import Skeleton
+
+SWING, STANCE, UNKNOWN = 0, 1, 2
+#: Per-frame arrays: name -> (shape after the frame axis as a function of S, G; dtype).
+CHANNELS = ("root_position", "body_rotation", "spine_points", "spine_lateral", "girdle_offsets",
+            "segment_offsets", "leg_direction", "leg_scalars", "plane_leg", "plane_upper",
+            "plane_distal", "support")
+
+
+@dataclass(eq=False)
+class NormalizedMotion:
+    fps: float
+    frame_time: float
+    source: str
+    units: str
+    root: str  # the root point's name (a spine control point)
+    body_size: float  # B, in the source's units
+    morphology: dict  # segment lengths per limb (GenericSkeleton.morphology())
+    spine: tuple[str, ...]  # control point names, tail tip … head tip
+    spine_u: np.ndarray  # (S,) chord-length parameter of each control point, 0 … 1
+    spine_attach: dict[str, str]  # limb -> the spine point its girdle hangs from
+    segments: tuple[str, ...]
+    segment_parents: tuple[str, ...]
+    pattern: dict  # {"pattern", "fore", "hind", "basis", "overridden"}
+    ground: dict  # {"up": [3], "horizontal": [[3],[3]], "slope": [2], "level": float (/B)}
+    skeleton: Skeleton | None  # the source skeleton, to reconstruct on the original body
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.arrays["root_position"])
+
+    def __getattr__(self, name):  # nm.leg_scalars etc.
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    def body_matrices(self) -> np.ndarray:
+        return Rotation.from_quat(self.arrays["body_rotation"]).as_matrix()
+
+
+def body_frame(pos: np.ndarray, gs: GenericSkeleton) -> np.ndarray:
+    """(frames, 3, 3) body frames, columns forward, up, right."""
+    sh = {k: pos[:, gs.legs[k].joints[0]] for k in LIMBS}
+    forward = (sh["LF"] + sh["RF"] - sh["LH"] - sh["RH"]) * 0.5
+    left = sh["LF"] - sh["RF"] + sh["LH"] - sh["RH"]
+    f, nf = unit(forward)
+    if np.any(nf <= 0):
+        raise EncodeError("fore and hind girdles coincide; cannot orient the body")
+    left = left - inner(left, f)[..., None] * f
+    lft, nl = unit(left)
+    if np.any(nl <= 0):
+        raise EncodeError("left and right legs coincide; cannot orient the body")
+    up = np.cross(f, lft)
+    return np.stack([f, up, -lft], axis=-1)
+
+
+def rest_left(rest: np.ndarray, gs: GenericSkeleton) -> np.ndarray:
+    """The body's left axis in a rest pose (one frame of world positions)."""
+    return -body_frame(rest[None], gs)[0][:, 2]
+
+
+def spine_attachments(gs: GenericSkeleton) -> dict[str, int]:
+    """Per limb, the nearest spine ancestor of its shoulder/hip."""
+    spine = set(gs.spine)
+    out = {}
+    for k in LIMBS:
+        i = int(gs.parents[gs.legs[k].joints[0]])
+        while i not in spine:
+            i = int(gs.parents[i])
+        out[k] = i
+    return out
+
+
+def encode(pos: np.ndarray, gs: GenericSkeleton, *, fps: float, frame_time: float, source: str,
+           units: str, support: np.ndarray, pattern: dict, ground: dict,
+           skeleton: Skeleton | None = None, spine_rotations: dict[int, np.ndarray] | None = None,
+           rest_positions: np.ndarray | None = None) -> NormalizedMotion:
+    """Encode world positions (frames, points, 3; y up) on the generic skeleton ``gs``.
+
+    ``spine_rotations`` (point -> (frames, 3, 3) world rotation) gives each spine joint's roll;
+    without it (marker data) the roll is the body's own. ``rest_positions`` is the rest pose the
+    rotations are measured from (the BVH rest pose)."""
+    n = len(pos)
+    if not np.all(np.isfinite(pos)):
+        bad = np.argwhere(~np.isfinite(pos))[0]
+        raise EncodeError(f"point {gs.names[bad[1]]} is missing at frame {bad[0]}; encoding "
+                          "needs every point on every frame", source)
+    b = gs.body_size
+    rb = body_frame(pos, gs)
+    rbt = np.swapaxes(rb, 1, 2)
+
+    def to_body(v):  # world vectors (F, k, 3) -> body frame
+        return np.einsum("fij,fkj->fki", rbt, v)
+
+    root = pos[:, gs.root]
+    arrays: dict[str, np.ndarray] = {}
+    arrays["root_position"] = root / b
+    arrays["body_rotation"] = Rotation.from_matrix(rb).as_quat(canonical=False)
+    sp = list(gs.spine)
+    arrays["spine_points"] = to_body(pos[:, sp] - root[:, None]) / b
+    if spine_rotations is not None and rest_positions is not None:
+        a = rest_left(rest_positions, gs)
+        # An end site has no rotation of its own: it rolls with its parent.
+        lat = np.stack([(spine_rotations[i] if i in spine_rotations
+                         else spine_rotations[int(gs.parents[i])]) @ a for i in sp], axis=1)
+        arrays["spine_lateral"] = to_body(lat)
+    else:
+        arrays["spine_lateral"] = np.broadcast_to([0.0, 0.0, -1.0], (n, len(sp), 3)).copy()
+    attach = spine_attachments(gs)
+    shoulders = [gs.legs[k].joints[0] for k in LIMBS]
+    arrays["girdle_offsets"] = to_body(pos[:, shoulders] - pos[:, [attach[k] for k in LIMBS]]) / b
+    segs = [i for i in gs.segments if i not in shoulders]
+    par = [int(gs.parents[i]) for i in segs]
+    arrays["segment_offsets"] = to_body(pos[:, segs] - pos[:, par]) / b if segs else np.zeros((n, 0, 3))
+
+    legs = [gs.legs[k] for k in LIMBS]
+    S = pos[:, [leg.joints[0] for leg in legs]]
+    E = pos[:, [leg.joints[1] for leg in legs]]
+    W = pos[:, [leg.joints[2] for leg in legs]]
+    X = pos[:, [leg.joints[4] for leg in legs]]
+    full = np.array([leg.full for leg in legs])
+    upper = np.array([leg.upper for leg in legs])
+    distal = np.array([leg.distal for leg in legs])
+    fwd = np.broadcast_to(rb[:, None, :, 0], S.shape)
+    axis, d3 = unit(X - S)
+    sw_axis, d1 = unit(W - S)
+    we_axis, d2 = unit(X - W)
+    arrays["leg_direction"] = to_body(axis)
+    arrays["leg_scalars"] = np.stack([d1 / upper, d2 / distal, d3 / full], axis=-1)
+    arrays["plane_leg"] = to_body(half_plane(axis, W - S, fwd))
+    arrays["plane_upper"] = to_body(half_plane(sw_axis, E - S, fwd))
+    distal_plane = np.zeros_like(S)
+    for j, leg in enumerate(legs):
+        if leg.joints[3] is not None:
+            distal_plane[:, j] = half_plane(we_axis[:, j], pos[:, leg.joints[3]] - W[:, j],
+                                            fwd[:, j])
+    arrays["plane_distal"] = to_body(distal_plane)
+    arrays["support"] = np.asarray(support, np.uint8)
+    u = spine_parameter(pos[:, sp])
+    return NormalizedMotion(
+        fps=fps, frame_time=frame_time, source=source, units=units, root=gs.names[gs.root],
+        body_size=b,
+        morphology=gs.morphology(), spine=tuple(gs.names[i] for i in sp), spine_u=u,
+        spine_attach={k: gs.names[attach[k]] for k in LIMBS},
+        segments=tuple(gs.names[i] for i in segs), segment_parents=tuple(gs.names[i] for i in par),
+        pattern=pattern, ground=ground, skeleton=skeleton, arrays=arrays)
+
+
+def spine_parameter(spine_pos: np.ndarray) -> np.ndarray:
+    """Chord-length parameter (0 … 1) of the spine points, from median segment lengths."""
+    if spine_pos.shape[1] < 2:
+        return np.zeros(spine_pos.shape[1])
+    step = np.median(np.linalg.norm(np.diff(spine_pos, axis=1), axis=-1), axis=0)
+    u = np.concatenate([[0.0], np.cumsum(step)])
+    return u / u[-1] if u[-1] > 0 else u
