@@ -161,3 +161,41 @@ def format_text(info: dict) -> str:
     for w in info["warnings"]:
         lines.append(f"  warning   {w}")
     return "\n".join(lines)
+
+
+def describe_s4d(path) -> dict:
+    """What an S4D file holds, from its header (the arrays are not read)."""
+    from .io.s4d import read_s4d_header
+
+    h = read_s4d_header(path)
+    morph = h["morphology"]
+    arrays = {e["name"]: e["shape"] for e in h["arrays"] if isinstance(e, dict) and "name" in e}
+    return {
+        "file": str(path), "format": "s4d", "version": h["version"], "source": h["source"],
+        "frames": h["frames"], "fps": h["fps"], "duration_s": h["frames"] * h["frame_time"],
+        "units": h["units"], "body_size": h["body_size"],
+        "pattern": h["constraints"]["pattern"], "ground": h["constraints"]["ground"],
+        "spine": h["spine"], "segments": h["segments"],
+        "legs": {k: morph[k] for k in ("LF", "RF", "LH", "RH")},
+        "has_skeleton": h.get("skeleton") is not None, "loop": h.get("loop"),
+        "arrays": arrays,
+    }
+
+
+def format_s4d_text(r: dict) -> str:
+    p = r["pattern"]
+    lines = [f"{r['file']}: S4D {r['version']}, {r['frames']} frames at {r['fps']:.4g} fps "
+             f"({r['duration_s']:.2f} s), body size {r['body_size']:.4g} {r['units']}",
+             f"source: {r['source'] or '-'}; original skeleton stored: "
+             f"{'yes' if r['has_skeleton'] else 'no'}",
+             f"posture: {p.get('pattern')} (fore {p.get('fore')}, hind {p.get('hind')}"
+             f"{', overridden' if p.get('overridden') else ''})",
+             f"spine ({len(r['spine'])} control points): {' > '.join(r['spine'])}"]
+    for k, leg in r["legs"].items():
+        lengths = ", ".join(f"{n} {v:.4g}" for n, v in leg.items() if n != "joints")
+        joints = " > ".join(j or "(none)" for j in leg["joints"])
+        lines.append(f"{k}: {joints}; {lengths}")
+    if r["loop"]:
+        lines.append(f"loop: {r['loop'].get('frames')} frames, displacement per cycle "
+                     f"{[round(v, 4) for v in r['loop']['displacement']]} body sizes")
+    return "\n".join(lines)

@@ -57,6 +57,8 @@ class NormalizedMotion:
     ground: dict  # {"up": [3], "horizontal": [[3],[3]], "slope": [2], "level": float (/B)}
     skeleton: Skeleton | None  # the source skeleton, to reconstruct on the original body
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    #: A seamless cycle (`cut --loop`): {"displacement": [x, y, z] (/B, per cycle), "frames"}.
+    loop: dict | None = None
 
     @property
     def n_frames(self) -> int:

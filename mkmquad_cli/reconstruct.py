@@ -7,8 +7,11 @@ and the realized child positions feed the next level:
 * spine points — the spline's control points, scaled by the target's body size. A target with the
   same spine joints takes them as they are; another spine samples the spline (cubic, chord-length
   parameter) at its own joints' chord fractions, mapped piecewise-linearly so that tail tip, root,
-  fore-girdle attachment and head tip correspond, and each spine bone follows the spline's chord
-  between its two joints (the shape, with the target's own bone lengths);
+  fore-girdle attachment and head tip correspond. Its bones keep the target's own typical shape
+  (its reference pose, in the body frame) and take the source's *bending*: each bone turns as
+  the source spline's chord between its two parameters turns away from its median direction;
+  the trunk between the girdle attachments is not bent (the body frame already follows the
+  source's girdles);
 * shoulders/hips — on the same skeleton, the stored girdle segment from their spine attachment
   (× body size, so a moving scapula is reproduced); on another one they are carried rigidly by
   the spine joint they hang from (girdle geometries differ too much between species for a
@@ -162,6 +165,8 @@ def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None) -> Rec
     spine_index = {j: s for s, j in enumerate(gt.spine)}
     shoulders = {gt.legs[k].joints[0]: k for k in LIMBS}
     attach = spine_attachments(gt)
+    ends = sorted(spine_index[attach[k]] for k in ("LF", "LH"))
+    trunk = set(range(ends[0], ends[1] + 1))
     leg_joint_of = {}
     for k in LIMBS:
         for role, j in zip(("shoulder", "elbow", "wrist", "phalanx", "extremity"),
@@ -206,11 +211,17 @@ def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None) -> Rec
                 # Another spine keeps its own typical shape and takes the source's bending: the
                 # bone's reference direction turned as the spline's chord between the two
                 # joints' parameters turns away from its median direction.
-                now = spine_pts[:, spine_index[c]] - spine_pts[:, spine_index[j]]
-                typical = spine_median[spine_index[c]] - spine_median[spine_index[j]]
+                # The trunk between the girdles stays as it is in the body frame (the frame
+                # already follows the source's girdles; its bending on a longer or shorter
+                # trunk would move the target's girdles where the source's never went).
                 ref_pos, ref_body = target.reference_pose
-                d_ref = ref_body.T @ (ref_pos[c] - ref_pos[j])
-                a = world(_turn(unit(typical)[0], unit(now)[0], unit(d_ref)[0]))
+                d_ref = unit(ref_body.T @ (ref_pos[c] - ref_pos[j]))[0]
+                if {spine_index[c], spine_index[j]} <= trunk:
+                    a = np.broadcast_to(world(np.broadcast_to(d_ref, (n, 3))), (n, 3))
+                else:
+                    now = spine_pts[:, spine_index[c]] - spine_pts[:, spine_index[j]]
+                    typical = spine_median[spine_index[c]] - spine_median[spine_index[j]]
+                    a = world(_turn(unit(typical)[0], unit(now)[0], d_ref))
             else:
                 key = (sk.names[c], sk.names[j])
                 if key not in seg_index:

@@ -43,6 +43,8 @@ PATTERNS = ("plantigrade", "digitigrade", "unguligrade")
 RAISED_MIN_LEGLEN = 0.08
 #: Margin kept when lowering the body so that a stance leg reaches (fraction of its length).
 REACH_MARGIN = 0.002
+#: Smoothing of the travel factor over time (seconds).
+TRAVEL_SMOOTH_S = 0.25
 #: Smoothing of the body lowering (seconds).
 LOWERING_SMOOTH_S = 0.05
 
@@ -58,11 +60,13 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     free = reconstruct(nm, target)
     stance = {k: run_list(nm.support[:, j] == STANCE) for j, k in enumerate(LIMBS)}
     nm = replace(nm, arrays=dict(nm.arrays))
-    travel = _travel_scale(free, gt, stance, ground)
-    if travel != 1.0:
+    travel = _travel_scale(free, gt, stance, ground, nm.fps)
+    if np.any(travel != 1.0):
         root = nm.root_position
         along = root - inner(root, ground.up)[:, None] * ground.up
-        nm.arrays["root_position"] = root + (travel - 1.0) * (along - along[:1])
+        step = np.diff(along, axis=0) * (0.5 * (travel[1:] + travel[:-1]))[:, None]
+        moved = np.concatenate([along[:1], along[:1] + np.cumsum(step, axis=0)])
+        nm.arrays["root_position"] = root - along + moved
         free = reconstruct(nm, target)
     feet = {k: _stance_feet(free, gt.legs[k], stance[k], ground, pattern) for k in LIMBS}
     raise_fore, raise_hind = _girdle_heights(nm, free, gt, ground, feet)
@@ -79,8 +83,9 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
 
     out = reconstruct(nm, target, legs_override=override)
     out.notes.append(f"feet planted on {sum(len(v) for v in stance.values())} support phases, "
-                     f"posture {pattern}; travel scaled by {travel:.3g}; girdles raised by "
-                     f"{raise_fore:.3g} (fore) and {raise_hind:.3g} (hind), then the body lowered by up to "
+                     f"posture {pattern}; travel scaled by {np.median(travel):.3g} (median); "
+                     f"girdles raised by {raise_fore:.3g} (fore) and {raise_hind:.3g} (hind), "
+                     "then the body lowered by up to "
                      f"{float(drop.max()):.3g} to reach the footprints (target units)")
     out.lowering = drop
     out.pattern = pattern
@@ -91,28 +96,36 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     return out
 
 
-def _travel_scale(free: Reconstruction, gt, stance, ground) -> float:
-    """The factor on the body's travel that lets the target's legs sweep under it: over each
-    support phase, the sweep of the free wrist/ankle (what the upper leg must reach) relative to
-    its shoulder/hip against the distance
-    the shoulder/hip travelled (median over phases). A body with the source's proportions gets
-    1; one whose legs sweep less (no scapula, a shorter upper leg) travels less per stride at the
-    same stride timing, as an animal of that build would."""
+def _travel_scale(free: Reconstruction, gt, stance, ground, fps: float) -> np.ndarray:
+    """Per frame, the factor on the body's travel that lets the target's legs sweep under it:
+    over each support phase, the sweep of the free wrist/ankle (what the upper leg must reach)
+    relative to its shoulder/hip against the distance the shoulder/hip travelled. A body with
+    the source's proportions gets 1; one whose legs sweep less (no scapula, a shorter upper leg)
+    travels less per stride at the same stride timing, as an animal of that build would. The
+    phases' ratios are placed at their mid-frames, interpolated over time and smoothed, so that
+    a motion that changes gait changes its factor too."""
     x = free.positions
-    ratios = []
+    n = len(x)
+    mids, ratios = [], []
     for k in LIMBS:
         leg = gt.legs[k]
-        sh, tip = x[:, leg.joints[0]], x[:, leg.joints[2]]
+        sh, wrist = x[:, leg.joints[0]], x[:, leg.joints[2]]
         for a, b in stance[k]:
             if b - a < 3:
                 continue
             body = _flat(sh[b - 1] - sh[a], ground.up)
-            sweep = _flat((tip[a] - sh[a]) - (tip[b - 1] - sh[b - 1]), ground.up)
+            sweep = _flat((wrist[a] - sh[a]) - (wrist[b - 1] - sh[b - 1]), ground.up)
             if body > 0.05 * leg.full:
+                mids.append(0.5 * (a + b - 1))
                 ratios.append(sweep / body)
     if len(ratios) < 2:
-        return 1.0
-    return float(np.clip(np.median(ratios), 0.25, 4.0))
+        return np.ones(n)
+    order = np.argsort(mids)
+    mids, ratios = np.array(mids)[order], np.clip(np.array(ratios)[order], 0.25, 4.0)
+    # A running median over the four legs' phases around each one tames single odd phases.
+    ratios = np.array([np.median(ratios[max(0, i - 2):i + 3]) for i in range(len(ratios))])
+    factor = np.interp(np.arange(n), mids, ratios)
+    return gaussian_filter1d(factor, max(1.0, TRAVEL_SMOOTH_S * fps), mode="nearest")
 
 
 def _flat(v: np.ndarray, up: np.ndarray) -> float:

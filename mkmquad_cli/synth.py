@@ -214,7 +214,9 @@ def _runs(mask: np.ndarray) -> list[list[int]]:
     return [list(iv) for iv in run_list(mask)]
 
 
-def _skeleton(seg, height, girdle_x, width, leg) -> Skeleton:
+def quadruped_skeleton(seg, height, girdle_x, width, leg) -> Skeleton:
+    """The synth body: pelvis, spine, chest, neck, head, tail and four five-point legs hanging
+    straight down in the rest pose. ``seg`` per "F"/"H": the four leg segment lengths."""
     names, parents, offsets = [], [], []
 
     def add(name, parent, offset):
@@ -248,7 +250,7 @@ def _skeleton(seg, height, girdle_x, width, leg) -> Skeleton:
 
 
 def _to_bvh(spec, world, seg, height, girdle_x, width, leg, frames, rng) -> Motion:
-    sk = _skeleton(seg, height, girdle_x, width, leg)
+    sk = quadruped_skeleton(seg, height, girdle_x, width, leg)
     # The whole scene is placed by one rigid transform: heading about y, slope about the lateral
     # axis, then the floor height. The body itself keeps the rest orientation.
     place = (Rotation.from_euler("y", spec.heading_deg, degrees=True)

@@ -79,7 +79,7 @@ def info(
 ):
     """Describe a file: format, frame rate, frames, units, skeleton or keypoints, the limbs found
     (LF RF LH RH, each chain from shoulder/hip to extremity with its length) and anything
-    suspicious.
+    suspicious. For an S4D file: its header (version, source, morphology, constraints).
 
     Examples:
 
@@ -88,7 +88,20 @@ def info(
       mkmquad info horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m --up z
 
       mkmquad info tracks.h5 --fps 15 --json
+
+      mkmquad info motion.s4d
     """
+    from ..io.s4d import is_s4d
+
+    if file.is_file() and is_s4d(file):
+        from ..info import describe_s4d, format_s4d_text
+
+        report = describe_s4d(file)
+        if json_out:
+            print_json(report)
+        else:
+            typer.echo(format_s4d_text(report))
+        return
     src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     limb_map, limb_error = None, None
     from ..errors import LimbMapError
@@ -146,6 +159,12 @@ app.command()(classify)
 app.command()(plot)
 app.command()(synth)
 app.command()(track)
+
+from .encode_cmd import cut, encode, reconstruct  # noqa: E402
+
+app.command()(encode)
+app.command()(reconstruct)
+app.command()(cut)
 
 
 def main() -> None:

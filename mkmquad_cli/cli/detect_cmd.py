@@ -33,6 +33,17 @@ from .common import (
 )
 
 
+def support_params(height: float | None, speed: float | None, treadmill: float | None,
+                   pattern: str | None) -> SupportParams:
+    """The detector's parameters from the command-line options (detect, encode)."""
+    params = SupportParams(treadmill_speed=treadmill, pattern_override=pattern)
+    if height is not None:
+        params = params.with_heights(height)
+    if speed is not None:
+        params = params.with_speeds(speed)
+    return params
+
+
 def detect(
     file: InputFile,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write one row per support "
@@ -88,12 +99,7 @@ def detect(
     """
     src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     lm = limb_map_for(src, limb, limbs)
-    params = SupportParams(treadmill_speed=treadmill, pattern_override=pattern)
-    if height is not None:
-        params = params.with_heights(height)
-    if speed is not None:
-        params = params.with_speeds(speed)
-    det = run_detect(src, lm, params, auto=auto)
+    det = run_detect(src, lm, support_params(height, speed, treadmill, pattern), auto=auto)
     if output is not None:
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
                             det.support.fps, output)

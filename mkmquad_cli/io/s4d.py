@@ -88,11 +88,21 @@ def _header(nm: NormalizedMotion, entries: list[dict]) -> dict:
             "names": list(sk.names), "parents": [int(p) for p in sk.parents],
             "offsets": sk.offsets.tolist(), "channels": [list(c) for c in sk.channels],
             "end_site": [bool(e) for e in sk.is_end_site]},
+        "loop": nm.loop,
         "arrays": entries,
     }
 
 
 # --------------------------------------------------------------------------- read
+
+
+def is_s4d(path: str | Path) -> bool:
+    """Whether the file starts with the S4D signature."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(SIGNATURE)) == SIGNATURE
+    except OSError:
+        return False
 
 
 def read_s4d_header(path: str | Path) -> dict:
@@ -131,7 +141,7 @@ def read_s4d(path: str | Path) -> NormalizedMotion:
         spine_u=np.array(header["spine_u"], float), spine_attach=header["spine_attach"],
         segments=tuple(header["segments"]), segment_parents=tuple(header["segment_parents"]),
         pattern=header["constraints"]["pattern"], ground=header["constraints"]["ground"],
-        skeleton=sk, arrays=arrays)
+        skeleton=sk, arrays=arrays, loop=_loop(header.get("loop"), path))
 
 
 def _read_header(f, path: Path, size: int) -> tuple[dict, int]:
@@ -239,6 +249,16 @@ def _check_values(arrays: dict[str, np.ndarray], path: Path) -> None:
         raise S4DFormatError("array body_rotation: quaternions are not of unit length", path)
     if np.any(arrays["support"] > 2):
         raise S4DFormatError("array support: codes must be 0, 1 or 2", path)
+
+
+def _loop(d, path: Path) -> dict | None:
+    if d is None:
+        return None
+    disp = d.get("displacement") if isinstance(d, dict) else None
+    if not (isinstance(disp, list) and len(disp) == 3
+            and all(isinstance(v, (int, float)) and math.isfinite(v) for v in disp)):
+        raise S4DFormatError("header: loop.displacement must be 3 finite numbers", path)
+    return d
 
 
 def _skeleton(d: dict | None, path: Path) -> Skeleton | None:
