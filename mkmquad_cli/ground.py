@@ -122,8 +122,16 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     for _ in range(3):
         coef, *_ = np.linalg.lstsq(design[keep], h[keep], rcond=None)
         resid = h - design @ coef
-        sigma = 1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep]))) + 1e-12
+        # The floor keeps noiseless data (a synthetic or retargeted motion with its feet exactly
+        # on a plane) from calling rounding errors outliers and dropping a whole foot.
+        sigma = (1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep])))
+                 + 1e-6 * leg_length)
         new_keep = np.abs(resid) <= OUTLIER_SIGMA * sigma
+        for k in set(foot_idx.tolist()):  # a foot never loses all its samples (its level
+            own = foot_idx == k  # would become meaningless): keep its better half
+            if not new_keep[own].any():
+                r = np.abs(resid[own])
+                new_keep[own] = r <= np.median(r)
         if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep):
             break
         keep = new_keep

@@ -299,7 +299,7 @@ def _with_swing(free: Reconstruction, leg, phases, ground: _Ground):
         c = corr[j]
         blend = w_prev[:, None] * c[i_prev] + w_next[:, None] * c[i_next]
         out[j] = x[:, j] + np.where(fixed_mask[:, None], c, blend)
-    below = np.minimum(ground.height(out[j_x]), 0.0)
+    below = np.minimum.reduce([np.minimum(ground.height(out[j]), 0.0) for j in joints])
     if np.any(below < 0):
         lift = np.where(fixed_mask, 0.0, -below)[:, None] * ground.up
         for j in joints:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import MkmquadError, UnsupportedFormatError
@@ -11,7 +11,7 @@ from ..points import Points
 from .bvh import read_bvh
 from .tracks import TrackOptions, read_c3d, read_dlc_csv, read_dlc_h5, read_marker_table, read_sleap
 
-FORMATS = ("bvh", "dlc-csv", "dlc-h5", "sleap", "c3d", "table")
+FORMATS = ("bvh", "s4d", "dlc-csv", "dlc-h5", "sleap", "c3d", "table")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,8 @@ def detect_format(path: str | Path) -> str:
         return "sleap"
     if ext == ".c3d":
         return "c3d"
+    if ext == ".s4d":
+        return "s4d"
     if ext in (".h5", ".hdf5", ".hdf"):
         return "sleap" if _is_sleap_h5(path) else "dlc-h5"
     try:
@@ -44,6 +46,8 @@ def detect_format(path: str | Path) -> str:
         raise MkmquadError(f"cannot open: {e.strerror}", path) from None
     if head.startswith(b"hierarchy"):
         return "bvh"
+    if head.startswith(b"\x89s4d"):  # lowered above
+        return "s4d"
     if head.startswith(b"scorer"):
         return "dlc-csv"
     if ext in (".csv", ".tsv", ".txt", ".dat", ""):
@@ -79,6 +83,8 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
         pts = motion.points(up_axis=options.up_axis or "y")
         units = options.units or guess_units_bvh(pts)
         return Source(points=_with_units(pts, units), motion=motion)
+    if fmt == "s4d":
+        return _load_s4d(path)
     readers = {
         "dlc-csv": read_dlc_csv,
         "dlc-h5": read_dlc_h5,
@@ -93,9 +99,21 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
     return Source(points=calibrate(readers[fmt](path, options), options.calibration, path))
 
 
-def _with_units(pts: Points, units: str) -> Points:
-    from dataclasses import replace
+def _load_s4d(path: str | Path) -> Source:
+    """An S4D file rebuilt on its original body, so that every command that reads motions
+    (info, detect, classify, analyze, batch) reads S4D too."""
+    from ..encode import original_target
+    from ..reconstruct import reconstruct
+    from .s4d import read_s4d
 
+    nm = read_s4d(path)
+    motion = reconstruct(nm, original_target(nm)).motion
+    motion = Motion(motion.skeleton, motion.values, motion.frame_time, source=str(path))
+    pts = motion.points(units=nm.units)
+    return Source(points=replace(pts, format="s4d"), motion=motion)
+
+
+def _with_units(pts: Points, units: str) -> Points:
     return replace(pts, units=units)
 
 

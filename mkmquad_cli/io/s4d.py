@@ -61,7 +61,7 @@ def write_s4d(nm: NormalizedMotion, path: str | Path) -> None:
         entries.append({"name": name, "dtype": dt, "shape": list(shape), "offset": offset,
                         "nbytes": len(raw), "crc32": zlib.crc32(raw)})
         blobs.append(raw)
-        pad = -len(raw) % 8
+        pad = -len(raw) % 8 if name != CHANNELS[-1] else 0  # the file ends with the last array
         blobs.append(b"\0" * pad)
         offset += len(raw) + pad
     header = json.dumps(_header(nm, entries), separators=(",", ":"), allow_nan=False).encode()
@@ -132,6 +132,12 @@ def read_s4d(path: str | Path) -> NormalizedMotion:
         if name not in shapes:
             continue  # an array of a later minor version: readers skip what they do not know
         arrays[name] = _read_array(e, shapes[name], data, data_start, path)
+    # Arrays this reader skips (a later minor version) still count toward the file's end.
+    end = max(e["offset"] + e["nbytes"] for e in header["arrays"] if isinstance(e, dict)
+              and isinstance(e.get("offset"), int) and isinstance(e.get("nbytes"), int))
+    if len(data) > end:
+        raise S4DFormatError(f"byte {data_start + end}: {len(data) - end} bytes after the last "
+                             "array (two files joined?)", path)
     _check_values(arrays, path)
     sk = _skeleton(header["skeleton"], path)
     return NormalizedMotion(

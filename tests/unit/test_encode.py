@@ -1,0 +1,99 @@
+"""Encoding on the generic skeleton and reconstruction on the same body: exact round trips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from testdata import DOG_SAMPLE, SAMPLES, shared_file
+
+from mkmquad_cli.detect import run_detect
+from mkmquad_cli.encode import encode_source, original_target
+from mkmquad_cli.generic import EncodeError
+from mkmquad_cli.io.registry import Source, load
+from mkmquad_cli.kinematics import forward_kinematics
+from mkmquad_cli.limbs import find_limb_map
+from mkmquad_cli.reconstruct import reconstruct
+from mkmquad_cli.synth import SynthSpec, synthesize
+
+#: The issue's bar: every joint within 1e-6 of the body size.
+ROUND_TRIP_BODY = 1e-6
+
+
+def encoded(src: Source):
+    return encode_source(src, run_detect(src, find_limb_map(src.points)))
+
+
+def round_trip_error(src: Source) -> float:
+    nm = encoded(src)
+    r = reconstruct(nm, original_target(nm))
+    again = forward_kinematics(r.motion.skeleton, r.motion.values)
+    return float(np.abs(again - src.points.positions).max() / nm.body_size)
+
+
+def synth_source(**kw) -> Source:
+    motion, _ = synthesize(SynthSpec(**kw))
+    return Source(points=motion.points(units="m"), motion=motion)
+
+
+@pytest.mark.parametrize("name", ["D1_007_KAN01_001.bvh", "D1_010_KAN01_001.bvh"])
+def test_round_trip_on_the_real_dog_clips(name):
+    assert round_trip_error(load(shared_file(f"dog_mann/{name}"))) < ROUND_TRIP_BODY
+
+
+def test_round_trip_on_the_bundled_dog_and_horse():
+    assert round_trip_error(load(DOG_SAMPLE)) < ROUND_TRIP_BODY
+    assert round_trip_error(load(SAMPLES / "synth_horse_gallop.bvh")) < ROUND_TRIP_BODY
+
+
+@pytest.mark.parametrize("gait,posture", [("walk", "plantigrade"), ("trot", "digitigrade"),
+                                          ("rotary_gallop", "unguligrade"),
+                                          ("pace", "unguligrade")])
+def test_round_trip_on_synth_with_noise_heading_and_slope(gait, posture):
+    src = synth_source(gait=gait, posture=posture, noise_deg=2.0, heading_deg=37.0,
+                       slope_deg=4.0, strides=3, fps=60.0)
+    assert round_trip_error(src) < ROUND_TRIP_BODY
+
+
+def test_dog_roles_and_the_missing_phalanx_rule():
+    nm = encoded(load(DOG_SAMPLE))
+    lf = nm.morphology["LF"]
+    # The scapula (LeftShoulder) is a girdle segment; the leg starts at the shoulder joint.
+    assert lf["joints"] == ["LeftArm", "LeftForeArm", "LeftHand", None, "LeftHand_end"]
+    assert lf["phalanx"] == 0.0 and lf["metacarpal"] == pytest.approx(7.2)
+    assert "LeftShoulder" in nm.segments
+    # No phalanx joint: the distal part is rigid, s2 is 1 and the distal plane is unused.
+    np.testing.assert_allclose(nm.leg_scalars[:, :, 1], 1.0, atol=1e-9)
+    assert not nm.plane_distal.any()
+    assert nm.body_size == pytest.approx(np.mean([40.2, 40.2, 44.8, 44.8]))
+
+
+def test_normalized_channels_are_body_size_free():
+    """The same motion at another scale and unit encodes to the same numbers."""
+    a = encoded(synth_source(gait="trot", units="m", strides=2))
+    b = encoded(synth_source(gait="trot", units="cm", strides=2))
+    assert b.body_size == pytest.approx(100 * a.body_size)
+    for key in ("leg_scalars", "leg_direction", "plane_upper", "spine_points", "root_position"):
+        np.testing.assert_allclose(a.arrays[key], b.arrays[key], atol=1e-9)
+    for key in ("leg_direction", "plane_leg", "plane_upper", "spine_lateral"):
+        np.testing.assert_allclose(np.linalg.norm(a.arrays[key], axis=-1), 1.0, atol=1e-9)
+    assert np.all(a.leg_scalars <= 1 + 1e-9) and np.all(a.leg_scalars > 0)
+
+
+def test_support_and_pattern_are_stored():
+    nm = encoded(synth_source(gait="walk", posture="plantigrade", strides=3))
+    assert nm.pattern["pattern"] == "plantigrade"
+    assert set(np.unique(nm.support)) <= {0, 1, 2}
+    duty = (nm.support == 1).mean(axis=0)
+    assert np.all((duty > 0.5) & (duty < 0.9))  # a walk
+
+
+def test_missing_samples_are_refused():
+    src = synth_source(strides=1)
+    pos = src.points.positions.copy()
+    pos[3, 7] = np.nan
+    from dataclasses import replace
+
+    bad = Source(points=replace(src.points, positions=pos), motion=src.motion)
+    det = run_detect(src, find_limb_map(src.points))
+    with pytest.raises(EncodeError, match="missing at frame 3"):
+        encode_source(bad, det)
