@@ -24,7 +24,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .generic import EncodeError
-from .legs import unit
 from .normalized import NormalizedMotion
 
 UP = np.array([0.0, 1.0, 0.0])
@@ -79,7 +78,8 @@ def cut(nm: NormalizedMotion, start: int, end: int, loop: bool = False) -> Norma
     for k in _UNIT_CHANNELS:
         a = arrays[k]
         nonzero = np.any(a != 0, axis=-1, keepdims=True)
-        arrays[k] = np.where(nonzero, unit(a)[0], 0.0)
+        norm = np.linalg.norm(a, axis=-1, keepdims=True)
+        arrays[k] = np.where(nonzero, a / np.where(norm > 0, norm, 1.0), 0.0)
     arrays["leg_scalars"] = np.clip(arrays["leg_scalars"], 0.0, 1.0)
 
     # 3. Root: height closed like the posture; horizontally only the velocity is closed, and

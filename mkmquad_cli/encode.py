@@ -14,10 +14,10 @@ from .generic import (
     skeleton_lengths,
 )
 from .io.registry import Source
+from .kinematics import forward_kinematics_frames
 from .limbs import LIMBS, LimbMap
 from .motion import Motion
 from .normalized import STANCE, SWING, UNKNOWN, NormalizedMotion, encode
-from .pose import world_rotations
 from .reconstruct import Target
 
 _TO_Y_UP = {"y": np.eye(3), "z": np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
@@ -70,10 +70,14 @@ def encode_source(source: Source, det: Detection, pattern: str | None = None
     pos = pts.positions if pts.up_axis == "y" else pts.positions @ rotate.T
     motion = source.motion
     if motion is not None:
+        if pts.up_axis != "y":
+            raise EncodeError("encoding reads a BVH as Y-up (the BVH convention); --up is not "
+                              "supported here", pts.source)
         gs = source_generic(motion, det.limb_map)
         sk = motion.skeleton
-        spine_rot = world_rotations(sk, motion.values, [i for i in gs.spine
-                                                        if sk.children[i]])
+        joints = [i for i in gs.spine if sk.children[i]]
+        pos, rots = forward_kinematics_frames(sk, motion.values, joints)
+        spine_rot = {i: rots[:, k] for k, i in enumerate(joints)}
         rest = Target.rest_of(sk)
         fps, frame_time = motion.fps, motion.frame_time
     else:

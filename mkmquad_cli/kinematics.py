@@ -126,12 +126,27 @@ def forward_kinematics(
     skeleton: Skeleton, values: np.ndarray, block_frames: int = BLOCK_FRAMES
 ) -> np.ndarray:
     """World positions ``(frames, points, 3)`` of every point of ``skeleton``."""
+    return forward_kinematics_frames(skeleton, values, (), block_frames)[0]
+
+
+def forward_kinematics_frames(
+    skeleton: Skeleton, values: np.ndarray, rotations_of=(), block_frames: int = BLOCK_FRAMES
+) -> tuple[np.ndarray, np.ndarray]:
+    """World positions ``(frames, points, 3)`` and the world rotation matrices
+    ``(frames, len(rotations_of), 3, 3)`` of the joints ``rotations_of`` (joints with children;
+    an end site has no rotation of its own)."""
     values = np.asarray(values, dtype=np.float64)
     n_frames, n_points = values.shape[0], len(skeleton)
     out = np.empty((n_frames, n_points, 3))
+    wanted = np.asarray(rotations_of, dtype=np.int64)
+    rots = np.empty((n_frames, len(wanted), 3, 3))
     if n_frames == 0 or n_points == 0:
-        return out
+        return out, rots
     plan = _plan(skeleton)
+    stored = {int(i) for g in plan.groups if g.stores_rotation for i in g.points}
+    missing = [skeleton.names[i] for i in wanted if int(i) not in stored]
+    if missing:
+        raise ValueError(f"no rotation is kept for {missing} (end sites or leaves)")
     block = max(1, min(block_frames, n_frames))
     scratch = _Scratch(n_points, len(plan.rot_columns), len(plan.pos_columns), block)
     quarter = np.pi / 360.0  # degrees -> half-angle radians
@@ -141,7 +156,9 @@ def forward_kinematics(
             scratch = _Scratch(n_points, len(plan.rot_columns), len(plan.pos_columns), f1 - f0)
         _block(plan, values[f0:f1], scratch, quarter)
         out[f0:f1].reshape(f1 - f0, 3 * n_points)[:] = scratch.pw.reshape(3 * n_points, -1).T
-    return out
+        if len(wanted):  # rw is (column, row, point, frame)
+            rots[f0:f1] = scratch.rw[:, :, wanted, :].transpose(3, 2, 1, 0)
+    return out, rots
 
 
 def _block(plan: _Plan, vals: np.ndarray, sc: _Scratch, quarter: float) -> None:

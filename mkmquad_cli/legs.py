@@ -8,7 +8,9 @@ half-plane. In the top joint's frame, with ``d`` the top–bottom distance,
 Clamping rule (never NaN): when the spheres do not meet (``d > r1 + r2``: the target is out of
 reach; ``d < |r1 − r2|``: too close) the middle joint is put on the axis, at the point dividing
 the top–bottom line in the ratio r1 : r2, and the sample is counted as clamped.
-Every function works on arrays of any leading shape (frames, characters, legs …).
+Vector arrays are **component-major**: x, y, z along axis 0, shape (3, ...) for any trailing
+shape (frames, characters, legs …), so that each component is one contiguous row: numpy runs
+2–3x faster on those than on (..., 3) arrays, and the engine's crowds are laid out the same way.
 """
 
 from __future__ import annotations
@@ -19,29 +21,55 @@ import numpy as np
 REACH_TOLERANCE = 1e-9
 
 
+def components(a: np.ndarray) -> np.ndarray:
+    """Stored vectors (F, ..., 3) as a contiguous component-major array (3, ..., F)."""
+    return np.ascontiguousarray(np.moveaxis(a, (0, -1), (-1, 0)))
+
+
+def stored(v: np.ndarray) -> np.ndarray:
+    """The inverse of `components`: (3, ..., F) back to (F, ..., 3)."""
+    return np.ascontiguousarray(np.moveaxis(v, (0, -1), (-1, 0)))
+
+
 def inner(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot product over the last axis (broadcasting)."""
-    return np.einsum("...d,...d->...", a, b)
+    """Dot product of vector arrays (3, ...) → (...)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of vector arrays (3, ...)."""
+    shape = np.broadcast_shapes(a.shape[1:], b.shape[1:])
+    if not shape:  # two single vectors
+        return np.cross(a, b)
+    out = np.empty((3,) + shape)
+    for i in range(3):  # into the output rows (no stacked temporaries)
+        j, k = (i + 1) % 3, (i + 2) % 3
+        np.multiply(a[j], b[k], out=out[i])
+        out[i] -= a[k] * b[j]
+    return out
 
 
 def unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``v`` normalized along the last axis, and its norm (zero vectors stay zero)."""
+    """``v`` (3, ...) normalized, and its norm (zero vectors stay zero)."""
     n = np.sqrt(inner(v, v))
-    safe = np.where(n > 0, n, 1.0)
-    return v / safe[..., None], n
+    if n.ndim == 0:
+        return v / n if n > 0 else v.copy(), n
+    if n.all():
+        return v / n, n
+    return v / np.where(n > 0, n, 1.0), n
 
 
 def half_plane(axis: np.ndarray, offset: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """Unit vector perpendicular to the unit ``axis``, toward ``offset`` (the middle joint seen
     from the top joint): the half-plane that holds the middle joint. Where the joint is on the
     axis (a straight leg) the plane is undefined and ``fallback``'s perpendicular part is used."""
-    perp = offset - inner(offset, axis)[..., None] * axis
+    perp = inner(offset, axis) * axis
+    np.subtract(offset, perp, out=perp)
     u, n = unit(perp)
-    scale = np.maximum(np.sqrt(inner(offset, offset)), 1e-300)
-    straight = n <= 1e-12 * scale
+    straight = n * n <= 1e-24 * np.maximum(inner(offset, offset), 1e-300)
     if np.any(straight):
-        fb = fallback - inner(fallback, axis)[..., None] * axis
-        u = np.where(straight[..., None], unit(fb)[0], u)
+        fb = fallback - inner(fallback, axis) * axis
+        u = np.where(straight, unit(fb)[0], u)
     return u
 
 
@@ -52,29 +80,34 @@ def two_sphere(top: np.ndarray, bottom: np.ndarray, r1, r2, plane: np.ndarray
     axis, d = unit(bottom - top)
     r1 = np.asarray(r1, float)
     r2 = np.asarray(r2, float)
-    safe_d = np.where(d > 0, d, 1.0)
-    z = (r1 * r1 - r2 * r2 + d * d) / (2.0 * safe_d)
-    y2 = r1 * r1 - z * z
-    tol = REACH_TOLERANCE * np.maximum(r1 * r1, 1e-300)
-    clamped = (y2 < -tol) | (d <= 0)
+    rr1 = r1 * r1
+    z = d * d
+    z += rr1 - r2 * r2
+    z /= 2.0 * np.where(d > 0, d, 1.0)
+    y2 = rr1 - z * z
+    clamped = y2 < -REACH_TOLERANCE * np.maximum(rr1, 1e-300)
+    clamped |= d <= 0
     if np.any(clamped):
         ratio = r1 / np.maximum(r1 + r2, 1e-300)
         z = np.where(clamped, d * ratio, z)
         y2 = np.where(clamped, 0.0, y2)
-    y = np.sqrt(np.maximum(y2, 0.0))
-    p = half_plane(axis, plane, plane)
-    return top + z[..., None] * axis + y[..., None] * p, clamped
+    y = np.sqrt(np.maximum(y2, 0.0, out=y2), out=y2)
+    out = half_plane(axis, plane, plane)
+    out *= y
+    axis *= z
+    out += axis
+    out += top
+    return out, clamped
 
 
 def wrist_from_scalars(shoulder: np.ndarray, leg_dir: np.ndarray, plane_leg: np.ndarray,
                        upper: float | np.ndarray, distal: float | np.ndarray,
                        s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """MKM-quad's reconstruction of a leg from its three scalars (MISSION.md §2):
-    limb = (upper + distal)·s3, the extremity on the leg direction, and the wrist by the
-    two-sphere formula with radii upper·s1 and distal·s2 in the leg's half-plane.
+    """MKM-quad's reconstruction of a leg from its three scalars ``s`` (s1, s2, s3 along axis 0;
+    MISSION.md §2): limb = (upper + distal)·s3, the extremity on the leg direction, and the
+    wrist by the two-sphere formula with radii upper·s1 and distal·s2 in the leg's half-plane.
     Returns (wrist, extremity, clamped)."""
-    limb = (upper + distal) * s[..., 2]
-    extremity = shoulder + limb[..., None] * leg_dir
-    wrist, clamped = two_sphere(shoulder, extremity, upper * s[..., 0], distal * s[..., 1],
-                                plane_leg)
+    limb = (upper + distal) * s[2]
+    extremity = shoulder + limb * leg_dir
+    wrist, clamped = two_sphere(shoulder, extremity, upper * s[0], distal * s[1], plane_leg)
     return wrist, extremity, clamped

@@ -28,8 +28,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .generic import EncodeError, GenericSkeleton
-from .legs import half_plane, inner, unit
+from .legs import components, half_plane, stored, unit
 from .limbs import LIMBS
+from .pose import to_world
 from .skeleton import Skeleton
 
 SWING, STANCE, UNKNOWN = 0, 1, 2
@@ -70,6 +71,12 @@ class NormalizedMotion:
             return arrays[name]
         raise AttributeError(name)
 
+    def slice(self, frames: slice) -> NormalizedMotion:
+        """The same motion restricted to ``frames`` (views, no copy)."""
+        from dataclasses import replace
+
+        return replace(self, arrays={k: v[frames] for k, v in self.arrays.items()})
+
     def body_matrices(self) -> np.ndarray:
         return Rotation.from_quat(self.arrays["body_rotation"]).as_matrix()
 
@@ -79,15 +86,16 @@ def body_frame(pos: np.ndarray, gs: GenericSkeleton) -> np.ndarray:
     sh = {k: pos[:, gs.legs[k].joints[0]] for k in LIMBS}
     forward = (sh["LF"] + sh["RF"] - sh["LH"] - sh["RH"]) * 0.5
     left = sh["LF"] - sh["RF"] + sh["LH"] - sh["RH"]
-    f, nf = unit(forward)
+    nf = np.linalg.norm(forward, axis=-1, keepdims=True)
     if np.any(nf <= 0):
         raise EncodeError("fore and hind girdles coincide; cannot orient the body")
-    left = left - inner(left, f)[..., None] * f
-    lft, nl = unit(left)
+    f = forward / nf
+    left = left - np.sum(left * f, axis=-1, keepdims=True) * f
+    nl = np.linalg.norm(left, axis=-1, keepdims=True)
     if np.any(nl <= 0):
         raise EncodeError("left and right legs coincide; cannot orient the body")
-    up = np.cross(f, lft)
-    return np.stack([f, up, -lft], axis=-1)
+    lft = left / nl
+    return np.stack([f, np.cross(f, lft), -lft], axis=-1)
 
 
 def rest_left(rest: np.ndarray, gs: GenericSkeleton) -> np.ndarray:
@@ -123,52 +131,50 @@ def encode(pos: np.ndarray, gs: GenericSkeleton, *, fps: float, frame_time: floa
                           "needs every point on every frame", source)
     b = gs.body_size
     rb = body_frame(pos, gs)
-    rbt = np.swapaxes(rb, 1, 2)
+    rbt = np.ascontiguousarray(rb.transpose(2, 1, 0))  # (3, 3, F): the inverse, component-major
+    p = components(pos)  # (3, points, F)
 
-    def to_body(v):  # world vectors (F, k, 3) -> body frame
-        return np.einsum("fij,fkj->fki", rbt, v)
+    def to_body(v):  # world vectors (3, k, F) -> stored body-frame vectors (F, k, 3)
+        return stored(to_world(rbt, v))
 
-    root = pos[:, gs.root]
+    root = p[:, gs.root][:, None]
     arrays: dict[str, np.ndarray] = {}
-    arrays["root_position"] = root / b
+    arrays["root_position"] = pos[:, gs.root] / b
     arrays["body_rotation"] = Rotation.from_matrix(rb).as_quat(canonical=False)
     sp = list(gs.spine)
-    arrays["spine_points"] = to_body(pos[:, sp] - root[:, None]) / b
+    arrays["spine_points"] = to_body(p[:, sp] - root) / b
     if spine_rotations is not None and rest_positions is not None:
         a = rest_left(rest_positions, gs)
         # An end site has no rotation of its own: it rolls with its parent.
         lat = np.stack([(spine_rotations[i] if i in spine_rotations
                          else spine_rotations[int(gs.parents[i])]) @ a for i in sp], axis=1)
-        arrays["spine_lateral"] = to_body(lat)
+        arrays["spine_lateral"] = to_body(components(lat))
     else:
         arrays["spine_lateral"] = np.broadcast_to([0.0, 0.0, -1.0], (n, len(sp), 3)).copy()
     attach = spine_attachments(gs)
     shoulders = [gs.legs[k].joints[0] for k in LIMBS]
-    arrays["girdle_offsets"] = to_body(pos[:, shoulders] - pos[:, [attach[k] for k in LIMBS]]) / b
+    arrays["girdle_offsets"] = to_body(p[:, shoulders] - p[:, [attach[k] for k in LIMBS]]) / b
     segs = [i for i in gs.segments if i not in shoulders]
     par = [int(gs.parents[i]) for i in segs]
-    arrays["segment_offsets"] = to_body(pos[:, segs] - pos[:, par]) / b if segs else np.zeros((n, 0, 3))
+    arrays["segment_offsets"] = (to_body(p[:, segs] - p[:, par]) / b if segs
+                                 else np.zeros((n, 0, 3)))
 
     legs = [gs.legs[k] for k in LIMBS]
-    S = pos[:, [leg.joints[0] for leg in legs]]
-    E = pos[:, [leg.joints[1] for leg in legs]]
-    W = pos[:, [leg.joints[2] for leg in legs]]
-    X = pos[:, [leg.joints[4] for leg in legs]]
-    full = np.array([leg.full for leg in legs])
-    upper = np.array([leg.upper for leg in legs])
-    distal = np.array([leg.distal for leg in legs])
-    fwd = np.broadcast_to(rb[:, None, :, 0], S.shape)
+    S, E, W, X = (p[:, [leg.joints[r] for leg in legs]] for r in (0, 1, 2, 4))  # (3, 4, F)
+    full, upper, distal = (np.array([getattr(leg, a) for leg in legs])[:, None]
+                           for a in ("full", "upper", "distal"))
+    fwd = np.broadcast_to(rb[:, :, 0].T[:, None, :], S.shape)
     axis, d3 = unit(X - S)
     sw_axis, d1 = unit(W - S)
     we_axis, d2 = unit(X - W)
     arrays["leg_direction"] = to_body(axis)
-    arrays["leg_scalars"] = np.stack([d1 / upper, d2 / distal, d3 / full], axis=-1)
+    arrays["leg_scalars"] = stored(np.stack([d1 / upper, d2 / distal, d3 / full]))
     arrays["plane_leg"] = to_body(half_plane(axis, W - S, fwd))
     arrays["plane_upper"] = to_body(half_plane(sw_axis, E - S, fwd))
     distal_plane = np.zeros_like(S)
     for j, leg in enumerate(legs):
         if leg.joints[3] is not None:
-            distal_plane[:, j] = half_plane(we_axis[:, j], pos[:, leg.joints[3]] - W[:, j],
+            distal_plane[:, j] = half_plane(we_axis[:, j], p[:, leg.joints[3]] - W[:, j],
                                             fwd[:, j])
     arrays["plane_distal"] = to_body(distal_plane)
     arrays["support"] = np.asarray(support, np.uint8)

@@ -1,7 +1,9 @@
 """Reconstruction: a `NormalizedMotion` on any target morphology, analytically, as a BVH motion.
 
-The target skeleton is walked once from the root (vectorized over frames); each joint is turned
-so that its children point where the normalized posture puts them (`pose.triad`/`pose.kabsch`),
+The target skeleton is walked from the root, one block of frames at a time (vectorized over the
+block, which stays in the cache); each joint is turned
+so that its children point where the normalized posture puts them (`pose.triad`: the first spine
+child or longest bone exactly, a second bone or the twist hint for the rest),
 and the realized child positions feed the next level:
 
 * spine points — the spline's control points, scaled by the target's body size. A target with the
@@ -28,18 +30,27 @@ normal (leg joints) or the stored spine roll (spine joints).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass, field, replace
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .generic import EncodeError, GenericSkeleton
-from .legs import inner, two_sphere, unit, wrist_from_scalars
+from .legs import components, cross, inner, two_sphere, unit, wrist_from_scalars
 from .limbs import LIMBS
 from .motion import Motion
 from .normalized import NormalizedMotion, rest_left, spine_attachments
-from .pose import euler_channels, kabsch, rotation_sequence, triad
+from .pose import (
+    compose,
+    euler_channels,
+    rotate,
+    rotation_sequence,
+    to_world,
+    transpose,
+    triad,
+    unwrap_degrees,
+)
 from .skeleton import Skeleton
 
 
@@ -110,17 +121,23 @@ class Target:
 @dataclass
 class Reconstruction:
     motion: Motion
-    positions: np.ndarray  # (frames, points, 3) realized world positions
+    points: np.ndarray  # (points, 3, frames) realized world positions, component-major
     clamped: dict[str, int] = field(default_factory=dict)  # limb -> frames with a clamp
     notes: list[str] = field(default_factory=list)
     swing_limited: dict[str, np.ndarray] = field(default_factory=dict)
     lowering: np.ndarray | None = None  # retargeting: how far the body came down, per frame
     pattern: str | None = None  # retargeting: the posture the feet were given
 
+    @cached_property
+    def positions(self) -> np.ndarray:
+        """(frames, points, 3) realized world positions (the layout of `Points`)."""
+        return np.ascontiguousarray(self.points.transpose(2, 0, 1))
+
 
 @dataclass
 class LegPose:
-    """World positions of one leg's generic joints and the twist hints of its joints."""
+    """One leg's generic joints (vector arrays (3, frames), world) and the twist hints of its
+    joints."""
 
     elbow: np.ndarray
     wrist: np.ndarray
@@ -142,52 +159,146 @@ def same_body(nm: NormalizedMotion, target: Target) -> bool:
                == nm.morphology[k]["joints"] for k in LIMBS)
 
 
-def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None) -> Reconstruction:
-    """The motion on ``target``. ``legs_override(k, shoulder, body) -> LegPose | None`` lets a
-    caller (retargeting with foot constraints) place a leg itself."""
+#: Frames per block of the walk: the working set of one block stays in the cache.
+BLOCK_FRAMES = 8192
+
+
+def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None,
+                channels: bool = True) -> Reconstruction:
+    """The motion on ``target``, block of frames by block of frames.
+
+    ``legs_override(k, shoulder, body, frames) -> LegPose | None`` lets a caller (retargeting
+    with foot constraints) place a leg itself for the frames of a block (``shoulder`` (3, F) and
+    ``body`` (3, 3, F) component-major). Without ``channels`` only the posture is computed
+    (positions and rotations; the motion's channels stay zero): what a runtime needs, without
+    the BVH Euler conversion."""
+    sk, gt = target.skeleton, target.generic
+    n, npts = nm.n_frames, len(sk)
+    plan = _Plan(nm, target)
+    points = np.empty((npts, 3, n))
+    values = np.zeros((n, sk.n_channels))
+    clamped = {k: 0 for k in LIMBS}
+    limited: dict[str, list[np.ndarray]] = {}
+    signs: dict = {}
+    for f0 in range(0, n, BLOCK_FRAMES):
+        frames = slice(f0, min(n, f0 + BLOCK_FRAMES))
+        x, rot, legs = _walk(plan, nm.slice(frames), frames, legs_override, signs,
+                             points[:, :, frames])
+        for k, pose in legs.items():
+            clamped[k] += int(np.count_nonzero(pose.clamped))
+            if pose.limited is not None:
+                limited.setdefault(k, []).append(pose.limited)
+        if channels:
+            values[frames] = _channels(sk, x[0], rot, x.shape[2])
+    if channels:  # continuous angle curves over the whole motion (blocks were converted apart)
+        cols = [c for i in range(len(sk)) for c in rotation_sequence(sk, i)[1]]
+        values[:, cols] = unwrap_degrees(values[:, cols])
+    motion = Motion(sk, values, nm.frame_time, source=nm.source)
+    notes = [] if plan.same else [f"retargeted from {nm.source or 'the source'} "
+                                  f"(body size {nm.body_size:g} {nm.units}) to body size "
+                                  f"{gt.body_size:g}"]
+    return Reconstruction(motion, points, clamped, notes,
+                          swing_limited={k: np.concatenate(v) for k, v in limited.items()})
+
+
+class _Plan:
+    """What the walk needs that does not change from frame to frame."""
+
+    def __init__(self, nm: NormalizedMotion, target: Target):
+        gt = target.generic
+        self.target = target
+        self.same = same_body(nm, target)
+        self.rest_hint = rest_left(target.rest, gt)
+        self.spine_pts, self.spine_lat = _spine_targets(nm, target, self.same)
+        # The spine's typical shape: a median over an even subsample is as good and 10x cheaper.
+        step = max(1, len(self.spine_pts) // 20000)
+        self.spine_median = np.median(self.spine_pts[::step], axis=0)
+        self.spine_index = {j: s for s, j in enumerate(gt.spine)}
+        self.shoulders = {gt.legs[k].joints[0]: k for k in LIMBS}
+        self.attach = spine_attachments(gt)
+        ends = sorted(self.spine_index[self.attach[k]] for k in ("LF", "LH"))
+        self.trunk = set(range(ends[0], ends[1] + 1))
+        self.leg_joint_of = {}
+        for k in LIMBS:
+            for role, j in zip(("shoulder", "elbow", "wrist", "phalanx", "extremity"),
+                               gt.legs[k].joints, strict=True):
+                if j is not None:
+                    self.leg_joint_of[j] = (k, role)
+        self.seg_index = {(a, b): i for i, (a, b) in enumerate(zip(
+            nm.segments, nm.segment_parents, strict=True))}
+        ref_pos, ref_body = target.reference_pose
+        self.ref_dir = {}
+        sk = target.skeleton
+        for c in range(1, len(sk)):
+            j = int(sk.parents[c])
+            d = ref_body.T @ (ref_pos[c] - ref_pos[j])
+            norm = np.linalg.norm(d)
+            self.ref_dir[c] = d / norm if norm > 0 else d
+        # Children of each joint that have a bone, spine children first (they carry the trunk),
+        # then the longest.
+        self.order = {j: sorted((c for c in sk.children[j] if np.any(sk.offsets[c])),
+                                key=lambda c: (c not in self.spine_index,
+                                               -np.linalg.norm(sk.offsets[c])))
+                      for j in range(len(sk))}
+
+
+def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs: dict,
+          x: np.ndarray):
+    """One block: world positions into ``x`` (points, 3, F), world rotations (3, 3, F) of the
+    joints, and the legs' poses; every array component-major."""
+    target = plan.target
     sk, gt = target.skeleton, target.generic
     n, npts = nm.n_frames, len(sk)
     scale = gt.body_size
-    rb = nm.body_matrices()
-    same = same_body(nm, target)
+    rb = np.ascontiguousarray(nm.body_matrices().transpose(1, 2, 0))  # (3, 3, F)
+    spine_index, shoulders = plan.spine_index, plan.shoulders
 
-    def world(v):  # body-frame vectors (F, 3) -> world
-        return np.einsum("fij,fj->fi", rb, v)
+    # Every stored body-frame array the walk may use, turned to the world once per block.
+    lazy: dict[str, np.ndarray] = {}
 
-    left_w = -rb[:, :, 2]
-    rest_hint = rest_left(target.rest, gt)
-    x = np.zeros((n, npts, 3))
+    def in_world(name: str) -> np.ndarray:
+        if name not in lazy:
+            source = {"spine": plan.spine_pts, "lateral": plan.spine_lat}.get(name)
+            local = source[frames] if source is not None else nm.arrays[name]
+            lazy[name] = to_world(rb, components(local))  # (3, k, F)
+        return lazy[name]
+
+    left_w = -rb[:, 2]
     rot: dict[int, np.ndarray] = {}
-    x[:, 0] = nm.root_position * scale
-
-    spine_pts, spine_lat = _spine_targets(nm, target, same)
-    spine_median = np.median(spine_pts, axis=0)
-    spine_index = {j: s for s, j in enumerate(gt.spine)}
-    shoulders = {gt.legs[k].joints[0]: k for k in LIMBS}
-    attach = spine_attachments(gt)
-    ends = sorted(spine_index[attach[k]] for k in ("LF", "LH"))
-    trunk = set(range(ends[0], ends[1] + 1))
-    leg_joint_of = {}
-    for k in LIMBS:
-        for role, j in zip(("shoulder", "elbow", "wrist", "phalanx", "extremity"),
-                           gt.legs[k].joints, strict=True):
-            if j is not None:
-                leg_joint_of[j] = (k, role)
-    seg_index = {(s, p): i for i, (s, p) in enumerate(zip(nm.segments, nm.segment_parents,
-                                                          strict=True))}
+    x[0] = components(nm.root_position) * scale
     legs: dict[str, LegPose] = {}
-    clamped = {k: 0 for k in LIMBS}
+    relative = None  # the four legs' stored posture, relative to their shoulders
 
-    def desired(c: int) -> np.ndarray | None:
-        """Where child point c should be (absolute), or None when only a direction is known."""
-        if c in spine_index and same:
-            return x[:, 0] + np.einsum("fij,fj->fi", rb, spine_pts[:, spine_index[c]]) * scale
-        if c in shoulders and same:
+    def aim_of(c: int, j: int) -> np.ndarray | None:
+        """The world direction (unnormalized) from joint j to its child c, if the motion says."""
+        if c in spine_index and plan.same:
+            if "spine_at" not in lazy:  # every spine point's place, in one go
+                lazy["spine_at"] = in_world("spine") * scale + x[0][:, None]
+            return lazy["spine_at"][:, spine_index[c]] - x[j]
+        if c in shoulders and plan.same:
             k = shoulders[c]
-            return x[:, attach[k]] + world(nm.girdle_offsets[:, LIMBS.index(k)]) * scale
-        if c in leg_joint_of and c not in shoulders:
-            k, role = leg_joint_of[c]
-            return getattr(legs[k], role)
+            return (x[plan.attach[k]] + in_world("girdle_offsets")[:, LIMBS.index(k)] * scale
+                    - x[j])
+        if c in plan.leg_joint_of and c not in shoulders:
+            k, role = plan.leg_joint_of[c]
+            return getattr(legs[k], role) - x[j]
+        if c in spine_index and j in spine_index:
+            # Another spine keeps its own typical shape and takes the source's bending: the
+            # bone's reference direction turned as the spline's chord between the two joints'
+            # parameters turns away from its median direction. The trunk between the girdles
+            # stays as it is in the body frame (the frame already follows the source's girdles;
+            # bending a longer or shorter trunk would move the girdles where the source's never
+            # went).
+            d_ref = plan.ref_dir[c]
+            if {spine_index[c], spine_index[j]} <= plan.trunk:
+                return rotate(rb, d_ref)
+            sp = plan.spine_pts[frames]
+            now = components(sp[:, spine_index[c]] - sp[:, spine_index[j]])
+            typical = plan.spine_median[spine_index[c]] - plan.spine_median[spine_index[j]]
+            return to_world(rb, _turn(typical / np.linalg.norm(typical), unit(now)[0], d_ref))
+        key = (sk.names[c], sk.names[j])
+        if key in plan.seg_index:
+            return in_world("segment_offsets")[:, plan.seg_index[key]]
         return None
 
     for j in range(npts):
@@ -196,114 +307,113 @@ def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None) -> Rec
             continue
         if j in shoulders:
             k = shoulders[j]
-            pose = legs_override(k, x[:, j], rb) if legs_override else None
-            legs[k] = pose if pose is not None else place_leg(nm, k, x[:, j], rb, gt.legs[k])
-            clamped[k] += int(np.count_nonzero(legs[k].clamped))
+            pose = legs_override(k, x[j], rb, frames) if legs_override else None
+            if pose is None:
+                if relative is None:
+                    relative = place_legs(nm, rb, [gt.legs[m] for m in LIMBS], signs)
+                pose = _placed(relative[k], x[j])
+            legs[k] = pose
         rests, aims = [], []
-        for c in kids:
-            o = sk.offsets[c]
-            if not np.any(o):
+        for c in plan.order[j]:
+            a = aim_of(c, j)
+            if a is None:
                 continue
-            d = desired(c)
-            if d is not None:
-                a = d - x[:, j]
-            elif c in spine_index and j in spine_index:
-                # Another spine keeps its own typical shape and takes the source's bending: the
-                # bone's reference direction turned as the spline's chord between the two
-                # joints' parameters turns away from its median direction.
-                # The trunk between the girdles stays as it is in the body frame (the frame
-                # already follows the source's girdles; its bending on a longer or shorter
-                # trunk would move the target's girdles where the source's never went).
-                ref_pos, ref_body = target.reference_pose
-                d_ref = unit(ref_body.T @ (ref_pos[c] - ref_pos[j]))[0]
-                if {spine_index[c], spine_index[j]} <= trunk:
-                    a = np.broadcast_to(world(np.broadcast_to(d_ref, (n, 3))), (n, 3))
-                else:
-                    now = spine_pts[:, spine_index[c]] - spine_pts[:, spine_index[j]]
-                    typical = spine_median[spine_index[c]] - spine_median[spine_index[j]]
-                    a = world(_turn(unit(typical)[0], unit(now)[0], d_ref))
-            else:
-                key = (sk.names[c], sk.names[j])
-                if key not in seg_index:
-                    continue
-                a = world(nm.segment_offsets[:, seg_index[key]])
-            aim, norm = unit(a)
+            norm = np.sqrt(inner(a, a))
             if np.all(norm > 0):
-                rests.append(o)
-                aims.append(aim)
-        hint = _hint(j, spine_index, spine_lat, leg_joint_of, legs, rb, left_w)
+                rests.append(sk.offsets[c])
+                aims.append(a / norm)
         parent = int(sk.parents[j])
         pr = rot.get(parent) if parent >= 0 else None
         if not aims:
             ref = target.reference.get(j, np.eye(3))
-            rj = np.matmul(pr, ref) if pr is not None else np.broadcast_to(ref, (n, 3, 3))
-        elif len(aims) == 1 or _collinear(rests):
-            rj = triad(rests[0], rest_hint, aims[0], hint)
+            rj = compose(pr, ref[:, :, None]) if pr is not None else \
+                np.broadcast_to(ref[:, :, None], (3, 3, n))
         else:
-            # Children by their lengths, and the roll hint as a light extra pair (it only
-            # matters where the children leave a rotation nearly free).
-            w = np.array([np.linalg.norm(r) for r in rests])
-            w = np.append(w, 0.1 * w.min())
-            rj = kabsch(np.array(rests + [rest_hint]), np.stack(aims + [unit(hint)[0]], axis=1), w)
+            second = _most_perpendicular(tuple(map(tuple, rests)))
+            if second is None:  # one bone (or collinear ones): the twist from the hint
+                hint = _hint(j, spine_index, in_world, plan.leg_joint_of, legs, left_w)
+                rj = triad(rests[0], plan.rest_hint, aims[0], hint)
+            else:  # two bones fix the rotation (exactly, when the aims fit the rest offsets)
+                rj = triad(rests[0], rests[second], aims[0], aims[second])
         rot[j] = rj
         for c in kids:
-            x[:, c] = x[:, j] + np.einsum("fij,j->fi", rj, sk.offsets[c])
-    values = _channels(sk, x[:, 0], rot, n)
-    motion = Motion(sk, values, nm.frame_time, source=nm.source)
-    notes = [] if same else [f"retargeted from {nm.source or 'the source'} "
-                             f"(body size {nm.body_size:g} {nm.units}) to body size {scale:g}"]
-    limited = {k: p.limited for k, p in legs.items() if p.limited is not None}
-    return Reconstruction(motion, x, clamped, notes, swing_limited=limited)
+            x[c] = x[j] + rotate(rj, sk.offsets[c])
+    return x, rot, legs
 
 
-def place_leg(nm: NormalizedMotion, k: str, shoulder: np.ndarray, rb: np.ndarray,
-              leg) -> LegPose:
-    """The stored posture of leg ``k`` on the target leg ``leg`` (a `GenericLeg`)."""
-    li = LIMBS.index(k)
-    s = nm.leg_scalars[:, li].copy()
-    rigid_distal = leg.lengths[3] == 0.0
-    if rigid_distal:
-        s[:, 1] = 1.0
+@lru_cache(maxsize=4096)
+def _most_perpendicular(rests: tuple[tuple[float, ...], ...]) -> int | None:
+    """Index of the rest offset most perpendicular to the first, None if all are collinear."""
+    a = np.array(rests[0]) / np.linalg.norm(rests[0])
+    best, where = 1e-6, None
+    for i, r in enumerate(rests[1:], start=1):
+        r = np.array(r)
+        s = np.linalg.norm(np.cross(a, r / np.linalg.norm(r)))
+        if s > best:
+            best, where = s, i
+    return where
+
+
+def place_legs(nm: NormalizedMotion, rb: np.ndarray, legs, signs: dict | None = None
+               ) -> dict[str, LegPose]:
+    """The stored posture of the four legs on the target legs ``legs`` (`GenericLeg` in LIMBS
+    order), relative to their shoulders/hips (add the shoulder's position to place them): the
+    leg's shape does not depend on where the body puts it, so all four are computed at once.
+    ``rb``: body rotations (3, 3, F); the poses are (3, F) arrays."""
+    lengths = np.array([leg.lengths for leg in legs])  # (4, 4)
+    col = lengths[:, :, None]  # per leg, broadcast over frames
+    upper, distal = col[:, 0] + col[:, 1], col[:, 2] + col[:, 3]
+    rigid = lengths[:, 3] == 0.0
+    s = components(nm.leg_scalars)  # (3, 4, F): s1, s2, s3
+    s[1, rigid] = 1.0  # a rigid distal segment has s2 = 1
     # Scalars over 1 would ask a segment to stretch (marker data, rounding): clamp and count.
-    s_clamped = np.any(s > 1.0 + 1e-9, axis=-1)
-    s = np.minimum(s, 1.0)
+    s_clamped = np.any(s > 1.0 + 1e-9, axis=0)
+    np.minimum(s, 1.0, out=s)
 
-    def world(v):
-        return np.einsum("fij,fj->fi", rb, v)
+    def world(name):  # (F, 4, 3) body frame -> (3, 4, F) world
+        return to_world(rb, components(nm.arrays[name]))
 
-    leg_dir = world(nm.leg_direction[:, li])
-    plane_leg = world(nm.plane_leg[:, li])
-    plane_upper = world(nm.plane_upper[:, li])
-    plane_distal = world(nm.plane_distal[:, li])
-    wrist, ext, c1 = wrist_from_scalars(shoulder, leg_dir, plane_leg, leg.upper, leg.distal, s)
-    elbow, c2 = two_sphere(shoulder, wrist, leg.lengths[0], leg.lengths[1], plane_upper)
-    phalanx = None
-    if not rigid_distal:
-        has_plane = np.any(plane_distal != 0.0, axis=-1, keepdims=True)
-        plane = np.where(has_plane, plane_distal, plane_leg)
-        phalanx, c3 = two_sphere(wrist, ext, leg.lengths[2], leg.lengths[3], plane)
-        c2 = c2 | c3
-        distal_normal = np.cross(unit(ext - wrist)[0], unit(phalanx - wrist)[0])
-    else:
-        distal_normal = np.cross(unit(ext - shoulder)[0], plane_leg)
-    upper_normal = np.cross(unit(wrist - shoulder)[0], unit(elbow - shoulder)[0])
-    left = -rb[:, :, 2]
-    upper_normal = _side(upper_normal, left)
-    distal_normal = _side(distal_normal, left)
-    return LegPose(elbow, wrist, phalanx, ext, upper_normal, distal_normal, s_clamped | c1 | c2)
-
-
-def _side(normal: np.ndarray, left: np.ndarray) -> np.ndarray:
-    """A leg plane's normal, turned to the body's left over the whole motion (one sign, so the
-    twist it sets never flips from frame to frame)."""
-    sign = 1.0 if np.median(inner(normal, left)) >= 0 else -1.0
-    u, nrm = unit(normal * sign)
-    return np.where((nrm > 1e-9)[:, None], u, left)
+    leg_dir, plane_leg = world("leg_direction"), world("plane_leg")
+    plane_upper, plane_distal = world("plane_upper"), world("plane_distal")
+    origin = np.zeros_like(leg_dir)
+    wrist, ext, c1 = wrist_from_scalars(origin, leg_dir, plane_leg, upper, distal, s)
+    elbow, c2 = two_sphere(origin, wrist, col[:, 0], col[:, 1], plane_upper)
+    has_plane = np.any(plane_distal != 0.0, axis=0)
+    phalanx, c3 = two_sphere(wrist, ext, col[:, 2], col[:, 3],
+                             np.where(has_plane, plane_distal, plane_leg))
+    c3 &= ~rigid[:, None]
+    distal_normal = np.where(rigid[:, None], cross(unit(ext)[0], plane_leg),
+                             cross(unit(ext - wrist)[0], unit(phalanx - wrist)[0]))
+    upper_normal = cross(unit(wrist)[0], unit(elbow)[0])
+    left = -rb[:, 2]
+    signs = {} if signs is None else signs
+    return {k: LegPose(elbow[:, j], wrist[:, j], None if rigid[j] else phalanx[:, j],
+                       ext[:, j], _side(upper_normal[:, j], left, signs, (k, "upper")),
+                       _side(distal_normal[:, j], left, signs, (k, "distal")),
+                       s_clamped[j] | c1[j] | c2[j] | c3[j])
+            for j, k in enumerate(LIMBS)}
 
 
-def _hint(j, spine_index, spine_lat, leg_joint_of, legs, rb, left_w):
+def _placed(pose: LegPose, shoulder: np.ndarray) -> LegPose:
+    """A leg pose relative to its shoulder, put at ``shoulder``."""
+    return replace(pose, elbow=pose.elbow + shoulder, wrist=pose.wrist + shoulder,
+                   phalanx=None if pose.phalanx is None else pose.phalanx + shoulder,
+                   extremity=pose.extremity + shoulder)
+
+
+def _side(normal: np.ndarray, left: np.ndarray, signs: dict, key) -> np.ndarray:
+    """A leg plane's normal (3, F), turned to the body's left. The sign is decided once, on the
+    first block (``signs`` keeps it), so that the twist it sets never flips between frames."""
+    if key not in signs:
+        signs[key] = 1.0 if np.median(inner(normal, left)) >= 0 else -1.0
+    u, nrm = unit(normal if signs[key] > 0 else -normal)
+    straight = nrm <= 1e-9
+    return np.where(straight, left, u) if straight.any() else u
+
+
+def _hint(j, spine_index, in_world, leg_joint_of, legs, left_w):
     if j in spine_index:
-        return np.einsum("fij,fj->fi", rb, spine_lat[:, spine_index[j]])
+        return in_world("lateral")[:, spine_index[j]]
     if j in leg_joint_of:
         k, role = leg_joint_of[j]
         pose = legs[k]
@@ -311,25 +421,21 @@ def _hint(j, spine_index, spine_lat, leg_joint_of, legs, rb, left_w):
     return left_w
 
 
-def _collinear(rests: list[np.ndarray]) -> bool:
-    a = unit(np.asarray(rests[0]))[0]
-    return all(np.linalg.norm(np.cross(a, unit(np.asarray(r))[0])) < 1e-6 for r in rests[1:])
-
-
 def _channels(sk: Skeleton, root_pos: np.ndarray, rot: dict[int, np.ndarray], n: int
               ) -> np.ndarray:
+    """BVH channel values (F, channels) from the root position (3, F) and world rotations."""
     values = np.zeros((n, sk.n_channels))
     for i in range(len(sk)):
         start = sk.channel_start[i]
         for k, c in enumerate(sk.channels[i]):
             if c.endswith("position"):
                 axis = "XYZ".index(c[0])
-                values[:, start + k] = root_pos[:, axis] if i == 0 else sk.offsets[i, axis]
+                values[:, start + k] = root_pos[axis] if i == 0 else sk.offsets[i, axis]
         seq, cols = rotation_sequence(sk, i)
         if not cols or i not in rot:
             continue
         p = int(sk.parents[i])
-        local = rot[i] if p < 0 else np.matmul(np.swapaxes(rot[p], 1, 2), rot[i])
+        local = rot[i] if p < 0 else compose(transpose(rot[p]), rot[i])
         values[:, cols] = euler_channels(sk, i, local)
     return values
 
@@ -360,16 +466,18 @@ def _spine_targets(nm: NormalizedMotion, target: Target, same: bool):
     t = np.clip((u_map - uk[idx - 1]) / np.maximum(uk[idx] - uk[idx - 1], 1e-300), 0.0, 1.0)
     lk = nm.spine_lateral[:, keep]
     lat = lk[:, idx - 1] * (1 - t)[None, :, None] + lk[:, idx] * t[None, :, None]
-    return sp, unit(lat)[0]
+    return sp, lat / np.linalg.norm(lat, axis=-1, keepdims=True)
 
 
 def _turn(a: np.ndarray, b: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """``d`` turned by the smallest rotation taking unit ``a`` (3,) onto unit ``b`` (F, 3)
-    (Rodrigues: c·d + v×d + v(v·d)/(1 + c), v = a×b, c = a·b)."""
-    v = np.cross(a, b)
-    c = b @ a
+    """``d`` (3,) turned by the smallest rotation taking unit ``a`` (3,) onto unit ``b``
+    (3, F) (Rodrigues: c·d + v×d + v(v·d)/(1 + c), v = a×b, c = a·b)."""
+    a = a.reshape(3, 1)
+    d = d.reshape(3, 1)
+    v = cross(a, b)
+    c = inner(a, b)
     safe = np.maximum(1.0 + c, 1e-12)
-    return c[:, None] * d + np.cross(v, d) + v * ((v @ d) / safe)[:, None]
+    return c * d + cross(v, d) + v * (inner(v, d) / safe)
 
 
 def _anchors(a: list[float], b: list[float]):

@@ -33,9 +33,10 @@ from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 from scipy.spatial.transform import Rotation
 
 from .intervals import run_list
-from .legs import inner, two_sphere, unit, wrist_from_scalars
+from .legs import components, cross, inner, two_sphere, unit, wrist_from_scalars
 from .limbs import LIMBS
 from .normalized import STANCE, NormalizedMotion
+from .pose import to_world
 from .reconstruct import LegPose, Reconstruction, Target, _side, reconstruct
 
 PATTERNS = ("plantigrade", "digitigrade", "unguligrade")
@@ -63,7 +64,7 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     travel = _travel_scale(free, gt, stance, ground, nm.fps)
     if np.any(travel != 1.0):
         root = nm.root_position
-        along = root - inner(root, ground.up)[:, None] * ground.up
+        along = root - _dot(root, ground.up)[:, None] * ground.up
         step = np.diff(along, axis=0) * (0.5 * (travel[1:] + travel[:-1]))[:, None]
         moved = np.concatenate([along[:1], along[:1] + np.cumsum(step, axis=0)])
         nm.arrays["root_position"] = root - along + moved
@@ -78,8 +79,12 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
         free = reconstruct(nm, target)
     targets = {k: _with_swing(free, gt.legs[k], feet[k], ground) for k in LIMBS}
 
-    def override(k, shoulder, rb):
-        return _leg_pose(k, shoulder, rb, nm, gt.legs[k], targets[k])
+    signs: dict = {}
+
+    def override(k, shoulder, rb, frames):
+        pos, fixed = targets[k]
+        return _leg_pose(k, shoulder, rb, nm.slice(frames), gt.legs[k],
+                         ({j: p[frames] for j, p in pos.items()}, fixed[frames]), signs)
 
     out = reconstruct(nm, target, legs_override=override)
     out.notes.append(f"feet planted on {sum(len(v) for v in stance.values())} support phases, "
@@ -128,6 +133,15 @@ def _travel_scale(free: Reconstruction, gt, stance, ground, fps: float) -> np.nd
     return gaussian_filter1d(factor, max(1.0, TRAVEL_SMOOTH_S * fps), mode="nearest")
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis of stored-layout vectors (..., 3)."""
+    return np.sum(a * b, axis=-1)
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
 def _flat(v: np.ndarray, up: np.ndarray) -> float:
     return float(np.linalg.norm(v - inner(v, up) * up))
 
@@ -141,19 +155,21 @@ def _girdle_heights(nm: NormalizedMotion, free: Reconstruction, gt, ground, feet
     rb = nm.body_matrices()
     spine_index = {n: i for i, n in enumerate(nm.spine)}
 
-    def world(v):
-        return np.einsum("fij,fj->fi", rb, v)
+    rbc = np.ascontiguousarray(rb.transpose(1, 2, 0))  # (3, 3, F)
+
+    def world(v):  # stored (F, 3) body-frame vectors -> world (3, F)
+        return to_world(rbc, components(v))
 
     out = {"F": [], "H": []}
     for j, k in enumerate(LIMBS):
         seg = [v for key, v in nm.morphology[k].items() if key != "joints"]
         src_upper, src_distal = (seg[0] + seg[1]) / nm.body_size, (seg[2] + seg[3]) / nm.body_size
         rel = nm.spine_points[:, spine_index[nm.spine_attach[k]]] + nm.girdle_offsets[:, j]
-        shoulder = nm.root_position + world(rel)
-        s = np.minimum(nm.leg_scalars[:, j], 1.0)
+        shoulder = components(nm.root_position) + world(rel)
+        s = components(np.minimum(nm.leg_scalars[:, j], 1.0))
         wrist, _, _ = wrist_from_scalars(shoulder, world(nm.leg_direction[:, j]),
                                          world(nm.plane_leg[:, j]), src_upper, src_distal, s)
-        share = (src_ground.height(shoulder) - src_ground.height(wrist)) / src_upper
+        share = (src_ground.height(shoulder.T) - src_ground.height(wrist.T)) / src_upper
         leg = gt.legs[k]
         sh_free = ground.height(free.positions[:, leg.joints[0]])
         for a, b, wrist_t, _, _ in feet[k]:
@@ -184,7 +200,7 @@ class _Ground:
 
     def __init__(self, nm: NormalizedMotion, scale: float):
         g = nm.ground
-        self.up = unit(np.asarray(g.get("up", [0.0, 1.0, 0.0]), float))[0]
+        self.up = _unit_rows(np.asarray(g.get("up", [0.0, 1.0, 0.0]), float))
         self.horizontal = np.asarray(g.get("horizontal", [[1.0, 0, 0], [0, 0, 1.0]]), float)
         self.slope = np.asarray(g.get("slope", [0.0, 0.0]), float)
         self.level = float(g.get("level", 0.0)) * scale
@@ -194,7 +210,7 @@ class _Ground:
 
     def height(self, p: np.ndarray) -> np.ndarray:
         """Height of points above the plane (along up; the plane is not vertical)."""
-        return inner(p, self.up) - (p @ self.horizontal.T) @ self.slope - self.level
+        return p @ self.up - (p @ self.horizontal.T) @ self.slope - self.level
 
     def project(self, p: np.ndarray) -> np.ndarray:
         """The point of the plane straight below (along up) ``p``."""
@@ -202,9 +218,9 @@ class _Ground:
 
     def flat(self, v: np.ndarray) -> np.ndarray:
         """Unit direction of ``v`` along the ground (its slope included)."""
-        h = v - inner(v, self.up)[..., None] * self.up
+        h = v - _dot(v, self.up)[..., None] * self.up
         along = (h @ self.horizontal.T) @ self.slope
-        return unit(h + along[..., None] * self.up)[0]
+        return _unit_rows(h + along[..., None] * self.up)
 
 
 def _stance_feet(free: Reconstruction, leg, phases, ground: _Ground, pattern: str):
@@ -245,8 +261,8 @@ def _pitch(seg: np.ndarray, up: np.ndarray, length: float, lift: float, raised: 
     source pitch (median) but at least the angle that lifts its top by ``lift``."""
     if not raised:
         return 0.0
-    d = unit(seg)[0]
-    source = float(np.median(np.arcsin(np.clip(-inner(d, up), -1.0, 1.0))))
+    d = _unit_rows(seg)
+    source = float(np.median(np.arcsin(np.clip(-(d @ up), -1.0, 1.0))))
     least = float(np.arcsin(min(1.0, lift / length))) if length > 0 else 0.0
     return float(np.clip(max(source, least), 0.0, np.pi / 2))
 
@@ -261,8 +277,8 @@ def _lowering(free: Reconstruction, gt, feet, up: np.ndarray, fps: float) -> np.
         sh = free.positions[:, leg.joints[0]]
         for a, b, wrist, _, _ in feet[k]:
             v = sh[a:b] - wrist
-            vu = inner(v, up)
-            horiz2 = np.maximum(inner(v, v) - vu * vu, 0.0)
+            vu = v @ up
+            horiz2 = np.maximum(_dot(v, v) - vu * vu, 0.0)
             ok = horiz2 <= reach * reach
             delta = vu - np.sqrt(np.maximum(reach * reach - horiz2, 0.0))
             delta = np.where(ok, np.maximum(delta, 0.0), 0.0)
@@ -331,37 +347,38 @@ def _swing_weights(fixed: np.ndarray):
     return w_prev, np.clip(prev, 0, n - 1), w_next, np.clip(nxt, 0, n - 1)
 
 
-def _leg_pose(k, shoulder, rb, nm: NormalizedMotion, leg, targets) -> LegPose:
-    """The leg through the target wrist/phalanx/extremity, from the realized shoulder/hip."""
+def _leg_pose(k, shoulder, rb, nm: NormalizedMotion, leg, targets, signs: dict) -> LegPose:
+    """The leg through the target wrist/phalanx/extremity, from the realized shoulder/hip
+    (component-major: shoulder (3, F), rb (3, 3, F); the targets are stored-layout (F, 3))."""
     pos, fixed = targets
     j_w, j_ph, j_x = leg.joints[2], leg.joints[3], leg.joints[4]
     li = LIMBS.index(k)
-    wrist, tip = pos[j_w], pos[j_x]
+    wrist, tip = components(pos[j_w]), components(pos[j_x])
     # Keep every segment at its length: the wrist within reach of the shoulder, the extremity
     # within reach of the wrist (swing corrections may ask for a little more).
     v, d = unit(wrist - shoulder)
     out_of_reach = d > leg.upper * (1 + 1e-9)
-    wrist = np.where(out_of_reach[:, None], shoulder + v * leg.upper, wrist)
+    wrist = np.where(out_of_reach, shoulder + v * leg.upper, wrist)
     u, dd = unit(tip - wrist)
     far = dd > leg.distal * (1 + 1e-9)
     if leg.joints[3] is None:
         tip = wrist + u * leg.distal  # rigid distal segment
     else:
-        tip = np.where(far[:, None], wrist + u * leg.distal, tip)
-    plane_upper = np.einsum("fij,fj->fi", rb, nm.plane_upper[:, li])
+        tip = np.where(far, wrist + u * leg.distal, tip)
+    plane_upper = to_world(rb, components(nm.plane_upper[:, li]))
     elbow, c1 = two_sphere(shoulder, wrist, leg.lengths[0], leg.lengths[1], plane_upper)
     phalanx = None
-    left = -rb[:, :, 2]
+    left = -rb[:, 2]
     if j_ph is not None:
-        hint = pos[j_ph] - wrist
+        hint = components(pos[j_ph]) - wrist
         phalanx, c2 = two_sphere(wrist, tip, leg.lengths[2], leg.lengths[3], hint)
         c1 = c1 | c2
-        distal_normal = np.cross(unit(tip - wrist)[0], unit(phalanx - wrist)[0])
+        distal_normal = cross(unit(tip - wrist)[0], unit(phalanx - wrist)[0])
     else:
-        distal_normal = np.cross(unit(tip - shoulder)[0], unit(wrist - shoulder)[0])
-    upper_normal = np.cross(unit(wrist - shoulder)[0], unit(elbow - shoulder)[0])
+        distal_normal = cross(unit(tip - shoulder)[0], unit(wrist - shoulder)[0])
+    upper_normal = cross(unit(wrist - shoulder)[0], unit(elbow - shoulder)[0])
     # In support an unreachable footprint is a clamp; in swing the correction is only a
     # preference, and pulling the wrist/ankle back in reach is the rule, counted apart.
-    return LegPose(elbow, wrist, phalanx, tip, _side(upper_normal, left),
-                   _side(distal_normal, left), c1 | ((out_of_reach | far) & fixed),
-                   limited=(out_of_reach | far) & ~fixed)
+    return LegPose(elbow, wrist, phalanx, tip, _side(upper_normal, left, signs, (k, "upper")),
+                   _side(distal_normal, left, signs, (k, "distal")),
+                   c1 | ((out_of_reach | far) & fixed), limited=(out_of_reach | far) & ~fixed)

@@ -119,7 +119,10 @@ def read_s4d(path: str | Path) -> NormalizedMotion:
     size = path.stat().st_size
     with open(path, "rb") as f:
         header, data_start = _read_header(f, path, size)
-        data = f.read()
+        # One buffer for every array (numpy views into it): no bytes object, no second copy.
+        data = np.empty(max(size - data_start, 0), np.uint8)
+        got = f.readinto(memoryview(data))
+        data = data[:got]
     n = header["frames"]
     shapes = _shapes(n, len(header["spine"]), len(header["segments"]))
     arrays = {}
@@ -223,7 +226,8 @@ def _check_header(h, path: Path) -> None:
         raise S4DFormatError("header: skeleton must be an object or null", path)
 
 
-def _read_array(e: dict, expected: tuple, data: bytes, data_start: int, path: Path) -> np.ndarray:
+def _read_array(e: dict, expected: tuple, data: np.ndarray, data_start: int, path: Path
+                ) -> np.ndarray:
     name = e["name"]
     shape, dt = expected
     if e.get("dtype") != dt or e.get("shape") != list(shape):
@@ -238,11 +242,11 @@ def _read_array(e: dict, expected: tuple, data: bytes, data_start: int, path: Pa
     if off + nbytes > len(data):
         raise S4DFormatError(f"byte {data_start + len(data)}: file ends inside array {name} "
                              f"(needs bytes up to {data_start + off + nbytes}): truncated", path)
-    raw = memoryview(data)[off:off + nbytes]
-    if zlib.crc32(raw) != e.get("crc32"):
+    raw = data[off:off + nbytes]
+    if zlib.crc32(memoryview(raw)) != e.get("crc32"):
         raise S4DFormatError(f"byte {data_start + off}: array {name} fails its CRC-32 check "
                              "(corrupted)", path)
-    return np.frombuffer(raw, dtype=_DTYPES[dt]).reshape(shape)
+    return raw.view(_DTYPES[dt]).reshape(shape)
 
 
 def _check_values(arrays: dict[str, np.ndarray], path: Path) -> None:

@@ -87,13 +87,23 @@ def test_support_and_pattern_are_stored():
     assert np.all((duty > 0.5) & (duty < 0.9))  # a walk
 
 
+def test_points_with_a_hierarchy_encode_like_the_bvh():
+    src = synth_source(gait="trot", strides=2)
+    det = run_detect(src, find_limb_map(src.points))
+    a = encode_source(src, det)
+    b = encode_source(Source(points=src.points), det)
+    for key in ("leg_scalars", "leg_direction", "plane_upper", "spine_points", "root_position"):
+        np.testing.assert_allclose(a.arrays[key], b.arrays[key], atol=1e-9)
+    assert b.skeleton is None
+
+
 def test_missing_samples_are_refused():
     src = synth_source(strides=1)
     pos = src.points.positions.copy()
     pos[3, 7] = np.nan
     from dataclasses import replace
 
-    bad = Source(points=replace(src.points, positions=pos), motion=src.motion)
+    bad = Source(points=replace(src.points, positions=pos))  # points with a hierarchy, no BVH
     det = run_detect(src, find_limb_map(src.points))
     with pytest.raises(EncodeError, match="missing at frame 3"):
         encode_source(bad, det)

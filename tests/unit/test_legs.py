@@ -1,4 +1,7 @@
-"""Analytic leg geometry against hand-computed values and its own invariants."""
+"""Analytic leg geometry against hand-computed values and its own invariants.
+
+Vector arrays are component-major (3, ...), as in `mkmquad_cli.legs`.
+"""
 
 from __future__ import annotations
 
@@ -12,31 +15,31 @@ from mkmquad_cli.legs import half_plane, two_sphere, wrist_from_scalars
 def test_two_sphere_hand_computed():
     # A 3-4-5 triangle: top at the origin, bottom 5 below; the middle joint is 3 from the top
     # and 4 from the bottom: z = (9 - 16 + 25) / 10 = 1.8 along the axis, y = sqrt(9 - 3.24) = 2.4.
-    p, clamped = two_sphere(np.zeros((1, 3)), np.array([[0.0, -5.0, 0.0]]), 3.0, 4.0,
-                            np.array([[1.0, 0.0, 0.0]]))
-    np.testing.assert_allclose(p, [[2.4, -1.8, 0.0]], atol=1e-12)
+    p, clamped = two_sphere(np.zeros((3, 1)), np.array([[0.0, -5.0, 0.0]]).T, 3.0, 4.0,
+                            np.array([[1.0, 0.0, 0.0]]).T)
+    np.testing.assert_allclose(p.T, [[2.4, -1.8, 0.0]], atol=1e-12)
     assert not clamped.any()
 
 
 def test_two_sphere_uses_the_half_plane_side_and_reorthogonalizes_it():
     # A plane vector not perpendicular to the axis still picks the side it leans to.
-    p, _ = two_sphere(np.zeros((1, 3)), np.array([[0.0, -5.0, 0.0]]), 3.0, 4.0,
-                      np.array([[-1.0, -3.0, 0.0]]))
-    np.testing.assert_allclose(p, [[-2.4, -1.8, 0.0]], atol=1e-12)
+    p, _ = two_sphere(np.zeros((3, 1)), np.array([[0.0, -5.0, 0.0]]).T, 3.0, 4.0,
+                      np.array([[-1.0, -3.0, 0.0]]).T)
+    np.testing.assert_allclose(p.T, [[-2.4, -1.8, 0.0]], atol=1e-12)
 
 
 def test_out_of_reach_is_clamped_on_the_axis_never_nan():
-    top, bottom = np.zeros((2, 3)), np.array([[0.0, -10.0, 0.0], [0.0, -0.5, 0.0]])
-    p, clamped = two_sphere(top, bottom, 3.0, 4.0, np.array([[1.0, 0, 0], [1.0, 0, 0]]))
+    top, bottom = np.zeros((3, 2)), np.array([[0.0, -10.0, 0.0], [0.0, -0.5, 0.0]]).T
+    p, clamped = two_sphere(top, bottom, 3.0, 4.0, np.array([[1.0, 0, 0], [1.0, 0, 0]]).T)
     assert clamped.tolist() == [True, True]
-    np.testing.assert_allclose(p[0], [0.0, -10.0 * 3 / 7, 0.0])  # ratio r1 : r2 on the axis
+    np.testing.assert_allclose(p[:, 0], [0.0, -10.0 * 3 / 7, 0.0])  # ratio r1 : r2 on the axis
     assert np.isfinite(p).all()
 
 
 def test_half_plane_falls_back_on_a_straight_leg():
-    axis = np.array([[0.0, -1.0, 0.0]])
-    u = half_plane(axis, np.array([[0.0, -2.0, 0.0]]), np.array([[1.0, 0.5, 0.0]]))
-    np.testing.assert_allclose(u, [[1.0, 0.0, 0.0]])
+    axis = np.array([[0.0, -1.0, 0.0]]).T
+    u = half_plane(axis, np.array([[0.0, -2.0, 0.0]]).T, np.array([[1.0, 0.5, 0.0]]).T)
+    np.testing.assert_allclose(u.T, [[1.0, 0.0, 0.0]])
 
 
 vec = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3)
@@ -52,10 +55,10 @@ def test_mission_formula_rebuilds_any_reachable_leg(a, b, c, h, u, m, p):
     wrist = sh + (h + u) * 0.9 * d1 / np.linalg.norm(d1)
     ext = wrist + (m + p) * 0.95 * d2 / np.linalg.norm(d2)
     axis = (ext - sh) / np.linalg.norm(ext - sh)
-    plane = half_plane(axis[None], (wrist - sh)[None], np.array([c]) + [1e-3, 0, 0])
+    plane = half_plane(axis[:, None], (wrist - sh)[:, None], (np.array(c) + [1e-3, 0, 0])[:, None])
     s = np.array([[np.linalg.norm(wrist - sh) / (h + u), np.linalg.norm(ext - wrist) / (m + p),
-                   np.linalg.norm(ext - sh) / (h + u + m + p)]])
-    w2, e2, clamped = wrist_from_scalars(sh[None], axis[None], plane, h + u, m + p, s)
+                   np.linalg.norm(ext - sh) / (h + u + m + p)]]).T
+    w2, e2, clamped = wrist_from_scalars(sh[:, None], axis[:, None], plane, h + u, m + p, s)
     assert not clamped.any()
-    np.testing.assert_allclose(e2[0], ext, atol=1e-9)
-    np.testing.assert_allclose(w2[0], wrist, atol=1e-7)
+    np.testing.assert_allclose(e2[:, 0], ext, atol=1e-9)
+    np.testing.assert_allclose(w2[:, 0], wrist, atol=1e-7)
