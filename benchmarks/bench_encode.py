@@ -44,11 +44,15 @@ from mkmquad_cli.retarget import retarget  # noqa: E402
 from mkmquad_cli.synth import SynthSpec, synthesize  # noqa: E402
 
 
-def timed(fn):
-    gc.collect()
-    t0 = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t0, out
+def timed(fn, repeat: int = 1):
+    """Best of ``repeat`` runs (the machine is noisy; the fast steps are run three times)."""
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        gc.collect()
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
 
 
 def main() -> None:
@@ -58,7 +62,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         bvh = Path(tmp) / "long.bvh"
         make_big_bvh(bvh, args.frames)
-        t_parse, motion = timed(lambda: read_bvh(bvh))
+        t_parse, motion = timed(lambda: read_bvh(bvh), 3)
         t_fk, pos = timed(lambda: forward_kinematics(motion.skeleton, motion.values))
         pts = motion.points(units="cm")
         src = Source(points=pts, motion=motion)
@@ -67,10 +71,10 @@ def main() -> None:
         t_enc, nm = timed(lambda: encode_source(src, det))
         s4d = Path(tmp) / "long.s4d"
         t_write, _ = timed(lambda: write_s4d(nm, s4d))
-        t_read, back = timed(lambda: read_s4d(s4d))
+        t_read, back = timed(lambda: read_s4d(s4d), 3)
         target = original_target(back)
-        t_pose, pose = timed(lambda: reconstruct(back, target, channels=False))
-        t_rec, rec = timed(lambda: reconstruct(back, target))
+        t_pose, pose = timed(lambda: reconstruct(back, target, channels=False), 3)
+        t_rec, rec = timed(lambda: reconstruct(back, target), 3)
         err = float(np.abs(rec.positions - pos).max() / nm.body_size)
         # Retargeting needs a motion whose feet are really planted (the tiled file jumps back
         # every 548 frames): a long synthetic dog trot, onto a horse-proportioned body.

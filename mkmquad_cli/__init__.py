@@ -6,6 +6,9 @@ The Python API the commands are made of::
 
     src = load("sample_data/dog_D1_009_pace_trot.bvh")   # Source: .points (and .motion for BVH)
     limbs = find_limb_map(src.points)                     # LF RF LH RH chains and lengths
+
+Normalized motions (S4D) live in `mkmquad_cli.encode`, `.reconstruct`, `.retarget`, `.cut` and
+`.io.s4d` (docs/encode.md).
 """
 
 from .errors import BVHSyntaxError, LimbMapError, MkmquadError, TrackFormatError

@@ -33,7 +33,12 @@ def stored(v: np.ndarray) -> np.ndarray:
 
 def inner(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dot product of vector arrays (3, ...) → (...)."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    out = a[0] * b[0]
+    if np.ndim(out) == 0:
+        return out + a[1] * b[1] + a[2] * b[2]
+    out += a[1] * b[1]  # accumulate in place: one temporary fewer per term
+    out += a[2] * b[2]
+    return out
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -337,7 +337,7 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
                 rj = triad(rests[0], rests[second], aims[0], aims[second])
         rot[j] = rj
         for c in kids:
-            x[c] = x[j] + rotate(rj, sk.offsets[c])
+            np.add(x[j], rotate(rj, sk.offsets[c]), out=x[c])
     return x, rot, legs
 
 

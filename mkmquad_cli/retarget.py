@@ -58,7 +58,7 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     gt = target.generic
     scale = gt.body_size
     ground = _Ground(nm, scale)
-    free = reconstruct(nm, target)
+    free = reconstruct(nm, target, channels=False)
     stance = {k: run_list(nm.support[:, j] == STANCE) for j, k in enumerate(LIMBS)}
     nm = replace(nm, arrays=dict(nm.arrays))
     travel = _travel_scale(free, gt, stance, ground, nm.fps)
@@ -68,15 +68,15 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
         step = np.diff(along, axis=0) * (0.5 * (travel[1:] + travel[:-1]))[:, None]
         moved = np.concatenate([along[:1], along[:1] + np.cumsum(step, axis=0)])
         nm.arrays["root_position"] = root - along + moved
-        free = reconstruct(nm, target)
+        free = reconstruct(nm, target, channels=False)
     feet = {k: _stance_feet(free, gt.legs[k], stance[k], ground, pattern) for k in LIMBS}
     raise_fore, raise_hind = _girdle_heights(nm, free, gt, ground, feet)
     _lift_body(nm, free, gt, ground, raise_fore, raise_hind, scale)
-    free = reconstruct(nm, target)
+    free = reconstruct(nm, target, channels=False)
     drop = _lowering(free, gt, feet, ground.up, nm.fps)
     if np.any(drop > 0):
         nm.arrays["root_position"] = nm.root_position - drop[:, None] * ground.up / scale
-        free = reconstruct(nm, target)
+        free = reconstruct(nm, target, channels=False)
     targets = {k: _with_swing(free, gt.legs[k], feet[k], ground) for k in LIMBS}
 
     signs: dict = {}

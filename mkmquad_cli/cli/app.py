@@ -38,7 +38,8 @@ app = typer.Typer(
     name="mkmquad",
     help="Quadruped gait analysis and motion preprocessing (MKM-quad): read BVH motion capture "
     "and video-derived tracks, find the legs, detect supports and foot posture, classify gaits "
-    "after Howell stride by stride, and draw gait diagrams. Start with: mkmquad analyze FILE -o "
+    "after Howell stride by stride, draw gait diagrams, and encode motions on a normalized "
+    "skeleton (S4D) to rebuild them on any other animal. Start with: mkmquad analyze FILE -o "
     "OUTDIR.",
     no_args_is_help=True,
     add_completion=False,

@@ -106,7 +106,7 @@ def reconstruct(
                                                   "(its skeleton; its own motion gives the "
                                                   "pose of joints the source lacks).")] = None,
     morphology: Annotated[Path | None, typer.Option("--morphology", help="Target body from "
-                                                    "segment lengths (TOML, see docs/s4d.md)."
+                                                    "segment lengths (TOML, see docs/encode.md)."
                                                     )] = None,
     pattern: PatternOpt = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Stick figures of the source and "
