@@ -25,9 +25,9 @@ from .errors import MkmquadError
 from .io.atomic import atomic_path, atomic_write
 from .limbs import LIMBS
 
-TASKS = ("detect", "classify", "analyze")
+TASKS = ("detect", "classify", "analyze", "encode")
 PARTS = ".parts"
-INPUT_SUFFIXES = (".bvh", ".csv", ".tsv", ".txt", ".h5", ".hdf5", ".slp", ".c3d")
+INPUT_SUFFIXES = (".bvh", ".s4d", ".csv", ".tsv", ".txt", ".h5", ".hdf5", ".slp", ".c3d")
 
 
 @dataclass(frozen=True)
@@ -96,6 +96,9 @@ def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
 
             a = run_analyze(src, lm, artefacts)
             det, ga = a.detection, a.gait
+        elif options.task == "encode":
+            out["rows"].append(_encode_row(path, src, run_detect(src, lm), artefacts))
+            det = ga = None
         else:
             det = run_detect(src, lm)
             ga = classify_detection(det) if options.task == "classify" else None
@@ -108,7 +111,9 @@ def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
                 from .io.stride_table import write_stride_table
 
                 write_stride_table(ga, artefacts / "strides.csv")
-        if options.task == "detect":
+        if options.task == "encode":
+            pass
+        elif options.task == "detect":
             sup = det.support
             for k in LIMBS:
                 for a_, b_ in sup.limbs[k].stance:
@@ -134,6 +139,27 @@ def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
                         "message": f"{e} | {traceback.format_exc(limit=3).splitlines()[-1]}"}
     out["seconds"] = time.perf_counter() - t0
     return out
+
+
+def _encode_row(path: str, src, det, artefacts: Path) -> dict:
+    """Encode one file to ``artefacts/motion.s4d``; its row: what the file holds."""
+    import numpy as np
+
+    from .encode import encode_source
+    from .io.s4d import write_s4d
+
+    nm = encode_source(src, det)
+    artefacts.mkdir(parents=True, exist_ok=True)
+    s4d = artefacts / "motion.s4d"
+    write_s4d(nm, s4d)
+    row = {"file": path, "s4d": str(s4d), "frames": nm.n_frames, "fps": nm.fps,
+           "units": nm.units, "body_size": nm.body_size, "pattern": nm.pattern["pattern"],
+           "spine_points": len(nm.spine)}
+    for j, k in enumerate(LIMBS):
+        row[f"stance_fraction_{k}"] = float(np.mean(nm.support[:, j] == 1))
+        row[f"leg_length_{k}"] = float(sum(v for key, v in nm.morphology[k].items()
+                                           if key != "joints"))
+    return row
 
 
 def _safe_name(path: str) -> str:

@@ -396,7 +396,8 @@ def batch(
                                          "per-file artefacts (<name>_files/) go beside it.",
                                          show_default=False)],
     do: Annotated[str, typer.Option("--do", help="detect (a row per support), classify or "
-                                    "analyze (a row per stride, plus the bouts table).")]
+                                    "analyze (a row per stride, plus the bouts table), encode "
+                                    "(an S4D file per input, a row per file).")]
     = "classify",
     workers: Annotated[int, typer.Option("--workers", help="Local processes (0 = one per core, "
                                          "1 = serial, no Dask).", min=0)] = 0,
@@ -422,9 +423,13 @@ def batch(
       mkmquad batch walkway/ -o supports.csv --do detect --fps 15 --workers 1
 
       mkmquad batch 'mocap/*.bvh' -o results.parquet --scheduler tcp://10.0.0.5:8786
-    """
-    from ..batch import BatchOptions, expand, run_batch
 
+      mkmquad batch mocap/ -o encoded.parquet --do encode   (S4D files under encoded_files/)
+    """
+    from ..batch import TASKS, BatchOptions, expand, run_batch
+
+    if do not in TASKS:
+        raise typer.BadParameter(f"--do must be one of {', '.join(TASKS)}")
     files = expand(patterns)
     if not files:
         raise typer.BadParameter(f"no file matches {' '.join(patterns)}")

@@ -110,3 +110,21 @@ def test_batch_errors_are_clean(tmp_path):
     res = runner.invoke(app, ["batch", str(tmp_path / "a.bvh"), "-o", str(tmp_path / "r.csv"),
                               "--do", "encode", "--workers", "1"])
     assert res.exit_code == 1 and "--do must be one of" in res.stderr
+
+
+def test_encode_batch_writes_one_s4d_per_file_and_a_row_each(folder, tmp_path):
+    from mkmquad_cli.io.s4d import read_s4d
+
+    out = tmp_path / "enc.csv"
+    s = run_batch(expand([str(folder)]), BatchOptions(task="encode"), out, workers=1)
+    assert (s.ok, s.failed) == (6, 2)
+    rows = pd.read_csv(out)
+    assert len(rows) == 6 and {"s4d", "frames", "body_size", "pattern",
+                               "stance_fraction_LF"} <= set(rows.columns)
+    for path in rows["s4d"]:
+        assert read_s4d(path).n_frames > 0
+    again = tmp_path / "again.csv"  # the S4D files themselves batch back through classify
+    s2 = run_batch([type(folder)(p) for p in rows["s4d"]], BatchOptions(task="classify"), again,
+                   workers=1)
+    assert s2.ok == 6
+    assert set(pd.read_csv(tmp_path / "again_bouts.csv")["gait"]) >= {"walk", "trot", "pace"}
