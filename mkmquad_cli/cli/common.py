@@ -10,6 +10,7 @@ from functools import wraps
 from pathlib import Path
 from typing import Annotated
 
+import click
 import typer
 
 from ..errors import MkmquadError
@@ -111,6 +112,8 @@ def handle_errors(fn: Callable) -> Callable:
             raise
         except MkmquadError as e:
             fail(str(e))
+        except (typer.BadParameter, click.UsageError) as e:  # a bad value found in the command
+            fail(e.format_message(), code=2)
         except OSError as e:
             where = f"{e.filename}: " if getattr(e, "filename", None) else ""
             fail(f"{where}{e.strerror or e}")

@@ -97,3 +97,15 @@ def test_bad_inputs_give_one_line_errors(tmp_path):
     human = DOG_SAMPLE.parents[1] / "tests" / "data" / "human_mixamo_freebvh.bvh"
     res = run("encode", human, "-o", tmp_path / "h.s4d")
     assert res.exit_code == 1 and res.stderr.startswith("mkmquad: error:")
+
+
+def test_bad_option_values_are_usage_errors_not_internal_ones(tmp_path):
+    s4d = tmp_path / "dog.s4d"
+    run("encode", DOG_SAMPLE, "-o", s4d)
+    for cmd in (["reconstruct", s4d, "-o", tmp_path / "x.bvh", "--pattern", "hoofed"],
+                ["classify", DOG_SAMPLE, "--reference", "XX"],
+                ["batch", DOG_SAMPLE, "--do", "bogus", "-o", tmp_path / "t.csv"],
+                ["cut", DOG_SAMPLE, "-o", tmp_path / "x.txt"]):
+        res = run(*cmd)
+        assert res.exit_code == 2, (cmd, res.output)
+        assert res.stderr.startswith("mkmquad: error: ") and "internal" not in res.stderr
