@@ -74,6 +74,7 @@ def main() -> None:
         t_read, back = timed(lambda: read_s4d(s4d), 3)
         target = original_target(back)
         t_pose, pose = timed(lambda: reconstruct(back, target, channels=False), 3)
+        t_pose2, _ = timed(lambda: reconstruct(back, target, channels=False, threads=2), 3)
         t_rec, rec = timed(lambda: reconstruct(back, target), 3)
         err = float(np.abs(rec.positions - pos).max() / nm.body_size)
         # Retargeting needs a motion whose feet are really planted (the tiled file jumps back
@@ -101,7 +102,8 @@ def main() -> None:
     row("encode (after detect)", t_enc)
     row("write S4D", t_write)
     row("read S4D", t_read, f"parse is {t_parse / t_read:.0f}x slower")
-    row("reconstruct: posture only", t_pose, "every joint's position and rotation")
+    row("reconstruct: posture only", t_pose, "every joint's position and rotation, 1 thread")
+    row("reconstruct: posture, 2 threads", t_pose2, "blocks of frames in parallel")
     row("reconstruct: + BVH channels", t_rec, f"round trip max error {err:.1e} body sizes")
     print(f"{'retarget onto a horse (feet planted)':34} {t_ret:8.2f} s   on {trot_nm.n_frames} "
           f"frames of a synthetic trot: {t_ret / trot_nm.n_frames * 1e6:.1f} us/frame, clamped "

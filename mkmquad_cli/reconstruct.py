@@ -30,6 +30,7 @@ normal (leg joints) or the stored spine roll (spine joints).
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 
@@ -164,32 +165,45 @@ BLOCK_FRAMES = 8192
 
 
 def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None,
-                channels: bool = True) -> Reconstruction:
+                channels: bool = True, threads: int = 1) -> Reconstruction:
     """The motion on ``target``, block of frames by block of frames.
 
     ``legs_override(k, shoulder, body, frames) -> LegPose | None`` lets a caller (retargeting
     with foot constraints) place a leg itself for the frames of a block (``shoulder`` (3, F) and
     ``body`` (3, 3, F) component-major). Without ``channels`` only the posture is computed
     (positions and rotations; the motion's channels stay zero): what a runtime needs, without
-    the BVH Euler conversion."""
+    the BVH Euler conversion. ``threads`` > 1 walks blocks in parallel (numpy releases the GIL
+    in its loops); every block writes its own frames, so the result is the same for any count.
+    """
     sk, gt = target.skeleton, target.generic
     n, npts = nm.n_frames, len(sk)
     plan = _Plan(nm, target)
     points = np.empty((npts, 3, n))
     values = np.zeros((n, sk.n_channels))
-    clamped = {k: 0 for k in LIMBS}
-    limited: dict[str, list[np.ndarray]] = {}
     signs: dict = {}
-    for f0 in range(0, n, BLOCK_FRAMES):
-        frames = slice(f0, min(n, f0 + BLOCK_FRAMES))
+
+    def block(frames: slice) -> list:
         x, rot, legs = _walk(plan, nm.slice(frames), frames, legs_override, signs,
                              points[:, :, frames])
-        for k, pose in legs.items():
-            clamped[k] += int(np.count_nonzero(pose.clamped))
-            if pose.limited is not None:
-                limited.setdefault(k, []).append(pose.limited)
         if channels:
             values[frames] = _channels(sk, x[0], rot, x.shape[2])
+        return [(k, int(np.count_nonzero(p.clamped)), p.limited) for k, p in legs.items()]
+
+    blocks = [slice(f0, min(n, f0 + BLOCK_FRAMES)) for f0 in range(0, n, BLOCK_FRAMES)]
+    # The first block alone: it decides the twist signs every other block then reads.
+    done = [block(blocks[0])] if blocks else []
+    if threads > 1 and len(blocks) > 2:
+        with ThreadPoolExecutor(threads) as pool:
+            done += list(pool.map(block, blocks[1:]))
+    else:
+        done += [block(b) for b in blocks[1:]]
+    clamped = {k: 0 for k in LIMBS}
+    limited: dict[str, list[np.ndarray]] = {}
+    for legs in done:  # in frame order, whatever the order blocks finished in
+        for k, count, lim in legs:
+            clamped[k] += count
+            if lim is not None:
+                limited.setdefault(k, []).append(lim)
     if channels:  # continuous angle curves over the whole motion (blocks were converted apart)
         cols = [c for i in range(len(sk)) for c in rotation_sequence(sk, i)[1]]
         values[:, cols] = unwrap_degrees(values[:, cols])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -143,7 +144,7 @@ def reconstruct(
     nm = read_s4d(file)
     if skeleton is None and morphology is None:
         target = original_target(nm)
-        result = rebuild(nm, target)
+        result = rebuild(nm, target, threads=os.cpu_count() or 1)
     else:
         body = body_from_bvh(skeleton) if skeleton is not None else read_morphology(morphology)
         target = body.target

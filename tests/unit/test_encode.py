@@ -107,3 +107,22 @@ def test_missing_samples_are_refused():
     det = run_detect(src, find_limb_map(src.points))
     with pytest.raises(EncodeError, match="missing at frame 3"):
         encode_source(bad, det)
+
+
+def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
+    """Small blocks (many seams) and two threads give what one big block gives; the Euler
+    channels stay continuous across block seams."""
+    import mkmquad_cli.reconstruct as rec
+
+    src = load(DOG_SAMPLE)
+    nm = encoded(src)
+    target = original_target(nm)
+    whole = reconstruct(nm, target)
+    monkeypatch.setattr(rec, "BLOCK_FRAMES", 64)
+    for threads in (1, 2):
+        parts = reconstruct(nm, target, threads=threads)
+        np.testing.assert_allclose(parts.points, whole.points, atol=1e-12 * nm.body_size)
+        np.testing.assert_allclose(parts.motion.values, whole.motion.values, atol=1e-9)
+        assert parts.clamped == whole.clamped
+    jumps = np.abs(np.diff(whole.motion.values[:, 3:], axis=0))
+    assert jumps.max() < 180.0  # no 360° wrap left in any angle curve
