@@ -546,6 +546,12 @@ MIN_STATE_FRACTION = 0.03
 
 def canonical_automaton(gait: str, samples: int = 1000) -> GaitAutomaton:
     """The support-state cycle of the vocabulary's example footfalls for ``gait``."""
+    return GaitAutomaton(gait, tuple(s for s, _ in canonical_cycle(gait, samples)))
+
+
+def canonical_cycle(gait: str, samples: int = 1000) -> list[tuple[int, float]]:
+    """The canonical cycle with each state's duration as a fraction of the stride (summing
+    to 1), starting at the reference (LH) touchdown."""
     from .vocabulary import gaits
 
     ex = gaits()[gait].example
@@ -555,21 +561,38 @@ def canonical_automaton(gait: str, samples: int = 1000) -> GaitAutomaton:
         down = ((phase - ex.touchdown[k]) % 1.0) < ex.duty
         state |= down.astype(np.int64) * STATE_BITS[k]
     seq, dur = _rle_durations(state)
-    return GaitAutomaton(gait, _cycle(seq, dur, samples))
+    return [(s, d / samples) for s, d in _timed_cycle(seq, dur, samples)]
+
+
+def _timed_cycle(seq: list[int], durations: list[int], period: int) -> list[tuple[int, int]]:
+    """A cyclic state sequence without jitter states (their time goes to the state before),
+    merged where neighbours repeat."""
+    if len(seq) > 1 and seq[0] == seq[-1]:
+        seq, durations = seq[1:-1] + [seq[0]], durations[1:-1] + [durations[0] + durations[-1]]
+    items = [[s, d] for s, d in zip(seq, durations, strict=True)]
+    kept = [it for it in items if it[1] >= MIN_STATE_FRACTION * period] or items[:1]
+    kept_ids = {id(it) for it in kept}
+    # A jitter state's time goes to the kept state before it (cyclically).
+    for i, it in enumerate(items):
+        if id(it) not in kept_ids:
+            j = i - 1
+            while id(items[j]) not in kept_ids:
+                j -= 1
+            items[j][1] += it[1]
+    out: list[list[int]] = []
+    for s, d in kept:
+        if out and out[-1][0] == s:
+            out[-1][1] += d
+        else:
+            out.append([s, d])
+    if len(out) > 1 and out[0][0] == out[-1][0]:
+        out[0][1] += out.pop()[1]
+    return [(s, d) for s, d in out]
 
 
 def _cycle(seq: list[int], durations: list[int], period: int) -> tuple[int, ...]:
     """A cyclic state sequence without jitter states, merged where neighbours repeat."""
-    if len(seq) > 1 and seq[0] == seq[-1]:
-        seq, durations = seq[1:-1] + [seq[0]], durations[1:-1] + [durations[0] + durations[-1]]
-    kept = [s for s, d in zip(seq, durations, strict=True) if d >= MIN_STATE_FRACTION * period]
-    out: list[int] = []
-    for s in kept:
-        if not out or out[-1] != s:
-            out.append(s)
-    if len(out) > 1 and out[0] == out[-1]:
-        out.pop()
-    return tuple(out)
+    return tuple(s for s, _ in _timed_cycle(seq, durations, period))
 
 
 def observed_automaton(bout: Bout, strides: list[Stride]) -> GaitAutomaton:
