@@ -29,3 +29,29 @@ def shared_file(relative: str) -> Path:
         pytest.skip(f"test data {relative} not found under {shared_data_dir()} "
                     "(set MKMQUAD_TEST_DATA)")
     return path
+
+
+#: Every fuzz case must end within this time (a hang is a failure, not a slow pass).
+FUZZ_SECONDS = 5.0
+
+
+def bounded(fn, seconds: float = FUZZ_SECONDS, megabytes: float | None = None):
+    """``fn()``, asserting it took under ``seconds`` and, when ``megabytes`` is given, that its
+    peak Python allocation (tracemalloc) stayed under it — exceptions pass through."""
+    import time
+    import tracemalloc
+
+    if megabytes is not None:
+        tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        return fn()
+    finally:
+        elapsed = time.perf_counter() - t0
+        peak = 0
+        if megabytes is not None:
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+        assert elapsed < seconds, f"took {elapsed:.2f} s (bound {seconds} s)"
+        assert megabytes is None or peak < megabytes * 2**20, \
+            f"peak {peak / 2**20:.0f} MB (bound {megabytes} MB)"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from testdata import DATA, DOG_SAMPLE
+from testdata import DATA, DOG_SAMPLE, bounded
 
 from mkmquad_cli import BVHSyntaxError, read_bvh
 
@@ -18,7 +18,7 @@ def read_or_clean_error(tmp_path, data: bytes, name="f.bvh"):
     p = tmp_path / name
     p.write_bytes(data)
     try:
-        m = read_bvh(p)
+        m = bounded(lambda: read_bvh(p))
     except BVHSyntaxError as e:
         assert e.file == str(p) and "\n" not in e.message
         return None

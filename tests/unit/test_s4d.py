@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from testdata import DATA, DOG_SAMPLE
+from testdata import DATA, DOG_SAMPLE, bounded
 
 from mkmquad_cli.detect import run_detect
 from mkmquad_cli.encode import encode_source
@@ -125,7 +125,7 @@ def test_truncation_anywhere_fails_cleanly(tmp_path):
     for n in cuts:
         bad.write_bytes(raw[:n])
         with pytest.raises(S4DFormatError):
-            read_s4d(bad)
+            bounded(lambda: read_s4d(bad))
 
 
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -139,7 +139,7 @@ def test_corrupted_bytes_end_in_a_clean_error_or_a_valid_motion(tmp_path_factory
     path = tmp_path_factory.mktemp("fuzz") / "f.s4d"
     path.write_bytes(bytes(raw))
     try:
-        nm = read_s4d(path)
+        nm = bounded(lambda: read_s4d(path))
     except S4DFormatError as e:
         assert str(path) in str(e)
     else:
@@ -162,6 +162,21 @@ def test_hostile_headers_fail_cleanly(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("hdr") / "h.s4d"
     path.write_bytes(_rebuild(header, _data(raw, hlen)))
     try:
-        read_s4d(path)
+        bounded(lambda: read_s4d(path))
     except S4DFormatError:
         pass
+
+
+def test_hostile_sizes_are_refused_before_allocating(tmp_path):
+    """A header claiming 4 GB, or arrays of a billion frames, fail fast and small."""
+    raw = GOLDEN.read_bytes()
+    bad = tmp_path / "big.s4d"
+    bad.write_bytes(raw[:12] + struct.pack("<I", 2**32 - 1) + raw[16:])
+    with pytest.raises(S4DFormatError, match="header length"):
+        bounded(lambda: read_s4d(bad), megabytes=50)
+    _, header, hlen = _parts(GOLDEN)
+    huge = dict(header, frames=10**9)
+    huge["arrays"] = [dict(a, shape=[10**9] + a["shape"][1:]) for a in header["arrays"]]
+    bad.write_bytes(_rebuild(huge, _data(raw, hlen)))
+    with pytest.raises(S4DFormatError):
+        bounded(lambda: read_s4d(bad), megabytes=50)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from testdata import DATA
+from testdata import DATA, bounded
 
 from mkmquad_cli import MkmquadError, TrackOptions, load
 
@@ -18,7 +18,7 @@ def load_or_clean_error(tmp_path, data: bytes, name="t.csv", options=TrackOption
     p = tmp_path / name
     p.write_bytes(data)
     try:
-        return load(p, options)
+        return bounded(lambda: load(p, options))
     except MkmquadError as e:
         assert "\n" not in e.message
         return None

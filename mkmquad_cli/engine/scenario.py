@@ -1,0 +1,244 @@
+"""Scenario files for `mkmquad animate` (TOML; the format is in docs/engine.md).
+
+The reader validates everything before anything is loaded: types, ranges, names that refer to
+each other (a command's character and motion), and the files it points to (relative to the
+scenario's folder). Any problem is a `ScenarioError` naming the file, the line where TOML
+gives one, and the field (``character[2].position``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import MkmquadError
+
+#: Limits that keep a hostile scenario from asking for unbounded time or memory.
+MAX_DURATION_S = 24 * 3600.0
+MAX_FPS = 1000.0
+MAX_FRAMES = 10_000_000
+MAX_CHARACTERS = 100_000
+MAX_COMMANDS = 1_000_000
+MAX_TEXT_BYTES = 16 * 1024 * 1024
+ACTIONS = ("start", "stop", "priority", "gait", "speed")
+TERRAINS = ("flat", "slope", "heightmap")
+PATTERNS = ("plantigrade", "digitigrade", "unguligrade")
+
+
+class ScenarioError(MkmquadError):
+    """A scenario file is malformed or refers to something that is not there."""
+
+
+@dataclass(frozen=True)
+class Terrain:
+    kind: str = "flat"
+    height: float = 0.0  # flat: the ground's height
+    slope_deg: float = 0.0  # slope: rise along direction_deg (degrees about the up axis)
+    direction_deg: float = 0.0
+    heightmap: Path | None = None  # heightmap: an image (.png/.jpg …) or a .npy array
+    cell: float = 1.0  # heightmap: ground distance between two samples
+    scale: float = 1.0  # heightmap: height of a sample of value 1 (images: of full white)
+
+
+@dataclass(frozen=True)
+class Character:
+    name: str
+    skeleton: Path | None
+    morphology: Path | None
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    heading_deg: float = 0.0
+    pattern: str | None = None
+
+
+@dataclass(frozen=True)
+class Command:
+    at_s: float
+    character: str
+    action: str
+    motion: str | None = None
+    priority: float = 1.0
+    speed: float | None = None  # speed: target speed in the character's units per second
+
+
+@dataclass(frozen=True)
+class Scenario:
+    source: Path
+    duration_s: float
+    fps: float
+    terrain: Terrain
+    motions: dict[str, Path]
+    characters: tuple[Character, ...]
+    commands: tuple[Command, ...] = field(default_factory=tuple)
+
+    @property
+    def n_frames(self) -> int:
+        return int(round(self.duration_s * self.fps)) + 1
+
+
+def read_scenario(path: str | Path, check_files: bool = True) -> Scenario:
+    """Read and validate a scenario; with ``check_files`` the files it names must exist."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as e:
+        raise ScenarioError(f"cannot open: {e.strerror}", path) from None
+    if size > MAX_TEXT_BYTES:
+        raise ScenarioError(f"{size} bytes: a scenario is at most {MAX_TEXT_BYTES} bytes", path)
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"not UTF-8 text (byte {e.start})", path, _line_of(raw, e.start)) \
+            from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise ScenarioError(f"not valid TOML: {_tidy(str(e))}", path,
+                            int(m.group(1)) if m else None) from None
+    except RecursionError:
+        raise ScenarioError("not valid TOML: nested too deeply", path) from None
+    return _build(doc, path, check_files)
+
+
+def _line_of(raw: bytes, offset: int) -> int:
+    return raw.count(b"\n", 0, offset) + 1
+
+
+def _tidy(message: str) -> str:
+    return re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
+
+
+class _Fields:
+    """Typed access to a TOML table, every failure naming the field."""
+
+    def __init__(self, table, where: str, path: Path):
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{where} must be a table", path)
+        self.t, self.where, self.path = table, where, path
+
+    def fail(self, key: str, what: str):
+        name = ".".join(p for p in (self.where, key) if p)
+        raise ScenarioError(f"{name} {what}", self.path)
+
+    def number(self, key: str, default=None, lo=-math.inf, hi=math.inf, positive=False,
+               required=False) -> float:
+        v = self.t.get(key, default)
+        if v is None:
+            if required:
+                self.fail(key, "is missing")
+            return default
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            self.fail(key, f"must be a finite number, not {v!r:.40}")
+        if (positive and v <= 0) or not (lo <= v <= hi):
+            if positive:
+                bounds = "positive" if hi == math.inf else f"in (0, {hi:g}]"
+            else:
+                bounds = f"in [{lo:g}, {hi:g}]"
+            self.fail(key, f"must be {bounds}, not {v!r:.40}")
+        return float(v)
+
+    def text(self, key: str, default=None, choices=None, required=False) -> str | None:
+        v = self.t.get(key, default)
+        if v is None:
+            if required:
+                self.fail(key, "is missing")
+            return default
+        if not isinstance(v, str) or not v.strip():
+            self.fail(key, f"must be a non-empty string, not {v!r:.40}")
+        if choices is not None and v not in choices:
+            self.fail(key, f"must be one of {', '.join(choices)}, not {v!r:.40}")
+        return v
+
+    def file(self, key: str, check: bool, required=False) -> Path | None:
+        v = self.text(key, required=required)
+        if v is None:
+            return None
+        p = Path(v)
+        p = p if p.is_absolute() else self.path.parent / p
+        if check and not p.is_file():
+            self.fail(key, f"names {v!r}, which is not a file (looked for {p})")
+        return p
+
+    def unknown(self, allowed: set[str]) -> None:
+        extra = sorted(set(self.t) - allowed)
+        if extra:
+            self.fail(extra[0], f"is not a known field (known: {', '.join(sorted(allowed))})")
+
+
+def _build(doc: dict, path: Path, check: bool) -> Scenario:
+    top = _Fields(doc, "", path)
+    top.unknown({"scene", "terrain", "motions", "character", "command"})
+    scene = _Fields(doc.get("scene", {}), "scene", path)
+    scene.unknown({"duration_s", "fps"})
+    duration = scene.number("duration_s", required=True, positive=True, hi=MAX_DURATION_S)
+    fps = scene.number("fps", 60.0, positive=True, hi=MAX_FPS)
+    if duration * fps > MAX_FRAMES:
+        scene.fail("duration_s", f"× fps asks for {duration * fps:.3g} frames; at most "
+                                 f"{MAX_FRAMES}")
+    terrain = _terrain(_Fields(doc.get("terrain", {}), "terrain", path), check)
+    motions_t = _Fields(doc.get("motions", {}), "motions", path)
+    if not motions_t.t:
+        motions_t.fail("", "must name at least one motion (name = \"file.s4d\")")
+    motions = {name: motions_t.file(name, check, required=True) for name in motions_t.t}
+    chars_raw = doc.get("character", [])
+    if not isinstance(chars_raw, list) or not chars_raw:
+        top.fail("character", "must be a list of tables ([[character]]), at least one")
+    if len(chars_raw) > MAX_CHARACTERS:
+        top.fail("character", f"lists {len(chars_raw)} characters; at most {MAX_CHARACTERS}")
+    characters = []
+    for i, c in enumerate(chars_raw):
+        f = _Fields(c, f"character[{i}]", path)
+        f.unknown({"name", "skeleton", "morphology", "position", "heading_deg", "pattern"})
+        name = f.text("name", required=True)
+        skeleton, morphology = f.file("skeleton", check), f.file("morphology", check)
+        if (skeleton is None) == (morphology is None):
+            f.fail("skeleton", "or morphology: give exactly one")
+        pos = f.t.get("position", [0.0, 0.0, 0.0])
+        if not (isinstance(pos, list) and len(pos) == 3 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in pos)):
+            f.fail("position", f"must be 3 finite numbers, not {pos!r:.40}")
+        characters.append(Character(name, skeleton, morphology, tuple(float(v) for v in pos),
+                                    f.number("heading_deg", 0.0, lo=-360.0, hi=360.0),
+                                    f.text("pattern", choices=PATTERNS)))
+    names = [c.name for c in characters]
+    if len(set(names)) != len(names):
+        dup = next(n for n in names if names.count(n) > 1)
+        top.fail("character", f"names {dup!r} twice")
+    commands_raw = doc.get("command", [])
+    if not isinstance(commands_raw, list):
+        top.fail("command", "must be a list of tables ([[command]])")
+    if len(commands_raw) > MAX_COMMANDS:
+        top.fail("command", f"lists {len(commands_raw)} commands; at most {MAX_COMMANDS}")
+    commands = []
+    for i, c in enumerate(commands_raw):
+        f = _Fields(c, f"command[{i}]", path)
+        f.unknown({"at_s", "character", "action", "motion", "priority", "speed"})
+        who = f.text("character", required=True)
+        if who not in names:
+            f.fail("character", f"names {who!r}, which is not a character of the scene")
+        action = f.text("action", required=True, choices=ACTIONS)
+        motion = f.text("motion", required=action in ("start", "gait"))
+        if motion is not None and motion not in motions:
+            f.fail("motion", f"names {motion!r}, which is not in [motions]")
+        commands.append(Command(f.number("at_s", required=True, lo=0.0, hi=duration), who,
+                                action, motion, f.number("priority", 1.0, lo=-1e6, hi=1e6),
+                                f.number("speed", required=action == "speed", lo=0.0,
+                                         hi=1e6)))
+    commands.sort(key=lambda c: c.at_s)  # stable: equal times keep the file's order
+    return Scenario(path, duration, fps, terrain, motions, tuple(characters), tuple(commands))
+
+
+def _terrain(f: _Fields, check: bool) -> Terrain:
+    f.unknown({"kind", "height", "slope_deg", "direction_deg", "heightmap", "cell", "scale"})
+    kind = f.text("kind", "flat", choices=TERRAINS)
+    heightmap = f.file("heightmap", check, required=kind == "heightmap")
+    return Terrain(kind, f.number("height", 0.0, lo=-1e6, hi=1e6),
+                   f.number("slope_deg", 0.0, lo=-60.0, hi=60.0),
+                   f.number("direction_deg", 0.0, lo=-360.0, hi=360.0), heightmap,
+                   f.number("cell", 1.0, positive=True, hi=1e6),
+                   f.number("scale", 1.0, lo=-1e6, hi=1e6))
