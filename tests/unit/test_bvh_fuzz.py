@@ -86,3 +86,15 @@ def test_hostile_headers(tmp_path, text):
 def test_utf8_byte_order_mark_is_accepted(tmp_path):
     m = read_or_clean_error(tmp_path, b"\xef\xbb\xbf" + GOOD)
     assert m is not None and m.n_frames == 2
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-32", "utf-16-be"])
+def test_wrong_encodings_fail_cleanly(tmp_path, encoding):
+    assert read_or_clean_error(tmp_path, GOOD.decode().encode(encoding)) is None
+
+
+def test_latin1_names_and_stray_high_bytes(tmp_path):
+    """Non-UTF-8 bytes in names or numbers: a clean error or a read, never a traceback."""
+    text = GOOD.replace(b"JOINT ", b"JOINT H\xe9", 1)
+    read_or_clean_error(tmp_path, text)
+    read_or_clean_error(tmp_path, GOOD.replace(b"0.0", b"0.\xff", 1))

@@ -64,3 +64,10 @@ def test_junk_with_every_suffix(tmp_path):
 
     pd.DataFrame({"a": [1.0, 2.0]}).to_hdf(tmp_path / "other.h5", key="x")
     load_or_clean_error(tmp_path, (tmp_path / "other.h5").read_bytes(), "other2.h5")
+
+
+def test_wrong_encodings_fail_cleanly(tmp_path):
+    for encoding in ("utf-16", "utf-32"):
+        text = VHDC.decode("utf-8", "replace").encode(encoding)
+        assert load_or_clean_error(tmp_path, text, "h.txt", OPTS) is None
+    load_or_clean_error(tmp_path, VHDC[:2000] + b"\xe9\xff\xfe" + VHDC[2000:4000], "h.txt", OPTS)
