@@ -1,0 +1,101 @@
+"""The engine's runtime step: a mixed crowd on flat, sloped and bumpy ground, every foot planted
+on the terrain during support, every segment at its length, travelling at the loop's speed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mkmquad_cli.classify import classify_detection
+from mkmquad_cli.cut import best_cycle, cut
+from mkmquad_cli.detect import run_detect
+from mkmquad_cli.encode import encode_source, skeleton_target
+from mkmquad_cli.engine.runtime import Crowd, MotionBank
+from mkmquad_cli.engine.terrain import Flat, HeightMap, Slope
+from mkmquad_cli.gait import GaitParams
+from mkmquad_cli.io.registry import Source
+from mkmquad_cli.limbs import find_limb_map
+from mkmquad_cli.synth import SynthSpec, synthesize
+
+FPS = 60.0
+
+
+@pytest.fixture(scope="module")
+def trot_loop():
+    m, truth = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))
+    src = Source(points=m.points(units="m"), motion=m)
+    det = run_detect(src, find_limb_map(src.points))
+    nm = encode_source(src, det)
+    ga = classify_detection(det, GaitParams())
+    b = ga.bouts[0]
+    starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
+    return cut(nm, *best_cycle(nm, starts), loop=True), truth
+
+
+def body(posture, leg_m):
+    m, _ = synthesize(SynthSpec(gait="walk", posture=posture, leg_length_m=leg_m, strides=1))
+    return skeleton_target(m, find_limb_map(m.points()))
+
+
+@pytest.fixture(scope="module")
+def bodies():
+    return [body("digitigrade", 0.5), body("unguligrade", 1.4), body("plantigrade", 0.9)]
+
+
+TERRAINS = {"flat": Flat(0.2), "slope": Slope(6.0, 30.0),
+            "bumps": HeightMap(np.random.default_rng(1).normal(0, 0.04, (60, 60)), cell=0.4)}
+
+
+def run(crowd, steps):
+    poses = [crowd.step(k / FPS) for k in range(steps)]
+    return poses
+
+
+@pytest.mark.parametrize("name", sorted(TERRAINS))
+def test_feet_are_planted_on_the_terrain(trot_loop, bodies, name):
+    loop, _ = trot_loop
+    terrain = TERRAINS[name]
+    crowd = Crowd.of(MotionBank.of({"trot": loop}), bodies, terrain,
+                     position=np.array([[1.0, 0, 1.0], [1.0, 0, 5.0], [1.0, 0, 9.0]]).T,
+                     start_s=np.array([0.0, 0.13, 0.31]))
+    poses = run(crowd, 240)
+    ext = np.array([p.extremity for p in poses])  # (T, 3, 4, C)
+    stance = np.array([p.stance for p in poses])  # (T, 4, C)
+    assert 0.3 < stance.mean() < 0.6
+    leg = crowd.upper + crowd.distal  # (4, C)
+    phases = 0
+    for j in range(4):
+        for c in range(3):
+            on = np.flatnonzero(np.diff(np.concatenate([[0], stance[:, j, c], [0]]).astype(int)))
+            for a, b in zip(on[::2], on[1::2], strict=True):
+                x = ext[a:b, :, j, c]
+                phases += 1
+                assert np.linalg.norm(x - x[0], axis=1).max() <= 0.01 * leg[j, c]
+                assert np.abs(x[:, 1] - terrain(x[:, 0], x[:, 2])).max() <= 0.01 * leg[j, c]
+    assert phases > 30
+    swing = ~stance
+    below = ext[:, 1][swing] - terrain(ext[:, 0][swing], ext[:, 2][swing])
+    assert below.min() >= -1e-9  # swinging feet never go through the ground
+
+
+def test_segments_keep_their_lengths_and_the_crowd_travels_at_the_loop_speed(trot_loop, bodies):
+    loop, truth = trot_loop
+    crowd = Crowd.of(MotionBank.of({"trot": loop}), bodies, Flat())
+    poses = run(crowd, 180)
+    p = poses[-1]
+    for seg, (a, b) in enumerate([("shoulder", "elbow"), ("elbow", "wrist")]):
+        d = np.linalg.norm(getattr(p, b) - getattr(p, a), axis=0)
+        np.testing.assert_allclose(d[~p.clamped], crowd.lengths[seg][~p.clamped], rtol=1e-6)
+    travelled = np.linalg.norm(poses[-1].root - poses[60].root, axis=0)  # over 2 s
+    per_size = travelled / crowd.size / 2.0  # body sizes per second
+    np.testing.assert_allclose(per_size, per_size[0], rtol=1e-6)  # same gait, same pace
+    assert per_size[0] == pytest.approx(truth.speed / loop.body_size, rel=0.05)
+
+
+def test_the_step_is_deterministic_and_independent_of_the_crowd_size(trot_loop, bodies):
+    loop, _ = trot_loop
+    bank = MotionBank.of({"trot": loop})
+    one = run(Crowd.of(bank, bodies[:1], TERRAINS["bumps"]), 90)[-1]
+    many = run(Crowd.of(bank, bodies * 40, TERRAINS["bumps"]), 90)[-1]
+    np.testing.assert_array_equal(one.extremity[..., 0], many.extremity[..., 0])
+    np.testing.assert_array_equal(many.wrist[..., 0], many.wrist[..., 3])
