@@ -19,13 +19,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mkmquad_cli.classify import classify_detection  # noqa: E402
-from mkmquad_cli.cut import best_cycle, cut  # noqa: E402
-from mkmquad_cli.detect import run_detect  # noqa: E402
-from mkmquad_cli.encode import encode_source, skeleton_target  # noqa: E402
+from mkmquad_cli.cut import source_loop  # noqa: E402
+from mkmquad_cli.encode import skeleton_target  # noqa: E402
 from mkmquad_cli.engine.runtime import Crowd, MotionBank  # noqa: E402
 from mkmquad_cli.engine.terrain import HeightMap  # noqa: E402
-from mkmquad_cli.gait import GaitParams  # noqa: E402
 from mkmquad_cli.io.registry import Source  # noqa: E402
 from mkmquad_cli.limbs import find_limb_map  # noqa: E402
 from mkmquad_cli.synth import SynthSpec, synthesize  # noqa: E402
@@ -35,13 +32,7 @@ FPS = 60.0
 
 def main() -> None:
     m, _ = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))
-    src = Source(points=m.points(units="m"), motion=m)
-    det = run_detect(src, find_limb_map(src.points))
-    nm = encode_source(src, det)
-    ga = classify_detection(det, GaitParams())
-    b = ga.bouts[0]
-    starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
-    bank = MotionBank.of({"trot": cut(nm, *best_cycle(nm, starts), loop=True)})
+    bank = MotionBank.of({"trot": source_loop(Source(points=m.points(units="m"), motion=m))})
     bodies = []
     for posture, leg in (("digitigrade", 0.5), ("unguligrade", 1.4), ("plantigrade", 0.9)):
         mm, _ = synthesize(SynthSpec(gait="walk", posture=posture, leg_length_m=leg, strides=1))

@@ -149,3 +149,28 @@ def best_cycle(nm: NormalizedMotion, boundaries: list[int], min_strides: int = 2
     if best is None:
         return boundaries[0], boundaries[-1]
     return best[1], best[2]
+
+
+def bout_loop(nm: NormalizedMotion, gait, bout: int = 0) -> NormalizedMotion:
+    """Bout ``bout`` of a classified motion (`gait.GaitAnalysis`) as a seamless loop: its run of
+    whole strides whose ends match best (`best_cycle`), looped (`cut`)."""
+    b = gait.bouts[bout]
+    starts = [s.start for s in gait.strides if b.start <= s.start < b.end] + [b.end]
+    return cut(nm, *best_cycle(nm, starts), loop=True)
+
+
+def source_loop(source, bout: int = 0) -> NormalizedMotion:
+    """A loaded motion (`io.registry.Source`) detected, encoded and its bout ``bout`` looped:
+    the cyclic motion the engine plays."""
+    from .classify import classify_detection
+    from .detect import run_detect
+    from .encode import encode_source
+    from .gait import GaitParams
+    from .limbs import find_limb_map
+
+    det = run_detect(source, find_limb_map(source.points))
+    ga = classify_detection(det, GaitParams())
+    if not ga.bouts:
+        raise EncodeError("no bout to loop (two or more steady strides of one gait)",
+                          source.points.source)
+    return bout_loop(encode_source(source, det), ga, bout)

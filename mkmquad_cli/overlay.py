@@ -4,6 +4,7 @@ person checks a video analysis. Frames are streamed (memory does not grow with t
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from pathlib import Path
 
@@ -80,42 +81,56 @@ def write_overlay(video: str | Path, points: Points, limb_map: LimbMap, support:
         suffix = output.suffix.lower()
         if suffix not in (".mp4", ".avi"):
             raise VideoError("the overlay must end in .mp4 or .avi", output)
-        fourcc = cv2.VideoWriter_fourcc(*("mp4v" if suffix == ".mp4" else "MJPG"))
         stance = {k: _mask(support.limbs[k].stance, points.n_frames) for k in LIMBS}
         unknown = {k: _mask(support.limbs[k].unknown, points.n_frames) for k in LIMBS}
         chains = {k: [points.index[n] for n in limb_map.limbs[k].chain] for k in LIMBS}
         radius = max(3, width // 250)
         written = 0
-        with atomic_path(output) as tmp:
-            tmp_video = tmp.with_suffix(suffix)
-            writer = cv2.VideoWriter(str(tmp_video), fourcc, fps, (width, height + strip.shape[0]))
-            if not writer.isOpened():
-                tmp_video.unlink(missing_ok=True)
-                raise VideoError("cannot write this video format here", output)
-            try:
-                while True:
-                    ok, frame = cap.read()
-                    if not ok or written >= points.n_frames:
-                        break
-                    _draw(frame, points.positions[written], chains, stance, unknown, written,
-                          radius)
-                    bottom = strip.copy()
-                    cx = int(written * width / max(points.n_frames, 1))
-                    cv2.line(bottom, (cx, 0), (cx, bottom.shape[0] - 1), (0, 0, 0), 2)
-                    writer.write(np.vstack([frame, bottom]))
-                    written += 1
-                    progress(written)
-            except BaseException:
-                writer.release()
-                tmp_video.unlink(missing_ok=True)
-                raise
-            writer.release()
-            tmp_video.replace(tmp)
+        with video_writer(output, fps, (width, height + strip.shape[0])) as writer:
+            while True:
+                ok, frame = cap.read()
+                if not ok or written >= points.n_frames:
+                    break
+                _draw(frame, points.positions[written], chains, stance, unknown, written,
+                      radius)
+                bottom = strip.copy()
+                cx = int(written * width / max(points.n_frames, 1))
+                cv2.line(bottom, (cx, 0), (cx, bottom.shape[0] - 1), (0, 0, 0), 2)
+                writer.write(np.vstack([frame, bottom]))
+                written += 1
+                progress(written)
     finally:
         cap.release()
     if written == 0:
         raise VideoError("no frame could be read from the video", video)
     return written
+
+
+@contextlib.contextmanager
+def video_writer(output: str | Path, fps: float, size: tuple[int, int]):
+    """An OpenCV writer for ``output`` (.mp4 or .avi), written to a temp file and renamed only
+    when the block completes (a failed render leaves nothing behind)."""
+    import cv2
+
+    output = Path(output)
+    suffix = output.suffix.lower()
+    if suffix not in (".mp4", ".avi"):
+        raise VideoError("the video must end in .mp4 or .avi", output)
+    fourcc = cv2.VideoWriter_fourcc(*("mp4v" if suffix == ".mp4" else "MJPG"))
+    with atomic_path(output) as tmp:
+        tmp_video = tmp.with_suffix(suffix)
+        writer = cv2.VideoWriter(str(tmp_video), fourcc, fps, size)
+        if not writer.isOpened():
+            tmp_video.unlink(missing_ok=True)
+            raise VideoError("cannot write this video format here", output)
+        try:
+            yield writer
+        except BaseException:
+            writer.release()
+            tmp_video.unlink(missing_ok=True)
+            raise
+        writer.release()
+        tmp_video.replace(tmp)
 
 
 def _mask(intervals, n: int) -> np.ndarray:

@@ -167,6 +167,10 @@ app.command()(encode)
 app.command()(reconstruct)
 app.command()(cut)
 
+from .animate_cmd import animate  # noqa: E402
+
+app.command()(animate)
+
 
 def main() -> None:
     app()

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..legs import components, inner, two_sphere, unit, wrist_from_scalars
+from ..legs import components, cross, inner, two_sphere, unit, wrist_from_scalars
 from ..limbs import LIMBS
-from ..normalized import NormalizedMotion, body_frame
+from ..normalized import NormalizedMotion
 from ..pose import to_world
 
 _LEG_CHANNELS = ("leg_direction", "leg_scalars", "plane_leg", "plane_upper", "plane_distal")
@@ -53,14 +53,30 @@ class MotionBank:
         nms = [motions[n] for n in names]
         length = np.array([m.n_frames for m in nms])
         start = np.concatenate([[0], np.cumsum(length)[:-1]])
-        cat = {k: np.concatenate([m.arrays[k] for m in nms]) for k in
-               ("root_position", "body_rotation", "support") + _LEG_CHANNELS}
-        disp = np.array([m.loop["displacement"] if m.loop else [0.0, 0.0, 0.0] for m in nms]).T
+        cat = {k: np.concatenate([m.arrays[k] for m in nms]) for k in ("support",) + _LEG_CHANNELS}
+        # Each motion in its own travel frame: it starts at the origin and travels along +x,
+        # so that motions can follow one another and a character's heading decides the way.
+        roots, bodies, disps = [], [], []
+        for mo in nms:
+            r = mo.root_position
+            d = np.array(mo.loop["displacement"]) if mo.loop else r[-1] - r[0]
+            yaw = np.arctan2(-d[2], d[0]) if np.hypot(d[0], d[2]) > 1e-12 else 0.0
+            turn = Rotation.from_rotvec([0.0, -yaw, 0.0])
+            roots.append(turn.apply(r - r[0] * [1.0, 0.0, 1.0]))
+            bodies.append((turn * Rotation.from_quat(mo.body_rotation)).as_matrix())
+            disps.append(turn.apply(d) if mo.loop else np.zeros(3))
         ground = np.array([float(m.ground.get("level", 0.0)) for m in nms])
-        body = Rotation.from_quat(cat["body_rotation"]).as_matrix()
-        return cls(names, start, length, np.array([m.fps for m in nms]), disp, ground,
-                   components(cat["root_position"]), np.ascontiguousarray(body.transpose(1, 2, 0)),
+        body = np.concatenate(bodies)
+        return cls(names, start, length, np.array([m.fps for m in nms]), np.array(disps).T,
+                   ground, components(np.concatenate(roots)),
+                   np.ascontiguousarray(body.transpose(1, 2, 0)),
                    {k: components(cat[k]) for k in _LEG_CHANNELS}, cat["support"].T == 1)
+
+
+def _turn(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Vectors (3, C) turned by ``angle`` (C,) about unit ``axis`` (3, C) (Rodrigues)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + cross(axis, v) * s + axis * (inner(axis, v) * (1 - c))
 
 
 @dataclass
@@ -68,6 +84,7 @@ class CrowdPose:
     """One step's result (component-major)."""
 
     root: np.ndarray  # (3, C)
+    body: np.ndarray  # (3, 3, C) body frames (columns forward, up, right)
     shoulder: np.ndarray  # (3, 4, C) shoulders/hips
     elbow: np.ndarray
     wrist: np.ndarray
@@ -78,7 +95,12 @@ class CrowdPose:
 
 
 class Crowd:
-    """Characters as arrays; `step` is one vectorized update of all of them."""
+    """Characters as arrays; `step` is one vectorized update of all of them.
+
+    Each character plays one motion (layer A) and, during a gait change, also the next one
+    (layer B) with a blend weight that rises from 0 to 1 over the change (`change_gait`). Time
+    advances by ``rate`` × the motion's own frame rate (`set_rate`); the root is integrated
+    from the blended root velocity, so a change of motion never makes the body jump."""
 
     def __init__(self, bank: MotionBank, lengths: np.ndarray, girdles: np.ndarray,
                  body_size: np.ndarray, terrain, motion: np.ndarray | None = None,
@@ -89,14 +111,22 @@ class Crowd:
         self.lengths = np.asarray(lengths, float)  # (4 segments, 4 legs, C)
         self.girdles = np.asarray(girdles, float)  # (3, 4, C), body frame, character units
         self.size = np.asarray(body_size, float)  # (C,)
-        self.motion = np.zeros(c, np.int64) if motion is None else np.asarray(motion)
-        self.start_s = np.zeros(c) if start_s is None else np.asarray(start_s, float)
+        self.motion = np.zeros(c, np.int64) if motion is None else np.asarray(motion).copy()
+        start = np.zeros(c) if start_s is None else np.asarray(start_s, float)
+        self.phase = -start * bank.fps[self.motion]  # frames into the motion (< 0: not yet)
+        self.rate = np.ones(c)
+        self.next_motion = np.full(c, -1)
+        self.next_phase = np.zeros(c)
+        self.blend_from = np.full(c, np.inf)
+        self.blend_to = np.full(c, np.inf)
         self.position = np.zeros((3, c)) if position is None else np.asarray(position, float)
+        self.position = self.position.copy()
         a = np.radians(np.zeros(c) if heading_deg is None else np.asarray(heading_deg, float))
         cos, sin, zero, one = np.cos(a), np.sin(a), np.zeros(c), np.ones(c)
         self.heading = np.array([[cos, zero, sin], [zero, one, zero], [-sin, zero, cos]])
         self.footprint = np.zeros((3, 4, c))
         self.planted = np.zeros((4, c), bool)
+        self.t = None
         l4 = self.lengths
         self.upper, self.distal = l4[0] + l4[1], l4[2] + l4[3]
 
@@ -107,35 +137,102 @@ class Crowd:
         girdles, sizes = [], []
         for t in targets:
             g = t.generic
-            rb = body_frame(t.rest[None], g)[0]
-            root = t.rest[g.root]
-            girdles.append([rb.T @ (t.rest[g.legs[k].joints[0]] - root) for k in LIMBS])
+            ref, rb = t.reference_pose  # the body's own typical pose, and its body frame
+            girdles.append([rb.T @ (ref[g.legs[k].joints[0]] - ref[g.root]) for k in LIMBS])
             sizes.append(g.body_size)
         return cls(bank, lengths.transpose(2, 1, 0), np.array(girdles).transpose(2, 1, 0),
                    np.array(sizes), terrain, **kw)
 
-    def step(self, t: float) -> CrowdPose:
-        b, size = self.bank, self.size
-        m = self.motion
-        local = np.maximum(t - self.start_s, 0.0) * b.fps[m]
-        n = b.length[m]
-        cycles = np.floor(local / n)
-        f = local - cycles * n
+    # ---- commands (between steps)
+
+    def set_rate(self, who, rate: float) -> None:
+        """Playback rate of the characters ``who`` (1 = the motion's own timing, 0 = stand)."""
+        self.rate[who] = max(float(rate), 0.0)
+
+    def change_gait(self, who: int, motion: int, t: float, entry_frame: int,
+                    switch_in_s: float, blend_s: float) -> None:
+        """Start motion ``motion`` for character ``who``: ``switch_in_s`` from ``t`` (when the
+        old gait reaches its break or exit state) the new motion is at ``entry_frame`` (its
+        entry state) and takes over the posture over ``blend_s``; the support states are the
+        old gait's before the switch and the new gait's after it."""
+        fps = self.bank.fps[motion]
+        self.next_motion[who] = motion
+        self.next_phase[who] = entry_frame - switch_in_s * fps * self.rate[who]
+        self.blend_from[who] = t + switch_in_s
+        self.blend_to[who] = t + switch_in_s + max(blend_s, 1e-6)
+
+    # ---- the step
+
+    def _sample(self, motion: np.ndarray, phase: np.ndarray):
+        """Normalized channels of ``motion`` at ``phase`` (frames), per character."""
+        b = self.bank
+        n = b.length[motion]
+        ph = np.maximum(phase, 0.0)
+        cycles = np.floor(ph / n)
+        f = ph - cycles * n
         i0 = np.floor(f).astype(np.int64)
         w = f - i0
-        g0, g1 = b.start[m] + i0, b.start[m] + (i0 + 1) % n
+        g0, g1 = b.start[motion] + i0, b.start[motion] + (i0 + 1) % n
 
         def lerp(a):
             return a[..., g0] * (1 - w) + a[..., g1] * w
 
-        # Root: the motion's height above its own ground, over the terrain under the body.
-        root_n = lerp(b.root) + cycles * b.displacement[:, m]
-        root = to_world(self.heading, root_n * size) + self.position
-        root[1] += self.terrain(root[0], root[2]) - b.ground[m] * size - self.position[1]
-        body = to_world(self.heading, lerp(b.body))  # (3, 3, C): columns turned by heading
+        root = lerp(b.root) + cycles * b.displacement[:, motion]
+        return root, lerp(b.body), {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}, \
+            b.support[:, g0]
+
+    def step(self, t: float) -> CrowdPose:
+        b, size = self.bank, self.size
+        dt = 0.0 if self.t is None else t - self.t
+        self.t = t
+        advance = dt * b.fps[self.motion] * self.rate
+        before = self._sample(self.motion, self.phase)[0]
+        self.phase = self.phase + advance
+        root_a, body, legs, stance = self._sample(self.motion, self.phase)
+        velocity = root_a - before  # the normalized root's motion over this step
+        height = root_a[1] - b.ground[self.motion]
+        blending = np.isfinite(self.blend_from) & (t >= self.blend_from)
+        if blending.any():
+            nm_ = np.where(blending, self.next_motion, self.motion)
+            adv_b = dt * b.fps[nm_] * self.rate
+            before_b = self._sample(nm_, self.next_phase)[0]
+            self.next_phase = np.where(blending, self.next_phase + adv_b, self.next_phase)
+            root_b, body_b, legs_b, stance_b = self._sample(nm_, self.next_phase)
+            with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
+                span = np.where(blending, self.blend_to - self.blend_from, 1.0)
+            w = np.clip((t - np.where(blending, self.blend_from, t)) / span, 0.0, 1.0)
+            w = np.where(blending, w * w * (3 - 2 * w), 0.0)  # smoothstep
+            velocity = velocity * (1 - w) + (root_b - before_b) * w
+            height = height * (1 - w) + (root_b[1] - b.ground[nm_]) * w
+            body = body * (1 - w) + body_b * w
+            for k in _LEG_CHANNELS:
+                legs[k] = legs[k] * (1 - w) + legs_b[k] * w
+            stance = np.where(blending, stance_b, stance)
+            done = blending & (t >= self.blend_to)
+            if done.any():  # the new motion is now the only one
+                self.motion = np.where(done, self.next_motion, self.motion)
+                self.phase = np.where(done, self.next_phase, self.phase)
+                self.next_motion = np.where(done, -1, self.next_motion)
+                self.blend_from = np.where(done, np.inf, self.blend_from)
+                self.blend_to = np.where(done, np.inf, self.blend_to)
+        pending = (self.next_motion >= 0) & ~blending
+        self.next_phase = np.where(pending, self.next_phase + dt * b.fps[np.maximum(
+            self.next_motion, 0)] * self.rate, self.next_phase)
+        # Orthonormalize the blended body frame (nlerp of frames) column by column.
+        f_ = unit(body[:, 0])[0]
+        up_ = body[:, 1] - inner(body[:, 1], f_) * f_
+        up_ = unit(up_)[0]
+        body = np.stack([f_, up_, np.stack([f_[1] * up_[2] - f_[2] * up_[1],
+                                            f_[2] * up_[0] - f_[0] * up_[2],
+                                            f_[0] * up_[1] - f_[1] * up_[0]])], axis=1)
+        moved = to_world(self.heading, velocity * size)
+        moved[1] = 0.0
+        self.position = self.position + moved
+        root = self.position.copy()
+        # The motion's height above its own ground, over the terrain under the body.
+        root[1] = self.terrain(root[0], root[2]) + height * size
+        body = to_world(self.heading, body)  # (3, 3, C): columns turned by heading
         shoulder = root[:, None] + to_world(body, self.girdles)
-        legs = {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}
-        stance = b.support[:, g0]
 
         def world(v):
             return to_world(body, v)
@@ -166,12 +263,23 @@ class Crowd:
                                                                               0.0)), 0.0)
         need = np.maximum(need, 0.0)
         drop = np.stack([need[:2].max(axis=0), need[2:].max(axis=0)])  # fore, hind (2, C)
-        lowering = up * drop[[0, 0, 1, 1]][None]
-        shoulder = shoulder - lowering
-        root = root - np.array([0.0, 1.0, 0.0])[:, None] * drop[1][None]
-        swing = ~stance  # a swinging leg comes down with its girdle
-        wrist = np.where(swing, wrist - lowering, wrist)
-        ext = np.where(swing, ext - lowering, ext)
+        if np.any(drop > 0):
+            # The body stays rigid: the hind girdle (and the root) come down by translating
+            # the body, the fore girdle by pitching it about the hind girdle.
+            hind = 0.5 * (shoulder[:, 2] + shoulder[:, 3]) - up[:, 0] * drop[1]
+            fore = 0.5 * (shoulder[:, 0] + shoulder[:, 1])
+            trunk = np.sqrt(inner(fore - hind, fore - hind))
+            extra = drop[0] - drop[1]  # how much more the fore girdle must come down
+            angle = -np.arcsin(np.clip(extra / np.maximum(trunk, 1e-12), -0.5, 0.5))
+            axis = body[:, 2]  # the body's right axis: a positive turn lifts the nose
+            root = root - up[:, 0] * drop[1]
+            root = hind + _turn(root - hind, axis, angle)
+            body = np.stack([_turn(body[:, i], axis, angle) for i in range(3)], axis=1)
+            moved = root[:, None] + to_world(body, self.girdles) - shoulder
+            shoulder = shoulder + moved
+            swing = ~stance  # a swinging leg comes down with its girdle
+            wrist = np.where(swing, wrist + moved, wrist)
+            ext = np.where(swing, ext + moved, ext)
         # Swing feet stay above the terrain.
         low = np.minimum(ext[1] - self.terrain(ext[0], ext[2]), 0.0)
         lift = np.where(stance, 0.0, -low)
@@ -187,5 +295,5 @@ class Crowd:
         phalanx, _ = two_sphere(wrist, ext, self.lengths[2], self.lengths[3],
                                 np.where(has, plane_d, plane_leg))
         phalanx = np.where(rigid, ext, phalanx)
-        return CrowdPose(root, shoulder, elbow, wrist, phalanx, ext, stance,
+        return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance,
                          (clamped | c1) & stance)

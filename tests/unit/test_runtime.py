@@ -6,13 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkmquad_cli.classify import classify_detection
-from mkmquad_cli.cut import best_cycle, cut
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source, skeleton_target
+from mkmquad_cli.cut import source_loop
+from mkmquad_cli.encode import skeleton_target
 from mkmquad_cli.engine.runtime import Crowd, MotionBank
 from mkmquad_cli.engine.terrain import Flat, HeightMap, Slope
-from mkmquad_cli.gait import GaitParams
 from mkmquad_cli.io.registry import Source
 from mkmquad_cli.limbs import find_limb_map
 from mkmquad_cli.synth import SynthSpec, synthesize
@@ -23,13 +20,7 @@ FPS = 60.0
 @pytest.fixture(scope="module")
 def trot_loop():
     m, truth = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))
-    src = Source(points=m.points(units="m"), motion=m)
-    det = run_detect(src, find_limb_map(src.points))
-    nm = encode_source(src, det)
-    ga = classify_detection(det, GaitParams())
-    b = ga.bouts[0]
-    starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
-    return cut(nm, *best_cycle(nm, starts), loop=True), truth
+    return source_loop(Source(points=m.points(units="m"), motion=m)), truth
 
 
 def body(posture, leg_m):

@@ -1,0 +1,235 @@
+"""`mkmquad animate`: a scenario played through the runtime, offline (docs/engine.md).
+
+The scenario clock steps the crowd frame by frame; commands apply at their time: ``start`` puts
+a character in motion, ``gait`` changes its gait through the planned transition (`sync`),
+``speed`` sets its playback rate from the motion's own speed, ``stop`` makes it stand. The
+recorded postures become one BVH per character (rebuilt exactly on its own skeleton through the
+S4D machinery) and metrics (step timing, real-time factor, foot slide, clamped legs,
+transitions).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..classify import classify_table
+from ..gait import STATE_BITS
+from ..io.s4d import read_s4d
+from ..limbs import LIMBS
+from ..motion import Motion
+from ..normalized import encode
+from ..reconstruct import reconstruct
+from .runtime import Crowd, MotionBank
+from .scenario import Scenario, ScenarioError
+from .sync import canonical_cycle, plan_transition
+from .terrain import terrain_from
+
+#: A gait change blends the postures over at least this long (seconds).
+MIN_BLEND_S = 0.1
+
+
+@dataclass
+class Animation:
+    scenario: Scenario
+    names: tuple[str, ...]
+    targets: list
+    frames: int
+    root: np.ndarray  # (F, 3, C)
+    body: np.ndarray  # (F, 3, 3, C)
+    joints: dict[str, np.ndarray]  # role -> (F, 3, 4, C)
+    stance: np.ndarray  # (F, 4, C)
+    clamped: np.ndarray  # (F, 4, C)
+    step_ms: np.ndarray  # (F,)
+    transitions: list[dict] = field(default_factory=list)
+    motion_gaits: dict[str, str | None] = field(default_factory=dict)
+
+
+def motion_gait(bank: MotionBank, m: int) -> str | None:
+    """The gait of a bank motion (its support repeated three times, classified)."""
+    sup = bank.support[:, bank.start[m]:bank.start[m] + bank.length[m]]
+    rep = np.tile(sup, (1, 3))
+    from ..intervals import run_list
+
+    intervals = {k: [tuple(iv) for iv in run_list(rep[j])] for j, k in enumerate(LIMBS)}
+    ga = classify_table(intervals, float(bank.fps[m]))
+    gaits = [s.gait for s in ga.strides if s.gait]
+    return max(set(gaits), key=gaits.count) if gaits else None
+
+
+def _masks(bank: MotionBank, m: int) -> np.ndarray:
+    sup = bank.support[:, bank.start[m]:bank.start[m] + bank.length[m]]
+    return sum(sup[j].astype(np.int64) * STATE_BITS[k] for j, k in enumerate(LIMBS))
+
+
+def _first(masks: np.ndarray, want: int, after: int) -> int | None:
+    """Frames from ``after`` (cyclically) to the first frame in state ``want``."""
+    n = len(masks)
+    order = (after + np.arange(1, n + 1)) % n
+    hit = np.flatnonzero(masks[order] == want)
+    return int(hit[0]) + 1 if len(hit) else None
+
+
+def load_targets(sc: Scenario):
+    from ..morphology import body_from_bvh, read_morphology
+
+    out = []
+    for c in sc.characters:
+        body = body_from_bvh(c.skeleton) if c.skeleton is not None else read_morphology(
+            c.morphology)
+        out.append(body)
+    return out
+
+
+def animate(sc: Scenario, progress=None) -> Animation:
+    """Play ``sc``; ``progress(frame)`` is called after every step."""
+    if any(c.action == "priority" for c in sc.commands):
+        raise ScenarioError("action 'priority' (blending concurrent actions) is not supported "
+                            "by this version of animate; use gait changes", sc.source)
+    names = tuple(sc.motions)
+    bank = MotionBank.of({n: read_s4d(p) for n, p in sc.motions.items()})
+    gaits = {n: motion_gait(bank, i) for i, n in enumerate(names)}
+    bodies = load_targets(sc)
+    targets = [b.target for b in bodies]
+    chars = [c.name for c in sc.characters]
+    crowd = Crowd.of(bank, targets, terrain_from(sc.terrain),
+                     position=np.array([c.position for c in sc.characters]).T,
+                     heading_deg=np.array([c.heading_deg for c in sc.characters]))
+    crowd.set_rate(slice(None), 0.0)  # everyone stands until started
+    started = np.zeros(len(chars), bool)
+    n = sc.n_frames
+    c = len(chars)
+    rec = {"root": np.empty((n, 3, c)), "body": np.empty((n, 3, 3, c)),
+           "stance": np.empty((n, 4, c), bool), "clamped": np.empty((n, 4, c), bool)}
+    roles = ("shoulder", "elbow", "wrist", "phalanx", "extremity")
+    joints = {r: np.empty((n, 3, 4, c)) for r in roles}
+    step_ms = np.empty(n)
+    pending = list(sc.commands)
+    transitions = []
+    for f in range(n):
+        t = f / sc.fps
+        while pending and pending[0].at_s <= t + 1e-9:
+            cmd = pending.pop(0)
+            i = chars.index(cmd.character)
+            _apply(cmd, i, t, crowd, bank, names, gaits, started, transitions)
+        t0 = time.perf_counter()
+        pose = crowd.step(t)
+        step_ms[f] = (time.perf_counter() - t0) * 1e3
+        rec["root"][f], rec["body"][f] = pose.root, pose.body
+        rec["stance"][f], rec["clamped"][f] = pose.stance & started[None], pose.clamped
+        for r in roles:
+            joints[r][f] = getattr(pose, r)
+        if progress is not None:
+            progress(f)
+    return Animation(sc, tuple(chars), targets, n, rec["root"], rec["body"], joints,
+                     rec["stance"], rec["clamped"], step_ms, transitions, gaits)
+
+
+def _apply(cmd, i, t, crowd: Crowd, bank: MotionBank, names, gaits, started, transitions):
+    if cmd.action == "stop":
+        crowd.set_rate(i, 0.0)
+        return
+    if cmd.action == "speed":
+        m = int(crowd.motion[i])
+        cycle_s = bank.length[m] / bank.fps[m]
+        natural = np.linalg.norm(bank.displacement[:, m]) * crowd.size[i] / cycle_s
+        crowd.set_rate(i, cmd.speed / natural if natural > 0 else 1.0)
+        return
+    m_new = names.index(cmd.motion)
+    if not started[i] or cmd.action == "start" and crowd.rate[i] == 0.0:
+        crowd.motion[i], crowd.phase[i] = m_new, 0.0
+        crowd.set_rate(i, 1.0)
+        started[i] = True
+        return
+    m_old = int(crowd.motion[i])
+    a, b = gaits[names[m_old]], gaits[names[m_new]]
+    frame = int(np.floor(crowd.phase[i])) % int(bank.length[m_old])
+    entry, switch, blend, plan = 0, 0.0, MIN_BLEND_S, None
+    if a and b:
+        period_a = bank.length[m_old] / bank.fps[m_old]
+        period_b = bank.length[m_new] / bank.fps[m_new]
+        plan = plan_transition(a, b, frame / bank.length[m_old], period_a, period_b)
+        first = plan.transitional[0] if plan.transitional else len(plan.states) - len(
+            canonical_cycle(b))
+        leave = plan.states[max(first - 1, 0)]  # the break (speed-up) or exit (slow-down)
+        enter = plan.states[first] if first < len(plan.states) else plan.states[-1]
+        k = _first(_masks(bank, m_old), leave, frame)
+        switch = 0.0 if k is None else k / (bank.fps[m_old] * max(crowd.rate[i], 1e-9))
+        masks_b = _masks(bank, m_new)
+        hit = np.flatnonzero(masks_b == plan.states[len(plan.states) - len(canonical_cycle(b))])
+        hit = hit if len(hit) else np.flatnonzero(masks_b == enter)
+        entry = int(hit[0]) if len(hit) else 0
+        blend = max(MIN_BLEND_S, sum(plan.durations_s[j] for j in plan.transitional))
+    crowd.change_gait(i, m_new, t, entry, switch, blend)
+    transitions.append({"character": cmd.character, "at_s": t, "from": names[m_old],
+                        "to": names[m_new], "from_gait": a, "to_gait": b,
+                        "switch_s": t + switch, "blend_s": blend,
+                        "states": plan.names() if plan else []})
+
+
+def character_motion(an: Animation, c: int) -> Motion:
+    """Character ``c``'s recorded postures as a BVH motion on its own skeleton: the legs as the
+    runtime placed them, the trunk, head and tail rigid in the body frame (its reference pose),
+    rebuilt through the S4D encoding (exact on the same body)."""
+    target = an.targets[c]
+    gs = target.generic
+    ref, ref_body = target.reference_pose
+    n = an.frames
+    pos = np.empty((n, len(gs.names), 3))
+    root = an.root[:, :, c]
+    body = an.body[:, :, :, c]  # (F, 3, 3)
+    local = (ref - ref[gs.root]) @ ref_body  # each point in the reference body frame
+    pos[:] = root[:, None, :] + np.einsum("fij,pj->fpi", body, local)
+    roles = ("shoulder", "elbow", "wrist", "phalanx", "extremity")
+    for j, k in enumerate(LIMBS):
+        for r, p in zip(roles, gs.legs[k].joints, strict=True):
+            if p is not None:
+                pos[:, p] = an.joints[r][:, :, j, c]
+    support = an.stance[:, :, c].astype(np.uint8)
+    nm = encode(pos, gs, fps=an.scenario.fps, frame_time=1.0 / an.scenario.fps,
+                source=str(an.scenario.source), units="", support=support,
+                pattern={"pattern": None}, ground={}, skeleton=target.skeleton)
+    return reconstruct(nm, target).motion
+
+
+def write_outputs(an: Animation, output: Path) -> list[Path]:
+    """One BVH per character: ``output`` itself for a single character, else
+    ``<stem>_<name>.bvh`` beside it."""
+    from ..io.bvh import write_bvh
+
+    paths = []
+    for c, name in enumerate(an.names):
+        path = output if len(an.names) == 1 else output.with_name(
+            f"{output.stem}_{_safe(name)}{output.suffix}")
+        write_bvh(character_motion(an, c), path)
+        paths.append(path)
+    return paths
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name)
+
+
+def metrics(an: Animation) -> dict:
+    """Timing and quality figures of a run."""
+    legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T  # (4, C)
+    slide = 0.0
+    ext = an.joints["extremity"]
+    for j in range(4):
+        for c in range(len(an.names)):
+            on = np.flatnonzero(np.diff(np.concatenate([[0], an.stance[:, j, c], [0]])
+                                        .astype(int)))
+            for a, b in zip(on[::2], on[1::2], strict=True):
+                x = ext[a:b, :, j, c]
+                slide = max(slide, float(np.linalg.norm(x - x[0], axis=1).max() / legs[j, c]))
+    budget_ms = 1e3 / an.scenario.fps
+    return {"frames": an.frames, "characters": len(an.names),
+            "step_ms": {"mean": float(an.step_ms.mean()), "p95": float(np.percentile(
+                an.step_ms, 95)), "max": float(an.step_ms.max())},
+            "real_time_factor": float(budget_ms / max(an.step_ms.mean(), 1e-9)),
+            "foot_slide_leglen_max": slide,
+            "clamped_leg_frames": int(an.clamped.sum()),
+            "transitions": an.transitions, "motion_gaits": an.motion_gaits}

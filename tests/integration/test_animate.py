@@ -1,0 +1,86 @@
+"""`mkmquad animate` on the bundled scenarios: the gait changes are found back by our own
+detect/classify on the written BVH, feet stay planted on slopes and bumps, the output is
+deterministic, and the video is written."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from testdata import SAMPLES
+from typer.testing import CliRunner
+
+from mkmquad_cli.classify import classify_detection
+from mkmquad_cli.cli.app import app
+from mkmquad_cli.detect import run_detect
+from mkmquad_cli.engine.animate import animate, character_motion, metrics
+from mkmquad_cli.engine.scenario import read_scenario
+from mkmquad_cli.engine.terrain import terrain_from
+from mkmquad_cli.gait import GaitParams
+from mkmquad_cli.io.registry import load
+from mkmquad_cli.kinematics import forward_kinematics
+from mkmquad_cli.limbs import LIMBS, find_limb_map
+
+SCENES = SAMPLES / "scenarios"
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def dog_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("anim") / "dog.bvh"
+    res = runner.invoke(app, ["animate", str(SCENES / "dog_slope.toml"), "-o", str(out),
+                              "--metrics", str(out.with_suffix(".json")), "--video",
+                              str(out.with_suffix(".mp4"))])
+    assert res.exit_code == 0, res.output
+    return out
+
+
+def test_the_gait_changes_are_found_back_in_the_written_bvh(dog_run):
+    src = load(dog_run)
+    det = run_detect(src, find_limb_map(src.points))
+    ga = classify_detection(det, GaitParams())
+    assert [b.gait for b in ga.bouts] == ["walk", "trot", "rotary_gallop", "trot", "walk"]
+    assert len(ga.transitions) == 4
+    report = json.loads(dog_run.with_suffix(".json").read_text())
+    assert [(t["from_gait"], t["to_gait"]) for t in report["transitions"]] == [
+        ("walk", "trot"), ("trot", "rotary_gallop"), ("rotary_gallop", "trot"),
+        ("trot", "walk")]
+    assert report["foot_slide_leglen_max"] <= 0.01 and report["real_time_factor"] > 1
+    assert dog_run.with_suffix(".mp4").stat().st_size > 100_000
+
+
+def test_same_scenario_same_bytes(dog_run, tmp_path):
+    again = tmp_path / "dog.bvh"
+    res = runner.invoke(app, ["animate", str(SCENES / "dog_slope.toml"), "-o", str(again)])
+    assert res.exit_code == 0, res.output
+    assert again.read_bytes() == dog_run.read_bytes()
+
+
+def test_herd_feet_planted_on_the_meadow_and_the_bvh_is_the_runtime_posture():
+    sc = read_scenario(SCENES / "herd.toml")
+    an = animate(sc)
+    terrain = terrain_from(sc.terrain)
+    m = metrics(an)
+    assert m["characters"] == 3 and m["foot_slide_leglen_max"] <= 0.01
+    ext = an.joints["extremity"]
+    for c, target in enumerate(an.targets):
+        legs = [target.generic.legs[k] for k in LIMBS]
+        for j, leg in enumerate(legs):
+            down = an.stance[:, j, c]
+            x = ext[down, :, j, c]
+            assert np.abs(x[:, 1] - terrain(x[:, 0], x[:, 2])).max() <= 0.01 * leg.full
+        motion = character_motion(an, c)  # the BVH rebuilds the runtime's joints exactly
+        pos = forward_kinematics(motion.skeleton, motion.values)
+        tips = pos[:, [leg.joints[4] for leg in legs]]
+        np.testing.assert_allclose(tips, ext[:, :, :, c].transpose(0, 2, 1),
+                                   atol=1e-6 * target.generic.body_size)
+
+
+def test_animate_errors_are_one_line(tmp_path):
+    bad = tmp_path / "s.toml"
+    bad.write_text("[scene]\nduration_s = 1\n[motions]\nwalk = 'nope.s4d'\n")
+    res = runner.invoke(app, ["animate", str(bad), "-o", str(tmp_path / "x.bvh")])
+    assert res.exit_code == 1 and "motions.walk names 'nope.s4d'" in res.stderr
+    res = runner.invoke(app, ["animate", str(SCENES / "herd.toml"), "-o", str(tmp_path / "x.txt")])
+    assert res.exit_code == 2
