@@ -28,8 +28,9 @@ from .scenario import Scenario, ScenarioError
 from .sync import canonical_cycle, plan_transition
 from .terrain import terrain_from
 
-#: A gait change blends the postures over at least this long (seconds).
-MIN_BLEND_S = 0.1
+#: A gait change blends the postures and the root velocity over at least this long (seconds),
+#: so that the speed changes smoothly even where no transitional state is generated.
+MIN_BLEND_S = 0.3
 
 
 @dataclass

@@ -84,3 +84,19 @@ def test_animate_errors_are_one_line(tmp_path):
     assert res.exit_code == 1 and "motions.walk names 'nope.s4d'" in res.stderr
     res = runner.invoke(app, ["animate", str(SCENES / "herd.toml"), "-o", str(tmp_path / "x.txt")])
     assert res.exit_code == 2
+
+
+def test_root_speed_has_no_jump_across_the_transitions():
+    """The speed goes from one gait's to the next one's smoothly: no frame carries more than a
+    small share of the whole change (a jump would carry all of it)."""
+    an = animate(read_scenario(SCENES / "dog_slope.toml"))
+    fps = an.scenario.fps
+    root = an.root[:, :, 0]
+    speed = np.linalg.norm(np.diff(root[:, [0, 2]], axis=0), axis=1) * fps
+    change = np.abs(np.diff(speed))
+    assert len(an.transitions) == 4
+    for t in an.transitions:
+        a, b = int(t["switch_s"] * fps), int((t["switch_s"] + t["blend_s"]) * fps)
+        before, after = speed[max(a - 5, 0)], speed[min(b + 5, len(speed) - 1)]
+        assert abs(after - before) > 0.1  # the gaits' speeds differ
+        assert change[max(a - 5, 0):b + 5].max() <= 0.15 * abs(after - before)
