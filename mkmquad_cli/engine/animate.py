@@ -1,8 +1,10 @@
 """`mkmquad animate`: a scenario played through the runtime, offline (docs/engine.md).
 
 The scenario clock steps the crowd frame by frame; commands apply at their time: ``start`` puts
-a character in motion, ``gait`` changes its gait through the planned transition (`sync`),
-``speed`` sets its playback rate from the motion's own speed, ``stop`` makes it stand. The
+a character in motion (or, when it already moves, plays a second motion alongside, blended by
+priorities), ``gait`` changes its gait through the planned transition (`sync`), ``priority``
+changes an action's priorities (per part), ``speed`` sets its playback rate from the motion's
+own speed, ``stop`` makes it stand (or ends a concurrent action). The
 recorded postures become one BVH per character (rebuilt exactly on its own skeleton through the
 S4D machinery) and metrics (step timing, real-time factor, foot slide, clamped legs,
 transitions).
@@ -87,9 +89,6 @@ def load_targets(sc: Scenario):
 
 def animate(sc: Scenario, progress=None) -> Animation:
     """Play ``sc``; ``progress(frame)`` is called after every step."""
-    if any(c.action == "priority" for c in sc.commands):
-        raise ScenarioError("action 'priority' (blending concurrent actions) is not supported "
-                            "by this version of animate; use gait changes", sc.source)
     names = tuple(sc.motions)
     bank = MotionBank.of({n: read_s4d(p) for n, p in sc.motions.items()})
     gaits = {n: motion_gait(bank, i) for i, n in enumerate(names)}
@@ -130,8 +129,20 @@ def animate(sc: Scenario, progress=None) -> Animation:
 
 
 def _apply(cmd, i, t, crowd: Crowd, bank: MotionBank, names, gaits, started, transitions):
+    motion = names.index(cmd.motion) if cmd.motion is not None else None
     if cmd.action == "stop":
-        crowd.set_rate(i, 0.0)
+        if motion is None or not crowd.remove_action(i, motion):
+            crowd.set_rate(i, 0.0)  # the locomotion stops: the character stands
+        return
+    if cmd.action == "priority":
+        crowd.set_priority(i, cmd.priority, None if motion == crowd.motion[i] else motion)
+        return
+    if cmd.action == "start" and started[i] and crowd.rate[i] > 0.0:
+        # Already moving: the new motion plays alongside, blended by priorities.
+        try:
+            crowd.add_action(i, motion, cmd.priority)
+        except ValueError as e:
+            raise ScenarioError(f"{cmd.character} at {cmd.at_s:g} s: {e}") from None
         return
     if cmd.action == "speed":
         m = int(crowd.motion[i])
@@ -140,9 +151,10 @@ def _apply(cmd, i, t, crowd: Crowd, bank: MotionBank, names, gaits, started, tra
         crowd.set_rate(i, cmd.speed / natural if natural > 0 else 1.0)
         return
     m_new = names.index(cmd.motion)
-    if not started[i] or cmd.action == "start" and crowd.rate[i] == 0.0:
+    if cmd.action == "start":  # (re)start the locomotion
         crowd.motion[i], crowd.phase[i] = m_new, 0.0
         crowd.set_rate(i, 1.0)
+        crowd.set_priority(i, cmd.priority)
         started[i] = True
         return
     m_old = int(crowd.motion[i])

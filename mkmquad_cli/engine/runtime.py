@@ -30,6 +30,38 @@ from ..normalized import NormalizedMotion
 from ..pose import to_world
 
 _LEG_CHANNELS = ("leg_direction", "leg_scalars", "plane_leg", "plane_upper", "plane_distal")
+#: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.
+PARTS = ("root",) + LIMBS
+#: MKM's blending parameters: an action more than DELTA_P below another is negligible; at
+#: DELTA_P below it, its weight has fallen to EPSILON.
+DELTA_P = 1.0
+EPSILON = 0.01
+#: Concurrent actions a character can hold besides its locomotion.
+EXTRA_ACTIONS = 3
+
+
+def phi(p1: np.ndarray, p2: np.ndarray, delta_p: float = DELTA_P, epsilon: float = EPSILON
+        ) -> np.ndarray:
+    """MKM's Φ(P¹, P²): 1 if P¹ ≥ P², 0 if P¹ < P² − ΔP, else exp(ln ε · ((P² − P¹)/ΔP)²)
+    (equal priorities weigh alike)."""
+    gap = np.asarray(p2, float) - np.asarray(p1, float)
+    out = np.exp(np.log(epsilon) * (gap / delta_p) ** 2)
+    return np.where(gap <= 0, 1.0, np.where(gap > delta_p, 0.0, out))
+
+
+def blend_weights(priorities: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """Normalized weights (actions, ...) of active actions from their priorities (actions,
+    ...): each action's weight is the product of Φ against every other active action, so an
+    action is weighed down by those above it and ignored when far below; the weights of a part
+    sum to 1."""
+    k = len(priorities)
+    w = np.where(active, 1.0, 0.0)
+    for j in range(k):
+        for q in range(k):
+            if q != j:
+                w[j] = w[j] * np.where(active[q], phi(priorities[j], priorities[q]), 1.0)
+    total = w.sum(axis=0)
+    return w / np.where(total > 0, total, 1.0)
 
 
 @dataclass
@@ -127,6 +159,11 @@ class Crowd:
         self.footprint = np.zeros((3, 4, c))
         self.planted = np.zeros((4, c), bool)
         self.t = None
+        # The locomotion's priorities per part, and up to EXTRA_ACTIONS concurrent actions.
+        self.priority = np.ones((len(PARTS), c))
+        self.extra_motion = np.full((EXTRA_ACTIONS, c), -1)
+        self.extra_phase = np.zeros((EXTRA_ACTIONS, c))
+        self.extra_priority = np.zeros((EXTRA_ACTIONS, len(PARTS), c))
         l4 = self.lengths
         self.upper, self.distal = l4[0] + l4[1], l4[2] + l4[3]
 
@@ -148,6 +185,37 @@ class Crowd:
     def set_rate(self, who, rate: float) -> None:
         """Playback rate of the characters ``who`` (1 = the motion's own timing, 0 = stand)."""
         self.rate[who] = max(float(rate), 0.0)
+
+    def set_priority(self, who: int, priorities, motion: int | None = None) -> None:
+        """Priorities (one per part of PARTS, or one for all) of character ``who``'s locomotion,
+        or of its concurrent action playing ``motion``."""
+        p = np.broadcast_to(np.asarray(priorities, float), (len(PARTS),))
+        slot = self._slot(who, motion) if motion is not None else None
+        if slot is None:
+            self.priority[:, who] = p
+        else:
+            self.extra_priority[slot, :, who] = p
+
+    def add_action(self, who: int, motion: int, priorities) -> None:
+        """Play ``motion`` alongside character ``who``'s locomotion, blended by priorities."""
+        free = np.flatnonzero(self.extra_motion[:, who] < 0)
+        if not len(free):
+            raise ValueError(f"at most {EXTRA_ACTIONS} concurrent actions per character")
+        k = int(free[0])
+        self.extra_motion[k, who] = motion
+        self.extra_phase[k, who] = 0.0
+        self.extra_priority[k, :, who] = np.broadcast_to(np.asarray(priorities, float),
+                                                         (len(PARTS),))
+
+    def remove_action(self, who: int, motion: int) -> bool:
+        slot = self._slot(who, motion)
+        if slot is not None:
+            self.extra_motion[slot, who] = -1
+        return slot is not None
+
+    def _slot(self, who: int, motion: int) -> int | None:
+        hit = np.flatnonzero(self.extra_motion[:, who] == motion)
+        return int(hit[0]) if len(hit) else None
 
     def change_gait(self, who: int, motion: int, t: float, entry_frame: int,
                     switch_in_s: float, blend_s: float) -> None:
@@ -180,6 +248,45 @@ class Crowd:
         root = lerp(b.root) + cycles * b.displacement[:, motion]
         return root, lerp(b.body), {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}, \
             b.support[:, g0]
+
+    def _blend_actions(self, dt, velocity, height, body, legs, stance):
+        """The locomotion and the concurrent actions blended part by part with Φ weights:
+        the root part weighs the trajectory, height and trunk, each leg part its leg's channels;
+        a leg's support comes from the action that weighs most on it."""
+        b = self.bank
+        active = np.concatenate([np.ones((1, self.extra_motion.shape[1]), bool),
+                                 self.extra_motion >= 0])  # (K + 1, C)
+        pri = np.concatenate([self.priority[None], self.extra_priority])  # (K + 1, parts, C)
+        w = blend_weights(pri, np.broadcast_to(active[:, None], pri.shape))
+        samples = []
+        for k in range(self.extra_motion.shape[0]):
+            on = self.extra_motion[k] >= 0
+            if not on.any():
+                samples.append(None)
+                continue
+            m = np.where(on, self.extra_motion[k], 0)
+            before = self._sample(m, self.extra_phase[k])[0]
+            self.extra_phase[k] = np.where(on, self.extra_phase[k] + dt * b.fps[m] * self.rate,
+                                           self.extra_phase[k])
+            root_k, body_k, legs_k, stance_k = self._sample(m, self.extra_phase[k])
+            samples.append((root_k - before, root_k[1] - b.ground[m], body_k, legs_k, stance_k))
+        wr = w[0, 0]
+        velocity, height, body = velocity * wr, height * wr, body * wr
+        legs = {c: legs[c] * w[0, 1:] for c in _LEG_CHANNELS}
+        best, strongest = w[0, 1:].copy(), stance.copy()
+        for k, smp in enumerate(samples, start=1):
+            if smp is None:
+                continue
+            vel_k, h_k, body_k, legs_k, st_k = smp
+            velocity = velocity + vel_k * w[k, 0]
+            height = height + h_k * w[k, 0]
+            body = body + body_k * w[k, 0]
+            for c in _LEG_CHANNELS:
+                legs[c] = legs[c] + legs_k[c] * w[k, 1:]
+            more = w[k, 1:] > best
+            strongest = np.where(more, st_k, strongest)
+            best = np.maximum(best, w[k, 1:])
+        return velocity, height, body, legs, strongest
 
     def step(self, t: float) -> CrowdPose:
         b, size = self.bank, self.size
@@ -218,6 +325,9 @@ class Crowd:
         pending = (self.next_motion >= 0) & ~blending
         self.next_phase = np.where(pending, self.next_phase + dt * b.fps[np.maximum(
             self.next_motion, 0)] * self.rate, self.next_phase)
+        if (self.extra_motion >= 0).any():
+            velocity, height, body, legs, stance = self._blend_actions(
+                dt, velocity, height, body, legs, stance)
         # Orthonormalize the blended body frame (nlerp of frames) column by column.
         f_ = unit(body[:, 0])[0]
         up_ = body[:, 1] - inner(body[:, 1], f_) * f_

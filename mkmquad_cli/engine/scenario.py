@@ -59,7 +59,7 @@ class Command:
     character: str
     action: str
     motion: str | None = None
-    priority: float = 1.0
+    priority: tuple[float, ...] = (1.0,) * 5  # per part: root, LF, RF, LH, RH
     speed: float | None = None  # speed: target speed in the character's units per second
 
 
@@ -225,12 +225,27 @@ def _build(doc: dict, path: Path, check: bool) -> Scenario:
         motion = f.text("motion", required=action in ("start", "gait"))
         if motion is not None and motion not in motions:
             f.fail("motion", f"names {motion!r}, which is not in [motions]")
+        if action == "priority" and "priority" not in f.t:
+            f.fail("priority", "is missing")
         commands.append(Command(f.number("at_s", required=True, lo=0.0, hi=duration), who,
-                                action, motion, f.number("priority", 1.0, lo=-1e6, hi=1e6),
+                                action, motion, _priorities(f),
                                 f.number("speed", required=action == "speed", lo=0.0,
                                          hi=1e6)))
     commands.sort(key=lambda c: c.at_s)  # stable: equal times keep the file's order
     return Scenario(path, duration, fps, terrain, motions, tuple(characters), tuple(commands))
+
+
+PARTS = ("root", "LF", "RF", "LH", "RH")
+
+
+def _priorities(f: _Fields) -> tuple[float, ...]:
+    """``priority = 2`` (every part) or ``priority = {root = 1, LF = 3}`` (parts not named: 1)."""
+    v = f.t.get("priority", 1.0)
+    if isinstance(v, dict):
+        g = _Fields(v, f"{f.where}.priority", f.path)
+        g.unknown(set(PARTS))
+        return tuple(g.number(p, 1.0, lo=-1e6, hi=1e6) for p in PARTS)
+    return (f.number("priority", 1.0, lo=-1e6, hi=1e6),) * len(PARTS)
 
 
 def _terrain(f: _Fields, check: bool) -> Terrain:

@@ -100,3 +100,45 @@ def test_root_speed_has_no_jump_across_the_transitions():
         before, after = speed[max(a - 5, 0)], speed[min(b + 5, len(speed) - 1)]
         assert abs(after - before) > 0.1  # the gaits' speeds differ
         assert change[max(a - 5, 0):b + 5].max() <= 0.15 * abs(after - before)
+
+
+def test_a_priority_change_hands_the_body_to_another_action(tmp_path):
+    """The dog walks; a trot starts alongside at a negligible priority, then is raised above
+    the walk: classify finds the walk, then the trot."""
+    scene = tmp_path / "blend.toml"
+    scene.write_text(f"""
+[scene]
+duration_s = 12.0
+[motions]
+walk = "{SCENES / 'walk_loop.s4d'}"
+trot = "{SCENES / 'trot_loop.s4d'}"
+[[character]]
+name = "dog"
+morphology = "{SCENES / 'dog.toml'}"
+[[command]]
+at_s = 0.0
+character = "dog"
+action = "start"
+motion = "walk"
+priority = 1.0
+[[command]]
+at_s = 1.0
+character = "dog"
+action = "start"
+motion = "trot"
+priority = -5.0
+[[command]]
+at_s = 6.0
+character = "dog"
+action = "priority"
+motion = "trot"
+priority = {{root = 3.0, LF = 3.0, RF = 3.0, LH = 3.0, RH = 3.0}}
+""")
+    out = tmp_path / "blend.bvh"
+    res = runner.invoke(app, ["animate", str(scene), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    src = load(out)
+    ga = classify_detection(run_detect(src, find_limb_map(src.points)), GaitParams())
+    gaits = [b.gait for b in ga.bouts]
+    assert gaits[0] == "walk" and gaits[-1] == "trot", gaits
+    assert all(b.end <= 6.1 * 60 for b in ga.bouts if b.gait == "walk")

@@ -90,3 +90,39 @@ def test_the_step_is_deterministic_and_independent_of_the_crowd_size(trot_loop, 
     many = run(Crowd.of(bank, bodies * 40, TERRAINS["bumps"]), 90)[-1]
     np.testing.assert_array_equal(one.extremity[..., 0], many.extremity[..., 0])
     np.testing.assert_array_equal(many.wrist[..., 0], many.wrist[..., 3])
+
+
+def test_phi_and_the_weights_are_the_formula():
+    from mkmquad_cli.engine.runtime import blend_weights, phi
+
+    assert phi(2.0, 1.0) == 1.0 and phi(1.0, 1.0) == 1.0 and phi(0.0, 1.5) == 0.0
+    assert phi(1.0, 1.5) == pytest.approx(0.01 ** 0.25)  # exp(ln ε · (0.5/ΔP)²)
+    on = np.ones((2, 1), bool)
+    np.testing.assert_allclose(blend_weights(np.array([[1.0], [1.0]]), on)[:, 0], [0.5, 0.5])
+    np.testing.assert_allclose(blend_weights(np.array([[1.0], [2.5]]), on)[:, 0], [0.0, 1.0])
+    low = 0.01 ** 0.25
+    np.testing.assert_allclose(blend_weights(np.array([[1.0], [1.5]]), on)[:, 0],
+                               [low / (1 + low), 1 / (1 + low)])
+    assert blend_weights(np.array([[1.0], [9.0]]), np.array([[True], [False]]))[0, 0] == 1.0
+
+
+def test_concurrent_actions_blend_by_priority(bodies):
+    walk, _ = synthesize(SynthSpec(gait="walk", posture="digitigrade", strides=4, fps=FPS))
+    trot, _ = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))
+    loops = {g: source_loop(Source(points=m.points(units="m"), motion=m))
+             for g, m in (("walk", walk), ("trot", trot))}
+    bank = MotionBank.of(loops)
+
+    def speed(extra_priority):
+        crowd = Crowd.of(bank, bodies[:1], Flat())
+        if extra_priority is not None:
+            crowd.add_action(0, 1, extra_priority)
+        poses = run(crowd, 300)
+        return np.linalg.norm(poses[-1].root - poses[60].root) / (239 / FPS)
+
+    alone, even, above = speed(None), speed(1.0), speed(2.5)
+    trot_alone = np.linalg.norm(bank.displacement[:, 1]) * bodies[0].generic.body_size / (
+        bank.length[1] / FPS)
+    assert above == pytest.approx(trot_alone, rel=0.02)  # the walk is negligible
+    assert even == pytest.approx(0.5 * (alone + trot_alone), rel=0.03)  # an even blend
+    assert alone < even < above
