@@ -72,11 +72,6 @@ class GenericSkeleton:
         """The normalizing length: the mean of the four shoulder/hip–extremity leg lengths."""
         return float(np.mean([leg.full for leg in self.legs.values()]))
 
-    @property
-    def leg_joint_set(self) -> set[int]:
-        """Points placed by the analytic leg (below the shoulder/hip)."""
-        return {j for leg in self.legs.values() for j in leg.joints[1:] if j is not None}
-
     def morphology(self) -> dict:
         """Segment lengths by anatomical name, per limb, and the body size."""
         out = {"body_size": self.body_size}

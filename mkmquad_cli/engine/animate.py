@@ -27,7 +27,7 @@ from ..normalized import encode
 from ..reconstruct import reconstruct
 from .runtime import Crowd, MotionBank
 from .scenario import Scenario, ScenarioError
-from .sync import canonical_cycle, plan_transition
+from .sync import plan_transition
 from .terrain import terrain_from
 
 #: A gait change blends the postures and the root velocity over at least this long (seconds),
@@ -165,15 +165,11 @@ def _apply(cmd, i, t, crowd: Crowd, bank: MotionBank, names, gaits, started, tra
         period_a = bank.length[m_old] / bank.fps[m_old]
         period_b = bank.length[m_new] / bank.fps[m_new]
         plan = plan_transition(a, b, frame / bank.length[m_old], period_a, period_b)
-        first = plan.transitional[0] if plan.transitional else len(plan.states) - len(
-            canonical_cycle(b))
-        leave = plan.states[max(first - 1, 0)]  # the break (speed-up) or exit (slow-down)
-        enter = plan.states[first] if first < len(plan.states) else plan.states[-1]
-        k = _first(_masks(bank, m_old), leave, frame)
+        # The switch: when the old motion reaches the plan's break (or exit) state; the new
+        # motion then starts at the first of its frames in the plan's entry state.
+        k = _first(_masks(bank, m_old), plan.states[plan.leave], frame)
         switch = 0.0 if k is None else k / (bank.fps[m_old] * max(crowd.rate[i], 1e-9))
-        masks_b = _masks(bank, m_new)
-        hit = np.flatnonzero(masks_b == plan.states[len(plan.states) - len(canonical_cycle(b))])
-        hit = hit if len(hit) else np.flatnonzero(masks_b == enter)
+        hit = np.flatnonzero(_masks(bank, m_new) == plan.states[plan.enter])
         entry = int(hit[0]) if len(hit) else 0
         blend = max(MIN_BLEND_S, sum(plan.durations_s[j] for j in plan.transitional))
     crowd.change_gait(i, m_new, t, entry, switch, blend)

@@ -164,6 +164,8 @@ class Transition:
     durations_s: tuple[float, ...]
     transitional: tuple[int, ...]  # indices into states of the generated (non-gait) states
     resume: int  # index in the new gait's canonical cycle where it continues
+    leave: int  # index into states of the old gait's last state (its break or exit state)
+    enter: int  # index into states of the new gait's first state (its entry state)
 
     def names(self) -> list[str]:
         return [state_name(s) for s in self.states]
@@ -235,22 +237,26 @@ def plan_transition(from_gait: str, to_gait: str, phase: float, period_from_s: f
         fore = brk & FORE
         e = entry_state(to_gait)
         entry = new[e][0]
+        leave = len(states) - 1
         add(brk & (entry | fore))  # lift what the new gait's entry does not use
         add(entry | fore)  # put the entry state's feet down, the forelimb still down
         if states[-1] != entry:  # then the new automaton, from its entry state
             states.append(entry)
             durations.append(new[e][1] * period_to_s)
+        enter = len(states) - 1
         resume = (e + 1) % len(new)
     else:
         kind = "slow_down"
         x = exit_state(from_gait)
         old_until(lambda st: st == old[x][0])
         landing = states[-1]
+        leave = len(states) - 1
         e = max(range(len(new)), key=lambda i: (4 - bin(new[i][0] ^ landing).count("1"), -i))
         common = landing & new[e][0]
         if common and common not in (landing, new[e][0]):
             add(common)  # lift the feet the new state does not have, then put its own down
         resume = e
+        enter = len(states) if new[e][0] != states[-1] else len(states) - 1
     for k in range(len(new)):  # one whole cycle of the new gait
         s, d = new[(resume + k) % len(new)]
         if s == states[-1]:  # the old gait ends in the state the new one starts with
@@ -259,7 +265,7 @@ def plan_transition(from_gait: str, to_gait: str, phase: float, period_from_s: f
         states.append(s)
         durations.append(d * period_to_s)
     return Transition(from_gait, to_gait, kind, tuple(states), tuple(durations),
-                      tuple(transitional), resume)
+                      tuple(transitional), resume, leave, enter)
 
 
 def support_intervals(states: list[int], durations_s: list[float], fps: float
