@@ -104,7 +104,8 @@ def test_transitions_follow_the_automata(a, b):
     assert follows(tr.states[:upto], old.cycle), tr.names()
     # After: the new automaton, in its order (a whole cycle, less a state merged at the seam).
     assert follows(tr.states[-(len(new.cycle) - 1):], new.cycle), tr.names()
-    assert tr.leave < tr.enter and tr.states[tr.enter] in new.cycle
+    # (the same state may close the old gait and open the new one: a trot lands in a walk state)
+    assert tr.leave <= tr.enter and tr.states[tr.enter] in new.cycle
     if tr.kind == "speed_up":
         assert tr.states[tr.enter] == canonical_cycle(b)[entry_state(b)][0]
     if tr.kind == "speed_up":  # the break: a single forelimb down before leaving
