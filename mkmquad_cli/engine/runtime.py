@@ -245,7 +245,10 @@ class Crowd:
         def lerp(a):
             return a[..., g0] * (1 - w) + a[..., g1] * w
 
-        root = lerp(b.root) + cycles * b.displacement[:, motion]
+        # Between a cycle's last frame and the next cycle's first, the root has moved on by
+        # one displacement: interpolating to the stored first frame would pull it back.
+        wraps = (i0 + 1) >= n
+        root = lerp(b.root) + (cycles + np.where(wraps, w, 0.0)) * b.displacement[:, motion]
         return root, lerp(b.body), {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}, \
             b.support[:, g0]
 

@@ -142,3 +142,44 @@ priority = {{root = 3.0, LF = 3.0, RF = 3.0, LH = 3.0, RH = 3.0}}
     gaits = [b.gait for b in ga.bouts]
     assert gaits[0] == "walk" and gaits[-1] == "trot", gaits
     assert all(b.end <= 6.1 * 60 for b in ga.bouts if b.gait == "walk")
+
+
+def test_real_dog_loops_pace_into_a_gallop(tmp_path):
+    """The MANN dog's pace (D1_009) and gallop (D1_010), looped by `cut`, played on its own
+    skeleton: the written BVH is classified pace, then rotary gallop, with the transition."""
+    from testdata import DOG_SAMPLE, shared_file
+
+    from mkmquad_cli.cut import source_loop
+    from mkmquad_cli.io.s4d import write_s4d
+
+    gallop_clip = shared_file("dog_mann/D1_010_KAN01_001.bvh")
+    write_s4d(source_loop(load(DOG_SAMPLE), bout=0), tmp_path / "pace.s4d")
+    write_s4d(source_loop(load(gallop_clip), bout=0), tmp_path / "gallop.s4d")
+    scene = tmp_path / "dog.toml"
+    scene.write_text(f"""
+[scene]
+duration_s = 12.0
+[motions]
+pace = "pace.s4d"
+gallop = "gallop.s4d"
+[[character]]
+name = "dog"
+skeleton = "{DOG_SAMPLE}"
+[[command]]
+at_s = 0.0
+character = "dog"
+action = "start"
+motion = "pace"
+[[command]]
+at_s = 5.0
+character = "dog"
+action = "gait"
+motion = "gallop"
+""")
+    out = tmp_path / "dog.bvh"
+    res = runner.invoke(app, ["animate", str(scene), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    src = load(out)
+    ga = classify_detection(run_detect(src, find_limb_map(src.points)), GaitParams())
+    assert [b.gait for b in ga.bouts] == ["pace", "rotary_gallop"]
+    assert len(ga.transitions) == 1

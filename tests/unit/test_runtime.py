@@ -126,3 +126,12 @@ def test_concurrent_actions_blend_by_priority(bodies):
     assert above == pytest.approx(trot_alone, rel=0.02)  # the walk is negligible
     assert even == pytest.approx(0.5 * (alone + trot_alone), rel=0.03)  # an even blend
     assert alone < even < above
+
+
+def test_the_root_never_jumps_back_at_a_loop_seam(trot_loop, bodies):
+    loop, _ = trot_loop
+    crowd = Crowd.of(MotionBank.of({"trot": loop}), bodies[:1], Flat())
+    roots = np.array([p.root[:, 0] for p in run(crowd, 400)])
+    step = np.diff(roots[:, 0])
+    assert step.min() > 0  # always forward
+    assert step.max() < 2.0 * np.median(step)  # no spike either
