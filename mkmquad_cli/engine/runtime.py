@@ -231,8 +231,9 @@ class Crowd:
 
     # ---- the step
 
-    def _sample(self, motion: np.ndarray, phase: np.ndarray):
-        """Normalized channels of ``motion`` at ``phase`` (frames), per character."""
+    def _frames(self, motion: np.ndarray, phase: np.ndarray):
+        """Where ``phase`` (frames) falls in ``motion``: the two frames around it in the bank,
+        the weight of the second, and the cycles done (and a fraction at the seam)."""
         b = self.bank
         n = b.length[motion]
         ph = np.maximum(phase, 0.0)
@@ -240,15 +241,26 @@ class Crowd:
         f = ph - cycles * n
         i0 = np.floor(f).astype(np.int64)
         w = f - i0
-        g0, g1 = b.start[motion] + i0, b.start[motion] + (i0 + 1) % n
+        # Between a cycle's last frame and the next cycle's first, the root has moved on by
+        # one displacement: interpolating to the stored first frame would pull it back.
+        cycles = cycles + np.where(i0 + 1 >= n, w, 0.0)
+        return b.start[motion] + i0, b.start[motion] + (i0 + 1) % n, w, cycles
+
+    def _root(self, motion: np.ndarray, phase: np.ndarray) -> np.ndarray:
+        """The normalized root of ``motion`` at ``phase``, per character (cycles added)."""
+        g0, g1, w, cycles = self._frames(motion, phase)
+        root = self.bank.root
+        return root[:, g0] * (1 - w) + root[:, g1] * w + cycles * self.bank.displacement[:, motion]
+
+    def _sample(self, motion: np.ndarray, phase: np.ndarray):
+        """Normalized channels of ``motion`` at ``phase`` (frames), per character."""
+        b = self.bank
+        g0, g1, w, cycles = self._frames(motion, phase)
 
         def lerp(a):
             return a[..., g0] * (1 - w) + a[..., g1] * w
 
-        # Between a cycle's last frame and the next cycle's first, the root has moved on by
-        # one displacement: interpolating to the stored first frame would pull it back.
-        wraps = (i0 + 1) >= n
-        root = lerp(b.root) + (cycles + np.where(wraps, w, 0.0)) * b.displacement[:, motion]
+        root = lerp(b.root) + cycles * b.displacement[:, motion]
         return root, lerp(b.body), {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}, \
             b.support[:, g0]
 
@@ -268,7 +280,7 @@ class Crowd:
                 samples.append(None)
                 continue
             m = np.where(on, self.extra_motion[k], 0)
-            before = self._sample(m, self.extra_phase[k])[0]
+            before = self._root(m, self.extra_phase[k])
             self.extra_phase[k] = np.where(on, self.extra_phase[k] + dt * b.fps[m] * self.rate,
                                            self.extra_phase[k])
             root_k, body_k, legs_k, stance_k = self._sample(m, self.extra_phase[k])
@@ -296,7 +308,7 @@ class Crowd:
         dt = 0.0 if self.t is None else t - self.t
         self.t = t
         advance = dt * b.fps[self.motion] * self.rate
-        before = self._sample(self.motion, self.phase)[0]
+        before = self._root(self.motion, self.phase)
         self.phase = self.phase + advance
         root_a, body, legs, stance = self._sample(self.motion, self.phase)
         velocity = root_a - before  # the normalized root's motion over this step
@@ -305,7 +317,7 @@ class Crowd:
         if blending.any():
             nm_ = np.where(blending, self.next_motion, self.motion)
             adv_b = dt * b.fps[nm_] * self.rate
-            before_b = self._sample(nm_, self.next_phase)[0]
+            before_b = self._root(nm_, self.next_phase)
             self.next_phase = np.where(blending, self.next_phase + adv_b, self.next_phase)
             root_b, body_b, legs_b, stance_b = self._sample(nm_, self.next_phase)
             with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
