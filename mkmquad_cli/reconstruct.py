@@ -1,10 +1,10 @@
 """Reconstruction: a `NormalizedMotion` on any target morphology, analytically, as a BVH motion.
 
 The target skeleton is walked from the root, one block of frames at a time (vectorized over the
-block, which stays in the cache); each joint is turned
-so that its children point where the normalized posture puts them (`pose.triad`: the first spine
-child or longest bone exactly, a second bone or the twist hint for the rest),
-and the realized child positions feed the next level:
+block, which stays in the cache); each joint is turned so that its children point where the
+normalized posture puts them (`pose.triad`: the first spine child or longest bone exactly, a
+second bone or the twist hint for the rest), and the realized child positions feed the next
+level:
 
 * spine points — the spline's control points, scaled by the target's body size. A target with the
   same spine joints takes them as they are; another spine samples the spline (cubic, chord-length
@@ -21,8 +21,9 @@ and the realized child positions feed the next level:
 * legs — from the realized shoulder/hip, the MKM-quad formula (`legs.wrist_from_scalars`), then
   the elbow/knee and the phalanx joint by the two-sphere method in their stored half-planes,
   with the target's segment lengths; a target whose distal part is one rigid segment has s2 = 1;
-* other points — their stored direction from the parent when the target has the same point, else
-  they keep their rest offset in the parent's frame.
+* other points — their stored direction from the parent when the target has the same point;
+  joints the motion does not drive keep the target's own typical pose (their mean local
+  rotation in its own motion; the rest pose for a body built from lengths).
 
 Twist: each joint's rest left axis is turned toward the world direction of its half-plane's
 normal (leg joints) or the stored spine roll (spine joints).
