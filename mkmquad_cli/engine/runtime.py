@@ -304,21 +304,28 @@ class Crowd:
         return velocity, height, body, legs, strongest
 
     def step(self, t: float) -> CrowdPose:
-        b, size = self.bank, self.size
+        """All characters at scenario time ``t`` (steps must come in increasing time)."""
         dt = 0.0 if self.t is None else t - self.t
         self.t = t
-        advance = dt * b.fps[self.motion] * self.rate
+        velocity, height, body, legs, stance = self._posture(t, dt)
+        root, body, shoulder = self._place(velocity, height, body)
+        return self._legs(root, body, shoulder, legs, stance)
+
+    def _posture(self, t: float, dt: float):
+        """The normalized posture: the locomotion, a gait change's incoming motion and the
+        concurrent actions, advanced by ``dt`` and blended."""
+        b = self.bank
         before = self._root(self.motion, self.phase)
-        self.phase = self.phase + advance
+        self.phase = self.phase + dt * b.fps[self.motion] * self.rate
         root_a, body, legs, stance = self._sample(self.motion, self.phase)
         velocity = root_a - before  # the normalized root's motion over this step
         height = root_a[1] - b.ground[self.motion]
         blending = np.isfinite(self.blend_from) & (t >= self.blend_from)
         if blending.any():
             nm_ = np.where(blending, self.next_motion, self.motion)
-            adv_b = dt * b.fps[nm_] * self.rate
             before_b = self._root(nm_, self.next_phase)
-            self.next_phase = np.where(blending, self.next_phase + adv_b, self.next_phase)
+            self.next_phase = np.where(blending, self.next_phase + dt * b.fps[nm_] * self.rate,
+                                       self.next_phase)
             root_b, body_b, legs_b, stance_b = self._sample(nm_, self.next_phase)
             with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
                 span = np.where(blending, self.blend_to - self.blend_from, 1.0)
@@ -343,22 +350,25 @@ class Crowd:
         if (self.extra_motion >= 0).any():
             velocity, height, body, legs, stance = self._blend_actions(
                 dt, velocity, height, body, legs, stance)
-        # Orthonormalize the blended body frame (nlerp of frames) column by column.
-        f_ = unit(body[:, 0])[0]
-        up_ = body[:, 1] - inner(body[:, 1], f_) * f_
-        up_ = unit(up_)[0]
-        body = np.stack([f_, up_, np.stack([f_[1] * up_[2] - f_[2] * up_[1],
-                                            f_[2] * up_[0] - f_[0] * up_[2],
-                                            f_[0] * up_[1] - f_[1] * up_[0]])], axis=1)
-        moved = to_world(self.heading, velocity * size)
+        return velocity, height, body, legs, stance
+
+    def _place(self, velocity, height, body):
+        """Root, body frame and girdles in the world: the root integrated from the velocity,
+        at the motion's height over the terrain under it; the blended frame made orthonormal."""
+        f = unit(body[:, 0])[0]
+        up = unit(body[:, 1] - inner(body[:, 1], f) * f)[0]
+        body = np.stack([f, up, cross(f, up)], axis=1)
+        moved = to_world(self.heading, velocity * self.size)
         moved[1] = 0.0
         self.position = self.position + moved
         root = self.position.copy()
-        # The motion's height above its own ground, over the terrain under the body.
-        root[1] = self.terrain(root[0], root[2]) + height * size
+        root[1] = self.terrain(root[0], root[2]) + height * self.size
         body = to_world(self.heading, body)  # (3, 3, C): columns turned by heading
-        shoulder = root[:, None] + to_world(body, self.girdles)
+        return root, body, root[:, None] + to_world(body, self.girdles)
 
+    def _legs(self, root, body, shoulder, legs, stance) -> CrowdPose:
+        """The legs by the MKM-quad formula, then on the ground: footprints, girdle lowering,
+        swing feet above the terrain, the elbow and phalanx joints in their half-planes."""
         def world(v):
             return to_world(body, v)
 
