@@ -99,6 +99,9 @@ def animate(sc: Scenario, progress=None) -> Animation:
                      position=np.array([c.position for c in sc.characters]).T,
                      heading_deg=np.array([c.heading_deg for c in sc.characters]))
     crowd.set_rate(slice(None), 0.0)  # everyone stands until started
+    codes = {None: 0, "plantigrade": 1, "digitigrade": 2, "unguligrade": 3}
+    crowd.pattern[:] = [codes[c.pattern or b.pattern] for c, b in zip(sc.characters, bodies,
+                                                                        strict=True)]
     started = np.zeros(len(chars), bool)
     n = sc.n_frames
     c = len(chars)

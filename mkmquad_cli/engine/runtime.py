@@ -36,6 +36,8 @@ PARTS = ("root",) + LIMBS
 #: DELTA_P below it, its weight has fallen to EPSILON.
 DELTA_P = 1.0
 EPSILON = 0.01
+#: A raised joint of a planted foot stands at least this high (leg lengths) over the tip.
+RAISED_MIN_LEGLEN = 0.08
 #: Concurrent actions a character can hold besides its locomotion.
 EXTRA_ACTIONS = 3
 
@@ -159,6 +161,9 @@ class Crowd:
         self.footprint = np.zeros((3, 4, c))
         self.planted = np.zeros((4, c), bool)
         self.t = None
+        #: Per character, the foot posture its supports take: 0 keep the motion's, 1
+        #: plantigrade (metapodials flat), 2 digitigrade or 3 unguligrade (metapodials raised).
+        self.pattern = np.zeros(c, np.int64)
         # The locomotion's priorities per part, and up to EXTRA_ACTIONS concurrent actions.
         self.priority = np.ones((len(PARTS), c))
         self.extra_motion = np.full((EXTRA_ACTIONS, c), -1)
@@ -366,6 +371,24 @@ class Crowd:
         body = to_world(self.heading, body)  # (3, 3, C): columns turned by heading
         return root, body, root[:, None] + to_world(body, self.girdles)
 
+    def _stance_foot(self, foot: np.ndarray) -> np.ndarray:
+        """The wrist-to-extremity vector (3, 4, C) a planted foot keeps: the motion's, except
+        that a plantigrade character lays its metapodial flat and a digitigrade or unguligrade
+        one raises it at least RAISED_MIN_LEGLEN leg lengths (the posture rule of retarget)."""
+        if not self.pattern.any():
+            return foot
+        length = np.sqrt(inner(foot, foot))
+        flat = np.stack([foot[0], np.zeros_like(foot[1]), foot[2]])
+        horizontal = np.sqrt(inner(flat, flat))
+        direction = flat / np.where(horizontal > 0, horizontal, 1.0)
+        least = np.minimum(RAISED_MIN_LEGLEN * (self.upper + self.distal), 0.95 * length)
+        rise = np.maximum(-foot[1], least)  # the wrist above the tip
+        reach = np.sqrt(np.maximum(length * length - rise * rise, 0.0))
+        raised = np.stack([direction[0] * reach, -rise, direction[2] * reach])
+        laid = direction * length
+        pattern = self.pattern[None]
+        return np.where(pattern == 1, laid, np.where(pattern >= 2, raised, foot))
+
     def _legs(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """The legs by the MKM-quad formula, then on the ground: footprints, girdle lowering,
         swing feet above the terrain, the elbow and phalanx joints in their half-planes."""
@@ -378,7 +401,7 @@ class Crowd:
         leg_dir, plane_leg = unit(world(legs["leg_direction"]))[0], world(legs["plane_leg"])
         wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper,
                                            self.distal, s)
-        foot = ext - wrist  # the distal part's shape, kept while the foot is planted
+        foot = self._stance_foot(ext - wrist)  # the distal part's shape while planted
         # Footprints: set on touchdown on the terrain where the foot comes down, dropped on lift.
         landing = stance & ~self.planted
         if landing.any():

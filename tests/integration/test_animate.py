@@ -70,6 +70,17 @@ def test_herd_feet_planted_on_the_meadow_and_the_bvh_is_the_runtime_posture():
             down = an.stance[:, j, c]
             x = ext[down, :, j, c]
             assert np.abs(x[:, 1] - terrain(x[:, 0], x[:, 2])).max() <= 0.01 * leg.full
+        # Each body stands in its own posture: the bear's metapodials flat on the meadow, the
+        # horse's and the dog's raised.
+        wrist = an.joints["wrist"]
+        for j, leg in enumerate(legs):
+            down = an.stance[:, j, c] & ~an.clamped[:, j, c]
+            w = wrist[down, :, j, c]
+            lift = (w[:, 1] - terrain(w[:, 0], w[:, 2])) / leg.full
+            if an.names[c] == "bear":
+                assert np.abs(lift).max() < 0.02
+            else:
+                assert lift.min() > 0.07
         motion = character_motion(an, c)  # the BVH rebuilds the runtime's joints exactly
         pos = forward_kinematics(motion.skeleton, motion.values)
         tips = pos[:, [leg.joints[4] for leg in legs]]
