@@ -29,9 +29,10 @@ def animate(
     """Play a scenario through the real-time engine, offline, and record it.
 
     Characters (a BVH skeleton or a morphology file each) play S4D motions (mkmquad encode,
-    cut --loop) on a terrain (flat, slope, height map), driven by timed commands: start, gait
-    (through the planned transition states), speed, stop. Feet are planted on the terrain during
-    support; bodies follow the ground.
+    cut --loop) on a terrain (flat, slope, height map), driven by timed commands: start (a
+    second start plays a motion alongside), gait (through the planned transition states),
+    priority (blends concurrent motions per body part), speed, stop. Feet are planted on the
+    terrain during support, in each body's own posture; bodies follow the ground.
 
     Examples:
 
