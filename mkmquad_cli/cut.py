@@ -151,12 +151,17 @@ def best_cycle(nm: NormalizedMotion, boundaries: list[int], min_strides: int = 2
     return best[1], best[2]
 
 
-def bout_loop(nm: NormalizedMotion, gait, bout: int = 0) -> NormalizedMotion:
-    """Bout ``bout`` of a classified motion (`gait.GaitAnalysis`) as a seamless loop: its run of
-    whole strides whose ends match best (`best_cycle`), looped (`cut`)."""
+def bout_cycle(nm: NormalizedMotion, gait, bout: int = 0) -> tuple[int, int]:
+    """Frames [start, end) of bout ``bout`` of a classified motion (`gait.GaitAnalysis`) that
+    loop best: its run of whole strides whose ends match best (`best_cycle`)."""
     b = gait.bouts[bout]
     starts = [s.start for s in gait.strides if b.start <= s.start < b.end] + [b.end]
-    return cut(nm, *best_cycle(nm, starts), loop=True)
+    return best_cycle(nm, starts)
+
+
+def bout_loop(nm: NormalizedMotion, gait, bout: int = 0) -> NormalizedMotion:
+    """Bout ``bout`` of a classified motion as a seamless loop (`bout_cycle`, then `cut`)."""
+    return cut(nm, *bout_cycle(nm, gait, bout), loop=True)
 
 
 def source_loop(source, bout: int = 0) -> NormalizedMotion:

@@ -213,7 +213,7 @@ def cut(
       mkmquad cut gallop.bvh --bout 0 --loop -o gallop_loop.bvh
     """
     from ..classify import classify_detection
-    from ..cut import best_cycle
+    from ..cut import bout_cycle
     from ..cut import cut as cut_motion
     from ..encode import original_target
     from ..gait import GaitParams
@@ -235,8 +235,7 @@ def cut(
     b = ga.bouts[bout]
     start, end = b.start, b.end
     if loop:  # the whole strides of the bout whose ends match best
-        starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
-        start, end = best_cycle(nm, starts)
+        start, end = bout_cycle(nm, ga, bout)
     piece = cut_motion(nm, start, end, loop=loop)
     if suffix == ".s4d":
         write_s4d(piece, output)

@@ -108,9 +108,8 @@ class MotionBank:
 
 
 def _turn(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Vectors (3, C) turned by ``angle`` (C,) about unit ``axis`` (3, C) (Rodrigues)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return v * c + cross(axis, v) * s + axis * (inner(axis, v) * (1 - c))
+    """Vectors (3, C) turned by ``angle`` (C,) about unit ``axis`` (3, C)."""
+    return Rotation.from_rotvec((axis * angle).T).apply(v.T).T
 
 
 @dataclass

@@ -169,6 +169,17 @@ class _Fields:
             self.fail(extra[0], f"is not a known field (known: {', '.join(sorted(allowed))})")
 
 
+def _tables(top: _Fields, doc: dict, key: str, limit: int, at_least_one: bool = False) -> list:
+    """The ``[[key]]`` list of tables, bounded in length."""
+    raw = doc.get(key, [])
+    if not isinstance(raw, list) or (at_least_one and not raw):
+        top.fail(key, f"must be a list of tables ([[{key}]])"
+                 + (", at least one" if at_least_one else ""))
+    if len(raw) > limit:
+        top.fail(key, f"lists {len(raw)} {key}s; at most {limit}")
+    return raw
+
+
 def _build(doc: dict, path: Path, check: bool) -> Scenario:
     top = _Fields(doc, "", path)
     top.unknown({"scene", "terrain", "motions", "character", "command"})
@@ -184,11 +195,7 @@ def _build(doc: dict, path: Path, check: bool) -> Scenario:
     if not motions_t.t:
         motions_t.fail("", "must name at least one motion (name = \"file.s4d\")")
     motions = {name: motions_t.file(name, check, required=True) for name in motions_t.t}
-    chars_raw = doc.get("character", [])
-    if not isinstance(chars_raw, list) or not chars_raw:
-        top.fail("character", "must be a list of tables ([[character]]), at least one")
-    if len(chars_raw) > MAX_CHARACTERS:
-        top.fail("character", f"lists {len(chars_raw)} characters; at most {MAX_CHARACTERS}")
+    chars_raw = _tables(top, doc, "character", MAX_CHARACTERS, at_least_one=True)
     characters = []
     for i, c in enumerate(chars_raw):
         f = _Fields(c, f"character[{i}]", path)
@@ -209,11 +216,7 @@ def _build(doc: dict, path: Path, check: bool) -> Scenario:
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         top.fail("character", f"names {dup!r} twice")
-    commands_raw = doc.get("command", [])
-    if not isinstance(commands_raw, list):
-        top.fail("command", "must be a list of tables ([[command]])")
-    if len(commands_raw) > MAX_COMMANDS:
-        top.fail("command", f"lists {len(commands_raw)} commands; at most {MAX_COMMANDS}")
+    commands_raw = _tables(top, doc, "command", MAX_COMMANDS)
     commands = []
     for i, c in enumerate(commands_raw):
         f = _Fields(c, f"command[{i}]", path)

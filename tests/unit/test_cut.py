@@ -7,7 +7,7 @@ import pytest
 from testdata import DOG_SAMPLE
 
 from mkmquad_cli.classify import classify_detection
-from mkmquad_cli.cut import best_cycle, cut, posture_gap
+from mkmquad_cli.cut import bout_cycle, cut, posture_gap
 from mkmquad_cli.detect import run_detect
 from mkmquad_cli.encode import encode_source, original_target
 from mkmquad_cli.gait import GaitParams
@@ -54,9 +54,7 @@ def test_plain_cut_is_the_same_frames(dog):
 @pytest.mark.parametrize("bout", [0, 1])
 def test_loops_of_the_real_dog_are_seamless(dog, bout):
     _, nm, ga = dog
-    b = ga.bouts[bout]
-    starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
-    a, e = best_cycle(nm, starts)
+    a, e = bout_cycle(nm, ga, bout)
     looped = cut(nm, a, e, loop=True)
     acc_seam, acc_inside = seam_jerk(nm, looped)
     assert acc_seam <= acc_inside
@@ -69,9 +67,7 @@ def test_synth_loop_keeps_the_stride_displacement():
     motion, truth = synthesize(SynthSpec(gait="trot", strides=4, heading_deg=30.0))
     src = Source(points=motion.points(units="m"), motion=motion)
     nm, ga = encoded(src)
-    b = ga.bouts[0]
-    starts = [s.start for s in ga.strides if b.start <= s.start < b.end] + [b.end]
-    a, e = best_cycle(nm, starts)
+    a, e = bout_cycle(nm, ga, 0)
     looped = cut(nm, a, e, loop=True)
     disp = np.linalg.norm(looped.loop["displacement"]) * nm.body_size
     assert disp == pytest.approx(truth.speed * (e - a) / truth.fps, rel=0.02)

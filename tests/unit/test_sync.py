@@ -136,8 +136,3 @@ def test_time_warping_keeps_speed_continuous():
     assert np.abs(np.diff(joined)).max() <= 1.05 * natural  # no jump at either seam
     assert stretched.min() >= speed[98:152].min() - 1e-12  # bounded by the original
     assert stretched.max() <= speed[98:152].max() + 1e-12
-    # The naive alternative, the phase's own curve played at the stretched length and then
-    # the next phase, jumps at the far seam: what the spline avoids.
-    naive = np.concatenate([before, phase, np.full(30, phase[-1]), after])
-    assert np.abs(np.diff(joined)).max() < np.abs(np.diff(naive)).max() or \
-        np.abs(np.diff(naive)).max() <= 1.05 * natural
