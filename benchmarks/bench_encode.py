@@ -6,8 +6,9 @@ Builds the same hour-long dog file as bench_io.py (the MANN dog skeleton, real f
 a little noise; 200,000 frames ≈ 55 min at 60 fps), then times, in this one run:
   * parse (read_bvh) and FK of the BVH — the peer every figure is divided by;
   * encode (detect + normalized encoding), S4D write, S4D read;
-  * reconstruction on the original skeleton: the posture alone (every joint's position and
-    rotation, what a runtime needs) and with the BVH Euler channels;
+  * reconstruction on the original skeleton: the posture alone (every joint's position, with
+    the rotations that positions need: what a runtime or a retarget uses) and with the BVH
+    Euler channels (every joint's rotation turned into angles by scipy);
   * a retarget onto a horse-proportioned synth body (feet planted), on a long synthetic trot
     (the tiled dog jumps back every 548 frames, so its feet are not planted across the seams);
 and checks the round trip on the long file (max joint error / body size).
@@ -102,7 +103,7 @@ def main() -> None:
     row("encode (after detect)", t_enc)
     row("write S4D", t_write)
     row("read S4D", t_read, f"parse is {t_parse / t_read:.0f}x slower")
-    row("reconstruct: posture only", t_pose, "every joint's position and rotation, 1 thread")
+    row("reconstruct: posture only", t_pose, "every joint's position, 1 thread")
     row("reconstruct: posture, 2 threads", t_pose2, "blocks of frames in parallel")
     row("reconstruct: + BVH channels", t_rec, f"round trip max error {err:.1e} body sizes")
     print(f"{'retarget onto a horse (feet planted)':34} {t_ret:8.2f} s   on {trot_nm.n_frames} "

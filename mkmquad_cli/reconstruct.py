@@ -185,7 +185,7 @@ def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None,
 
     def block(frames: slice) -> list:
         x, rot, legs = _walk(plan, nm.slice(frames), frames, legs_override, signs,
-                             points[:, :, frames])
+                             points[:, :, frames], eager=channels)
         if channels:
             values[frames] = _channels(sk, x[0], rot, x.shape[2])
         return [(k, int(np.count_nonzero(p.clamped)), p.limited) for k, p in legs.items()]
@@ -249,6 +249,7 @@ class _Plan:
             d = ref_body.T @ (ref_pos[c] - ref_pos[j])
             norm = np.linalg.norm(d)
             self.ref_dir[c] = d / norm if norm > 0 else d
+        self.bone_length = np.linalg.norm(sk.offsets, axis=1)
         # Children of each joint that have a bone, spine children first (they carry the trunk),
         # then the longest.
         self.order = {j: sorted((c for c in sk.children[j] if np.any(sk.offsets[c])),
@@ -258,9 +259,10 @@ class _Plan:
 
 
 def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs: dict,
-          x: np.ndarray):
+          x: np.ndarray, eager: bool = True):
     """One block: world positions into ``x`` (points, 3, F), world rotations (3, 3, F) of the
-    joints, and the legs' poses; every array component-major."""
+    joints (``eager``: every one; otherwise only those the positions need, the others on
+    demand), and the legs' poses; every array component-major."""
     target = plan.target
     sk, gt = target.skeleton, target.generic
     n, npts = nm.n_frames, len(sk)
@@ -279,7 +281,7 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
         return lazy[name]
 
     left_w = -rb[:, 2]
-    rot: dict[int, np.ndarray] = {}
+    rot = _Rotations()
     x[0] = components(nm.root_position) * scale
     legs: dict[str, LegPose] = {}
     relative = None  # the four legs' stored posture, relative to their shoulders
@@ -328,32 +330,62 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
                     relative = place_legs(nm, rb, [gt.legs[m] for m in LIMBS], signs)
                 pose = _placed(relative[k], x[j])
             legs[k] = pose
-        rests, aims = [], []
+        aimed, rests, aims = [], [], []
         for c in plan.order[j]:
             a = aim_of(c, j)
             if a is None:
                 continue
             norm = np.sqrt(inner(a, a))
             if np.all(norm > 0):
+                aimed.append(c)
                 rests.append(sk.offsets[c])
                 aims.append(a / norm)
-        parent = int(sk.parents[j])
-        pr = rot.get(parent) if parent >= 0 else None
-        if not aims:
-            ref = target.reference.get(j, np.eye(3))
-            rj = compose(pr, ref[:, :, None]) if pr is not None else \
-                np.broadcast_to(ref[:, :, None], (3, 3, n))
-        else:
+
+        def rotation(j=j, rests=rests, aims=aims):
+            parent = int(sk.parents[j])
+            if not aims:
+                ref = target.reference.get(j, np.eye(3))
+                return compose(rot[parent], ref[:, :, None]) if parent >= 0 else \
+                    np.broadcast_to(ref[:, :, None], (3, 3, n))
             second = _most_perpendicular(tuple(map(tuple, rests)))
             if second is None:  # one bone (or collinear ones): the twist from the hint
                 hint = _hint(j, spine_index, in_world, plan.leg_joint_of, legs, left_w)
-                rj = triad(rests[0], plan.rest_hint, aims[0], hint)
-            else:  # two bones fix the rotation (exactly, when the aims fit the rest offsets)
-                rj = triad(rests[0], rests[second], aims[0], aims[second])
-        rot[j] = rj
-        for c in kids:
-            np.add(x[j], rotate(rj, sk.offsets[c]), out=x[c])
+                return triad(rests[0], plan.rest_hint, aims[0], hint)
+            # two bones fix the rotation (exactly, when the aims fit the rest offsets)
+            return triad(rests[0], rests[second], aims[0], aims[second])
+
+        # TRIAD turns the first aimed bone exactly onto its aim, so that child's place needs
+        # no rotation; without channels a joint whose other children are all at its own place
+        # leaves its rotation to be computed only if a child asks for it (most of a skeleton).
+        first = aimed[0] if aimed else None
+        if eager or any(c != first and np.any(sk.offsets[c]) for c in kids):
+            rot[j] = rotation()
+            for c in kids:
+                np.add(x[j], rotate(rot[j], sk.offsets[c]), out=x[c])
+        else:
+            rot.defer(j, rotation)
+            for c in kids:
+                if c == first:
+                    np.multiply(aims[0], plan.bone_length[c], out=x[c])
+                    x[c] += x[j]
+                else:
+                    x[c] = x[j]
     return x, rot, legs
+
+
+class _Rotations(dict):
+    """Joint → world rotations (3, 3, F); a deferred one is computed when first read."""
+
+    def __init__(self):
+        super().__init__()
+        self._pending = {}
+
+    def defer(self, j: int, compute) -> None:
+        self._pending[j] = compute
+
+    def __missing__(self, j: int) -> np.ndarray:
+        value = self[j] = self._pending.pop(j)()
+        return value
 
 
 @lru_cache(maxsize=4096)

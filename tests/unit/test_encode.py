@@ -126,3 +126,20 @@ def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
         assert parts.clamped == whole.clamped
     jumps = np.abs(np.diff(whole.motion.values[:, 3:], axis=0))
     assert jumps.max() < 180.0  # no 360° wrap left in any angle curve
+
+
+def test_posture_only_places_every_joint_where_the_full_walk_does():
+    """Without channels the walk skips the rotations no position needs; the positions must not
+    change, on the source's own body and on another one (a synth horse: other spine, girdles)."""
+    from mkmquad_cli.encode import skeleton_target
+
+    nm = encoded(load(DOG_SAMPLE))
+    horse, _ = synthesize(SynthSpec(gait="walk", posture="unguligrade", leg_length_m=1.5,
+                                    strides=1))
+    for target in (original_target(nm), skeleton_target(horse, find_limb_map(horse.points()))):
+        full = reconstruct(nm, target)
+        posture = reconstruct(nm, target, channels=False)
+        scale = target.generic.body_size
+        np.testing.assert_allclose(posture.points, full.points, atol=1e-12 * scale)
+        assert posture.clamped == full.clamped
+        assert not posture.motion.values.any()  # no channels asked, none written
