@@ -51,6 +51,11 @@ class PlaneGround:
         tilt = sum(across[..., i] * self.slope[i] for i in range(len(self.slope)))
         return raw - tilt - self.levels[foot]
 
+    @property
+    def normal(self) -> np.ndarray:
+        """``n`` with ``height = p·n − level[foot]``: the up axis minus the slope's gradient."""
+        return self.up - self.slope @ self.horizontal
+
     def along(self, vectors: np.ndarray) -> np.ndarray:
         """Components of ``vectors`` along the ground's horizontal axes (..., k)."""
         return dot(vectors, self.horizontal.T)

@@ -26,6 +26,11 @@ def cover(starts: np.ndarray, ends: np.ndarray, n: int) -> np.ndarray:
     """Mask of length ``n`` that is True inside any of the intervals."""
     starts = np.clip(np.asarray(starts, np.int64), 0, n)
     ends = np.clip(np.asarray(ends, np.int64), 0, n)
+    if np.all(ends >= starts) and np.all(starts[1:] >= ends[:-1]):
+        # sorted and disjoint (the common case): alternate runs of False and True
+        edges = np.empty(2 * len(starts) + 2, np.int64)
+        edges[0], edges[1:-1:2], edges[2:-1:2], edges[-1] = 0, starts, ends, n
+        return np.repeat(np.tile([False, True], len(starts) + 1)[:-1], np.diff(edges))
     d = np.bincount(starts, minlength=n + 1) - np.bincount(ends, minlength=n + 1)
     return np.cumsum(d[:-1]) > 0
 
@@ -56,21 +61,34 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                      clip: float = 2.5, iterations: int = 5):
     """Sigma-clipped mean and SD of the finite ``values`` inside each interval: samples beyond
     ``clip`` SDs of their interval's mean are set aside and the statistics redone. Robust to a
-    minority of outliers (a lifting foot at a contact's ends), at bincount cost."""
-    idx, gid = members(starts, ends)
-    v = values[idx]
-    use = np.isfinite(v)
+    minority of outliers (a lifting foot at a contact's ends). The intervals' samples are
+    gathered one after the other, so each sum is a sequential ``reduceat``."""
+    starts = np.asarray(starts, np.int64)
+    lengths = np.maximum(np.asarray(ends, np.int64) - starts, 0)
     k = len(starts)
     mean = np.full(k, np.nan)
     std = np.full(k, np.nan)
+    full = lengths > 0
+    if not full.any():
+        return mean, std
+    idx, _ = members(starts, starts + lengths)
+    v = values[idx]
+    finite = np.isfinite(v)
+    use = finite
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])[full]
+    counts = lengths[full]
     for _ in range(iterations):
-        cnt = np.bincount(gid[use], minlength=k).astype(float)
-        s1 = np.bincount(gid[use], v[use], minlength=k)
-        s2 = np.bincount(gid[use], v[use] ** 2, minlength=k)
+        w = np.where(use, v, 0.0)
+        cnt = np.add.reduceat(use, offsets, dtype=np.int64).astype(float)
+        s1 = np.add.reduceat(w, offsets)
+        w *= w
+        s2 = np.add.reduceat(w, offsets)
         with np.errstate(invalid="ignore", divide="ignore"):
-            mean = s1 / cnt
-            std = np.sqrt(np.maximum(s2 / cnt - mean**2, 0.0))
-            new_use = np.isfinite(v) & (np.abs(v - mean[gid]) <= clip * std[gid] + 1e-300)
+            m = s1 / cnt
+            sd = np.sqrt(np.maximum(s2 / cnt - m**2, 0.0))
+            dev = np.abs(v - np.repeat(m, counts))
+            new_use = finite & (dev <= np.repeat(clip * sd + 1e-300, counts))
+        mean[full], std[full] = m, sd
         if np.array_equal(new_use, use):
             break
         use = new_use
@@ -104,22 +122,20 @@ def segment_mean(values: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np
 
 def first_last(ok: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     """First and last index (exclusive end) of True in ``ok`` within each interval; an interval
-    with none gets ``(end, end)``. Intervals must be sorted and disjoint."""
-    first = np.asarray(ends, np.int64).copy()
-    last = first.copy()
+    with none gets ``(end, end)``. By a running count of the hits: the first hit of
+    ``[s, e)`` is hit number ``count[s]``, its last is number ``count[e] - 1``."""
+    starts = np.asarray(starts, np.int64)
+    ends = np.asarray(ends, np.int64)
+    first, last = ends.copy(), ends.copy()
+    ok = np.asarray(ok, bool)
     hits = np.flatnonzero(ok)
     if not len(hits) or not len(starts):
         return first, last
-    # the interval each hit falls in (by its start), then keep the hits inside it
-    g = np.searchsorted(starts, hits, side="right") - 1
-    inside = (g >= 0) & (hits < np.asarray(ends)[np.maximum(g, 0)])
-    hits, g = hits[inside], g[inside]
-    if not len(hits):
-        return first, last
-    new_group = np.concatenate([[True], g[1:] != g[:-1]])
-    end_group = np.concatenate([g[1:] != g[:-1], [True]])
-    first[g[new_group]] = hits[new_group]
-    last[g[end_group]] = hits[end_group] + 1
+    count = np.concatenate([[0], np.cumsum(ok)])
+    c0, c1 = count[starts], count[ends]
+    some = c1 > c0
+    first[some] = hits[c0[some]]
+    last[some] = hits[c1[some] - 1] + 1
     return first, last
 
 

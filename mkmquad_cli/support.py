@@ -24,11 +24,11 @@ import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.signal import savgol_filter
+from scipy.signal import savgol_coeffs, savgol_filter
 
 from . import intervals as iv
 from .errors import MkmquadError
-from .ground import PlaneGround, dot, fit_ground_plane, horizontal_axes
+from .ground import MAX_SAMPLES_PER_FOOT, PlaneGround, dot, fit_ground_plane, horizontal_axes
 from .limbs import LIMBS, LimbMap
 from .points import Points
 
@@ -264,23 +264,26 @@ def detect_support(points: Points, limb_map: LimbMap,
     pos = points.positions
     if points.confidence is not None and params.despike:
         pos = _despike(pos)
-    n_frames, dims = pos.shape[0], pos.shape[2]
-    # Every foot point of every limb in one gather and one filter pass.
+    dims = pos.shape[2]
+    # Every foot point of every limb in one gather.
     all_idx = [i for k in LIMBS for i in foot_idx[k]]
-    all_pos = pos[:, all_idx]
-    all_vel = _velocity(all_pos.reshape(n_frames, -1), fps, params.smooth_s).reshape(all_pos.shape)
+    all_pos = np.take(pos, all_idx, axis=1)  # contiguous (fancy indexing here would not be)
     start = np.cumsum([0] + [len(foot_idx[k]) for k in LIMBS])
     foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
-    vel = {k: all_vel[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}
     axes = horizontal_axes(up)
-    raw_h = {k: dot(foot[k], up) for k in LIMBS}  # (F, m) heights along the up axis
+    all_h = dot(all_pos, up)  # (F, M) heights along the up axis
+    raw_h = {k: all_h[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}
 
     # Lowest foot point per frame (NaN-aware): the contact point.
     lowest = {k: _lowest(raw_h[k]) for k in LIMBS}
-    low_pos = {k: _pick(foot[k], lowest[k]) for k in LIMBS}
-    low_raw = {k: _pick(raw_h[k], lowest[k]) for k in LIMBS}
+    columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
+    picked_pos = _pick(all_pos, columns)  # (F, 4, dims)
+    picked_h = _pick(all_h, columns)
+    picked_vel = _picked_velocity(all_pos, columns, fps, params.smooth_s)
+    low_pos = {k: picked_pos[:, j] for j, k in enumerate(LIMBS)}
+    low_raw = {k: picked_h[:, j] for j, k in enumerate(LIMBS)}
     low_across = {k: dot(low_pos[k], axes.T) for k in LIMBS}  # (F, dims - 1) ground coordinates
-    low_vel = {k: _pick(vel[k], lowest[k]) for k in LIMBS}
+    low_vel = {k: picked_vel[:, j] for j, k in enumerate(LIMBS)}
     low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
     centre = girdle_centre(points, limb_map)
@@ -293,7 +296,8 @@ def detect_support(points: Points, limb_map: LimbMap,
     for k in LIMBS:
         rel = low_vel[k] - belt
         speed[k] = np.abs(dot(rel, axes[0])) if dims == 2 else np.sqrt(dot(rel * rel, np.ones(dims)))
-    tip = {k: foot[k][:, -1] / leg[k] for k in LIMBS}
+    tip = {k: foot[k][:, -1] for k in LIMBS}  # extremities (a view: read at a few frames)
+    thresholds = speed_thresholds(body, params)  # the same for every limb and both passes
 
     def heights(ground, k):
         return ground.height_of(low_raw[k], low_across[k], k)
@@ -305,28 +309,34 @@ def detect_support(points: Points, limb_map: LimbMap,
     for k in LIMBS:
         h = heights(ground, k)
         known = np.isfinite(h) & np.isfinite(speed[k])
-        m = _stance(h / leg[k], speed[k] / leg[k], body, known, fps, coarse)
-        stance_samples[k] = (low_pos[k][m], np.zeros(int(m.sum())))
+        m = np.flatnonzero(_stance(h / leg[k], speed[k] / leg[k], thresholds, known, fps,
+                                   coarse))
+        m = m[::max(1, len(m) // (5 * MAX_SAMPLES_PER_FOOT))]  # the fit thins them out anyway
+        stance_samples[k] = (low_pos[k][m], np.zeros(len(m)))
     if all(len(v[0]) >= 3 for v in stance_samples.values()):
         ground = fit_ground_plane(stance_samples, up, mean_leg, select=False)
 
     limbs: dict[str, LimbSupport] = {}
+    runs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for k in LIMBS:
         h = heights(ground, k)
         s = speed[k]
         known = np.isfinite(h) & np.isfinite(s)
-        stance = _stance(h / leg[k], s / leg[k], body, known, fps, params)
-        stance = _bridge_unknown(stance, known, tip[k], params, fps)
-        stance = _fill_non_steps(stance, known, tip[k], belt / leg[k], params, fps)
+        stance = _stance(h / leg[k], s / leg[k], thresholds, known, fps, params)
+        stance = _bridge_unknown(stance, known, tip[k], leg[k], params, fps)
+        stance = _fill_non_steps(stance, known, tip[k], leg[k], belt, params, fps)
         names = [points.names[i] for i in foot_idx[k]]
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
             if stance.any() else names[-1]
-        limbs[k] = LimbSupport(point=point, stance=_runs(stance), unknown=_runs(~known),
+        runs[k] = iv.runs(stance)
+        limbs[k] = LimbSupport(point=point, stance=_pairs(*runs[k]), unknown=_runs(~known),
                                height=h, speed=s, leg_length=leg[k])
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
-    _mark_locomotion(limbs, points, foot_idx, belt, params)
-    pattern, basis, fore, hind, w = _posture(limbs, roles, foot, ground, params, limb_map)
+    locomotion = _mark_locomotion(limbs, runs, points, foot_idx, belt, params)
+    feet = all_pos, {k: slice(start[j], start[j + 1]) for j, k in enumerate(LIMBS)}
+    pattern, basis, fore, hind, w = _posture(limbs, locomotion, roles, feet, ground, params,
+                                             limb_map)
     warnings += w
     return Support(
         source=points.source, fps=fps, frames=points.n_frames, limbs=limbs, pattern=pattern,
@@ -380,6 +390,39 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     return out
 
 
+def _picked_velocity(pos: np.ndarray, columns: np.ndarray, fps: float, smooth_s: float
+                     ) -> np.ndarray:
+    """``_velocity`` of every point of ``pos`` (F, M, dims), taken at ``columns`` (F, c): the
+    velocity of the point chosen in each frame (each foot's lowest).
+
+    The Savitzky-Golay derivative is a fixed linear filter inside the signal, so on complete
+    data only the chosen point is filtered, by gathering its few neighbouring samples (an hour
+    of capture would otherwise filter every foot point in full); the edges, where the filter
+    fits its end windows, and data with gaps take the full path."""
+    n, m, dims = pos.shape
+    window = min(max(3, int(round(smooth_s * fps)) | 1), n if n % 2 else n - 1)
+    half = window // 2
+    rows = np.arange(n)[:, None]
+    if n < 2 * window or not np.isfinite(pos).all():
+        full = _velocity(pos.reshape(n, -1), fps, smooth_s).reshape(pos.shape)
+        return full[rows, columns]
+    coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
+    flat = np.ascontiguousarray(pos).reshape(n * m, dims)
+    inner = columns[half:n - half] + m * rows[half:n - half]  # flat index of the chosen point
+    out = np.empty(columns.shape + (dims,))
+    body = out[half:n - half]
+    np.multiply(np.take(flat, inner - m * half, axis=0), coeffs[0], out=body)
+    for i in range(1, window):
+        if coeffs[i] != 0.0:
+            body += np.take(flat, inner + m * (i - half), axis=0) * coeffs[i]
+    for edge in (slice(0, window), slice(n - window, n)):  # the filter's own end fits
+        part = _velocity(pos[edge].reshape(window, -1), fps, smooth_s).reshape(window, m, dims)
+        local = rows[:window]
+        keep = slice(0, half) if edge.start == 0 else slice(window - half, window)
+        out[edge][keep] = part[local, columns[edge]][keep]
+    return out
+
+
 def _lowest(h: np.ndarray) -> np.ndarray:
     """Index of the lowest finite column per row (0 where the whole row is missing)."""
     filled = np.where(np.isfinite(h), h, np.inf)
@@ -387,19 +430,20 @@ def _lowest(h: np.ndarray) -> np.ndarray:
 
 
 def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``a[f, idx[f]]`` for (F, m, ...) arrays."""
-    return a[np.arange(len(a)), idx]
+    """``a[f, idx[f, ...]]`` for (F, m, ...) arrays and indices (F,) or (F, c): one row gather
+    on the flattened array (2x faster than fancy indexing)."""
+    n, m = a.shape[:2]
+    rows = np.arange(n).reshape((n,) + (1,) * (idx.ndim - 1))
+    flat = np.ascontiguousarray(a).reshape((n * m,) + a.shape[2:])
+    return np.take(flat, idx + m * rows, axis=0)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return iv.run_list(mask)
 
 
-def _as_arrays(intervals) -> tuple[np.ndarray, np.ndarray]:
-    if not intervals:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    arr = np.asarray(intervals, np.int64)
-    return arr[:, 0], arr[:, 1]
+def _pairs(starts: np.ndarray, ends: np.ndarray) -> list[tuple[int, int]]:
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
 
 
 _hysteresis = iv.hysteresis
@@ -412,10 +456,11 @@ def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np
             np.maximum(p.speed_exit_leglen_s, p.speed_exit_body * body))
 
 
-def _stance(h: np.ndarray, s: np.ndarray, body: np.ndarray, known: np.ndarray, fps: float,
-            p: SupportParams) -> np.ndarray:
-    """Stance mask from normalized height (leg lengths) and speed (leg lengths/s)."""
-    s_enter, s_exit = speed_thresholds(body, p)
+def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarray],
+            known: np.ndarray, fps: float, p: SupportParams) -> np.ndarray:
+    """Stance mask from normalized height (leg lengths) and speed (leg lengths/s), with the
+    enter and exit speed thresholds of every frame (`speed_thresholds`)."""
+    s_enter, s_exit = thresholds
     with np.errstate(invalid="ignore"):
         enter = known & (h < p.height_enter_leglen) & (s < s_enter)
         keep = known & (h < p.height_exit_leglen) & (s < s_exit)
@@ -528,7 +573,7 @@ def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
     return out
 
 
-def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarray,
+def _bridge_unknown(stance: np.ndarray, known: np.ndarray, tip: np.ndarray, leg: float,
                     p: SupportParams, fps: float) -> np.ndarray:
     """A short unknown gap inside one support (the foot's extremity in the same place on both
     sides) does not split it: the support runs through, and the gap is still listed as unknown."""
@@ -539,13 +584,13 @@ def _bridge_unknown(stance: np.ndarray, known: np.ndarray, pos_leglen: np.ndarra
     gs, ge = gs[inner], ge[inner]
     both = stance[gs - 1] & stance[ge]
     gs, ge = gs[both], ge[both]
-    moved = np.linalg.norm(pos_leglen[ge] - pos_leglen[gs - 1], axis=-1)
+    moved = np.linalg.norm(tip[ge] - tip[gs - 1], axis=-1) / leg
     still = moved <= p.bridge_max_move_leglen
     return stance | iv.cover(gs[still], ge[still], n)
 
 
-def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip_leglen: np.ndarray,
-                    belt_leglen: np.ndarray, p: SupportParams, fps: float) -> np.ndarray:
+def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip: np.ndarray, leg: float,
+                    belt: np.ndarray, p: SupportParams, fps: float) -> np.ndarray:
     """Merge supports separated by a brief 'swing' that did not carry the foot anywhere."""
     a, b = iv.runs(stance)
     if len(a) < 3:
@@ -554,9 +599,8 @@ def _fill_non_steps(stance: np.ndarray, known: np.ndarray, tip_leglen: np.ndarra
     gaps = gap_end - gap_start
     short = gaps < 0.5 * np.median(gaps)
     # where the foot was at the end of one contact and at the start of the next
-    moved = (tip_leglen[gap_end] - tip_leglen[gap_start - 1]
-             - belt_leglen * (gaps / fps)[:, None])
-    dist = np.linalg.norm(moved, axis=-1)
+    moved = tip[gap_end] - tip[gap_start - 1] - belt * (gaps / fps)[:, None]
+    dist = np.linalg.norm(moved, axis=-1) / leg
     # A step carries the foot about a stride; the longer steps of this limb say how far that is
     # (robust to the fragments being judged), and a quarter of it is no step.
     finite = dist[np.isfinite(dist)]
@@ -587,9 +631,10 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
 
 def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
-    roots = points.positions[:, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]]
-    if np.isfinite(roots).all():
-        return roots.mean(axis=1)
+    roots = np.take(points.positions, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS],
+                    axis=1)
+    if np.isfinite(roots).all():  # four slices added: a mean over the short middle axis is slow
+        return (roots[:, 0] + roots[:, 1] + roots[:, 2] + roots[:, 3]) * 0.25
     with np.errstate(invalid="ignore"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -653,23 +698,25 @@ def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
 # --------------------------------------------------------------------------- posture
 
 
-def _mark_locomotion(limbs, points, foot_idx, belt, params) -> None:
+def _mark_locomotion(limbs, runs, points, foot_idx, belt, params) -> dict:
     """Stance phases of sustained locomotion: runs of regular steps that really move the foot.
 
     A stance belongs to locomotion when the foot then steps (moves at least
     ``locomotion_min_step_leglen`` to its next footprint, relative to the belt), the contact is
     no longer than twice the median contact of its run and takes at most ``locomotion_max_duty``
     of its stride (standing, sitting and lying fail these), in a run of at least
-    ``locomotion_min_steps`` such stances.
+    ``locomotion_min_steps`` such stances. Returns them per limb as arrays (starts, ends).
     """
     fps = points.fps
+    none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    out = {}
     for k, ls in limbs.items():
-        n = len(ls.stance)
+        a, b = runs[k]
+        n = len(a)
+        out[k] = none
         if n < params.locomotion_min_steps:
             ls.locomotion_stance = []
             continue
-        a = np.array([s for s, _ in ls.stance])
-        b = np.array([e for _, e in ls.stance])
         dur = (b - a).astype(float)
         prints = points.positions[(a + b) // 2, foot_idx[k][-1]]  # mid-contact footprints
         moved = prints[1:] - prints[:-1] - belt * ((a[1:] - a[:-1]) / fps)[:, None]
@@ -689,10 +736,16 @@ def _mark_locomotion(limbs, points, foot_idx, belt, params) -> None:
         s1, e1 = iv.runs(regular)
         long = e1 - s1 >= params.locomotion_min_steps
         member = iv.cover(s1[long], e1[long], n)
-        ls.locomotion_stance = [iv_ for iv_, m in zip(ls.stance, member, strict=True) if m]
+        out[k] = a[member], b[member]
+        ls.locomotion_stance = _pairs(*out[k])
+    return out
 
 
-def _posture(limbs, roles, foot, ground, params, limb_map):
+def _posture(limbs, locomotion, roles, feet, ground, params, limb_map):
+    """The pattern from the foot joints' heights on locomotion stance frames; ``feet``: every
+    limb's foot points' positions (F, M, dims) and the columns of each limb."""
+    positions, feet = feet
+    feet_h = dot(positions, ground.normal)  # (F, M) heights above the plane, before the levels
     warnings = []
     h_thr = params.height_enter_leglen
     per_pair = {}
@@ -705,11 +758,10 @@ def _posture(limbs, roles, foot, ground, params, limb_map):
             ls = limbs[k]
             r = roles[k]
             chain = limb_map.limbs[k].chain
-            a, b = _as_arrays(ls.locomotion_stance)
-            frames, _ = iv.members(a, b)
+            frames, _ = iv.members(*locomotion[k])
             frames_total += len(frames)
             # heights of every foot point (wrist, phalanx, extremity) on locomotion frames
-            hs_all = ground.height(foot[k][frames], k) / ls.leg_length  # (n, m)
+            hs_all = (np.take(feet_h, frames, axis=0)[:, feet[k]] - ground.levels[k]) / ls.leg_length
             column = {i: c for c, i in enumerate(x for x in (r.wrist, r.phalanx, r.extremity)
                                                  if x is not None)}
             for role in ("wrist", "phalanx"):
