@@ -122,8 +122,8 @@ def segment_mean(values: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np
 
 def first_last(ok: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     """First and last index (exclusive end) of True in ``ok`` within each interval; an interval
-    with none gets ``(end, end)``. By a running count of the hits: the first hit of
-    ``[s, e)`` is hit number ``count[s]``, its last is number ``count[e] - 1``."""
+    with none gets ``(end, end)``. By counting the hits before each end: the first hit of
+    ``[s, e)`` is hit number ``#hits < s``, its last is number ``#hits < e`` minus one."""
     starts = np.asarray(starts, np.int64)
     ends = np.asarray(ends, np.int64)
     first, last = ends.copy(), ends.copy()
@@ -131,8 +131,7 @@ def first_last(ok: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     hits = np.flatnonzero(ok)
     if not len(hits) or not len(starts):
         return first, last
-    count = np.concatenate([[0], np.cumsum(ok)])
-    c0, c1 = count[starts], count[ends]
+    c0, c1 = np.searchsorted(hits, starts), np.searchsorted(hits, ends)
     some = c1 > c0
     first[some] = hits[c0[some]]
     last[some] = hits[c1[some] - 1] + 1

@@ -277,13 +277,14 @@ def detect_support(points: Points, limb_map: LimbMap,
     # Lowest foot point per frame (NaN-aware): the contact point.
     lowest = {k: _lowest(raw_h[k]) for k in LIMBS}
     columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
-    picked_pos = _pick(all_pos, columns)  # (F, 4, dims)
-    picked_h = _pick(all_h, columns)
-    picked_vel = _picked_velocity(all_pos, columns, fps, params.smooth_s)
-    low_pos = {k: picked_pos[:, j] for j, k in enumerate(LIMBS)}
-    low_raw = {k: picked_h[:, j] for j, k in enumerate(LIMBS)}
+    # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
+    picked_pos = _pick(all_pos, columns.T)
+    picked_h = _pick(all_h, columns.T)
+    picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s)
+    low_pos = dict(zip(LIMBS, picked_pos, strict=True))
+    low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: dot(low_pos[k], axes.T) for k in LIMBS}  # (F, dims - 1) ground coordinates
-    low_vel = {k: picked_vel[:, j] for j, k in enumerate(LIMBS)}
+    low_vel = dict(zip(LIMBS, picked_vel, strict=True))
     low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
     centre = girdle_centre(points, limb_map)
@@ -294,6 +295,9 @@ def detect_support(points: Points, limb_map: LimbMap,
     # ground line only (depth is invisible).
     speed = {}
     for k in LIMBS:
+        if dims == 3 and not np.any(belt):
+            speed[k] = low_speed[k]
+            continue
         rel = low_vel[k] - belt
         speed[k] = np.abs(dot(rel, axes[0])) if dims == 2 else np.sqrt(dot(rel * rel, np.ones(dims)))
     tip = {k: foot[k][:, -1] for k in LIMBS}  # extremities (a view: read at a few frames)
@@ -390,52 +394,71 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     return out
 
 
-def _picked_velocity(pos: np.ndarray, columns: np.ndarray, fps: float, smooth_s: float
-                     ) -> np.ndarray:
+def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, fps: float,
+                     smooth_s: float) -> np.ndarray:
     """``_velocity`` of every point of ``pos`` (F, M, dims), taken at ``columns`` (F, c): the
-    velocity of the point chosen in each frame (each foot's lowest).
+    velocity of the point chosen in each frame (each foot's lowest), limb-major (c, F, dims).
+    ``picked`` (c, F, dims) holds the chosen points' positions.
 
     The Savitzky-Golay derivative is a fixed linear filter inside the signal, so on complete
-    data only the chosen point is filtered, by gathering its few neighbouring samples (an hour
-    of capture would otherwise filter every foot point in full); the edges, where the filter
-    fits its end windows, and data with gaps take the full path."""
+    data it runs on the chosen series themselves, and only the few frames where the choice
+    changes within the filter's window are redone from the points they need (an hour of
+    capture would otherwise filter every foot point in full); the edges, where the filter fits
+    its end windows, and data with gaps take the full path."""
     n, m, dims = pos.shape
     window = min(max(3, int(round(smooth_s * fps)) | 1), n if n % 2 else n - 1)
     half = window // 2
     rows = np.arange(n)[:, None]
     if n < 2 * window or not np.isfinite(pos).all():
         full = _velocity(pos.reshape(n, -1), fps, smooth_s).reshape(pos.shape)
-        return full[rows, columns]
+        return np.ascontiguousarray(np.moveaxis(full[rows, columns], 1, 0))
     coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
-    flat = np.ascontiguousarray(pos).reshape(n * m, dims)
-    inner = columns[half:n - half] + m * rows[half:n - half]  # flat index of the chosen point
-    out = np.empty(columns.shape + (dims,))
-    body = out[half:n - half]
-    np.multiply(np.take(flat, inner - m * half, axis=0), coeffs[0], out=body)
-    for i in range(1, window):
-        if coeffs[i] != 0.0:
-            body += np.take(flat, inner + m * (i - half), axis=0) * coeffs[i]
+    taps = [i for i in range(window) if coeffs[i] != 0.0]
+    inner = n - 2 * half
+    out = np.empty(picked.shape)
+    body = out[:, half:n - half]
+    np.multiply(picked[:, taps[0]:taps[0] + inner], coeffs[taps[0]], out=body)
+    for i in taps[1:]:
+        body += picked[:, i:i + inner] * coeffs[i]
+    chosen = columns[half:n - half]  # (inner, c)
+    mixed = np.zeros(chosen.shape, bool)
+    for i in taps:
+        mixed |= columns[i:i + inner] != chosen
+    f, j = np.nonzero(mixed)
+    col = chosen[f, j]
+    exact = np.zeros((len(f), dims))
+    for i in taps:
+        exact += pos[f + i, col] * coeffs[i]
+    body[j, f] = exact
     for edge in (slice(0, window), slice(n - window, n)):  # the filter's own end fits
         part = _velocity(pos[edge].reshape(window, -1), fps, smooth_s).reshape(window, m, dims)
-        local = rows[:window]
         keep = slice(0, half) if edge.start == 0 else slice(window - half, window)
-        out[edge][keep] = part[local, columns[edge]][keep]
+        ends = part[rows[:window], columns[edge]][keep]  # (half, c, dims)
+        out[:, edge][:, keep] = np.moveaxis(ends, 1, 0)
     return out
 
 
 def _lowest(h: np.ndarray) -> np.ndarray:
-    """Index of the lowest finite column per row (0 where the whole row is missing)."""
-    filled = np.where(np.isfinite(h), h, np.inf)
-    return np.argmin(filled, axis=1)
+    """Index of the lowest finite column per row (the first of equals; 0 where the whole row is
+    missing), column by column: a foot has two or three points, and argmin over such a short
+    axis is slow."""
+    filled = h if np.isfinite(h).all() else np.where(np.isfinite(h), h, np.inf)
+    best = filled[:, 0].copy()
+    idx = np.zeros(len(h), np.int64)
+    for j in range(1, h.shape[1]):
+        lower = filled[:, j] < best
+        idx[lower] = j
+        np.minimum(best, filled[:, j], out=best)
+    return idx
 
 
 def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``a[f, idx[f, ...]]`` for (F, m, ...) arrays and indices (F,) or (F, c): one row gather
-    on the flattened array (2x faster than fancy indexing)."""
+    """``a[f, idx[f]]`` for (F, m, ...) arrays and indices (F,); with indices (c, F), the c
+    picks one after the other (c, F, ...). One row gather on the flattened array (2x faster
+    than fancy indexing)."""
     n, m = a.shape[:2]
-    rows = np.arange(n).reshape((n,) + (1,) * (idx.ndim - 1))
     flat = np.ascontiguousarray(a).reshape((n * m,) + a.shape[2:])
-    return np.take(flat, idx + m * rows, axis=0)
+    return np.take(flat, idx + m * np.arange(n), axis=0)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -233,3 +233,25 @@ def test_too_few_frames():
     short = Motion(motion.skeleton, motion.values[:2], motion.frame_time)
     with pytest.raises(DetectionError, match="too few frames"):
         detect(short)
+
+
+@pytest.mark.parametrize("fps,smooth", [(60, 0.04), (120, 0.04), (240, 0.04), (30, 0.3)])
+def test_lowest_point_velocity_is_the_full_filter_taken_at_the_lowest_point(fps, smooth):
+    """The fast path filters each foot's chosen series and redoes the frames where the choice
+    changes within the window; it must equal filtering every point and picking afterwards, with
+    the filter's end fits and with a gap (the full path)."""
+    from mkmquad_cli.support import _lowest, _pick, _picked_velocity, _velocity
+
+    rng = np.random.default_rng(fps)
+    n = 600
+    pos = rng.normal(size=(n, 12, 3)).cumsum(axis=0)
+    columns = np.stack([3 * j + _lowest(pos[:, 3 * j:3 * j + 3, 1]) for j in range(4)], axis=1)
+    picked = _pick(pos, columns.T)
+    full = _velocity(pos.reshape(n, -1), fps, smooth).reshape(pos.shape)
+    want = np.moveaxis(full[np.arange(n)[:, None], columns], 1, 0)
+    scale = np.abs(want).max()
+    np.testing.assert_allclose(_picked_velocity(pos, columns, picked, fps, smooth), want,
+                               atol=1e-12 * scale)
+    pos[100, 4] = np.nan  # a gap: the full path, NaN where the chosen point is missing
+    got = _picked_velocity(pos, columns, _pick(pos, columns.T), fps, smooth)
+    assert np.isfinite(got[:, :90]).all()
