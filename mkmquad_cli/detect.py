@@ -14,6 +14,7 @@ from .support import (
     mean_duration_s,
     propose_thresholds,
 )
+from .swaps import Repair, repair_swaps
 
 
 @dataclass
@@ -21,19 +22,34 @@ class Detection:
     support: Support
     limb_map: LimbMap
     auto: dict | None = None  # the semi-automatic proposal, when asked for
-    points: Points | None = None
+    points: Points | None = None  # what was detected on (pose tracks: after the repairs)
+    repairs: list[Repair] | None = None  # pose tracks: left/right swaps undone, labels dropped
 
 
 def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = SupportParams(),
-               auto: bool = False) -> Detection:
-    """Detect supports; with ``auto``, propose thresholds from the data and detect again."""
-    support = detect_support(source.points, limb_map, params)
+               auto: bool = False, repair: bool = True) -> Detection:
+    """Detect supports; with ``auto``, propose thresholds from the data and detect again.
+
+    Pose-estimation tracks (points with a confidence) first have their left/right identity
+    swaps undone and doubled labels dropped (`swaps.repair_swaps`), unless ``repair`` is off."""
+    points, repairs = source.points, None
+    if repair and points.confidence is not None:
+        points, repairs = repair_swaps(points, limb_map)
+    support = detect_support(points, limb_map, params)
     report = None
     if auto:
         proposed, report = propose_thresholds(support)
         if report.get("chosen"):
-            support = detect_support(source.points, limb_map, proposed)
-    return Detection(support=support, limb_map=limb_map, auto=report, points=source.points)
+            support = detect_support(points, limb_map, proposed)
+    return Detection(support=support, limb_map=limb_map, auto=report, points=points,
+                     repairs=repairs)
+
+
+def repairs_summary(repairs: list[Repair]) -> dict:
+    """Counts and the list of changes, for the text and JSON outputs."""
+    return {"swaps": sum(r.action == "swap" for r in repairs),
+            "dropped": sum(r.action == "drop" for r in repairs),
+            "changes": [r.to_dict() for r in repairs]}
 
 
 def format_support_text(det: Detection) -> str:
@@ -58,6 +74,11 @@ def format_support_text(det: Detection) -> str:
                                  if det.auto.get("chosen") else det.auto.get("reason", "")))
     g = sup.ground
     lines.append(f"ground: plane tilted {g.tilt_deg:.2f}°; treadmill: {sup.treadmill['mode']}")
+    if det.repairs is not None:
+        r = repairs_summary(det.repairs)
+        lines.append(f"repaired (pose tracks): {r['swaps']} left/right swaps undone, "
+                     f"{r['dropped']} doubled labels dropped (--json lists them; --no-repair "
+                     "keeps the tracks as they are)")
     for w in sup.warnings:
         lines.append(f"warning: {w}")
     return "\n".join(lines)

@@ -65,6 +65,28 @@ def test_vhdc_horse_walk_is_a_lateral_sequence_walk_and_trot_a_trot():
     assert all(s.froude is not None and s.froude > 0 for s in trot.strides if s.steady)
 
 
+
+JONES = ("horse_dlc/20210201 JONES WALK_12_1612185743461DLC_resnet101_Main_Model_FullResNov1"
+         "shuffle1_1030000.h5")
+
+
+def test_dlc_horse_walk_is_a_walk_once_its_label_swaps_are_undone():
+    """The DeepLabCut side view (15 fps) gives the hooves each other's labels where the legs
+    cross (34 swaps, 12 doubled labels over 128 frames); as tracked, the hind supports break
+    up and only one stride is steady. With the swaps undone (the default for pose tracks): a
+    lateral-sequence walk bout of three strides, β ≈ 73, D ≈ 24."""
+    src = load(shared_file(JONES), TrackOptions(fps=15))
+    lm = find_limb_map(src.points)
+    raw = classify_detection(run_detect(src, lm, repair=False))
+    assert raw.bouts == []
+    det = run_detect(src, lm)
+    assert sum(r.action == "swap" for r in det.repairs) >= 10
+    ga = classify_detection(det)
+    assert ga.gait == "walk" and [b.gait for b in ga.bouts] == ["walk"]
+    (bout,) = ga.bouts
+    assert bout.strides >= 3 and 15 <= bout.mean_limb_phase <= 35 and bout.mean_beta > 50
+
+
 runner = CliRunner()
 
 
