@@ -322,11 +322,13 @@ def detect_support(points: Points, limb_map: LimbMap,
 
     limbs: dict[str, LimbSupport] = {}
     runs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    complete = bool(np.isfinite(all_pos).all())
     for k in LIMBS:
         h = heights(ground, k)
         s = speed[k]
         known = np.isfinite(h) & np.isfinite(s)
-        stance = _stance(h / leg[k], s / leg[k], thresholds, known, fps, params)
+        measured = None if complete else np.isfinite(tip[k]).all(axis=1)
+        stance = _stance(h / leg[k], s / leg[k], thresholds, known, fps, params, measured)
         stance = _bridge_unknown(stance, known, tip[k], leg[k], params, fps)
         stance = _fill_non_steps(stance, known, tip[k], leg[k], belt, params, fps)
         names = [points.names[i] for i in foot_idx[k]]
@@ -480,9 +482,11 @@ def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np
 
 
 def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarray],
-            known: np.ndarray, fps: float, p: SupportParams) -> np.ndarray:
+            known: np.ndarray, fps: float, p: SupportParams,
+            measured: np.ndarray | None = None) -> np.ndarray:
     """Stance mask from normalized height (leg lengths) and speed (leg lengths/s), with the
-    enter and exit speed thresholds of every frame (`speed_thresholds`)."""
+    enter and exit speed thresholds of every frame (`speed_thresholds`); ``measured``: frames
+    where the foot's extremity itself has a sample (None: all)."""
     s_enter, s_exit = thresholds
     with np.errstate(invalid="ignore"):
         enter = known & (h < p.height_enter_leglen) & (s < s_enter)
@@ -492,14 +496,15 @@ def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarr
     # Close short gaps first, so that a contact split by one noisy sample is refined as one.
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     if p.refine and stance.any():
-        stance = _refine(stance, h, s, s_exit, known, p)
+        stance = _refine(stance, h, s, s_exit, known, p, measured)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
 
 
 def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray,
-            known: np.ndarray, p: SupportParams) -> np.ndarray:
+            known: np.ndarray, p: SupportParams, measured: np.ndarray | None = None
+            ) -> np.ndarray:
     """Move each contact's ends to where the foot reaches or leaves its level, within noise.
 
     Threshold detection is late at touchdown and lift-off (the foot is down but not yet slow,
@@ -550,19 +555,22 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
         hi[r[ok]] += 1
         moving[r[~ok]] = False
         moving &= hi < next_start
-    lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p)
+    lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p,
+                 measured)
     return iv.cover(lo, hi, n)
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
-            p: SupportParams) -> np.ndarray:
+            p: SupportParams, measured: np.ndarray | None) -> np.ndarray:
     """Touchdown at the impact: the frame near each contact's start where the foot's descent
     stops most sharply (largest upward second difference of its height).
 
     A paw keeps settling for a few millimetres after it lands (pads compress), so "reached its
     final level" is late; the end of the fall is not. Candidates are the frames within three of
-    the current start whose height is under the exit threshold; a kink under
-    ``impact_min_leglen`` (noise) changes nothing.
+    the current start whose height is under the exit threshold and whose four heights c-1 … c+2
+    all measure the foot's extremity (``measured``: where its sample is missing the lowest
+    point is another joint, and the height "falls" onto the extremity when it comes back); a
+    kink under ``impact_min_leglen`` (noise) changes nothing.
     """
     n = len(h)
     out = lo.copy()
@@ -581,6 +589,8 @@ def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
         fall_pos = np.maximum(fall, 0)
         stays = (after_hi <= h[c] + 0.25 * fall_pos) & (h[c] - after_lo <= 0.5 * fall_pos)
         low = (h[c] <= p.height_exit_leglen) & (fall > 0) & stays
+    if measured is not None:
+        valid &= measured[c - 1] & measured[c] & measured[c + 1] & measured[c + 2]
     score = np.where(valid & low & np.isfinite(kink), kink, -np.inf)
     best = np.argmax(score, axis=1)
     gain = score[np.arange(len(lo)), best]

@@ -39,6 +39,7 @@ class FillReport:
     by_flow: int
     by_line: int
     too_long: int
+    by_pose: int = 0  # the pose file's own low-likelihood sample, confirmed by one flow direction
 
     def to_dict(self) -> dict:
         return self.__dict__.copy()
@@ -65,11 +66,15 @@ def _flow(a, b, xy, params: TrackParams):
 
 def fill_from_video(video: str | Path, points: Points, scale_px: float,
                     params: TrackParams = TrackParams(),
-                    progress: Callable[[int], None] = lambda i: None) -> tuple[Points, FillReport]:
+                    progress: Callable[[int], None] = lambda i: None,
+                    candidates: np.ndarray | None = None) -> tuple[Points, FillReport]:
     """Fill the missing (NaN) samples of 2-D ``points`` from ``video``.
 
     ``scale_px``: the body scale in pixels (withers height) that the disagreement threshold is a
-    fraction of. Returns the filled points (confidence: 1 known, 0.1-0.9 filled) and a report.
+    fraction of. ``candidates`` (frames, points, 2): the pose file's own positions for the
+    samples it was unsure of; where the two flow directions disagree, such a sample is kept if
+    one of them confirms it (a planted hoof tracked back from its next sure sample), before the
+    straight line. Returns the filled points (confidence: 1 known, 0.1-0.9 filled) and a report.
     """
     import cv2
 
@@ -108,7 +113,8 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
                 raise VideoError(f"the video ends at frame {f}, the tracks have {n}", video)
             buf.append((f, _gray(frame)))
             for j, a, b in by_end.get(f, []):
-                _fill_gap(pos, conf, j, a, b, dict(buf), scale_px, params, report)
+                _fill_gap(pos, conf, j, a, b, dict(buf), scale_px, params, report,
+                          None if candidates is None else candidates[a:b, j])
             progress(f)
             f += 1
     finally:
@@ -116,7 +122,7 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
     return replace(points, positions=pos, confidence=conf), report
 
 
-def _fill_gap(pos, conf, j, a, b, frames, scale_px, params, report) -> None:
+def _fill_gap(pos, conf, j, a, b, frames, scale_px, params, report, candidate=None) -> None:
     start, end = pos[a - 1, j], pos[b, j]
     length = b - a
     t = (np.arange(a, b) - (a - 1)) / (b - (a - 1))
@@ -140,11 +146,19 @@ def _fill_gap(pos, conf, j, a, b, frames, scale_px, params, report) -> None:
     blend = fwd * (1 - t)[:, None] + bwd * t[:, None]
     gap = np.linalg.norm(fwd - bwd, axis=1)
     agree = np.isfinite(gap) & (gap <= params.disagreement_body * scale_px)
-    pos[a:b, j] = np.where(agree[:, None], blend, line)
-    c = np.exp(-np.nan_to_num(gap, nan=np.inf) / (params.disagreement_body * scale_px))
-    conf[a:b, j] = np.where(agree, 0.5 + 0.4 * c, 0.2)
+    tol = params.disagreement_body * scale_px
+    confirmed = np.zeros(length, bool)
+    if candidate is not None:
+        with np.errstate(invalid="ignore"):
+            confirmed = ~agree & ((np.linalg.norm(candidate - fwd, axis=1) <= tol)
+                                  | (np.linalg.norm(candidate - bwd, axis=1) <= tol))
+    pos[a:b, j] = np.where(agree[:, None], blend, np.where(confirmed[:, None], candidate, line)
+                           if candidate is not None else line)
+    c = np.exp(-np.nan_to_num(gap, nan=np.inf) / tol)
+    conf[a:b, j] = np.where(agree, 0.5 + 0.4 * c, np.where(confirmed, 0.7, 0.2))
     report.by_flow += int(agree.sum())
-    report.by_line += int((~agree).sum())
+    report.by_pose += int(confirmed.sum())
+    report.by_line += int((~agree & ~confirmed).sum())
 
 
 def keyframe_points(path: str | Path, n_frames: int, fps: float, width: int, height: int,

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ..detect import format_support_text, run_detect
+from ..detect import format_support_text, repairs_summary, run_detect
 from ..errors import MkmquadError
 from ..io.support_table import write_support_table
 from ..support import SupportParams
@@ -68,6 +68,9 @@ def detect(
                                                     "in-place motion).", min=0.0)] = None,
     pattern: Annotated[str | None, typer.Option("--pattern", help="Override the foot posture: "
                                                 "plantigrade, digitigrade or unguligrade.")] = None,
+    repair: Annotated[bool, typer.Option("--repair/--no-repair", help="Pose tracks: undo "
+                                         "left/right identity swaps and drop labels put on the "
+                                         "other leg's point, before detecting.")] = True,
     video: VideoOpt = None,
     overlay: OverlayOpt = None,
     fps: FpsOpt = None,
@@ -99,7 +102,8 @@ def detect(
     """
     src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     lm = limb_map_for(src, limb, limbs)
-    det = run_detect(src, lm, support_params(height, speed, treadmill, pattern), auto=auto)
+    det = run_detect(src, lm, support_params(height, speed, treadmill, pattern), auto=auto,
+                     repair=repair)
     if output is not None:
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
                             det.support.fps, output)
@@ -112,6 +116,8 @@ def detect(
         out = det.support.to_dict()
         if det.auto is not None:
             out["auto"] = det.auto
+        if det.repairs is not None:
+            out["repairs"] = repairs_summary(det.repairs)
         print_json(out)
     else:
         typer.echo(format_support_text(det))
@@ -476,6 +482,10 @@ def track(
     max_gap: Annotated[int, typer.Option("--max-gap", help="Longest gap (frames) filled by "
                                          "optical flow; longer ones are interpolated.", min=1)]
     = 8,
+    repair: Annotated[bool, typer.Option("--repair", help="With --init-from: first undo the "
+                                         "left/right identity swaps of the legs' points and drop "
+                                         "labels put on the other leg's point (they are then "
+                                         "refilled like the low-likelihood samples).")] = False,
     json_out: JsonOpt = False,
 ):
     """Fill 2-D tracks from the video: between two trusted positions of a point, pyramidal
@@ -486,36 +496,59 @@ def track(
 
       mkmquad track walk.avi --init-from "walk DLC_model.h5" -o repaired.csv
 
+      mkmquad track walk.avi --init-from "walk DLC_model.h5" --repair -o repaired.csv
+
       mkmquad track walk.avi --keyframes clicks.csv -o tracks.csv
     """
     from ..io.points_table import write_points
     from ..io.registry import load
     from ..io.tracks import TrackOptions
     from ..limbs import find_limb_map
+    from ..swaps import repair_swaps
     from ..track import TrackParams, fill_from_video, keyframe_points, video_info
 
     if (init_from is None) == (keyframes is None):
         raise typer.BadParameter("give one of --init-from and --keyframes")
+    if repair and init_from is None:
+        raise typer.BadParameter("--repair works on a pose file: give --init-from")
     n, fps, width, height = video_info(video)
+    candidates = None
     if init_from is not None:
         pts = load(init_from, TrackOptions(fps=fps or None, min_likelihood=min_likelihood)).points
+        # the unsure samples as the pose file put them: kept where the flow confirms one
+        candidates = load(init_from, TrackOptions(fps=fps or None, min_likelihood=0.0)
+                          ).points.positions
     else:
         pts = keyframe_points(keyframes, n, fps or 30.0, width, height)
+    repairs = None
     try:
-        scale = find_limb_map(pts).limbs["LF"].length
+        lm = find_limb_map(pts)
+        scale = lm.limbs["LF"].length
     except MkmquadError:
+        if repair:
+            raise
         scale = 0.25 * height  # no legs known: a quarter of the image height as body scale
+    if repair:
+        pts, repairs = repair_swaps(pts, lm)
     import sys
 
     with typer.progressbar(length=n, label="tracking", file=sys.stderr) as bar:
         filled, report = fill_from_video(video, pts, scale, TrackParams(max_gap_frames=max_gap),
-                                         progress=lambda i: bar.update(1))
+                                         progress=lambda i: bar.update(1), candidates=candidates)
     write_points(filled, output)
     if json_out:
-        print_json(report.to_dict())
+        out = report.to_dict()
+        if repairs is not None:
+            out["repairs"] = repairs_summary(repairs)
+        print_json(out)
     else:
+        if repairs is not None:
+            r = repairs_summary(repairs)
+            typer.echo(f"repaired: {r['swaps']} left/right swaps undone, {r['dropped']} "
+                       "doubled labels dropped (refilled below); --json lists them")
         typer.echo(f"filled {report.filled} samples: {report.by_flow} by optical flow, "
-                   f"{report.by_line} by interpolation where the flow disagreed, "
+                   f"{report.by_pose} kept from the pose file where one flow direction "
+                   f"confirmed it, {report.by_line} by interpolation where the flow disagreed, "
                    f"{report.too_long} in gaps longer than {max_gap} frames; wrote {output}")
 
 

@@ -3,6 +3,7 @@ samples it had to reproduce (held out), in the same run as linear interpolation.
 
 from __future__ import annotations
 
+import json
 import warnings
 from dataclasses import replace
 
@@ -90,3 +91,62 @@ def test_track_needs_one_source_and_a_readable_video(tmp_path):
     res = runner.invoke(app, ["track", str(tmp_path / "v.avi"), "--keyframes", str(kf), "-o",
                               str(tmp_path / "o.csv")])
     assert res.exit_code == 1 and "cannot read this video" in res.stderr
+
+
+def _boundaries_within(orig: dict, other: dict, frames: int) -> tuple[int, list]:
+    """Support starts/ends of ``orig`` that can be judged (not at the clip's ends, no unknown
+    sample within two frames in either detection) and those ``other`` misses by > 1 frame."""
+    judged, off = 0, []
+    for k, limb in orig["limbs"].items():
+        unknown = np.zeros(frames, bool)
+        for d in (orig, other):
+            for s, e in d["limbs"][k]["unknown"]:
+                unknown[s:e] = True
+        for idx, name in ((0, "start"), (1, "end")):
+            theirs = [iv[idx] for iv in other["limbs"][k]["stance"]]
+            for iv in limb["stance"]:
+                x = iv[idx]
+                if x <= 1 or x >= frames - 1 or unknown[max(0, x - 2):x + 2].any():
+                    continue
+                judged += 1
+                miss = min((abs(y - x) for y in theirs), default=frames)
+                if miss > 1:
+                    off.append((k, name, x, miss))
+    return judged, off
+
+
+def test_track_repair_keeps_the_supports_of_the_pose_file(tmp_path):
+    """`track --repair` on the Bob walk: swaps looked for, unsure samples refilled (the pose
+    file's own sample kept where one flow direction confirms it). Detection on the result
+    against detection on the DeepLabCut file itself: measured 15 of 16 judged support ends
+    within one frame; the other is an RH lift-off (42 vs 44, a hoof rolling over its toe,
+    whose contact level moves with the refilled sample at frame 36)."""
+    out = tmp_path / "repaired.csv"
+    res = runner.invoke(app, ["track", str(shared_file(BOB + ".avi")), "--init-from",
+                              str(shared_file(BOB_H5)), "--repair", "-o", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    report = json.loads(res.stdout)
+    assert {"swaps", "dropped", "changes"} <= set(report["repairs"])
+    assert report["by_pose"] > 0 and report["by_flow"] > 0
+    orig = json.loads(runner.invoke(app, ["detect", str(shared_file(BOB_H5)), "--json"]).stdout)
+    again = runner.invoke(app, ["detect", str(out), "--fps", "15", "--json"])
+    assert again.exit_code == 0, again.output
+    judged, off = _boundaries_within(orig, json.loads(again.stdout), orig["frames"])
+    assert judged >= 14 and len(off) <= 1 and all(miss <= 2 for *_, miss in off), off
+
+
+def test_repair_needs_a_pose_file(tmp_path):
+    kf = tmp_path / "kf.csv"
+    kf.write_text("frame,point,x,y\n0,hoof,10,20\n")
+    res = runner.invoke(app, ["track", str(shared_file(BOB + ".avi")), "--keyframes", str(kf),
+                              "--repair", "-o", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2 and "--repair works on a pose file" in res.output
+
+
+def test_detect_says_what_it_repaired():
+    res = runner.invoke(app, ["detect", str(shared_file(BOB_H5)), "--json"])
+    assert "repairs" in json.loads(res.stdout)
+    res = runner.invoke(app, ["detect", str(shared_file(BOB_H5)), "--json", "--no-repair"])
+    assert "repairs" not in json.loads(res.stdout)
+    res = runner.invoke(app, ["detect", str(shared_file(BOB_H5))])
+    assert "left/right swaps undone" in res.stdout
