@@ -18,7 +18,11 @@ def runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_list(mask: np.ndarray) -> list[tuple[int, int]]:
-    starts, ends = runs(mask)
+    return as_list(*runs(mask))
+
+
+def as_list(starts: np.ndarray, ends: np.ndarray) -> list[tuple[int, int]]:
+    """Interval arrays as the ``[(start, end), ...]`` lists the results carry."""
     return list(zip(starts.tolist(), ends.tolist(), strict=True))
 
 

@@ -280,7 +280,8 @@ def detect_support(points: Points, limb_map: LimbMap,
     # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
     picked_pos = _pick(all_pos, columns.T)
     picked_h = _pick(all_h, columns.T)
-    picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s)
+    complete = bool(np.isfinite(all_pos).all())
+    picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s, complete)
     low_pos = dict(zip(LIMBS, picked_pos, strict=True))
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: dot(low_pos[k], axes.T) for k in LIMBS}  # (F, dims - 1) ground coordinates
@@ -322,7 +323,6 @@ def detect_support(points: Points, limb_map: LimbMap,
 
     limbs: dict[str, LimbSupport] = {}
     runs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    complete = bool(np.isfinite(all_pos).all())
     for k in LIMBS:
         h = heights(ground, k)
         s = speed[k]
@@ -335,7 +335,7 @@ def detect_support(points: Points, limb_map: LimbMap,
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
             if stance.any() else names[-1]
         runs[k] = iv.runs(stance)
-        limbs[k] = LimbSupport(point=point, stance=_pairs(*runs[k]), unknown=_runs(~known),
+        limbs[k] = LimbSupport(point=point, stance=iv.as_list(*runs[k]), unknown=_runs(~known),
                                height=h, speed=s, leg_length=leg[k])
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
@@ -397,10 +397,11 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
 
 
 def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, fps: float,
-                     smooth_s: float) -> np.ndarray:
+                     smooth_s: float, complete: bool | None = None) -> np.ndarray:
     """``_velocity`` of every point of ``pos`` (F, M, dims), taken at ``columns`` (F, c): the
     velocity of the point chosen in each frame (each foot's lowest), limb-major (c, F, dims).
-    ``picked`` (c, F, dims) holds the chosen points' positions.
+    ``picked`` (c, F, dims) holds the chosen points' positions; ``complete``: whether ``pos``
+    has no gap (checked here when not given).
 
     The Savitzky-Golay derivative is a fixed linear filter inside the signal, so on complete
     data it runs on the chosen series themselves, and only the few frames where the choice
@@ -411,7 +412,9 @@ def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, f
     window = min(max(3, int(round(smooth_s * fps)) | 1), n if n % 2 else n - 1)
     half = window // 2
     rows = np.arange(n)[:, None]
-    if n < 2 * window or not np.isfinite(pos).all():
+    if complete is None:
+        complete = bool(np.isfinite(pos).all())
+    if n < 2 * window or not complete:
         full = _velocity(pos.reshape(n, -1), fps, smooth_s).reshape(pos.shape)
         return np.ascontiguousarray(np.moveaxis(full[rows, columns], 1, 0))
     coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
@@ -465,10 +468,6 @@ def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return iv.run_list(mask)
-
-
-def _pairs(starts: np.ndarray, ends: np.ndarray) -> list[tuple[int, int]]:
-    return list(zip(starts.tolist(), ends.tolist(), strict=True))
 
 
 _hysteresis = iv.hysteresis
@@ -770,7 +769,7 @@ def _mark_locomotion(limbs, runs, points, foot_idx, belt, params) -> dict:
         long = e1 - s1 >= params.locomotion_min_steps
         member = iv.cover(s1[long], e1[long], n)
         out[k] = a[member], b[member]
-        ls.locomotion_stance = _pairs(*out[k])
+        ls.locomotion_stance = iv.as_list(*out[k])
     return out
 
 

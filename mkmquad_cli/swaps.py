@@ -24,7 +24,7 @@ of the leg length, so one setting serves any image size.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -74,8 +74,6 @@ def repair_swaps(points: Points, limb_map: LimbMap, params: SwapParams = SwapPar
                  ) -> tuple[Points, list[Repair]]:
     """``points`` with the left/right swaps undone and doubled labels dropped (NaN, confidence
     0), and what was changed, in frame order."""
-    from dataclasses import replace
-
     pos = points.positions.copy()
     conf = None if points.confidence is None else points.confidence.copy()
     fps = points.fps

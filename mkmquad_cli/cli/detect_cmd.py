@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Annotated
 
@@ -500,6 +500,8 @@ def track(
 
       mkmquad track walk.avi --keyframes clicks.csv -o tracks.csv
     """
+    import numpy as np
+
     from ..io.points_table import write_points
     from ..io.registry import load
     from ..io.tracks import TrackOptions
@@ -514,10 +516,16 @@ def track(
     n, fps, width, height = video_info(video)
     candidates = None
     if init_from is not None:
-        pts = load(init_from, TrackOptions(fps=fps or None, min_likelihood=min_likelihood)).points
-        # the unsure samples as the pose file put them: kept where the flow confirms one
-        candidates = load(init_from, TrackOptions(fps=fps or None, min_likelihood=0.0)
-                          ).points.positions
+        # read once, every sample: the unsure ones (under --min-likelihood) are refilled, and
+        # kept as the pose file put them where the flow confirms one
+        raw = load(init_from, TrackOptions(fps=fps or None, min_likelihood=0.0)).points
+        candidates = raw.positions
+        pts = raw
+        if raw.confidence is not None:
+            pos = raw.positions.copy()
+            pos[raw.confidence < min_likelihood] = np.nan
+            pts = replace(raw, positions=pos,
+                          meta={**raw.meta, "min_likelihood": min_likelihood})
     else:
         pts = keyframe_points(keyframes, n, fps or 30.0, width, height)
     repairs = None
