@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import re
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
@@ -263,7 +265,7 @@ def detect_support(points: Points, limb_map: LimbMap,
 
     pos = points.positions
     if points.confidence is not None and params.despike:
-        pos = _despike(pos)
+        pos = _despike(pos, points.confidence)
     dims = pos.shape[2]
     # Every foot point of every limb in one gather.
     all_idx = [i for k in LIMBS for i in foot_idx[k]]
@@ -328,8 +330,9 @@ def detect_support(points: Points, limb_map: LimbMap,
         s = speed[k]
         known = np.isfinite(h) & np.isfinite(s)
         measured = None if complete else np.isfinite(tip[k]).all(axis=1)
-        stance = _stance(h / leg[k], s / leg[k], thresholds, known, fps, params, measured)
-        stance = _bridge_unknown(stance, known, tip[k], leg[k], params, fps)
+        bridge = partial(_bridge_unknown, known=known, tip=tip[k], leg=leg[k], p=params, fps=fps)
+        stance = bridge(_stance(h / leg[k], s / leg[k], thresholds, known, fps, params, measured,
+                                bridge))
         stance = _fill_non_steps(stance, known, tip[k], leg[k], belt, params, fps)
         names = [points.names[i] for i in foot_idx[k]]
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
@@ -351,9 +354,11 @@ def detect_support(points: Points, limb_map: LimbMap,
     )
 
 
-def _despike(pos: np.ndarray) -> np.ndarray:
+def _despike(pos: np.ndarray, conf: np.ndarray) -> np.ndarray:
     """Three-sample running median per coordinate: pose estimators jump for a single frame
-    (a hoof taken for its neighbour), which would read as a burst of speed. NaNs stay NaN."""
+    (a hoof taken for its neighbour), which would read as a burst of speed. NaNs stay NaN,
+    and a sample clearly surer than both its neighbours (a keyframe between filled samples)
+    is theirs to follow, not to be replaced by them."""
     from scipy.ndimage import median_filter
 
     out = pos.copy()
@@ -362,6 +367,9 @@ def _despike(pos: np.ndarray) -> np.ndarray:
     med = median_filter(filled, size=(3, 1, 1), mode="nearest")
     # only where the three samples are all known
     ok = finite & np.roll(finite, 1, 0) & np.roll(finite, -1, 0)
+    c = np.nan_to_num(conf)
+    neighbours = np.maximum(np.roll(c, 1, 0), np.roll(c, -1, 0))
+    ok &= ~(c >= neighbours + 0.05)[:, :, None]
     out[ok] = med[ok]
     return out
 
@@ -482,10 +490,12 @@ def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np
 
 def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarray],
             known: np.ndarray, fps: float, p: SupportParams,
-            measured: np.ndarray | None = None) -> np.ndarray:
+            measured: np.ndarray | None = None,
+            bridge: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Stance mask from normalized height (leg lengths) and speed (leg lengths/s), with the
     enter and exit speed thresholds of every frame (`speed_thresholds`); ``measured``: frames
-    where the foot's extremity itself has a sample (None: all)."""
+    where the foot's extremity itself has a sample (None: all); ``bridge``: joins the parts of
+    one support split by unknown samples (`_bridge_unknown`), so that it is refined as one."""
     s_enter, s_exit = thresholds
     with np.errstate(invalid="ignore"):
         enter = known & (h < p.height_enter_leglen) & (s < s_enter)
@@ -495,7 +505,8 @@ def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarr
     # Close short gaps first, so that a contact split by one noisy sample is refined as one.
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     if p.refine and stance.any():
-        stance = _refine(stance, h, s, s_exit, known, p, measured)
+        stance = _refine(stance if bridge is None else bridge(stance), h, s, s_exit, known, p,
+                         measured)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known

@@ -2,9 +2,10 @@
 
 Trackers started from one frame lose a swinging hoof within a few frames; between two trusted
 samples, pyramidal Lucas-Kanade optical flow run forwards from the first and backwards from the
-second, blended by distance to each, is more accurate than a straight line — and where the two
-directions disagree the line is kept. Every filled sample gets a confidence. Frames are read
-once, in order, with a buffer of a few frames (memory does not grow with the video).
+second, blended by distance to each, is more accurate than interpolation — and where the two
+directions disagree a shape-preserving interpolation (PCHIP) through the point's known samples
+is kept. Every filled sample gets a confidence. Frames are read once, in order, with a buffer of
+a few frames (memory does not grow with the video).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ class TrackParams:
     window_px: int = 41  # Lucas-Kanade window
     levels: int = 5  # pyramid levels
     #: Forward and backward estimates further apart than this fraction of the body scale
-    #: (withers height) mean the flow lost the point: the linear interpolation is kept.
+    #: (withers height) mean the flow lost the point: the interpolation is kept.
     disagreement_body: float = 0.05
 
 
@@ -74,7 +75,7 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
     fraction of. ``candidates`` (frames, points, 2): the pose file's own positions for the
     samples it was unsure of; where the two flow directions disagree, such a sample is kept if
     one of them confirms it (a planted hoof tracked back from its next sure sample), before the
-    straight line. Returns the filled points (confidence: 1 known, 0.1-0.9 filled) and a report.
+    interpolation. Returns the filled points (confidence: 1 known, 0.1-0.9 filled) and a report.
     """
     import cv2
 
@@ -93,6 +94,7 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
         for a, b in zip(edges[::2], edges[1::2], strict=True):
             if a > 0 and b < n:
                 gaps.append((j, int(a), int(b)))
+    curve = _interpolant(pos, known)
     report = FillReport(0, 0, 0, 0)
     cap = cv2.VideoCapture(str(video))
     if not cap.isOpened():
@@ -113,7 +115,7 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
                 raise VideoError(f"the video ends at frame {f}, the tracks have {n}", video)
             buf.append((f, _gray(frame)))
             for j, a, b in by_end.get(f, []):
-                _fill_gap(pos, conf, j, a, b, dict(buf), scale_px, params, report,
+                _fill_gap(pos, conf, j, a, b, dict(buf), curve[a:b, j], scale_px, params, report,
                           None if candidates is None else candidates[a:b, j])
             progress(f)
             f += 1
@@ -122,11 +124,27 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
     return replace(points, positions=pos, confidence=conf), report
 
 
-def _fill_gap(pos, conf, j, a, b, frames, scale_px, params, report, candidate=None) -> None:
+def _interpolant(pos: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Each point's known samples joined by a shape-preserving cubic (PCHIP): where the flow
+    cannot be trusted. Unlike a straight line it does not overshoot, and a hoof planted on one
+    side of a gap leaves (or reaches) the ground with zero speed instead of lifting at once."""
+    from scipy.interpolate import PchipInterpolator
+
+    out = np.full_like(pos, np.nan)
+    frames = np.arange(len(pos))
+    for j in range(pos.shape[1]):
+        have = np.flatnonzero(known[:, j])
+        if len(have) >= 2:
+            inside = frames[have[0]:have[-1] + 1]
+            out[inside, j] = PchipInterpolator(have, pos[have, j], axis=0)(inside)
+    return out
+
+
+def _fill_gap(pos, conf, j, a, b, frames, line, scale_px, params, report,
+              candidate=None) -> None:
     start, end = pos[a - 1, j], pos[b, j]
     length = b - a
     t = (np.arange(a, b) - (a - 1)) / (b - (a - 1))
-    line = start[None, :] * (1 - t)[:, None] + end[None, :] * t[:, None]
     report.filled += length
     if length > params.max_gap_frames or any(f not in frames for f in range(a - 1, b + 1)):
         pos[a:b, j] = line

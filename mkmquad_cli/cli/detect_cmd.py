@@ -490,7 +490,8 @@ def track(
 ):
     """Fill 2-D tracks from the video: between two trusted positions of a point, pyramidal
     Lucas-Kanade optical flow forwards from the first and backwards from the second, blended by
-    distance, the straight line where the two disagree; every filled sample gets a confidence.
+    distance, a shape-preserving interpolation where the two disagree; every filled sample gets
+    a confidence.
 
     Examples:
 

@@ -118,9 +118,8 @@ def _boundaries_within(orig: dict, other: dict, frames: int) -> tuple[int, list]
 def test_track_repair_keeps_the_supports_of_the_pose_file(tmp_path):
     """`track --repair` on the Bob walk: swaps looked for, unsure samples refilled (the pose
     file's own sample kept where one flow direction confirms it). Detection on the result
-    against detection on the DeepLabCut file itself: measured 15 of 16 judged support ends
-    within one frame; the other is an RH lift-off (42 vs 44, a hoof rolling over its toe,
-    whose contact level moves with the refilled sample at frame 36)."""
+    against detection on the DeepLabCut file itself: every judged support end within one frame
+    (measured 16 of 16)."""
     out = tmp_path / "repaired.csv"
     res = runner.invoke(app, ["track", str(shared_file(BOB + ".avi")), "--init-from",
                               str(shared_file(BOB_H5)), "--repair", "-o", str(out), "--json"])
@@ -132,7 +131,7 @@ def test_track_repair_keeps_the_supports_of_the_pose_file(tmp_path):
     again = runner.invoke(app, ["detect", str(out), "--fps", "15", "--json"])
     assert again.exit_code == 0, again.output
     judged, off = _boundaries_within(orig, json.loads(again.stdout), orig["frames"])
-    assert judged >= 14 and len(off) <= 1 and all(miss <= 2 for *_, miss in off), off
+    assert judged >= 14 and not off, off
 
 
 def test_repair_needs_a_pose_file(tmp_path):

@@ -19,12 +19,13 @@ W, H = 640, 360
 COLOURS = {"LF": (200, 80, 40), "RF": (40, 40, 200), "LH": (40, 160, 40), "RH": (20, 140, 240)}
 
 
-def render(tmp_path):
-    motion, truth = synthesize(SynthSpec(gait="walk", fps=60, strides=3))
+def render(tmp_path, spec: SynthSpec):
+    motion, truth = synthesize(spec)
     pts = motion.points()
     legs = {k: leg_names(k)[1:] for k in ("LF", "RF", "LH", "RH")}
     names = [n for k in legs for n in legs[k]]
-    xy = pts.positions[:, [pts.index[n] for n in names]][:, :, :2] * 300.0
+    xy = pts.positions[:, [pts.index[n] for n in names]][:, :, :2]
+    xy *= min(300.0, (W - 80) / np.ptp(xy[..., 0]))  # px per metre: the animal stays in view
     xy[..., 0] += 40 - xy[..., 0].min()
     xy[..., 1] = H - 40 - xy[..., 1]
     rng = np.random.default_rng(0)
@@ -58,18 +59,34 @@ def footfall_errors(support, truth):
     return np.abs(np.array(errs))
 
 
-def test_keyframes_every_five_frames_give_the_footfalls(tmp_path):
-    video, xy, names, legs, truth = render(tmp_path)
+def track_from_keyframes(tmp_path, spec: SynthSpec, every: int = 5):
+    """Render ``spec``, keep every ``every``-th frame's true positions (and the last), fill the
+    rest from the video; the filled tracks, their report, the true positions and footfall
+    errors (frames) of `detect` on the filled tracks."""
+    video, xy, names, legs, truth = render(tmp_path, spec)
     keyed = np.full(xy.shape, np.nan)
-    keyed[::5] = xy[::5]
+    keyed[::every] = xy[::every]
     keyed[-1] = xy[-1]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        lm = find_limb_map(Points(names, xy, 60.0, up_axis="-y", units="px"), legs)
-    filled, report = fill_from_video(video, Points(names, keyed, 60.0, up_axis="-y",
+        lm = find_limb_map(Points(names, xy, spec.fps, up_axis="-y", units="px"), legs)
+    filled, report = fill_from_video(video, Points(names, keyed, spec.fps, up_axis="-y",
                                                    units="px"), lm.limbs["LF"].length)
-    assert report.by_flow > report.by_line  # the flow, not the line, did most of the work
+    return filled, report, xy, footfall_errors(detect_support(filled, lm), truth)
+
+
+def test_keyframes_every_five_frames_give_the_footfalls(tmp_path):
+    filled, report, xy, errs = track_from_keyframes(tmp_path, SynthSpec(gait="walk", fps=60,
+                                                                        strides=3))
+    assert report.by_flow > report.by_line  # the flow, not the interpolation, did most of it
     assert np.nanmedian(np.linalg.norm(filled.positions - xy, axis=2)) < 1.0  # pixels
-    errs = footfall_errors(detect_support(filled, lm), truth)
     assert len(errs) >= 16
-    assert np.median(errs) <= 1 and np.percentile(errs, 90) <= 1 and errs.max() <= 2
+    assert errs.max() <= 1, errs  # every touchdown and lift-off
+
+
+def test_a_trot_from_keyframes_keeps_its_footfalls_within_a_frame_or_two(tmp_path):
+    """The faster gaits, at this video's scale (legs ~75 px, 1 px = 1.4% of a leg): measured
+    trot, pace and amble at 60 fps, 20-22 events each, all within 1 frame but one at 2."""
+    *_, errs = track_from_keyframes(tmp_path, SynthSpec(gait="trot", fps=60, strides=3))
+    assert len(errs) >= 16 and np.median(errs) <= 1 and np.mean(errs <= 1) >= 0.9, errs
+    assert errs.max() <= 2, errs
