@@ -1,5 +1,6 @@
 """Video propagation throughput (frames/s) on the full-resolution Bob walk video, single core,
-with every other frame's confident samples hidden (the accuracy figures are in the tests).
+with every other frame's confident samples hidden (the accuracy figures are in the tests);
+the peer, measured in the same run, is decoding the same video to grey frames and nothing else.
 
 Run:  OMP_NUM_THREADS=1 python benchmarks/bench_track.py   (needs the shared test data)
 """
@@ -41,12 +42,25 @@ def main() -> None:
     pos = pts.positions.copy()
     pos[1:-1:2][known[1:-1:2]] = np.nan  # every other frame hidden: one-frame gaps everywhere
     t0 = time.perf_counter()
+    cap = cv2.VideoCapture(str(video))
+    decoded = 0
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        decoded += 1
+    cap.release()
+    decode_fps = decoded / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
     _, report = fill_from_video(video, replace(pts, positions=pos), withers)
     dt = time.perf_counter() - t0
     print(f"{pts.n_frames} frames of 2208x1242 video, {len(pts.names)} points, "
           f"{report.filled} samples filled ({report.by_flow} by flow)")
     print(f"  propagation: {pts.n_frames / dt:.1f} frames/s, {report.filled / dt:.0f} samples/s "
           "(single thread, decoding included)")
+    print(f"  decoding alone: {decode_fps:.1f} frames/s -> propagation runs at "
+          f"{pts.n_frames / dt / decode_fps:.2f}x the decoder's pace")
 
 
 if __name__ == "__main__":

@@ -114,9 +114,13 @@ def fill_from_video(video: str | Path, points: Points, scale_px: float,
             if not ok:
                 raise VideoError(f"the video ends at frame {f}, the tracks have {n}", video)
             buf.append((f, _gray(frame)))
-            for j, a, b in by_end.get(f, []):
-                _fill_gap(pos, conf, j, a, b, dict(buf), curve[a:b, j], scale_px, params, report,
-                          None if candidates is None else candidates[a:b, j])
+            ending = by_end.get(f, [])
+            if ending:
+                frames = dict(buf)
+                for (j, a, b), chains in zip(ending, _propagate(frames, ending, pos, params),
+                                             strict=True):
+                    _fill_gap(pos, conf, j, a, b, chains, curve[a:b, j], scale_px, params,
+                              report, None if candidates is None else candidates[a:b, j])
             progress(f)
             f += 1
     finally:
@@ -140,27 +144,45 @@ def _interpolant(pos: np.ndarray, known: np.ndarray) -> np.ndarray:
     return out
 
 
-def _fill_gap(pos, conf, j, a, b, frames, line, scale_px, params, report,
+def _propagate(frames: dict, gaps: list, pos: np.ndarray, params: TrackParams) -> list:
+    """Forward and backward flow chains (each (length, 2)) of the ``gaps`` (point, first
+    missing, first known after) that end at the same frame, or None for a gap the buffer does
+    not cover. All the gaps' points cross a frame pair in one flow call: each call builds both
+    images' pyramids, the costly part."""
+    ok = [b - a <= params.max_gap_frames and all(f in frames for f in range(a - 1, b + 1))
+          for _, a, b in gaps]
+    todo = [g for g, good in zip(gaps, ok, strict=True) if good]
+    chains = {g: (np.full((g[2] - g[1], 2), np.nan), np.full((g[2] - g[1], 2), np.nan))
+              for g in todo}
+    if todo:
+        b = todo[0][2]
+        first = min(a for _, a, _ in todo)
+        for direction in (0, 1):  # forwards from a - 1, backwards from b
+            p = {g: pos[g[1] - 1, g[0]] if direction == 0 else pos[b, g[0]] for g in todo}
+            steps = range(first, b) if direction == 0 else range(b - 1, first - 1, -1)
+            for f in steps:  # a chain that lost its point stays lost (NaN)
+                live = [g for g in todo if g[1] <= f and np.isfinite(p[g]).all()]
+                if not live:
+                    continue
+                src = frames[f - 1] if direction == 0 else frames[f + 1]
+                moved = _flow(src, frames[f], np.array([p[g] for g in live]), params)
+                for g, q in zip(live, moved, strict=True):
+                    p[g] = q
+                    chains[g][direction][f - g[1]] = q
+    return [chains.get(g) for g in gaps]
+
+
+def _fill_gap(pos, conf, j, a, b, chains, line, scale_px, params, report,
               candidate=None) -> None:
-    start, end = pos[a - 1, j], pos[b, j]
     length = b - a
     t = (np.arange(a, b) - (a - 1)) / (b - (a - 1))
     report.filled += length
-    if length > params.max_gap_frames or any(f not in frames for f in range(a - 1, b + 1)):
+    if chains is None:  # too long, or longer than the frame buffer
         pos[a:b, j] = line
         conf[a:b, j] = 0.1
         report.too_long += length
         return
-    fwd = np.empty((length, 2))
-    p = start.copy()
-    for i, f in enumerate(range(a, b)):
-        p = _flow(frames[f - 1], frames[f], p[None], params)[0] if np.isfinite(p).all() else p
-        fwd[i] = p
-    bwd = np.empty((length, 2))
-    p = end.copy()
-    for i, f in enumerate(range(b - 1, a - 1, -1)):
-        p = _flow(frames[f + 1], frames[f], p[None], params)[0] if np.isfinite(p).all() else p
-        bwd[length - 1 - i] = p
+    fwd, bwd = chains
     blend = fwd * (1 - t)[:, None] + bwd * t[:, None]
     gap = np.linalg.norm(fwd - bwd, axis=1)
     agree = np.isfinite(gap) & (gap <= params.disagreement_body * scale_px)
