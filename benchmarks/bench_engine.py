@@ -5,13 +5,16 @@ Run:  python benchmarks/bench_engine.py
 
 The target (issue 6): a step for 1,000 characters under 16.7 ms (real time at 60 Hz), scaling
 linearly beyond. The peer in the same run is the real-time budget itself: the table prints the
-real-time factor (budget / step time) and the cost per character, so the scaling shows.
+real-time factor (budget / step time) and the cost per character, so the scaling shows; and,
+measured after the timing with tracemalloc, the memory a step allocates (its peak: the step
+works in the crowd's reused workspace, shown beside it).
 """
 
 from __future__ import annotations
 
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +43,7 @@ def main() -> None:
     terrain = HeightMap(np.random.default_rng(0).normal(0, 0.03, (200, 200)), cell=0.5)
     budget = 1.0 / FPS
     print(f"{'characters':>10} {'ms/step':>9} {'us/char':>8} {'char-steps/s':>13} "
-          f"{'real-time x':>11}")
+          f"{'real-time x':>11} {'kB alloc/step':>13} {'workspace MB':>12}")
     for count in (1, 100, 1000, 10000):
         rng = np.random.default_rng(count)
         crowd = Crowd.of(bank, [bodies[i % 3] for i in range(count)], terrain,
@@ -53,8 +56,15 @@ def main() -> None:
         for k in range(1, steps + 1):
             crowd.step(k / FPS)
         per_step = (time.perf_counter() - t0) / steps
+        tracemalloc.start()
+        before, _ = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        crowd.step((steps + 1) / FPS)
+        peak = tracemalloc.get_traced_memory()[1] - before
+        tracemalloc.stop()
         print(f"{count:10d} {per_step * 1e3:9.3f} {per_step / count * 1e6:8.2f} "
-              f"{count / per_step:13.0f} {budget / per_step:11.1f}")
+              f"{count / per_step:13.0f} {budget / per_step:11.1f} {peak / 1e3:13.1f} "
+              f"{crowd.workspace_bytes / 1e6:12.1f}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from .legs import cross, inner
 from .skeleton import Skeleton
+from .workspace import Workspace, apply, broadcast, scratch
 
 
 def rotation_sequence(skeleton: Skeleton, i: int) -> tuple[str, list[int]]:
@@ -85,14 +86,23 @@ def triad(rest_dir: np.ndarray, rest_hint: np.ndarray, aim: np.ndarray, hint: np
     return out
 
 
-def to_world(r: np.ndarray, v: np.ndarray) -> np.ndarray:
+def to_world(r: np.ndarray, v: np.ndarray, out: np.ndarray | None = None,
+             ws: Workspace | None = None) -> np.ndarray:
     """``r · v`` for rotations (3, 3, F) and vectors (3, F) or (3, k, F) (every k turned by the
-    frame's rotation)."""
-    out = np.empty((3,) + np.broadcast_shapes(r.shape[2:], v.shape[1:]))
+    frame's rotation), into ``out`` when given (it must not be ``v``)."""
+    ws = scratch(ws)
+    shape = broadcast(r.shape[2:], v.shape[1:])
+    out = ws("to_world", (3,) + shape) if out is None else out
+    term = ws("to_world.term", shape)
+    if shape[-1] < np.getbufsize() and (r.shape[2:] != shape or not r.flags.c_contiguous):
+        # the rotation spread over every k once (see `workspace.apply`)
+        spread = ws("to_world.r", (3, 3) + shape)
+        np.copyto(spread, r.reshape(r.shape[:2] + (1,) * (len(shape) - r.ndim + 2) + r.shape[2:]))
+        r = spread
     for i in range(3):  # row by row, into the output (no stacked temporaries)
-        np.multiply(r[i, 0], v[0], out=out[i])
-        out[i] += r[i, 1] * v[1]
-        out[i] += r[i, 2] * v[2]
+        apply(np.multiply, r[i, 0], v[0], out[i])
+        for j in (1, 2):
+            out[i] += apply(np.multiply, r[i, j], v[j], term)
     return out
 
 

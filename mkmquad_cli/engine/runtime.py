@@ -2,7 +2,9 @@
 
 As in ozz-animation, the offline side prepares compact arrays (`MotionBank.of`, `Crowd.of`);
 `Crowd.step(t)` only gathers, scales and adapts, over arrays of every character at once
-(component-major: vectors (3, ...), legs (…, 4, C)), with no file access. Per character:
+(component-major: vectors (3, ...), legs (…, 4, C)), with no file access and no allocation
+(every array of a step belongs to the crowd's `Workspace`, reused from step to step; the result
+is overwritten by the next step). Per character:
 
 1. **Sampling** — its motion at its local time (looped motions wrap and add their displacement
    per cycle), linear between frames, directions renormalized;
@@ -28,6 +30,7 @@ from ..legs import components, cross, inner, two_sphere, unit, wrist_from_scalar
 from ..limbs import LIMBS
 from ..normalized import NormalizedMotion
 from ..pose import to_world
+from ..workspace import Workspace, apply, broadcast, count, scratch
 
 _LEG_CHANNELS = ("leg_direction", "leg_scalars", "plane_leg", "plane_upper", "plane_distal")
 #: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.
@@ -42,28 +45,46 @@ RAISED_MIN_LEGLEN = 0.08
 EXTRA_ACTIONS = 3
 
 
-def phi(p1: np.ndarray, p2: np.ndarray, delta_p: float = DELTA_P, epsilon: float = EPSILON
-        ) -> np.ndarray:
+def phi(p1: np.ndarray, p2: np.ndarray, delta_p: float = DELTA_P, epsilon: float = EPSILON,
+        ws: Workspace | None = None) -> np.ndarray:
     """MKM's Φ(P¹, P²): 1 if P¹ ≥ P², 0 if P¹ < P² − ΔP, else exp(ln ε · ((P² − P¹)/ΔP)²)
     (equal priorities weigh alike)."""
-    gap = np.asarray(p2, float) - np.asarray(p1, float)
-    out = np.exp(np.log(epsilon) * (gap / delta_p) ** 2)
-    return np.where(gap <= 0, 1.0, np.where(gap > delta_p, 0.0, out))
+    ws = scratch(ws)
+    shape = broadcast(np.shape(p1), np.shape(p2))
+    gap = np.subtract(p2, p1, out=ws("gap", shape))
+    out = np.divide(gap, delta_p, out=ws("phi", shape))
+    np.multiply(out, out, out=out)
+    out *= np.log(epsilon)
+    np.exp(out, out=out)
+    mask = ws("mask", shape, bool)
+    np.copyto(out, 0.0, where=np.greater(gap, delta_p, out=mask))
+    np.copyto(out, 1.0, where=np.less_equal(gap, 0, out=mask))
+    return out if shape else out[()]
 
 
-def blend_weights(priorities: np.ndarray, active: np.ndarray) -> np.ndarray:
+def blend_weights(priorities: np.ndarray, active: np.ndarray, ws: Workspace | None = None
+                  ) -> np.ndarray:
     """Normalized weights (actions, ...) of active actions from their priorities (actions,
     ...): each action's weight is the product of Φ against every other active action, so an
     action is weighed down by those above it and ignored when far below; the weights of a part
     sum to 1."""
+    ws = scratch(ws)
+    priorities, active = np.asarray(priorities, float), np.asarray(active, bool)
     k = len(priorities)
-    w = np.where(active, 1.0, 0.0)
+    shape = broadcast(priorities.shape, active.shape)
+    w = ws("w", shape)
+    np.copyto(w, active)  # 1 active, 0 not
+    inactive = apply(np.not_equal, active, True, ws("inactive", shape, bool))
     for j in range(k):
         for q in range(k):
             if q != j:
-                w[j] = w[j] * np.where(active[q], phi(priorities[j], priorities[q]), 1.0)
-    total = w.sum(axis=0)
-    return w / np.where(total > 0, total, 1.0)
+                f = phi(priorities[j], priorities[q], ws=ws.sub("phi"))
+                np.copyto(f, 1.0, where=inactive[q])
+                w[j] *= f
+    total = np.sum(w, axis=0, out=ws("total", shape[1:]))
+    positive = np.greater(total, 0, out=ws("positive", shape[1:], bool))
+    np.copyto(total, 1.0, where=np.logical_not(positive, out=positive))
+    return apply(np.divide, w, total, w)
 
 
 @dataclass
@@ -107,14 +128,27 @@ class MotionBank:
                    {k: components(cat[k]) for k in _LEG_CHANNELS}, cat["support"].T == 1)
 
 
-def _turn(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Vectors (3, C) turned by ``angle`` (C,) about unit ``axis`` (3, C)."""
-    return Rotation.from_rotvec((axis * angle).T).apply(v.T).T
+def _turn(v: np.ndarray, axis: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+          ws: Workspace) -> np.ndarray:
+    """Vectors ``v`` (3, C) turned in place about unit ``axis`` (3, C) by the angles whose
+    cosines and sines are given (C,): Rodrigues' formula v·c + (k × v)·s + k (k·v)(1 − c),
+    written out because scipy's `Rotation` builds new objects and arrays at every call, and
+    the engine's step allocates nothing."""
+    c = v.shape[1]
+    along = inner(axis, v, ws=ws.sub("along"))
+    along *= np.subtract(1.0, cos, out=ws("1-cos", (c,)))
+    side = cross(axis, v, out=ws("side", (3, c)), ws=ws)
+    apply(np.multiply, side, sin, side)
+    apply(np.multiply, v, cos, v)
+    v += side
+    v += apply(np.multiply, axis, along, side)
+    return v
 
 
 @dataclass
 class CrowdPose:
-    """One step's result (component-major)."""
+    """One step's result (component-major). Its arrays are the crowd's own: the next step
+    overwrites them; `copy` what must be kept."""
 
     root: np.ndarray  # (3, C)
     body: np.ndarray  # (3, 3, C) body frames (columns forward, up, right)
@@ -125,6 +159,9 @@ class CrowdPose:
     extremity: np.ndarray
     stance: np.ndarray  # (4, C)
     clamped: np.ndarray  # (4, C) legs that could not reach
+
+    def copy(self) -> CrowdPose:
+        return CrowdPose(**{k: v.copy() for k, v in self.__dict__.items()})
 
 
 class Crowd:
@@ -141,8 +178,9 @@ class Crowd:
                  heading_deg: np.ndarray | None = None):
         c = len(body_size)
         self.bank, self.terrain = bank, terrain
-        self.lengths = np.asarray(lengths, float)  # (4 segments, 4 legs, C)
-        self.girdles = np.asarray(girdles, float)  # (3, 4, C), body frame, character units
+        # contiguous: the step's operations on strided arrays would take numpy buffers
+        self.lengths = np.ascontiguousarray(lengths, float)  # (4 segments, 4 legs, C)
+        self.girdles = np.ascontiguousarray(girdles, float)  # (3, 4, C), body frame, char. units
         self.size = np.asarray(body_size, float)  # (C,)
         self.motion = np.zeros(c, np.int64) if motion is None else np.asarray(motion).copy()
         start = np.zeros(c) if start_s is None else np.asarray(start_s, float)
@@ -170,6 +208,13 @@ class Crowd:
         self.extra_priority = np.zeros((EXTRA_ACTIONS, len(PARTS), c))
         l4 = self.lengths
         self.upper, self.distal = l4[0] + l4[1], l4[2] + l4[3]
+        # Constants of the step, and the arrays it works in (reused: a step allocates nothing).
+        self._rigid = l4[3] == 0.0  # legs without a phalanx segment
+        self._reach2 = self.upper * self.upper
+        self._reach_max = self.upper * (1 + 1e-9)
+        self._raised_min = RAISED_MIN_LEGLEN * (self.upper + self.distal)
+        self._length_f = bank.length.astype(float)
+        self._ws = Workspace()
 
     @classmethod
     def of(cls, bank: MotionBank, targets, terrain, **kw) -> Crowd:
@@ -183,6 +228,11 @@ class Crowd:
             sizes.append(g.body_size)
         return cls(bank, lengths.transpose(2, 1, 0), np.array(girdles).transpose(2, 1, 0),
                    np.array(sizes), terrain, **kw)
+
+    @property
+    def workspace_bytes(self) -> int:
+        """Memory of the arrays the step works in (allocated by the first steps, then reused)."""
+        return self._ws.nbytes
 
     # ---- commands (between steps)
 
@@ -234,81 +284,89 @@ class Crowd:
         self.blend_to[who] = t + switch_in_s + max(blend_s, 1e-6)
 
     # ---- the step
+    #
+    # Every array of a step lives in the crowd's workspace (`self._ws`, one named array per
+    # intermediate, allocated by the first step): ufuncs write into it with ``out=``, gathers
+    # are `np.take(..., out=)`, choices are `np.copyto(..., where=)`. The arithmetic is the one
+    # of the plain expressions in the comments, in the same order.
 
-    def _frames(self, motion: np.ndarray, phase: np.ndarray):
+    def _frames(self, ws: Workspace, motion: np.ndarray, phase: np.ndarray):
         """Where ``phase`` (frames) falls in ``motion``: the two frames around it in the bank,
         the weight of the second, and the cycles done (and a fraction at the seam)."""
         b = self.bank
-        n = b.length[motion]
-        ph = np.maximum(phase, 0.0)
-        cycles = np.floor(ph / n)
-        f = ph - cycles * n
-        i0 = np.floor(f).astype(np.int64)
-        w = f - i0
+        c = len(phase)
+        n = np.take(self._length_f, motion, out=ws("n", (c,)), mode="clip")
+        ph = np.maximum(phase, 0.0, out=ws("ph", (c,)))
+        cycles = np.floor(np.divide(ph, n, out=ws("cycles", (c,))), out=ws("cycles", (c,)))
+        f = np.subtract(ph, np.multiply(cycles, n, out=ws("f", (c,))), out=ws("f", (c,)))
+        i0 = np.floor(f, out=ws("i0", (c,)))
+        w = np.subtract(f, i0, out=ws("w", (c,)))
         # Between a cycle's last frame and the next cycle's first, the root has moved on by
         # one displacement: interpolating to the stored first frame would pull it back.
-        cycles = cycles + np.where(i0 + 1 >= n, w, 0.0)
-        return b.start[motion] + i0, b.start[motion] + (i0 + 1) % n, w, cycles
+        nxt = np.add(i0, 1.0, out=ws("next", (c,)))
+        seam = np.greater_equal(nxt, n, out=ws("seam", (c,), bool))
+        on_seam = ws("on_seam", (c,))
+        on_seam.fill(0.0)
+        np.copyto(on_seam, w, where=seam)
+        cycles += on_seam  # cycles + where(seam, w, 0)
+        np.remainder(nxt, n, out=nxt)
+        start = np.take(b.start, motion, out=ws("start", (c,), np.int64), mode="clip")
+        g0, g1 = ws("g0", (c,), np.int64), ws("g1", (c,), np.int64)
+        np.copyto(g0, i0, casting="unsafe")  # integral floats: exact
+        np.copyto(g1, nxt, casting="unsafe")
+        g0 += start
+        g1 += start
+        return g0, g1, w, cycles
 
-    def _root(self, motion: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _lerp(ws: Workspace, name: str, a: np.ndarray, g0, g1, w, one_minus_w) -> np.ndarray:
+        """``a[..., g0] * (1 - w) + a[..., g1] * w`` for bank arrays (..., N)."""
+        shape = a.shape[:-1] + (len(w),)
+        out = np.take(a, g0, axis=-1, out=ws(name, shape), mode="clip")
+        apply(np.multiply, out, one_minus_w, out)
+        second = np.take(a, g1, axis=-1, out=ws(name + ".1", shape), mode="clip")
+        out += apply(np.multiply, second, w, second)
+        return out
+
+    def _root(self, ws: Workspace, motion: np.ndarray, phase: np.ndarray) -> np.ndarray:
         """The normalized root of ``motion`` at ``phase``, per character (cycles added)."""
-        g0, g1, w, cycles = self._frames(motion, phase)
-        root = self.bank.root
-        return root[:, g0] * (1 - w) + root[:, g1] * w + cycles * self.bank.displacement[:, motion]
+        return self._root_and_frames(ws, motion, phase)[0]
 
-    def _sample(self, motion: np.ndarray, phase: np.ndarray):
-        """Normalized channels of ``motion`` at ``phase`` (frames), per character."""
+    def _root_and_frames(self, ws: Workspace, motion: np.ndarray, phase: np.ndarray):
+        g0, g1, w, cycles = self._frames(ws, motion, phase)
+        c = len(w)
+        one_minus_w = np.subtract(1.0, w, out=ws("1-w", (c,)))
+        root = self._lerp(ws, "root", self.bank.root, g0, g1, w, one_minus_w)
+        disp = np.take(self.bank.displacement, motion, axis=1, out=ws("disp", (3, c)),
+                       mode="clip")
+        root += apply(np.multiply, cycles, disp, disp)
+        return root, (g0, g1, w, one_minus_w)
+
+    def _sample(self, ws: Workspace, motion: np.ndarray, phase: np.ndarray):
+        """Normalized channels of ``motion`` at ``phase`` (frames), per character: root, body
+        frame, leg channels, support."""
         b = self.bank
-        g0, g1, w, cycles = self._frames(motion, phase)
+        root, frames = self._root_and_frames(ws, motion, phase)
+        body = self._lerp(ws, "body", b.body, *frames)
+        legs = {k: self._lerp(ws, k, b.legs[k], *frames) for k in _LEG_CHANNELS}
+        support = np.take(b.support, frames[0], axis=1, out=ws("support", (4, len(phase)), bool),
+                          mode="clip")
+        return root, body, legs, support
 
-        def lerp(a):
-            return a[..., g0] * (1 - w) + a[..., g1] * w
-
-        root = lerp(b.root) + cycles * b.displacement[:, motion]
-        return root, lerp(b.body), {k: lerp(b.legs[k]) for k in _LEG_CHANNELS}, \
-            b.support[:, g0]
-
-    def _blend_actions(self, dt, velocity, height, body, legs, stance):
-        """The locomotion and the concurrent actions blended part by part with Φ weights:
-        the root part weighs the trajectory, height and trunk, each leg part its leg's channels;
-        a leg's support comes from the action that weighs most on it."""
-        b = self.bank
-        active = np.concatenate([np.ones((1, self.extra_motion.shape[1]), bool),
-                                 self.extra_motion >= 0])  # (K + 1, C)
-        pri = np.concatenate([self.priority[None], self.extra_priority])  # (K + 1, parts, C)
-        w = blend_weights(pri, np.broadcast_to(active[:, None], pri.shape))
-        samples = []
-        for k in range(self.extra_motion.shape[0]):
-            on = self.extra_motion[k] >= 0
-            if not on.any():
-                samples.append(None)
-                continue
-            m = np.where(on, self.extra_motion[k], 0)
-            before = self._root(m, self.extra_phase[k])
-            self.extra_phase[k] = np.where(on, self.extra_phase[k] + dt * b.fps[m] * self.rate,
-                                           self.extra_phase[k])
-            root_k, body_k, legs_k, stance_k = self._sample(m, self.extra_phase[k])
-            samples.append((root_k - before, root_k[1] - b.ground[m], body_k, legs_k, stance_k))
-        wr = w[0, 0]
-        velocity, height, body = velocity * wr, height * wr, body * wr
-        legs = {c: legs[c] * w[0, 1:] for c in _LEG_CHANNELS}
-        best, strongest = w[0, 1:].copy(), stance.copy()
-        for k, smp in enumerate(samples, start=1):
-            if smp is None:
-                continue
-            vel_k, h_k, body_k, legs_k, st_k = smp
-            velocity = velocity + vel_k * w[k, 0]
-            height = height + h_k * w[k, 0]
-            body = body + body_k * w[k, 0]
-            for c in _LEG_CHANNELS:
-                legs[c] = legs[c] + legs_k[c] * w[k, 1:]
-            more = w[k, 1:] > best
-            strongest = np.where(more, st_k, strongest)
-            best = np.maximum(best, w[k, 1:])
-        return velocity, height, body, legs, strongest
+    def _advance(self, ws: Workspace, phase: np.ndarray, motion: np.ndarray, dt: float,
+                 where: np.ndarray | None = None) -> None:
+        """``phase += dt · fps[motion] · rate`` in place (only ``where`` given)."""
+        step = np.take(self.bank.fps, motion, out=ws("advance", phase.shape), mode="clip")
+        step *= dt
+        step *= self.rate
+        if where is None:
+            phase += step
+        else:
+            np.copyto(phase, np.add(phase, step, out=step), where=where)
 
     def step(self, t: float) -> CrowdPose:
-        """All characters at scenario time ``t`` (steps must come in increasing time)."""
+        """All characters at scenario time ``t`` (steps must come in increasing time). The
+        result's arrays are overwritten by the next step."""
         dt = 0.0 if self.t is None else t - self.t
         self.t = t
         velocity, height, body, legs, stance = self._posture(t, dt)
@@ -319,138 +377,296 @@ class Crowd:
         """The normalized posture: the locomotion, a gait change's incoming motion and the
         concurrent actions, advanced by ``dt`` and blended."""
         b = self.bank
-        before = self._root(self.motion, self.phase)
-        self.phase = self.phase + dt * b.fps[self.motion] * self.rate
-        root_a, body, legs, stance = self._sample(self.motion, self.phase)
-        velocity = root_a - before  # the normalized root's motion over this step
-        height = root_a[1] - b.ground[self.motion]
-        blending = np.isfinite(self.blend_from) & (t >= self.blend_from)
-        if blending.any():
-            nm_ = np.where(blending, self.next_motion, self.motion)
-            before_b = self._root(nm_, self.next_phase)
-            self.next_phase = np.where(blending, self.next_phase + dt * b.fps[nm_] * self.rate,
-                                       self.next_phase)
-            root_b, body_b, legs_b, stance_b = self._sample(nm_, self.next_phase)
-            with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
-                span = np.where(blending, self.blend_to - self.blend_from, 1.0)
-            w = np.clip((t - np.where(blending, self.blend_from, t)) / span, 0.0, 1.0)
-            w = np.where(blending, w * w * (3 - 2 * w), 0.0)  # smoothstep
-            velocity = velocity * (1 - w) + (root_b - before_b) * w
-            height = height * (1 - w) + (root_b[1] - b.ground[nm_]) * w
-            body = body * (1 - w) + body_b * w
-            for k in _LEG_CHANNELS:
-                legs[k] = legs[k] * (1 - w) + legs_b[k] * w
-            stance = np.where(blending, stance_b, stance)
-            done = blending & (t >= self.blend_to)
-            if done.any():  # the new motion is now the only one
-                self.motion = np.where(done, self.next_motion, self.motion)
-                self.phase = np.where(done, self.next_phase, self.phase)
-                self.next_motion = np.where(done, -1, self.next_motion)
-                self.blend_from = np.where(done, np.inf, self.blend_from)
-                self.blend_to = np.where(done, np.inf, self.blend_to)
-        pending = (self.next_motion >= 0) & ~blending
-        self.next_phase = np.where(pending, self.next_phase + dt * b.fps[np.maximum(
-            self.next_motion, 0)] * self.rate, self.next_phase)
-        if (self.extra_motion >= 0).any():
-            velocity, height, body, legs, stance = self._blend_actions(
-                dt, velocity, height, body, legs, stance)
+        ws = self._ws.sub("posture")
+        c = len(self.phase)
+        before = self._root(ws.sub("before"), self.motion, self.phase)
+        self._advance(ws, self.phase, self.motion, dt)
+        root_a, body, legs, stance = self._sample(ws.sub("a"), self.motion, self.phase)
+        velocity = np.subtract(root_a, before, out=ws("velocity", (3, c)))  # this step's motion
+        height = np.take(b.ground, self.motion, out=ws("height", (c,)), mode="clip")
+        np.subtract(root_a[1], height, out=height)
+        blending = np.isfinite(self.blend_from, out=ws("blending", (c,), bool))
+        blending &= np.greater_equal(t, self.blend_from, out=ws("flag", (c,), bool))
+        if count(blending):
+            self._blend_gait_change(ws.sub("change"), t, dt, blending, velocity, height, body,
+                                    legs, stance)
+        pending = np.greater_equal(self.next_motion, 0, out=ws("pending", (c,), bool))
+        pending &= np.logical_not(blending, out=ws("flag", (c,), bool))
+        incoming = np.maximum(self.next_motion, 0, out=ws("incoming", (c,), np.int64))
+        self._advance(ws.sub("next"), self.next_phase, incoming, dt, where=pending)
+        on = np.greater_equal(self.extra_motion, 0, out=ws("extra_on", self.extra_motion.shape,
+                                                             bool))
+        if count(on):
+            stance = self._blend_actions(ws.sub("actions"), dt, on, velocity, height, body,
+                                         legs, stance)
         return velocity, height, body, legs, stance
+
+    def _blend_gait_change(self, ws, t, dt, blending, velocity, height, body, legs, stance):
+        """During a gait change, the incoming motion takes over the posture (in place) with a
+        smoothstep weight; its supports take over at once."""
+        b = self.bank
+        c = len(blending)
+        incoming = ws("motion", (c,), np.int64)  # where(blending, next_motion, motion)
+        incoming[...] = self.motion
+        np.copyto(incoming, self.next_motion, where=blending)
+        before_b = self._root(ws.sub("before"), incoming, self.next_phase)
+        self._advance(ws, self.next_phase, incoming, dt, where=blending)
+        root_b, body_b, legs_b, stance_b = self._sample(ws.sub("b"), incoming, self.next_phase)
+        idle = np.logical_not(blending, out=ws("idle", (c,), bool))
+        span = ws("span", (c,))
+        with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
+            np.subtract(self.blend_to, self.blend_from, out=span)
+        np.copyto(span, 1.0, where=idle)
+        # w = clip((t - where(blending, blend_from, t)) / span, 0, 1), then smoothstep
+        w = ws("weight", (c,))
+        w.fill(t)
+        np.copyto(w, self.blend_from, where=blending)
+        np.subtract(t, w, out=w)
+        w /= span
+        np.clip(w, 0.0, 1.0, out=w)
+        rise = np.multiply(w, 2.0, out=ws("rise", (c,)))
+        np.subtract(3.0, rise, out=rise)
+        smooth = np.multiply(w, w, out=ws("smooth", (c,)))
+        smooth *= rise
+        np.copyto(w, smooth)
+        np.copyto(w, 0.0, where=idle)
+        keep = np.subtract(1.0, w, out=ws("keep", (c,)))
+        apply(np.multiply, velocity, keep, velocity)  # velocity (1 - w) + (root_b - before_b) w
+        velocity += apply(np.multiply, np.subtract(root_b, before_b, out=before_b), w, before_b)
+        height *= keep
+        h_b = np.take(b.ground, incoming, out=ws("height", (c,)), mode="clip")
+        np.subtract(root_b[1], h_b, out=h_b)
+        height += np.multiply(h_b, w, out=h_b)
+        apply(np.multiply, body, keep, body)
+        body += apply(np.multiply, body_b, w, body_b)
+        for k in _LEG_CHANNELS:
+            apply(np.multiply, legs[k], keep, legs[k])
+            legs[k] += apply(np.multiply, legs_b[k], w, legs_b[k])
+        np.copyto(stance, stance_b, where=blending)
+        done = np.greater_equal(t, self.blend_to, out=ws("done", (c,), bool))
+        done &= blending
+        if count(done):  # the new motion is now the only one
+            np.copyto(self.motion, self.next_motion, where=done)
+            np.copyto(self.phase, self.next_phase, where=done)
+            np.copyto(self.next_motion, -1, where=done)
+            np.copyto(self.blend_from, np.inf, where=done)
+            np.copyto(self.blend_to, np.inf, where=done)
+
+    def _blend_actions(self, ws, dt, on, velocity, height, body, legs, stance):
+        """The locomotion and the concurrent actions blended part by part with Φ weights (in
+        place): the root part weighs the trajectory, height and trunk, each leg part its leg's
+        channels; a leg's support comes from the action that weighs most on it (returned)."""
+        b = self.bank
+        k_max, c = self.extra_motion.shape
+        active = ws("active", (k_max + 1, c), bool)
+        active[0] = True
+        active[1:] = on
+        pri = ws("priorities", (k_max + 1, len(PARTS), c))
+        pri[0] = self.priority
+        pri[1:] = self.extra_priority
+        w = blend_weights(pri, np.broadcast_to(active[:, None], pri.shape), ws.sub("weights"))
+        wr = w[0, 0]
+        apply(np.multiply, velocity, wr, velocity)
+        height *= wr
+        apply(np.multiply, body, wr, body)
+        for ch in _LEG_CHANNELS:
+            apply(np.multiply, legs[ch], w[0, 1:], legs[ch])
+        best = ws("best", (4, c))
+        best[...] = w[0, 1:]
+        more = ws("more", (4, c), bool)
+        for k in range(k_max):
+            if not count(on[k]):
+                continue
+            sw = ws.sub(f"action{k}")
+            m = sw("motion", (c,), np.int64)  # where(on, extra_motion, 0)
+            m.fill(0)
+            np.copyto(m, self.extra_motion[k], where=on[k])
+            before = self._root(sw.sub("before"), m, self.extra_phase[k])
+            self._advance(sw, self.extra_phase[k], m, dt, where=on[k])
+            root_k, body_k, legs_k, stance_k = self._sample(sw.sub("sample"), m,
+                                                            self.extra_phase[k])
+            wk = w[k + 1]
+            velocity += apply(np.multiply, np.subtract(root_k, before, out=before), wk[0], before)
+            h_k = np.take(b.ground, m, out=sw("height", (c,)), mode="clip")
+            np.subtract(root_k[1], h_k, out=h_k)
+            height += np.multiply(h_k, wk[0], out=h_k)
+            body += apply(np.multiply, body_k, wk[0], body_k)
+            for ch in _LEG_CHANNELS:
+                legs[ch] += apply(np.multiply, legs_k[ch], wk[1:], legs_k[ch])
+            apply(np.greater, wk[1:], best, more)
+            np.copyto(stance, stance_k, where=more)
+            apply(np.maximum, best, wk[1:], best)
+        return stance
 
     def _place(self, velocity, height, body):
         """Root, body frame and girdles in the world: the root integrated from the velocity,
         at the motion's height over the terrain under it; the blended frame made orthonormal."""
-        f = unit(body[:, 0])[0]
-        up = unit(body[:, 1] - inner(body[:, 1], f) * f)[0]
-        body = np.stack([f, up, cross(f, up)], axis=1)
-        moved = to_world(self.heading, velocity * self.size)
+        ws = self._ws.sub("place")
+        c = velocity.shape[1]
+        f = unit(body[:, 0], ws.sub("forward"))[0]
+        # up = unit(body[:, 1] - inner(body[:, 1], f) * f)
+        up = apply(np.multiply, inner(body[:, 1], f, ws=ws.sub("along")), f, ws("up", (3, c)))
+        apply(np.subtract, body[:, 1], up, up)
+        up = unit(up, ws.sub("up"))[0]
+        frame = ws("frame", (3, 3, c))
+        frame[:, 0] = f
+        frame[:, 1] = up
+        cross(f, up, out=frame[:, 2], ws=ws)
+        moved = to_world(self.heading, apply(np.multiply, velocity, self.size, ws("scaled", (3, c))),
+                         out=ws("moved", (3, c)), ws=ws)
         moved[1] = 0.0
-        self.position = self.position + moved
-        root = self.position.copy()
-        root[1] = self.terrain(root[0], root[2]) + height * self.size
-        body = to_world(self.heading, body)  # (3, 3, C): columns turned by heading
-        return root, body, root[:, None] + to_world(body, self.girdles)
+        self.position += moved
+        root = ws("root", (3, c))
+        root[...] = self.position
+        ground = self.terrain(root[0], root[2], ws=ws.sub("terrain"))
+        np.add(ground, np.multiply(height, self.size, out=ws("lift", (c,))), out=root[1])
+        body = to_world(self.heading, frame, out=ws("body", (3, 3, c)), ws=ws)
+        girdles = to_world(body, self.girdles, out=ws("girdles", (3, 4, c)), ws=ws)
+        apply(np.add, girdles, root[:, None], girdles)
+        return root, body, girdles
 
     def _stance_foot(self, foot: np.ndarray) -> np.ndarray:
         """The wrist-to-extremity vector (3, 4, C) a planted foot keeps: the motion's, except
         that a plantigrade character lays its metapodial flat and a digitigrade or unguligrade
         one raises it at least RAISED_MIN_LEGLEN leg lengths (the posture rule of retarget)."""
-        if not self.pattern.any():
+        if not count(self.pattern):
             return foot
-        length = np.sqrt(inner(foot, foot))
-        flat = np.stack([foot[0], np.zeros_like(foot[1]), foot[2]])
-        horizontal = np.sqrt(inner(flat, flat))
-        direction = flat / np.where(horizontal > 0, horizontal, 1.0)
-        least = np.minimum(RAISED_MIN_LEGLEN * (self.upper + self.distal), 0.95 * length)
-        rise = np.maximum(-foot[1], least)  # the wrist above the tip
-        reach = np.sqrt(np.maximum(length * length - rise * rise, 0.0))
-        raised = np.stack([direction[0] * reach, -rise, direction[2] * reach])
-        laid = direction * length
-        pattern = self.pattern[None]
-        return np.where(pattern == 1, laid, np.where(pattern >= 2, raised, foot))
+        ws = self._ws.sub("foot")
+        shape = foot.shape[1:]
+        length = np.sqrt(inner(foot, foot, ws=ws.sub("length")), out=ws("length", shape))
+        flat = ws("flat", foot.shape)
+        flat[...] = foot
+        flat[1] = 0.0
+        horizontal = np.sqrt(inner(flat, flat, ws=ws.sub("horizontal")),
+                             out=ws("horizontal", shape))
+        # direction = flat / where(horizontal > 0, horizontal, 1)
+        level = np.greater(horizontal, 0.0, out=ws("level", shape, bool))
+        np.logical_not(level, out=level)
+        np.copyto(horizontal, 1.0, where=level)
+        direction = apply(np.divide, flat, horizontal, flat)
+        least = np.minimum(self._raised_min, np.multiply(length, 0.95, out=ws("least", shape)),
+                           out=ws("least", shape))
+        rise = np.maximum(np.negative(foot[1], out=ws("rise", shape)), least,
+                          out=ws("rise", shape))  # the wrist above the tip
+        # reach = sqrt(max(length² − rise², 0))
+        reach = np.multiply(length, length, out=ws("reach", shape))
+        reach -= np.multiply(rise, rise, out=least)
+        np.sqrt(np.maximum(reach, 0.0, out=reach), out=reach)
+        out = ws("stance_foot", foot.shape)
+        out[...] = foot
+        raised = np.greater_equal(self.pattern, 2, out=ws("raised", self.pattern.shape, bool))
+        np.copyto(out[0], np.multiply(direction[0], reach, out=ws("row", shape)), where=raised)
+        np.copyto(out[1], np.negative(rise, out=rise), where=raised)
+        np.copyto(out[2], np.multiply(direction[2], reach, out=ws("row", shape)), where=raised)
+        laid = np.equal(self.pattern, 1, out=raised)
+        np.copyto(out, apply(np.multiply, direction, length, direction), where=laid)
+        return out
 
     def _legs(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """The legs by the MKM-quad formula, then on the ground: footprints, girdle lowering,
         swing feet above the terrain, the elbow and phalanx joints in their half-planes."""
-        def world(v):
-            return to_world(body, v)
+        ws = self._ws.sub("legs")
+        shape = stance.shape  # (4, C)
+        vec = (3,) + shape
 
-        s = np.minimum(legs["leg_scalars"], 1.0)
-        rigid = self.lengths[3] == 0.0
-        s[1] = np.where(rigid, 1.0, s[1])
-        leg_dir, plane_leg = unit(world(legs["leg_direction"]))[0], world(legs["plane_leg"])
-        wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper,
-                                           self.distal, s)
-        foot = self._stance_foot(ext - wrist)  # the distal part's shape while planted
+        def world(name, v):
+            return to_world(body, v, out=ws(name, vec), ws=ws)
+
+        s = np.minimum(legs["leg_scalars"], 1.0, out=ws("scalars", vec))
+        np.copyto(s[1], 1.0, where=self._rigid)
+        leg_dir = unit(world("leg_direction", legs["leg_direction"]), ws.sub("leg_direction"))[0]
+        plane_leg = world("plane_leg", legs["plane_leg"])
+        wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper, self.distal,
+                                           s, ws.sub("leg"))
+        foot = self._stance_foot(np.subtract(ext, wrist, out=ws("foot", vec)))
         # Footprints: set on touchdown on the terrain where the foot comes down, dropped on lift.
-        landing = stance & ~self.planted
-        if landing.any():
-            ground_y = self.terrain(ext[0], ext[2])
-            spot = np.stack([ext[0], ground_y, ext[2]])
-            self.footprint = np.where(landing, spot, self.footprint)
-        self.planted = stance.copy()
-        ext = np.where(stance, self.footprint, ext)
-        wrist = np.where(stance, ext - foot, wrist)
-        # h_bust / h_root: lower each girdle until its stance legs reach their wrists.
-        up = np.array([0.0, 1.0, 0.0])[:, None, None]
-        v = shoulder - wrist
-        vu = v[1]
-        horiz2 = np.maximum(inner(v, v) - vu * vu, 0.0)
-        reach2 = self.upper * self.upper
-        need = np.where(stance & (horiz2 <= reach2), vu - np.sqrt(np.maximum(reach2 - horiz2,
-                                                                              0.0)), 0.0)
-        need = np.maximum(need, 0.0)
-        drop = np.stack([need[:2].max(axis=0), need[2:].max(axis=0)])  # fore, hind (2, C)
-        if np.any(drop > 0):
-            # The body stays rigid: the hind girdle (and the root) come down by translating
-            # the body, the fore girdle by pitching it about the hind girdle.
-            hind = 0.5 * (shoulder[:, 2] + shoulder[:, 3]) - up[:, 0] * drop[1]
-            fore = 0.5 * (shoulder[:, 0] + shoulder[:, 1])
-            trunk = np.sqrt(inner(fore - hind, fore - hind))
-            extra = drop[0] - drop[1]  # how much more the fore girdle must come down
-            angle = -np.arcsin(np.clip(extra / np.maximum(trunk, 1e-12), -0.5, 0.5))
-            axis = body[:, 2]  # the body's right axis: a positive turn lifts the nose
-            root = root - up[:, 0] * drop[1]
-            root = hind + _turn(root - hind, axis, angle)
-            body = np.stack([_turn(body[:, i], axis, angle) for i in range(3)], axis=1)
-            moved = root[:, None] + to_world(body, self.girdles) - shoulder
-            shoulder = shoulder + moved
-            swing = ~stance  # a swinging leg comes down with its girdle
-            wrist = np.where(swing, wrist + moved, wrist)
-            ext = np.where(swing, ext + moved, ext)
-        # Swing feet stay above the terrain.
-        low = np.minimum(ext[1] - self.terrain(ext[0], ext[2]), 0.0)
-        lift = np.where(stance, 0.0, -low)
-        ext = ext + up * lift[None]
-        wrist = wrist + up * lift[None]
-        v, d = unit(wrist - shoulder)
-        clamped = d > self.upper * (1 + 1e-9)
-        wrist = np.where(clamped, shoulder + v * self.upper, wrist)
+        landing = np.logical_not(self.planted, out=ws("landing", shape, bool))
+        landing &= stance
+        if count(landing):
+            ground = self.terrain(ext[0], ext[2], ws=ws.sub("terrain"))
+            np.copyto(self.footprint[0], ext[0], where=landing)
+            np.copyto(self.footprint[1], ground, where=landing)
+            np.copyto(self.footprint[2], ext[2], where=landing)
+        self.planted[...] = stance
+        np.copyto(ext, self.footprint, where=stance)
+        np.copyto(wrist, np.subtract(ext, foot, out=foot), where=stance)
+        self._lower_girdles(ws.sub("girdles"), root, body, shoulder, wrist, ext, stance)
+        # Swing feet stay above the terrain: lift = where(stance, 0, -min(ext_y − ground, 0)).
+        ground = self.terrain(ext[0], ext[2], ws=ws.sub("terrain"))
+        lift = np.subtract(ground, ext[1], out=ground)
+        np.maximum(lift, 0.0, out=lift)
+        np.copyto(lift, 0.0, where=stance)
+        ext[1] += lift
+        wrist[1] += lift
+        v, d = unit(np.subtract(wrist, shoulder, out=ws("reach", vec)), ws.sub("reach"))
+        clamped = np.greater(d, self._reach_max, out=ws("clamped", shape, bool))
+        apply(np.multiply, v, self.upper, v)
+        np.copyto(wrist, np.add(shoulder, v, out=v), where=clamped)
         elbow, c1 = two_sphere(shoulder, wrist, self.lengths[0], self.lengths[1],
-                               world(legs["plane_upper"]))
-        plane_d = world(legs["plane_distal"])
-        has = np.any(plane_d != 0.0, axis=0)
-        phalanx, _ = two_sphere(wrist, ext, self.lengths[2], self.lengths[3],
-                                np.where(has, plane_d, plane_leg))
-        phalanx = np.where(rigid, ext, phalanx)
-        return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance,
-                         (clamped | c1) & stance)
+                               world("plane_upper", legs["plane_upper"]), ws.sub("elbow"))
+        plane_d = world("plane_distal", legs["plane_distal"])
+        given = np.not_equal(plane_d, 0.0, out=ws("given", vec, bool))
+        has = np.logical_or(given[0], given[1], out=ws("has", shape, bool))
+        has |= given[2]
+        np.copyto(plane_d, plane_leg, where=np.logical_not(has, out=has))
+        phalanx, _ = two_sphere(wrist, ext, self.lengths[2], self.lengths[3], plane_d,
+                                ws.sub("phalanx"))
+        np.copyto(phalanx, ext, where=self._rigid)
+        clamped |= c1
+        clamped &= stance
+        return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance, clamped)
+
+    def _lower_girdles(self, ws, root, body, shoulder, wrist, ext, stance) -> None:
+        """h_bust / h_root (in place): lower each girdle until its stance legs reach their
+        wrists. The body stays rigid: the hind girdle (and the root) come down by translating
+        the body, the fore girdle by pitching it about the hind girdle; swinging legs follow."""
+        shape = stance.shape
+        c = shape[1]
+        v = np.subtract(shoulder, wrist, out=ws("v", (3,) + shape))
+        vu = v[1]
+        # need = max(where(stance & (horiz² ≤ reach²), vu − √max(reach² − horiz², 0), 0), 0)
+        horiz2 = inner(v, v, out=ws("horiz2", shape), ws=ws)
+        horiz2 -= np.multiply(vu, vu, out=ws("need", shape))
+        np.maximum(horiz2, 0.0, out=horiz2)
+        near = np.less_equal(horiz2, self._reach2, out=ws("near", shape, bool))
+        near &= stance
+        need = np.subtract(self._reach2, horiz2, out=ws("need", shape))
+        np.sqrt(np.maximum(need, 0.0, out=need), out=need)
+        np.subtract(vu, need, out=need)
+        np.copyto(need, 0.0, where=np.logical_not(near, out=near))
+        np.maximum(need, 0.0, out=need)
+        drop = ws("drop", (2, c))
+        np.max(need[:2], axis=0, out=drop[0])  # fore
+        np.max(need[2:], axis=0, out=drop[1])  # hind
+        if not count(np.greater(drop, 0.0, out=ws("dropping", (2, c), bool))):
+            return
+        hind = apply(np.add, shoulder[:, 2], shoulder[:, 3], ws("hind", (3, c)))
+        hind *= 0.5
+        hind[1] -= drop[1]
+        fore = apply(np.add, shoulder[:, 0], shoulder[:, 1], ws("fore", (3, c)))
+        fore *= 0.5
+        trunk = np.subtract(fore, hind, out=fore)
+        length = np.sqrt(inner(trunk, trunk, ws=ws.sub("trunk")), out=ws("trunk", (c,)))
+        # angle = −arcsin(clip((drop_fore − drop_hind) / max(trunk, 1e-12), −0.5, 0.5))
+        sin = np.subtract(drop[0], drop[1], out=ws("sin", (c,)))
+        sin /= np.maximum(length, 1e-12, out=length)
+        np.clip(sin, -0.5, 0.5, out=sin)
+        np.negative(sin, out=sin)
+        cos = np.sqrt(np.subtract(1.0, np.multiply(sin, sin, out=ws("cos", (c,))),
+                                  out=ws("cos", (c,))), out=ws("cos", (c,)))
+        axis = ws("axis", (3, c))
+        axis[...] = body[:, 2]  # the body's right axis: a positive turn lifts the nose
+        root[1] -= drop[1]
+        offset = np.subtract(root, hind, out=ws("offset", (3, c)))
+        np.add(hind, _turn(offset, axis, cos, sin, ws.sub("turn")), out=root)
+        for i in range(3):
+            column = ws("column", (3, c))
+            column[...] = body[:, i]
+            body[:, i] = _turn(column, axis, cos, sin, ws.sub("turn"))
+        moved = to_world(body, self.girdles, out=ws("moved", (3,) + shape), ws=ws)
+        apply(np.add, moved, root[:, None], moved)
+        moved -= shoulder
+        shoulder += moved
+        swing = np.logical_not(stance, out=ws("swing", shape, bool))
+        np.copyto(wrist, np.add(wrist, moved, out=v), where=swing)
+        np.copyto(ext, np.add(ext, moved, out=v), where=swing)

@@ -1,7 +1,8 @@
 """Terrain height functions for the engine: flat, slope, and a height map (image or array).
 
 Heights are along +y (the S4D and BVH up axis), a function of the ground coordinates (x, z);
-every function takes arrays of any shape and is vectorized (a crowd's feet in one call).
+every function takes arrays of any shape and is vectorized (a crowd's feet in one call). Given
+a `Workspace` it writes into the workspace's arrays (the engine's step allocates nothing).
 """
 
 from __future__ import annotations
@@ -12,14 +13,17 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MkmquadError
+from ..workspace import Workspace, broadcast, scratch
 
 
 @dataclass(frozen=True)
 class Flat:
     height: float = 0.0
 
-    def __call__(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        return np.full(np.broadcast_shapes(np.shape(x), np.shape(z)), self.height)
+    def __call__(self, x: np.ndarray, z: np.ndarray, ws: Workspace | None = None) -> np.ndarray:
+        out = scratch(ws)("terrain", broadcast(np.shape(x), np.shape(z)))
+        out.fill(self.height)
+        return out
 
 
 @dataclass(frozen=True)
@@ -30,10 +34,15 @@ class Slope:
     direction_deg: float = 0.0
     height: float = 0.0
 
-    def __call__(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray, z: np.ndarray, ws: Workspace | None = None) -> np.ndarray:
         a = np.radians(self.direction_deg)
-        along = np.cos(a) * np.asarray(x) - np.sin(a) * np.asarray(z)
-        return self.height + np.tan(np.radians(self.slope_deg)) * along
+        ws = scratch(ws)
+        shape = broadcast(np.shape(x), np.shape(z))
+        out = np.multiply(x, np.cos(a), out=ws("terrain", shape))
+        out -= np.multiply(z, np.sin(a), out=ws("terrain.term", shape))
+        out *= np.tan(np.radians(self.slope_deg))
+        out += self.height
+        return out
 
 
 @dataclass(frozen=True)
@@ -45,16 +54,42 @@ class HeightMap:
     cell: float = 1.0
     height: float = 0.0
 
-    def __call__(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray, z: np.ndarray, ws: Workspace | None = None) -> np.ndarray:
+        ws = scratch(ws)
         h = self.heights
-        u = np.clip(np.asarray(x, float) / self.cell, 0.0, h.shape[1] - 1.0)
-        v = np.clip(np.asarray(z, float) / self.cell, 0.0, h.shape[0] - 1.0)
-        c0 = np.minimum(np.floor(u).astype(np.int64), h.shape[1] - 2)
-        r0 = np.minimum(np.floor(v).astype(np.int64), h.shape[0] - 2)
-        fu, fv = u - c0, v - r0
-        top = h[r0, c0] * (1 - fu) + h[r0, c0 + 1] * fu
-        bottom = h[r0 + 1, c0] * (1 - fu) + h[r0 + 1, c0 + 1] * fu
-        return self.height + top * (1 - fv) + bottom * fv
+        rows, cols = h.shape
+        shape = broadcast(np.shape(x), np.shape(z))
+        # the cell's corner (c0, r0) and the position in it (fu, fv), in float to stay in one
+        # dtype (integral values, exact)
+        fu = np.divide(x, self.cell, out=ws("fu", shape))
+        np.clip(fu, 0.0, cols - 1.0, out=fu)
+        c0 = np.minimum(np.floor(fu, out=ws("c0", shape)), cols - 2, out=ws("c0", shape))
+        fu -= c0
+        fv = np.divide(z, self.cell, out=ws("fv", shape))
+        np.clip(fv, 0.0, rows - 1.0, out=fv)
+        r0 = np.minimum(np.floor(fv, out=ws("r0", shape)), rows - 2, out=ws("r0", shape))
+        fv -= r0
+        index = np.multiply(r0, cols, out=ws("index", shape))  # of (r0, c0) in the flat map
+        index += c0
+        corner = ws("corner", shape, np.int64)
+        np.copyto(corner, index, casting="unsafe")
+        flat = h.reshape(-1)
+
+        def at(offset, name):
+            i = np.add(corner, offset, out=ws("at", shape, np.int64))
+            return np.take(flat, i, out=ws(name, shape), mode="clip")
+
+        def lerp(a, b, f):  # a * (1 - f) + b * f, into a
+            a *= np.subtract(1.0, f, out=ws("1-f", shape))
+            a += np.multiply(b, f, out=b)
+            return a
+
+        top = lerp(at(0, "h00"), at(1, "h01"), fu)
+        bottom = lerp(at(cols, "h10"), at(cols + 1, "h11"), fu)
+        out = np.multiply(top, np.subtract(1.0, fv, out=ws("1-f", shape)), out=ws("terrain", shape))
+        out += self.height
+        out += np.multiply(bottom, fv, out=bottom)
+        return out
 
 
 def terrain_from(spec) -> Flat | Slope | HeightMap:

@@ -62,3 +62,24 @@ def test_mission_formula_rebuilds_any_reachable_leg(a, b, c, h, u, m, p):
     assert not clamped.any()
     np.testing.assert_allclose(e2[:, 0], ext, atol=1e-9)
     np.testing.assert_allclose(w2[:, 0], wrist, atol=1e-7)
+
+
+def test_a_reused_workspace_gives_the_same_bits_and_allocates_no_more():
+    """The engine's kernels write into a workspace; a second call with the same workspace
+    allocates nothing new and gives exactly what a fresh call gives."""
+    from mkmquad_cli.workspace import Workspace
+
+    rng = np.random.default_rng(5)
+    top, bottom, plane = (rng.normal(size=(3, 4, 300)) for _ in range(3))
+    plane[:, 0, :7] = 0.0  # some undefined planes: the fallback branch
+    r1, r2 = rng.uniform(0.5, 1.5, (2, 4, 300))
+    want, want_clamped = two_sphere(top, bottom, r1, r2, plane)
+    ws = Workspace()
+    first = two_sphere(top, bottom, r1, r2, plane, ws)[0].copy()
+    held = ws.nbytes
+    got, clamped = two_sphere(top, bottom, r1, r2, plane, ws)
+    assert ws.nbytes == held
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(first, want)
+    np.testing.assert_array_equal(clamped, want_clamped)
+    assert want_clamped.any() and not want_clamped.all()

@@ -38,7 +38,7 @@ TERRAINS = {"flat": Flat(0.2), "slope": Slope(6.0, 30.0),
 
 
 def run(crowd, steps):
-    poses = [crowd.step(k / FPS) for k in range(steps)]
+    poses = [crowd.step(k / FPS).copy() for k in range(steps)]  # a step reuses its arrays
     return poses
 
 
@@ -135,3 +135,56 @@ def test_the_root_never_jumps_back_at_a_loop_seam(trot_loop, bodies):
     step = np.diff(roots[:, 0])
     assert step.min() > 0  # always forward
     assert step.max() < 2.0 * np.median(step)  # no spike either
+
+
+def _step_allocation(bank, bodies, count: int) -> int:
+    """Peak bytes allocated over three steps of a crowd of ``count``, after the first steps
+    (each branch allocates its workspace once: a gait change, a concurrent action)."""
+    import tracemalloc
+
+    rng = np.random.default_rng(0)
+    crowd = Crowd.of(bank, [bodies[i % 3] for i in range(count)], TERRAINS["bumps"],
+                     start_s=rng.uniform(0, 1, count),
+                     position=np.stack([rng.uniform(0, 20, count), np.zeros(count),
+                                        rng.uniform(0, 20, count)]))
+    crowd.pattern[:] = np.arange(count) % 4  # every foot posture rule
+    crowd.change_gait(1, 1, 0.0, 5, 0.05, 1.0)  # a gait change under way
+    crowd.add_action(2, 1, [0.5, 1.0, 1.0, 0.0, 0.0])  # and a concurrent action
+    for k in range(4):
+        crowd.step(k / FPS)
+    tracemalloc.start()
+    try:
+        before, _ = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        for k in range(4, 7):
+            pose = crowd.step(k / FPS)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert np.isfinite(pose.extremity).all() and pose.stance.any()
+    return peak - before
+
+
+def test_a_step_allocates_no_arrays(trot_loop, bodies):
+    """A step works in the crowd's reused arrays: what it allocates (Python's own small
+    objects, measured ~2.4 kB) does not grow with the crowd, where one bool temporary of
+    5,000 characters is 5 kB and the step before this workspace made ~70 MB at 20,000."""
+    loop, _ = trot_loop
+    bank = MotionBank.of({"trot": loop, "again": loop})
+    small, large = (_step_allocation(bank, bodies, n) for n in (500, 5000))
+    assert large < 8_000 and large - small < 1_000, (small, large)
+
+
+def test_the_girdle_turn_is_scipys_rotation():
+    from scipy.spatial.transform import Rotation
+
+    from mkmquad_cli.engine.runtime import _turn
+    from mkmquad_cli.workspace import Workspace
+
+    rng = np.random.default_rng(3)
+    v, axis = rng.normal(size=(3, 50)), rng.normal(size=(3, 50))
+    axis /= np.linalg.norm(axis, axis=0)
+    angle = rng.uniform(-0.6, 0.6, 50)
+    want = Rotation.from_rotvec((axis * angle).T).apply(v.T).T
+    got = _turn(v.copy(), axis, np.cos(angle), np.sin(angle), Workspace())
+    np.testing.assert_allclose(got, want, atol=1e-14)
