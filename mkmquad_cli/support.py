@@ -431,8 +431,9 @@ def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, f
     out = np.empty(picked.shape)
     body = out[:, half:n - half]
     np.multiply(picked[:, taps[0]:taps[0] + inner], coeffs[taps[0]], out=body)
+    term = np.empty_like(body)
     for i in taps[1:]:
-        body += picked[:, i:i + inner] * coeffs[i]
+        body += np.multiply(picked[:, i:i + inner], coeffs[i], out=term)
     chosen = columns[half:n - half]  # (inner, c)
     mixed = np.zeros(chosen.shape, bool)
     for i in taps:
@@ -674,10 +675,12 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
 
 def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
-    roots = np.take(points.positions, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS],
-                    axis=1)
-    if np.isfinite(roots).all():  # four slices added: a mean over the short middle axis is slow
-        return (roots[:, 0] + roots[:, 1] + roots[:, 2] + roots[:, 3]) * 0.25
+    idx = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
+    pos = points.positions
+    mean = (pos[:, idx[0]] + pos[:, idx[1]] + pos[:, idx[2]] + pos[:, idx[3]]) * 0.25
+    if np.isfinite(mean @ np.ones(pos.shape[2])).all():  # (a mean over the short axis is slow)
+        return mean
+    roots = np.take(pos, idx, axis=1)
     with np.errstate(invalid="ignore"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -696,11 +699,10 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, cent
         belt = -abs(params.treadmill_speed) * forward
         return belt, {"mode": "given", "belt_speed": abs(params.treadmill_speed)}
     # In place: the girdles do not travel while the feet cycle.
-    ok = np.isfinite(centre).all(axis=1)
+    known = np.flatnonzero(np.isfinite(centre @ np.ones(dims)))  # NaN-propagating
     travel = 0.0
-    if ok.sum() > 1:
-        c = centre[ok]
-        travel = float(np.linalg.norm(ground.along(c[-1] - c[0])))
+    if len(known) > 1:
+        travel = float(np.linalg.norm(ground.along(centre[known[-1]] - centre[known[0]])))
     if travel > 0.5 * mean_leg or not np.any(forward):
         return np.zeros(dims), {"mode": "ground", "travel": travel}
     # Stance feet move backwards at the belt speed: the median forward velocity of low feet.
@@ -728,7 +730,8 @@ def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
     if points.dims == 2:
         speed = np.abs(ground.along(v)[..., 0])
     else:
-        speed = np.linalg.norm(ground.along(v), axis=-1)
+        along = ground.along(v)
+        speed = np.sqrt((along * along) @ np.ones(along.shape[-1]))
     window = max(1, int(round(params.body_speed_window_s * points.fps)))
     if window > 1 and np.isfinite(speed).any():
         from scipy.ndimage import uniform_filter1d
