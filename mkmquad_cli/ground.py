@@ -93,20 +93,19 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
         pos, speed = samples[foot]
         stride = max(1, len(pos) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
         pos, speed = pos[::stride], speed[::stride]
-        ok = np.isfinite(pos @ np.ones(pos.shape[1])) & np.isfinite(speed)  # NaN-propagating
-        if ok.sum() < 3:
+        h = dot(pos, up)
+        ok = np.flatnonzero(np.isfinite(h) & np.isfinite(speed))  # (a NaN coordinate: NaN h)
+        if len(ok) < 3:
             continue
-        h = dot(pos[ok], up)
-        s = speed[ok]
+        h, s = h[ok], speed[ok]
         if select:
             low = h <= np.quantile(h, LOW_FRACTION)
             slow = s <= np.quantile(s, SLOW_FRACTION)
             pick = low & slow if (low & slow).sum() >= 3 else low
-        else:
-            pick = np.ones(len(h), bool)
-        step = max(1, int(pick.sum()) // MAX_SAMPLES_PER_FOOT)
-        rows.append(dot(pos[ok][pick], axes.T)[::step])
-        heights.append(h[pick][::step])
+            ok, h = ok[pick], h[pick]
+        step = max(1, len(ok) // MAX_SAMPLES_PER_FOOT)
+        rows.append(dot(pos[ok[::step]], axes.T))
+        heights.append(h[::step])
         which.append(np.full(len(heights[-1]), k))
     if not rows:
         return PlaneGround(up, axes, np.zeros(len(axes)), {f: 0.0 for f in feet}, 0.0)
@@ -116,8 +115,10 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     # A tilt is only measurable along directions in which each foot's own samples spread: across
     # feet, a level difference between left and right feet looks exactly like a lateral tilt.
     centred = across.copy()
-    for k in set(foot_idx.tolist()):
-        centred[foot_idx == k] -= across[foot_idx == k].mean(axis=0)
+    first = 0
+    for r in rows:  # each foot's samples are one block
+        centred[first:first + len(r)] -= r.mean(axis=0)
+        first += len(r)
     evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
     dirs = evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
     proj = across @ dirs.T  # (n, d) coordinates along the measurable directions

@@ -41,11 +41,14 @@ def cover(starts: np.ndarray, ends: np.ndarray, n: int) -> np.ndarray:
 
 def members(starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frame indices of all intervals concatenated, and the interval each belongs to."""
-    lengths = np.maximum(ends - starts, 0)
+    starts = np.asarray(starts, np.int64)
+    lengths = np.maximum(np.asarray(ends, np.int64) - starts, 0)
     gid = np.repeat(np.arange(len(starts)), lengths)
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if len(lengths) else lengths
-    idx = np.arange(int(lengths.sum())) - np.repeat(offsets, lengths) + np.repeat(starts, lengths)
-    return idx.astype(np.int64), gid
+    # the n-th member of interval g is frame starts[g] + (n - offsets[g])
+    idx = np.arange(int(lengths.sum()), dtype=np.int64)
+    idx += np.repeat(starts - offsets, lengths)
+    return idx, gid
 
 
 def median_mad(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):

@@ -528,18 +528,20 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
     a, b = iv.runs(stance)
     lo, hi = a.copy(), b.copy()
     top = np.full(len(a), np.inf)
+    todo = np.arange(len(a))  # contacts whose samples changed: the others' statistics stand
     for _ in range(3):  # the first estimate is widened by the late, lifting samples
-        level, sigma = iv.clipped_mean_std(h, lo, hi, iterations=3)
+        level, sigma = iv.clipped_mean_std(h, lo[todo], hi[todo], iterations=3)
         new_top = level + np.maximum(p.refine_sigma * np.nan_to_num(sigma), p.refine_floor_leglen)
-        better = np.isfinite(new_top) & (new_top < top)
+        better = np.isfinite(new_top) & (new_top < top[todo])
         if not better.any():
             break
-        top = np.where(better, new_top, top)
+        todo = todo[better]
+        top[todo] = new_top[better]
         with np.errstate(invalid="ignore"):
             below = np.zeros(n, bool)
-            idx, gid = iv.members(lo, hi)
-            below[idx] = h[idx] <= top[gid]
-        lo, hi = iv.first_last(below, lo, hi)
+            idx, gid = iv.members(lo[todo], hi[todo])
+            below[idx] = h[idx] <= top[todo][gid]
+        lo[todo], hi[todo] = iv.first_last(below, lo[todo], hi[todo])
     settled = (hi > lo) & np.isfinite(top)  # a foot that never settles stays as detected
     lo, hi = np.where(settled, lo, a), np.where(settled, hi, b)
     prev_end = np.concatenate([[0], b[:-1]])
