@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -32,6 +34,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=200_000)
     ap.add_argument("--profile", action="store_true", help="print where detection spends time")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of parse, FK and detection")
     args = ap.parse_args()
     tmp = tempfile.TemporaryDirectory(prefix="mkmquad-bench-")
     big_copy = big = Path(tmp.name) / "big.bvh"
@@ -49,30 +52,32 @@ def main() -> None:
     if args.profile:
         prof = cProfile.Profile()
         prof.enable()
-    detect = float("inf")
-    for _ in range(1 if args.profile else 3):  # best of three: this machine is noisy
-        t_a = time.perf_counter()
         sup = detect_support(pts, lm)
-        detect = min(detect, time.perf_counter() - t_a)
-    if args.profile:
         prof.disable()
         pstats.Stats(prof).sort_stats("cumulative").print_stats(15)
+    # Rounds of parse, FK and detection in turn, the best of each: this machine's speed drifts
+    # by tens of percent over a minute, so the peer is measured beside the detector each time.
     parse, fk, limbs = t1 - t0, t2 - t1, t4 - t3
-    # parse and FK again, best of three as well
-    for _ in range(2):
+    detect, ratios = float("inf"), []
+    for _ in range(args.rounds):
         t_a = time.perf_counter()
         motion = read_bvh(big_copy)
         t_b = time.perf_counter()
         forward_kinematics(motion.skeleton, motion.values)
         t_c = time.perf_counter()
-        parse, fk = min(parse, t_b - t_a), min(fk, t_c - t_b)
+        sup = detect_support(pts, lm)
+        t_d = time.perf_counter()
+        parse, fk, detect = min(parse, t_b - t_a), min(fk, t_c - t_b), min(detect, t_d - t_c)
+        ratios.append((t_d - t_c) / (t_c - t_a))
     print(f"{args.frames} frames, {len(pts.names)} points")
     print(f"  parse            {parse:7.2f} s")
     print(f"  FK               {fk:7.2f} s")
     print(f"  limb mapping     {limbs:7.2f} s")
     print(f"  detect           {detect:7.2f} s  ({sum(len(v.stance) for v in sup.limbs.values())}"
           " supports)")
-    print(f"  detection / (parse + FK) = {detect / (parse + fk):.1%}  (target < 20%)")
+    print(f"  detection / (parse + FK) = {detect / (parse + fk):.1%} of the best times "
+          f"(target < 20%); round by round {min(ratios):.1%}-{max(ratios):.1%}, "
+          f"median {float(np.median(ratios)):.1%}")
     tmp.cleanup()
 
 

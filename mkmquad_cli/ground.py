@@ -26,8 +26,12 @@ MIN_SPREAD_LEGLEN = 0.3
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b`` over the last axis of ``a`` (b a vector or a (dims, k) matrix). Measured on
-    (200,000, 3) arrays, one thread: 3x faster than the equivalent einsum."""
+    """``a @ b`` over the last axis of ``a`` (b a vector or a (dims, k) matrix), as one matrix
+    product: measured on (200,000, 3) arrays, one thread, 3x faster than the equivalent einsum;
+    a contiguous (frames, points, dims) array is multiplied flat (a stack of small products is
+    2x slower)."""
+    if a.ndim > 2 and a.flags.c_contiguous:
+        return (a.reshape(-1, a.shape[-1]) @ b).reshape(a.shape[:-1] + b.shape[1:])
     return a @ b
 
 

@@ -274,10 +274,10 @@ def detect_support(points: Points, limb_map: LimbMap,
     foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
     axes = horizontal_axes(up)
     all_h = dot(all_pos, up)  # (F, M) heights along the up axis
-    raw_h = {k: all_h[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}
 
     # Lowest foot point per frame (NaN-aware): the contact point.
-    lowest = {k: _lowest(raw_h[k]) for k in LIMBS}
+    rows_h = np.ascontiguousarray(all_h.T)  # (M, F): each point's heights contiguous
+    lowest = {k: _lowest(rows_h[start[j]:start[j + 1]]) for j, k in enumerate(LIMBS)}
     columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
     # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
     picked_pos = _pick(all_pos, columns.T)
@@ -452,17 +452,16 @@ def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, f
     return out
 
 
-def _lowest(h: np.ndarray) -> np.ndarray:
-    """Index of the lowest finite column per row (the first of equals; 0 where the whole row is
-    missing), column by column: a foot has two or three points, and argmin over such a short
-    axis is slow."""
-    filled = h if np.isfinite(h).all() else np.where(np.isfinite(h), h, np.inf)
-    best = filled[:, 0].copy()
-    idx = np.zeros(len(h), np.int64)
-    for j in range(1, h.shape[1]):
-        lower = filled[:, j] < best
-        idx[lower] = j
-        np.minimum(best, filled[:, j], out=best)
+def _lowest(rows: np.ndarray) -> np.ndarray:
+    """Index of the lowest finite row per column of (points, F) heights (the first of equals;
+    0 where the whole column is missing), row by row: a foot has two or three points, and
+    argmin over such a short axis is slow."""
+    filled = rows if np.isfinite(rows).all() else np.where(np.isfinite(rows), rows, np.inf)
+    best = filled[0].copy()
+    idx = np.zeros(rows.shape[1], np.int64)
+    for j in range(1, len(rows)):
+        np.copyto(idx, j, where=filled[j] < best)
+        np.minimum(best, filled[j], out=best)
     return idx
 
 

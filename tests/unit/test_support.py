@@ -282,7 +282,7 @@ def test_lowest_point_velocity_is_the_full_filter_taken_at_the_lowest_point(fps,
     rng = np.random.default_rng(fps)
     n = 600
     pos = rng.normal(size=(n, 12, 3)).cumsum(axis=0)
-    columns = np.stack([3 * j + _lowest(pos[:, 3 * j:3 * j + 3, 1]) for j in range(4)], axis=1)
+    columns = np.stack([3 * j + _lowest(pos[:, 3 * j:3 * j + 3, 1].T) for j in range(4)], axis=1)
     picked = _pick(pos, columns.T)
     full = _velocity(pos.reshape(n, -1), fps, smooth).reshape(pos.shape)
     want = np.moveaxis(full[np.arange(n)[:, None], columns], 1, 0)
