@@ -267,21 +267,26 @@ def detect_support(points: Points, limb_map: LimbMap,
     if points.confidence is not None and params.despike:
         pos = _despike(pos, points.confidence)
     dims = pos.shape[2]
-    # Every foot point of every limb in one gather.
+    # Every foot point of every limb, then the four leg roots, in one gather (one pass over the
+    # positions); the M foot points are columns [0, M), limb after limb.
     all_idx = [i for k in LIMBS for i in foot_idx[k]]
-    all_pos = np.take(pos, all_idx, axis=1)  # contiguous (fancy indexing here would not be)
+    roots = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
+    gathered = np.take(pos, all_idx + roots, axis=1)  # contiguous (fancy indexing would not be)
+    m_feet = len(all_idx)
+    all_pos = gathered[:, :m_feet]
     start = np.cumsum([0] + [len(foot_idx[k]) for k in LIMBS])
     foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
     axes = horizontal_axes(up)
-    all_h = dot(all_pos, up)  # (F, M) heights along the up axis
+    gathered_h = dot(gathered, up)
+    all_h = gathered_h[:, :m_feet]  # (F, M) heights along the up axis
 
     # Lowest foot point per frame (NaN-aware): the contact point.
     rows_h = np.ascontiguousarray(all_h.T)  # (M, F): each point's heights contiguous
     lowest = {k: _lowest(rows_h[start[j]:start[j + 1]]) for j, k in enumerate(LIMBS)}
     columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
     # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
-    picked_pos = _pick(all_pos, columns.T)
-    picked_h = _pick(all_h, columns.T)
+    picked_pos = _pick(gathered, columns.T)
+    picked_h = _pick(gathered_h, columns.T)
     complete = bool(np.isfinite(all_pos).all())
     picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s, complete)
     low_pos = dict(zip(LIMBS, picked_pos, strict=True))
@@ -290,7 +295,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_vel = dict(zip(LIMBS, picked_vel, strict=True))
     low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
-    centre = girdle_centre(points, limb_map)
+    centre = _centre(gathered[:, m_feet:])
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
                                      centre)
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
@@ -343,7 +348,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     locomotion = _mark_locomotion(limbs, runs, points, foot_idx, belt, params)
-    feet = all_pos, {k: slice(start[j], start[j + 1]) for j, k in enumerate(LIMBS)}
+    feet = gathered, {k: slice(start[j], start[j + 1]) for j, k in enumerate(LIMBS)}
     pattern, basis, fore, hind, w = _posture(limbs, locomotion, roles, feet, ground, params,
                                              limb_map)
     warnings += w
@@ -381,7 +386,7 @@ def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     if n < 3:
         return np.full(p.shape, np.nan)
     ok = np.isfinite(p)
-    gaps = ~ok.all(axis=0)
+    gaps = ~np.isfinite(p.sum(axis=0))  # a column with any gap (NaN-propagating sum)
     filled = p
     if gaps.any():
         filled = p.copy()
@@ -426,7 +431,8 @@ def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, f
         full = _velocity(pos.reshape(n, -1), fps, smooth_s).reshape(pos.shape)
         return np.ascontiguousarray(np.moveaxis(full[rows, columns], 1, 0))
     coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
-    taps = [i for i in range(window) if coeffs[i] != 0.0]
+    # the centre tap of a derivative is zero (lstsq leaves ~1e-15 there: a whole pass for it)
+    taps = [i for i in range(window) if abs(coeffs[i]) > 1e-9 * np.abs(coeffs).max()]
     inner = n - 2 * half
     out = np.empty(picked.shape)
     body = out[:, half:n - half]
@@ -676,12 +682,15 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
 
 def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
-    idx = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
     pos = points.positions
-    mean = (pos[:, idx[0]] + pos[:, idx[1]] + pos[:, idx[2]] + pos[:, idx[3]]) * 0.25
-    if np.isfinite(mean @ np.ones(pos.shape[2])).all():  # (a mean over the short axis is slow)
+    return _centre(pos[:, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]])
+
+
+def _centre(roots: np.ndarray) -> np.ndarray:
+    """Mean over the four roots of (F, 4, dims), NaN-aware."""
+    mean = (roots[:, 0] + roots[:, 1] + roots[:, 2] + roots[:, 3]) * 0.25
+    if np.isfinite(mean @ np.ones(roots.shape[2])).all():  # (a mean over the short axis is slow)
         return mean
-    roots = np.take(pos, idx, axis=1)
     with np.errstate(invalid="ignore"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
