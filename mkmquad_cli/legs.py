@@ -90,6 +90,8 @@ def half_plane(axis: np.ndarray, offset: np.ndarray, fallback: np.ndarray,
     """Unit vector perpendicular to the unit ``axis``, toward ``offset`` (the middle joint seen
     from the top joint): the half-plane that holds the middle joint. Where the joint is on the
     axis (a straight leg) the plane is undefined and ``fallback``'s perpendicular part is used."""
+    if axis.ndim == offset.ndim == np.ndim(fallback) == 1:  # single vectors: as arrays of one
+        return half_plane(axis[:, None], offset[:, None], fallback[:, None], ws)[:, 0]
     ws = scratch(ws)
     shape = broadcast(axis.shape, offset.shape)
     perp = apply(np.multiply, inner(offset, axis, ws=ws.sub("along")), axis, ws("perp", shape))
@@ -112,6 +114,10 @@ def two_sphere(top: np.ndarray, bottom: np.ndarray, r1, r2, plane: np.ndarray,
                ws: Workspace | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The middle joint at distance ``r1`` from ``top`` and ``r2`` from ``bottom``, in the
     half-plane ``plane`` (re-orthogonalized to the current axis). Returns (point, clamped)."""
+    if np.ndim(top) == np.ndim(bottom) == np.ndim(plane) == 1:  # single vectors
+        point, clamped = two_sphere(top[:, None], bottom[:, None], np.reshape(r1, -1),
+                                    np.reshape(r2, -1), plane[:, None], ws)
+        return point[:, 0], clamped[0]
     ws = scratch(ws)
     vec = broadcast(top.shape, bottom.shape)
     axis, d = unit(apply(np.subtract, bottom, top, ws("axis", vec)), ws.sub("axis"))

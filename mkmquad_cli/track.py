@@ -172,13 +172,15 @@ def _propagate(frames: dict, gaps: list, pos: np.ndarray, params: TrackParams) -
     return [chains.get(g) for g in gaps]
 
 
-def _fill_gap(pos, conf, j, a, b, chains, line, scale_px, params, report,
+def _fill_gap(pos, conf, j, a, b, chains, curve, scale_px, params, report,
               candidate=None) -> None:
+    """Fill the gap [a, b) of point ``j``: the flow chains blended where they agree, else the
+    pose file's confirmed sample, else ``curve`` (the interpolation through known samples)."""
     length = b - a
     t = (np.arange(a, b) - (a - 1)) / (b - (a - 1))
     report.filled += length
     if chains is None:  # too long, or longer than the frame buffer
-        pos[a:b, j] = line
+        pos[a:b, j] = curve
         conf[a:b, j] = 0.1
         report.too_long += length
         return
@@ -192,8 +194,8 @@ def _fill_gap(pos, conf, j, a, b, chains, line, scale_px, params, report,
         with np.errstate(invalid="ignore"):
             confirmed = ~agree & ((np.linalg.norm(candidate - fwd, axis=1) <= tol)
                                   | (np.linalg.norm(candidate - bwd, axis=1) <= tol))
-    pos[a:b, j] = np.where(agree[:, None], blend, np.where(confirmed[:, None], candidate, line)
-                           if candidate is not None else line)
+    pos[a:b, j] = np.where(agree[:, None], blend, np.where(confirmed[:, None], candidate, curve)
+                           if candidate is not None else curve)
     c = np.exp(-np.nan_to_num(gap, nan=np.inf) / tol)
     conf[a:b, j] = np.where(agree, 0.5 + 0.4 * c, np.where(confirmed, 0.7, 0.2))
     report.by_flow += int(agree.sum())

@@ -83,3 +83,12 @@ def test_a_reused_workspace_gives_the_same_bits_and_allocates_no_more():
     np.testing.assert_array_equal(first, want)
     np.testing.assert_array_equal(clamped, want_clamped)
     assert want_clamped.any() and not want_clamped.all()
+
+
+def test_single_vectors_work_as_arrays_of_one():
+    plane = np.array([0.0, 1.0, 0.0])
+    point, clamped = two_sphere(np.zeros(3), np.array([2.0, 0.0, 0.0]), 1.5, 1.5, plane)
+    np.testing.assert_allclose(point, [1.0, np.sqrt(1.5**2 - 1.0), 0.0])
+    assert not clamped
+    np.testing.assert_array_equal(half_plane(np.array([1.0, 0, 0]), np.array([1.0, 0, 0]),
+                                             np.array([0, 0, 1.0])), [0, 0, 1.0])  # fallback
