@@ -463,6 +463,22 @@ def batch(
 batch = handle_errors(batch)
 
 
+
+#: `track --repair` judges swaps and doubled labels on the samples `detect` reads by default.
+REPAIR_MIN_LIKELIHOOD = 0.6
+
+
+def _below(points, min_likelihood: float):
+    """``points`` with the samples under ``min_likelihood`` missing (NaN)."""
+    import numpy as np
+
+    if points.confidence is None:
+        return points
+    pos = points.positions.copy()
+    pos[points.confidence < min_likelihood] = np.nan
+    return replace(points, positions=pos, meta={**points.meta, "min_likelihood": min_likelihood})
+
+
 def track(
     video: Annotated[Path, typer.Argument(help="The video (any format OpenCV reads).",
                                           show_default=False)],
@@ -515,18 +531,13 @@ def track(
     if repair and init_from is None:
         raise typer.BadParameter("--repair works on a pose file: give --init-from")
     n, fps, width, height = video_info(video)
-    candidates = None
+    candidates = raw = None
     if init_from is not None:
         # read once, every sample: the unsure ones (under --min-likelihood) are refilled, and
         # kept as the pose file put them where the flow confirms one
         raw = load(init_from, TrackOptions(fps=fps or None, min_likelihood=0.0)).points
         candidates = raw.positions
-        pts = raw
-        if raw.confidence is not None:
-            pos = raw.positions.copy()
-            pos[raw.confidence < min_likelihood] = np.nan
-            pts = replace(raw, positions=pos,
-                          meta={**raw.meta, "min_likelihood": min_likelihood})
+        pts = _below(raw, min_likelihood)
     else:
         pts = keyframe_points(keyframes, n, fps or 30.0, width, height)
     repairs = None
@@ -538,7 +549,15 @@ def track(
             raise
         scale = 0.25 * height  # no legs known: a quarter of the image height as body scale
     if repair:
-        pts, repairs = repair_swaps(pts, lm)
+        # Judged on every sample `detect` would read (not only the sure ones): a sure hoof
+        # labelled as its unsure partner is a doubled label only while the partner is there.
+        judged = _below(raw, REPAIR_MIN_LIKELIHOOD)
+        fixed, repairs = repair_swaps(judged, lm)
+        # the pose file's own samples as candidates, as repaired where they were judged
+        was_judged = np.isfinite(judged.positions).all(axis=2)
+        candidates = np.where((was_judged | np.isfinite(fixed.positions).all(axis=2))[..., None],
+                              fixed.positions, raw.positions)
+        pts = _below(fixed, min_likelihood)
     import sys
 
     with typer.progressbar(length=n, label="tracking", file=sys.stderr) as bar:

@@ -130,8 +130,13 @@ def test_track_repair_keeps_the_supports_of_the_pose_file(tmp_path):
     orig = json.loads(runner.invoke(app, ["detect", str(shared_file(BOB_H5)), "--json"]).stdout)
     again = runner.invoke(app, ["detect", str(out), "--fps", "15", "--json"])
     assert again.exit_code == 0, again.output
-    judged, off = _boundaries_within(orig, json.loads(again.stdout), orig["frames"])
+    again = json.loads(again.stdout)
+    judged, off = _boundaries_within(orig, again, orig["frames"])
     assert judged >= 14 and not off, off
+    # judged on every sample detect reads, the repair leaves detect nothing to repair (it
+    # used to leave 2 doubled labels: a sure hoof on its unsure partner's place)
+    assert report["repairs"]["dropped"] >= 2
+    assert again["repairs"]["swaps"] == again["repairs"]["dropped"] == 0
 
 
 def test_repair_needs_a_pose_file(tmp_path):
