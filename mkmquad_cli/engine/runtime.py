@@ -540,9 +540,9 @@ class Crowd:
         horizontal = np.sqrt(inner(flat, flat, ws=ws.sub("horizontal")),
                              out=ws("horizontal", shape))
         # direction = flat / where(horizontal > 0, horizontal, 1)
-        level = np.greater(horizontal, 0.0, out=ws("level", shape, bool))
-        np.logical_not(level, out=level)
-        np.copyto(horizontal, 1.0, where=level)
+        upright = np.greater(horizontal, 0.0, out=ws("upright", shape, bool))
+        np.logical_not(upright, out=upright)  # no horizontal extent
+        np.copyto(horizontal, 1.0, where=upright)
         direction = apply(np.divide, flat, horizontal, flat)
         least = np.minimum(self._raised_min, np.multiply(length, 0.95, out=ws("least", shape)),
                            out=ws("least", shape))
