@@ -286,7 +286,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
     # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
     picked_pos = _pick(gathered, columns.T)
-    picked_h = _pick(gathered_h, columns.T)
+    picked_h = dot(picked_pos, up)  # (4, F): the chosen points' heights
     complete = bool(np.isfinite(all_pos).all())
     picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s, complete)
     low_pos = dict(zip(LIMBS, picked_pos, strict=True))
@@ -688,7 +688,10 @@ def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
 
 def _centre(roots: np.ndarray) -> np.ndarray:
     """Mean over the four roots of (F, 4, dims), NaN-aware."""
-    mean = (roots[:, 0] + roots[:, 1] + roots[:, 2] + roots[:, 3]) * 0.25
+    mean = roots[:, 0] + roots[:, 1]  # in place from here: one new array, not four
+    mean += roots[:, 2]
+    mean += roots[:, 3]
+    mean *= 0.25
     if np.isfinite(mean @ np.ones(roots.shape[2])).all():  # (a mean over the short axis is slow)
         return mean
     with np.errstate(invalid="ignore"):
