@@ -74,8 +74,8 @@ def unit(v: np.ndarray, ws: Workspace | None = None) -> tuple[np.ndarray, np.nda
         n = np.sqrt(inner(v, v))
         return (v / n if n > 0 else v.copy()), n
     ws = scratch(ws)
-    n = np.sqrt(inner(v, v, out=ws("unit.norm", v.shape[1:]), ws=ws), out=ws("unit.norm",
-                                                                                v.shape[1:]))
+    n = inner(v, v, out=ws("unit.norm", v.shape[1:]), ws=ws)
+    np.sqrt(n, out=n)
     u = ws("unit", v.shape)
     if count(n) == n.size:
         return apply(np.divide, v, n, u), n

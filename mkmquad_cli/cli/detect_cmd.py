@@ -464,10 +464,6 @@ batch = handle_errors(batch)
 
 
 
-#: `track --repair` judges swaps and doubled labels on the samples `detect` reads by default.
-REPAIR_MIN_LIKELIHOOD = 0.6
-
-
 def _below(points, min_likelihood: float):
     """``points`` with the samples under ``min_likelihood`` missing (NaN)."""
     import numpy as np
@@ -521,7 +517,7 @@ def track(
 
     from ..io.points_table import write_points
     from ..io.registry import load
-    from ..io.tracks import TrackOptions
+    from ..io.tracks import DEFAULT_MIN_LIKELIHOOD, TrackOptions
     from ..limbs import find_limb_map
     from ..swaps import repair_swaps
     from ..track import TrackParams, fill_from_video, keyframe_points, video_info
@@ -551,7 +547,7 @@ def track(
     if repair:
         # Judged on every sample `detect` would read (not only the sure ones): a sure hoof
         # labelled as its unsure partner is a doubled label only while the partner is there.
-        judged = _below(raw, REPAIR_MIN_LIKELIHOOD)
+        judged = _below(raw, DEFAULT_MIN_LIKELIHOOD)  # the samples detect reads by default
         fixed, repairs = repair_swaps(judged, lm)
         # the pose file's own samples as candidates, as repaired where they were judged
         was_judged = np.isfinite(judged.positions).all(axis=2)
