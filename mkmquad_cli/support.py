@@ -20,7 +20,6 @@ sustained locomotion only (a sitting dog's hock on the floor is not plantigrade)
 from __future__ import annotations
 
 import re
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import partial
@@ -30,6 +29,9 @@ from scipy.signal import savgol_coeffs, savgol_filter
 
 from . import intervals as iv
 from .errors import MkmquadError
+from .foot_points import along, choose
+from .foot_points import gather as gather_feet
+from .foot_points import lowest as lowest_row
 from .ground import MAX_SAMPLES_PER_FOOT, PlaneGround, dot, fit_ground_plane, horizontal_axes
 from .limbs import LIMBS, LimbMap
 from .points import Points
@@ -267,48 +269,47 @@ def detect_support(points: Points, limb_map: LimbMap,
     if points.confidence is not None and params.despike:
         pos = _despike(pos, points.confidence)
     dims = pos.shape[2]
-    # Every foot point of every limb, then the four leg roots, in one gather (one pass over the
-    # positions); the M foot points are columns [0, M), limb after limb.
-    all_idx = [i for k in LIMBS for i in foot_idx[k]]
-    roots = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
-    gathered = np.take(pos, all_idx + roots, axis=1)  # contiguous (fancy indexing would not be)
-    m_feet = len(all_idx)
-    all_pos = gathered[:, :m_feet]
+    # Every foot point of every limb (limb after limb) and the four leg roots, copied once,
+    # coordinate-major: (points, dims, F).
+    fp = gather_feet(pos, [i for k in LIMBS for i in foot_idx[k]],
+                     [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS])
     start = np.cumsum([0] + [len(foot_idx[k]) for k in LIMBS])
-    foot = {k: all_pos[:, start[j]:start[j + 1]] for j, k in enumerate(LIMBS)}  # (F, m, dims)
+    per_limb = [slice(start[j], start[j + 1]) for j in range(len(LIMBS))]
     axes = horizontal_axes(up)
-    gathered_h = dot(gathered, up)
-    all_h = gathered_h[:, :m_feet]  # (F, M) heights along the up axis
+    feet_h = fp.along(up)  # (M, F)
 
     # Lowest foot point per frame (NaN-aware): the contact point.
-    rows_h = np.ascontiguousarray(all_h.T)  # (M, F): each point's heights contiguous
-    lowest = {k: _lowest(rows_h[start[j]:start[j + 1]]) for j, k in enumerate(LIMBS)}
-    columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)], axis=1)  # (F, 4)
-    # limb-major (4, F, ...): each limb's series is then contiguous (2-3x faster to use)
-    picked_pos = _pick(gathered, columns.T)
-    picked_h = dot(picked_pos, up)  # (4, F): the chosen points' heights
-    complete = bool(np.isfinite(all_pos).all())
-    picked_vel = _picked_velocity(all_pos, columns, picked_pos, fps, params.smooth_s, complete)
-    low_pos = dict(zip(LIMBS, picked_pos, strict=True))
+    lowest = {k: lowest_row(feet_h[sl]) for k, sl in zip(LIMBS, per_limb, strict=True)}
+    picked = np.empty((len(LIMBS), dims, len(pos)))  # each limb's lowest point, (dims, F)
+    picked_h = np.empty((len(LIMBS), len(pos)))  # and its height
+    for j, (k, sl) in enumerate(zip(LIMBS, per_limb, strict=True)):
+        choose(fp.feet[sl], lowest[k], out=picked[j])
+        choose(feet_h[sl], lowest[k], out=picked_h[j])
+    complete = fp.complete
+    columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)])  # (4, F)
+    vel = _picked_velocity(fp.feet, columns, picked, fps, params.smooth_s, complete)
+    # (F, dims) views of the (dims, F) rows, for the steps that take positions frame by frame
+    low_pos = {k: picked[j].T for j, k in enumerate(LIMBS)}
+    low_vel = {k: vel[j].T for j, k in enumerate(LIMBS)}
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
-    low_across = {k: dot(low_pos[k], axes.T) for k in LIMBS}  # (F, dims - 1) ground coordinates
-    low_vel = dict(zip(LIMBS, picked_vel, strict=True))
-    low_speed = {k: np.sqrt(dot(low_vel[k] * low_vel[k], np.ones(dims))) for k in LIMBS}
+    low_across = {k: np.matmul(axes, picked[j]).T for j, k in enumerate(LIMBS)}  # (F, dims - 1)
+    low_speed = dict(zip(LIMBS, np.sqrt(along(vel * vel, np.ones(dims))), strict=True))
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
-    centre = _centre(gathered[:, m_feet:])
+    centre = fp.centre().T
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
                                      centre)
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
     # Speed of the lowest point relative to the belt; a side view measures motion along the
     # ground line only (depth is invisible).
     speed = {}
-    for k in LIMBS:
+    for j, k in enumerate(LIMBS):
         if dims == 3 and not np.any(belt):
             speed[k] = low_speed[k]
             continue
-        rel = low_vel[k] - belt
-        speed[k] = np.abs(dot(rel, axes[0])) if dims == 2 else np.sqrt(dot(rel * rel, np.ones(dims)))
-    tip = {k: foot[k][:, -1] for k in LIMBS}  # extremities (a view: read at a few frames)
+        rel = vel[j] - belt[:, None]
+        speed[k] = np.abs(along(rel, axes[0])) if dims == 2 else np.sqrt(along(rel * rel,
+                                                                                np.ones(dims)))
+    tip = {k: fp.feet[sl.stop - 1].T for k, sl in zip(LIMBS, per_limb, strict=True)}  # (F, dims)
     thresholds = speed_thresholds(body, params)  # the same for every limb and both passes
 
     def heights(ground, k):
@@ -348,7 +349,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     locomotion = _mark_locomotion(limbs, runs, points, foot_idx, belt, params)
-    feet = gathered, {k: slice(start[j], start[j + 1]) for j, k in enumerate(LIMBS)}
+    feet = fp, dict(zip(LIMBS, per_limb, strict=True))
     pattern, basis, fore, hind, w = _posture(limbs, locomotion, roles, feet, ground, params,
                                              limb_map)
     warnings += w
@@ -382,102 +383,89 @@ def _despike(pos: np.ndarray, conf: np.ndarray) -> np.ndarray:
 def _velocity(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     """Savitzky-Golay derivative (units/s) of (F, columns) positions, column by column: gaps
     are bridged by interpolation for the filter, then restored as NaN."""
-    n = len(p)
+    return _velocity_rows(p.T, fps, smooth_s).T
+
+
+def _velocity_rows(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
+    """`_velocity` of (rows, F) series, row by row (contiguous rows: the fast layout)."""
+    n = p.shape[-1]
     if n < 3:
         return np.full(p.shape, np.nan)
-    ok = np.isfinite(p)
-    gaps = ~np.isfinite(p.sum(axis=0))  # a column with any gap (NaN-propagating sum)
-    filled = p
+    gaps = ~np.isfinite(p.sum(axis=-1))  # a row with any gap (NaN-propagating sum)
+    filled = np.ascontiguousarray(p)
     if gaps.any():
-        filled = p.copy()
+        filled = filled.copy()
         t = np.arange(n)
         for c in np.flatnonzero(gaps):
-            if ok[:, c].sum() >= 2:
-                filled[:, c] = np.interp(t, t[ok[:, c]], p[ok[:, c], c])
+            ok = np.isfinite(p[c])
+            if ok.sum() >= 2:
+                filled[c] = np.interp(t, t[ok], p[c, ok])
     window = max(3, int(round(smooth_s * fps)) | 1)
     window = min(window, n if n % 2 else n - 1)
     if window == 3:  # Savitzky-Golay (3, 2) is the central difference: no filter call needed
         out = np.empty(p.shape)
-        out[1:-1] = (filled[2:] - filled[:-2]) * (fps / 2)
-        out[0] = (-3 * filled[0] + 4 * filled[1] - filled[2]) * (fps / 2)
-        out[-1] = (3 * filled[-1] - 4 * filled[-2] + filled[-3]) * (fps / 2)
-    else:  # filtering contiguous rows beats strided columns
-        rows = np.ascontiguousarray(filled.T)
-        out = savgol_filter(rows, window, 2, deriv=1, delta=1.0 / fps, axis=-1).T
+        np.subtract(filled[:, 2:], filled[:, :-2], out=out[:, 1:-1])
+        out[:, 1:-1] *= fps / 2
+        out[:, 0] = (-3 * filled[:, 0] + 4 * filled[:, 1] - filled[:, 2]) * (fps / 2)
+        out[:, -1] = (3 * filled[:, -1] - 4 * filled[:, -2] + filled[:, -3]) * (fps / 2)
+    else:
+        out = savgol_filter(filled, window, 2, deriv=1, delta=1.0 / fps, axis=-1)
     if gaps.any():
-        out[~ok] = np.nan
+        out[gaps] = np.where(np.isfinite(p[gaps]), out[gaps], np.nan)
     return out
 
 
-def _picked_velocity(pos: np.ndarray, columns: np.ndarray, picked: np.ndarray, fps: float,
+def _picked_velocity(coords: np.ndarray, columns: np.ndarray, picked: np.ndarray, fps: float,
                      smooth_s: float, complete: bool | None = None) -> np.ndarray:
-    """``_velocity`` of every point of ``pos`` (F, M, dims), taken at ``columns`` (F, c): the
-    velocity of the point chosen in each frame (each foot's lowest), limb-major (c, F, dims).
-    ``picked`` (c, F, dims) holds the chosen points' positions; ``complete``: whether ``pos``
-    has no gap (checked here when not given).
+    """``_velocity`` of every point of ``coords`` (M, dims, F), taken at ``columns`` (c, F):
+    the velocity of the point chosen in each frame (each foot's lowest), (c, dims, F).
+    ``picked`` (c, dims, F) holds the chosen points' coordinates; ``complete``: whether
+    ``coords`` has no gap (checked here when not given).
 
     The Savitzky-Golay derivative is a fixed linear filter inside the signal, so on complete
     data it runs on the chosen series themselves, and only the few frames where the choice
     changes within the filter's window are redone from the points they need (an hour of
     capture would otherwise filter every foot point in full); the edges, where the filter fits
     its end windows, and data with gaps take the full path."""
-    n, m, dims = pos.shape
+    m, dims, n = coords.shape
     window = min(max(3, int(round(smooth_s * fps)) | 1), n if n % 2 else n - 1)
     half = window // 2
-    rows = np.arange(n)[:, None]
     if complete is None:
-        complete = bool(np.isfinite(pos).all())
+        complete = bool(np.isfinite(coords.sum()))
+
+    def filtered(part):  # (M, dims, f) -> the full filter of every point, same shape
+        return _velocity_rows(part.reshape(m * dims, -1), fps, smooth_s).reshape(part.shape)
+
+    def chosen_of(full, cols):  # (M, dims, f), (c, f) -> (c, dims, f)
+        return np.moveaxis(full[cols, :, np.arange(cols.shape[1])], 1, 2)
+
     if n < 2 * window or not complete:
-        full = _velocity(pos.reshape(n, -1), fps, smooth_s).reshape(pos.shape)
-        return np.ascontiguousarray(np.moveaxis(full[rows, columns], 1, 0))
+        return np.ascontiguousarray(chosen_of(filtered(coords), columns))
     coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
     # the centre tap of a derivative is zero (lstsq leaves ~1e-15 there: a whole pass for it)
     taps = [i for i in range(window) if abs(coeffs[i]) > 1e-9 * np.abs(coeffs).max()]
     inner = n - 2 * half
     out = np.empty(picked.shape)
-    body = out[:, half:n - half]
-    np.multiply(picked[:, taps[0]:taps[0] + inner], coeffs[taps[0]], out=body)
+    body = out[..., half:n - half]
+    np.multiply(picked[..., taps[0]:taps[0] + inner], coeffs[taps[0]], out=body)
     term = np.empty_like(body)
     for i in taps[1:]:
-        body += np.multiply(picked[:, i:i + inner], coeffs[i], out=term)
-    chosen = columns[half:n - half]  # (inner, c)
+        body += np.multiply(picked[..., i:i + inner], coeffs[i], out=term)
+    chosen = columns[:, half:n - half]  # (c, inner)
     mixed = np.zeros(chosen.shape, bool)
     for i in taps:
-        mixed |= columns[i:i + inner] != chosen
-    f, j = np.nonzero(mixed)
-    col = chosen[f, j]
+        mixed |= columns[:, i:i + inner] != chosen
+    j, f = np.nonzero(mixed)
+    col = chosen[j, f]
     exact = np.zeros((len(f), dims))
     for i in taps:
-        exact += pos[f + i, col] * coeffs[i]
-    body[j, f] = exact
+        exact += coords[col, :, f + i] * coeffs[i]
+    body[j, :, f] = exact
     for edge in (slice(0, window), slice(n - window, n)):  # the filter's own end fits
-        part = _velocity(pos[edge].reshape(window, -1), fps, smooth_s).reshape(window, m, dims)
+        ends = chosen_of(filtered(coords[..., edge]), columns[:, edge])  # (c, dims, window)
         keep = slice(0, half) if edge.start == 0 else slice(window - half, window)
-        ends = part[rows[:window], columns[edge]][keep]  # (half, c, dims)
-        out[:, edge][:, keep] = np.moveaxis(ends, 1, 0)
+        out[..., edge][..., keep] = ends[..., keep]
     return out
-
-
-def _lowest(rows: np.ndarray) -> np.ndarray:
-    """Index of the lowest finite row per column of (points, F) heights (the first of equals;
-    0 where the whole column is missing), row by row: a foot has two or three points, and
-    argmin over such a short axis is slow."""
-    filled = rows if np.isfinite(rows).all() else np.where(np.isfinite(rows), rows, np.inf)
-    best = filled[0].copy()
-    idx = np.zeros(rows.shape[1], np.int64)
-    for j in range(1, len(rows)):
-        np.copyto(idx, j, where=filled[j] < best)
-        np.minimum(best, filled[j], out=best)
-    return idx
-
-
-def _pick(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``a[f, idx[f]]`` for (F, m, ...) arrays and indices (F,); with indices (c, F), the c
-    picks one after the other (c, F, ...). One row gather on the flattened array (2x faster
-    than fancy indexing)."""
-    n, m = a.shape[:2]
-    flat = np.ascontiguousarray(a).reshape((n * m,) + a.shape[2:])
-    return np.take(flat, idx + m * np.arange(n), axis=0)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -683,21 +671,7 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
 def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
     pos = points.positions
-    return _centre(pos[:, [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]])
-
-
-def _centre(roots: np.ndarray) -> np.ndarray:
-    """Mean over the four roots of (F, 4, dims), NaN-aware."""
-    mean = roots[:, 0] + roots[:, 1]  # in place from here: one new array, not four
-    mean += roots[:, 2]
-    mean += roots[:, 3]
-    mean *= 0.25
-    if np.isfinite(mean @ np.ones(roots.shape[2])).all():  # (a mean over the short axis is slow)
-        return mean
-    with np.errstate(invalid="ignore"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return np.nanmean(roots, axis=1)
+    return gather_feet(pos, [], [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]).centre().T
 
 
 def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, centre):
@@ -712,7 +686,10 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, cent
         belt = -abs(params.treadmill_speed) * forward
         return belt, {"mode": "given", "belt_speed": abs(params.treadmill_speed)}
     # In place: the girdles do not travel while the feet cycle.
-    known = np.flatnonzero(np.isfinite(centre @ np.ones(dims)))  # NaN-propagating
+    if np.isfinite(centre.sum()):
+        known = np.array([0, len(centre) - 1])
+    else:
+        known = np.flatnonzero(np.isfinite(centre).all(axis=1))
     travel = 0.0
     if len(known) > 1:
         travel = float(np.linalg.norm(ground.along(centre[known[-1]] - centre[known[0]])))
@@ -739,12 +716,10 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, cent
 def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
     """Speed of the girdles' centre over the ground (relative to the belt), smoothed over about a
     stride, in the data's units per second; NaN where it cannot be measured."""
-    v = _velocity(centre, points.fps, params.smooth_s) - belt
-    if points.dims == 2:
-        speed = np.abs(ground.along(v)[..., 0])
-    else:
-        along = ground.along(v)
-        speed = np.sqrt((along * along) @ np.ones(along.shape[-1]))
+    v = _velocity_rows(centre.T, points.fps, params.smooth_s)  # (dims, F) rows
+    v -= belt[:, None]
+    along = ground.horizontal @ v  # (dims - 1, F)
+    speed = np.abs(along[0]) if points.dims == 2 else np.sqrt(np.ones(len(along)) @ (along * along))
     window = max(1, int(round(params.body_speed_window_s * points.fps)))
     if window > 1 and np.isfinite(speed).any():
         from scipy.ndimage import uniform_filter1d
@@ -802,9 +777,9 @@ def _mark_locomotion(limbs, runs, points, foot_idx, belt, params) -> dict:
 
 def _posture(limbs, locomotion, roles, feet, ground, params, limb_map):
     """The pattern from the foot joints' heights on locomotion stance frames; ``feet``: every
-    limb's foot points' positions (F, M, dims) and the columns of each limb."""
-    positions, feet = feet
-    feet_h = dot(positions, ground.normal)  # (F, M) heights above the plane, before the levels
+    limb's foot points (`FootPoints`) and the rows of each limb."""
+    fp, feet = feet
+    feet_h = fp.along(ground.normal)  # (M, F) heights above the plane, before the levels
     warnings = []
     h_thr = params.height_enter_leglen
     per_pair = {}
@@ -820,20 +795,20 @@ def _posture(limbs, locomotion, roles, feet, ground, params, limb_map):
             frames, _ = iv.members(*locomotion[k])
             frames_total += len(frames)
             # heights of every foot point (wrist, phalanx, extremity) on locomotion frames
-            hs_all = (np.take(feet_h, frames, axis=0)[:, feet[k]] - ground.levels[k]) / ls.leg_length
+            hs_all = (np.take(feet_h[feet[k]], frames, axis=1) - ground.levels[k]) / ls.leg_length
             column = {i: c for c, i in enumerate(x for x in (r.wrist, r.phalanx, r.extremity)
                                                  if x is not None)}
             for role in ("wrist", "phalanx"):
                 idx = getattr(r, role)
                 if idx is None:
                     continue
-                hs = hs_all[:, column[idx]]
+                hs = hs_all[column[idx]]
                 hs = hs[np.isfinite(hs)]
                 if len(hs):
                     frac = float(np.mean(hs < h_thr))
                     ls.contact_fraction[chain[idx]] = frac
                     down[role].append(frac)
-            he = hs_all[:, column[r.extremity]]
+            he = hs_all[column[r.extremity]]
             he = he[np.isfinite(he)]
             if len(he):
                 ls.contact_fraction[chain[-1]] = float(np.mean(he < h_thr))

@@ -277,18 +277,25 @@ def test_lowest_point_velocity_is_the_full_filter_taken_at_the_lowest_point(fps,
     """The fast path filters each foot's chosen series and redoes the frames where the choice
     changes within the window; it must equal filtering every point and picking afterwards, with
     the filter's end fits and with a gap (the full path)."""
-    from mkmquad_cli.support import _lowest, _pick, _picked_velocity, _velocity
+    from mkmquad_cli.foot_points import choose, lowest
+    from mkmquad_cli.support import _picked_velocity, _velocity
 
     rng = np.random.default_rng(fps)
     n = 600
-    pos = rng.normal(size=(n, 12, 3)).cumsum(axis=0)
-    columns = np.stack([3 * j + _lowest(pos[:, 3 * j:3 * j + 3, 1].T) for j in range(4)], axis=1)
-    picked = _pick(pos, columns.T)
-    full = _velocity(pos.reshape(n, -1), fps, smooth).reshape(pos.shape)
-    want = np.moveaxis(full[np.arange(n)[:, None], columns], 1, 0)
+    coords = rng.normal(size=(12, 3, n)).cumsum(axis=-1)  # 4 feet of 3 points, (M, dims, F)
+    low = [lowest(coords[3 * j:3 * j + 3, 1]) for j in range(4)]
+    columns = np.stack([3 * j + low[j] for j in range(4)])  # (4, F)
+
+    def picked():
+        return np.stack([choose(coords[3 * j:3 * j + 3], low[j]) for j in range(4)])
+
+    full = _velocity(coords.reshape(36, n).T, fps, smooth).T.reshape(coords.shape)
+    want = full[columns, :, np.arange(n)].transpose(0, 2, 1)  # (4, dims, F)
     scale = np.abs(want).max()
-    np.testing.assert_allclose(_picked_velocity(pos, columns, picked, fps, smooth), want,
+    np.testing.assert_allclose(_picked_velocity(coords, columns, picked(), fps, smooth), want,
                                atol=1e-12 * scale)
-    pos[100, 4] = np.nan  # a gap: the full path, NaN where the chosen point is missing
-    got = _picked_velocity(pos, columns, _pick(pos, columns.T), fps, smooth)
-    assert np.isfinite(got[:, :90]).all()
+    coords[4, :, 100] = np.nan  # a gap: the full path, NaN where the chosen point is missing
+    got = _picked_velocity(coords, columns, picked(), fps, smooth)
+    assert np.isfinite(got[..., :90]).all()
+    missing = columns[:, 100] == 4  # the limb whose chosen point is the one with the gap
+    assert np.isnan(got[missing, :, 100]).all() and np.isfinite(got[~missing, :, 100]).all()
