@@ -73,6 +73,18 @@ def along(coords: np.ndarray, vector: np.ndarray) -> np.ndarray:
     return np.matmul(vector, coords)  # a matrix-vector product per point
 
 
+def norm(coords: np.ndarray) -> np.ndarray:
+    """(..., F): Euclidean length of coordinate-major vectors (..., dims, F), block of frames by
+    block (the squares stay in cache)."""
+    n = coords.shape[-1]
+    out = np.empty(coords.shape[:-2] + (n,))
+    ones = np.ones(coords.shape[-2])
+    for s in range(0, n, BLOCK_FRAMES):
+        block = coords[..., s:s + BLOCK_FRAMES]
+        np.matmul(ones, block * block, out=out[..., s:s + BLOCK_FRAMES])
+    return np.sqrt(out, out=out)
+
+
 def lowest(rows: np.ndarray) -> np.ndarray:
     """Index of the lowest finite row per column of (points, F) heights (the first of equals;
     0 where the whole column is missing), row by row: a foot has two or three points, and

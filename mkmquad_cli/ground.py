@@ -120,17 +120,21 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     # feet, a level difference between left and right feet looks exactly like a lateral tilt.
     centred = across.copy()
     first = 0
-    for r in rows:  # each foot's samples are one block
-        centred[first:first + len(r)] -= r.mean(axis=0)
+    means = np.zeros((len(feet), across.shape[1]))
+    for k, r in zip(np.unique(foot_idx), rows, strict=True):  # each foot's samples are one block
+        means[k] = r.mean(axis=0)
+        centred[first:first + len(r)] -= means[k]
         first += len(r)
     evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
     dirs = evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
-    proj = across @ dirs.T  # (n, d) coordinates along the measurable directions
+    # Coordinates along the measurable directions, about each foot's mean (the levels absorb
+    # the offsets: a well-conditioned system however far the walk is from the origin).
+    proj = centred @ dirs.T
     keep = np.ones(len(h), bool)
     onehot = np.eye(len(feet))[foot_idx]
     design = np.concatenate([proj, onehot], axis=1)
     for _ in range(3):
-        coef, *_ = np.linalg.lstsq(design[keep], h[keep], rcond=None)
+        coef = _least_squares(design[keep], h[keep])
         resid = h - design @ coef
         # The floor keeps noiseless data (a synthetic or retargeted motion with its feet exactly
         # on a plane) from calling rounding errors outliers and dropping a whole foot.
@@ -147,7 +151,7 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
         keep = new_keep
     d = len(dirs)
     slope = coef[:d] @ dirs if d else np.zeros(len(axes))
-    levels_coef = coef[d:]
+    levels_coef = coef[d:] - means @ slope  # back from each foot's mean to the origin
     present = sorted(set(foot_idx.tolist()))
     levels = {foot: 0.0 for foot in feet}
     for k in present:
@@ -159,3 +163,16 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
             levels[f] = fallback
     tilt = float(np.degrees(np.arctan(np.linalg.norm(slope))))
     return PlaneGround(up, axes, slope, levels, tilt)
+
+
+def _least_squares(design: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Least-squares coefficients by the normal equations (a few unknowns, thousands of rows:
+    several times cheaper than the SVD of ``lstsq``, and the columns are centred); ``lstsq``
+    where they are singular (a foot without samples leaves its column empty)."""
+    try:
+        coef = np.linalg.solve(design.T @ design, design.T @ h)
+        if np.isfinite(coef).all():
+            return coef
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(design, h, rcond=None)[0]

@@ -29,7 +29,7 @@ from scipy.signal import savgol_coeffs, savgol_filter
 
 from . import intervals as iv
 from .errors import MkmquadError
-from .foot_points import along, choose
+from .foot_points import BLOCK_FRAMES, along, choose, norm
 from .foot_points import gather as gather_feet
 from .foot_points import lowest as lowest_row
 from .ground import MAX_SAMPLES_PER_FOOT, PlaneGround, dot, fit_ground_plane, horizontal_axes
@@ -293,7 +293,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_vel = {k: vel[j].T for j, k in enumerate(LIMBS)}
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: np.matmul(axes, picked[j]).T for j, k in enumerate(LIMBS)}  # (F, dims - 1)
-    low_speed = dict(zip(LIMBS, np.sqrt(along(vel * vel, np.ones(dims))), strict=True))
+    low_speed = dict(zip(LIMBS, norm(vel), strict=True))
     ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
     centre = fp.centre().T
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
@@ -307,8 +307,7 @@ def detect_support(points: Points, limb_map: LimbMap,
             speed[k] = low_speed[k]
             continue
         rel = vel[j] - belt[:, None]
-        speed[k] = np.abs(along(rel, axes[0])) if dims == 2 else np.sqrt(along(rel * rel,
-                                                                                np.ones(dims)))
+        speed[k] = np.abs(along(rel, axes[0])) if dims == 2 else norm(rel)
     tip = {k: fp.feet[sl.stop - 1].T for k, sl in zip(LIMBS, per_limb, strict=True)}  # (F, dims)
     thresholds = speed_thresholds(body, params)  # the same for every limb and both passes
 
@@ -447,15 +446,18 @@ def _picked_velocity(coords: np.ndarray, columns: np.ndarray, picked: np.ndarray
     inner = n - 2 * half
     out = np.empty(picked.shape)
     body = out[..., half:n - half]
-    np.multiply(picked[..., taps[0]:taps[0] + inner], coeffs[taps[0]], out=body)
-    term = np.empty_like(body)
-    for i in taps[1:]:
-        body += np.multiply(picked[..., i:i + inner], coeffs[i], out=term)
+    term = np.empty(picked.shape[:-1] + (min(inner, BLOCK_FRAMES),))
+    for a in range(0, inner, BLOCK_FRAMES):  # block by block: the term stays in cache
+        b = min(a + BLOCK_FRAMES, inner)
+        part, t = body[..., a:b], term[..., :b - a]
+        np.multiply(picked[..., taps[0] + a:taps[0] + b], coeffs[taps[0]], out=part)
+        for i in taps[1:]:
+            part += np.multiply(picked[..., i + a:i + b], coeffs[i], out=t)
     chosen = columns[:, half:n - half]  # (c, inner)
     mixed = np.zeros(chosen.shape, bool)
     for i in taps:
         mixed |= columns[:, i:i + inner] != chosen
-    j, f = np.nonzero(mixed)
+    j, f = np.divmod(np.flatnonzero(mixed), inner)  # (flat: faster than nonzero's pairs)
     col = chosen[j, f]
     exact = np.zeros((len(f), dims))
     for i in taps:
