@@ -25,11 +25,7 @@ class FootPoints:
 
     feet: np.ndarray  #: (M, dims, F) the foot points, limb after limb
     roots: np.ndarray  #: (R, dims, F) the leg roots
-
-    @property
-    def complete(self) -> bool:
-        """No foot point misses a sample (checked by a NaN-propagating sum)."""
-        return bool(np.isfinite(self.feet.sum()))
+    complete: bool  #: no foot point misses a sample
 
     def along(self, vector: np.ndarray) -> np.ndarray:
         """(M, F): each foot point's coordinate along ``vector``."""
@@ -51,20 +47,25 @@ class FootPoints:
 def gather(positions: np.ndarray, feet: list[int], roots: list[int]) -> FootPoints:
     """The points ``feet`` and ``roots`` of (F, P, dims) ``positions``, coordinate-major."""
     idx = np.concatenate([np.asarray(feet, np.intp), np.asarray(roots, np.intp)])
-    out = points_by_coordinate(positions, idx)
-    return FootPoints(out[:len(feet)], out[len(feet):])
+    out, finite = points_by_coordinate(positions, idx, len(feet))
+    return FootPoints(out[:len(feet)], out[len(feet):], finite)
 
 
-def points_by_coordinate(positions: np.ndarray, idx: np.ndarray) -> np.ndarray:
+def points_by_coordinate(positions: np.ndarray, idx: np.ndarray,
+                         checked: int = 0) -> tuple[np.ndarray, bool]:
     """(len(idx), dims, F) copy of ``positions[:, idx]``, block of frames by block (a strided
-    read of one coordinate over the whole file would fetch a cache line per sample)."""
+    read of one coordinate over the whole file would fetch a cache line per sample), and
+    whether the first ``checked`` points miss no sample (summed while the block is in cache)."""
     n, _, dims = positions.shape
     out = np.empty((len(idx), dims, n))
+    finite = True
     for s in range(0, n, BLOCK_FRAMES):
         block = positions[s:s + BLOCK_FRAMES]
         for i, p in enumerate(idx):
             out[i, :, s:s + BLOCK_FRAMES] = block[:, p].T
-    return out
+        if checked and finite:  # (a NaN-propagating sum)
+            finite = bool(np.isfinite(out[:checked, :, s:s + BLOCK_FRAMES].sum()))
+    return out, finite
 
 
 def along(coords: np.ndarray, vector: np.ndarray) -> np.ndarray:

@@ -119,12 +119,13 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     # A tilt is only measurable along directions in which each foot's own samples spread: across
     # feet, a level difference between left and right feet looks exactly like a lateral tilt.
     centred = across.copy()
-    first = 0
+    present = [int(w[0]) for w in which]  # the feet with samples, each one block of rows
+    ends = np.cumsum([len(r) for r in rows])
+    blocks = [slice(e - len(r), e) for e, r in zip(ends, rows, strict=True)]
     means = np.zeros((len(feet), across.shape[1]))
-    for k, r in zip(np.unique(foot_idx), rows, strict=True):  # each foot's samples are one block
+    for k, own, r in zip(present, blocks, rows, strict=True):
         means[k] = r.mean(axis=0)
-        centred[first:first + len(r)] -= means[k]
-        first += len(r)
+        centred[own] -= means[k]
     evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
     dirs = evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
     # Coordinates along the measurable directions, about each foot's mean (the levels absorb
@@ -141,9 +142,8 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
         sigma = (1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep])))
                  + 1e-6 * leg_length)
         new_keep = np.abs(resid) <= OUTLIER_SIGMA * sigma
-        for k in set(foot_idx.tolist()):  # a foot never loses all its samples (its level
-            own = foot_idx == k  # would become meaningless): keep its better half
-            if not new_keep[own].any():
+        for own in blocks:  # a foot never loses all its samples (its level would become
+            if not new_keep[own].any():  # meaningless): keep its better half
                 r = np.abs(resid[own])
                 new_keep[own] = r <= np.median(r)
         if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep):
@@ -152,7 +152,6 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     d = len(dirs)
     slope = coef[:d] @ dirs if d else np.zeros(len(axes))
     levels_coef = coef[d:] - means @ slope  # back from each foot's mean to the origin
-    present = sorted(set(foot_idx.tolist()))
     levels = {foot: 0.0 for foot in feet}
     for k in present:
         levels[feet[k]] = float(levels_coef[k])

@@ -84,8 +84,13 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
     use = finite
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])[full]
     counts = lengths[full]
+    complete = bool(finite.all())
+    w = np.empty(len(v))
     for _ in range(iterations):
-        w = np.where(use, v, 0.0)
+        if complete:
+            np.multiply(v, use, out=w)
+        else:
+            w = np.where(use, v, 0.0)
         cnt = np.add.reduceat(use, offsets, dtype=np.int64).astype(float)
         s1 = np.add.reduceat(w, offsets)
         w *= w
@@ -93,8 +98,10 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
         with np.errstate(invalid="ignore", divide="ignore"):
             m = s1 / cnt
             sd = np.sqrt(np.maximum(s2 / cnt - m**2, 0.0))
-            dev = np.abs(v - np.repeat(m, counts))
-            new_use = finite & (dev <= np.repeat(clip * sd + 1e-300, counts))
+            dev = np.subtract(v, np.repeat(m, counts), out=w)
+            np.abs(dev, out=dev)
+            # (a NaN sample compares False: never used)
+            new_use = dev <= np.repeat(clip * sd + 1e-300, counts)
         mean[full], std[full] = m, sd
         if np.array_equal(new_use, use):
             break

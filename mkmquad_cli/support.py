@@ -310,6 +310,7 @@ def detect_support(points: Points, limb_map: LimbMap,
         speed[k] = np.abs(along(rel, axes[0])) if dims == 2 else norm(rel)
     tip = {k: fp.feet[sl.stop - 1].T for k, sl in zip(LIMBS, per_limb, strict=True)}  # (F, dims)
     thresholds = speed_thresholds(body, params)  # the same for every limb and both passes
+    speed_leg = {k: speed[k] / leg[k] for k in LIMBS}  # leg lengths/s
 
     def heights(ground, k):
         return ground.height_of(low_raw[k], low_across[k], k)
@@ -321,8 +322,7 @@ def detect_support(points: Points, limb_map: LimbMap,
     for k in LIMBS:
         h = heights(ground, k)
         known = np.isfinite(h) & np.isfinite(speed[k])
-        m = np.flatnonzero(_stance(h / leg[k], speed[k] / leg[k], thresholds, known, fps,
-                                   coarse))
+        m = np.flatnonzero(_stance(h / leg[k], speed_leg[k], thresholds, known, fps, coarse))
         m = m[::max(1, len(m) // (5 * MAX_SAMPLES_PER_FOOT))]  # the fit thins them out anyway
         stance_samples[k] = (low_pos[k][m], np.zeros(len(m)))
     if all(len(v[0]) >= 3 for v in stance_samples.values()):
@@ -336,8 +336,8 @@ def detect_support(points: Points, limb_map: LimbMap,
         known = np.isfinite(h) & np.isfinite(s)
         measured = None if complete else np.isfinite(tip[k]).all(axis=1)
         bridge = partial(_bridge_unknown, known=known, tip=tip[k], leg=leg[k], p=params, fps=fps)
-        stance = bridge(_stance(h / leg[k], s / leg[k], thresholds, known, fps, params, measured,
-                                bridge))
+        stance = bridge(_stance(h / leg[k], speed_leg[k], thresholds, known, fps, params,
+                                measured, bridge))
         stance = _fill_non_steps(stance, known, tip[k], leg[k], belt, params, fps)
         names = [points.names[i] for i in foot_idx[k]]
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
