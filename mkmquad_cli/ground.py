@@ -82,9 +82,11 @@ def horizontal_axes(up: np.ndarray) -> np.ndarray:
     return np.stack([a, b])
 
 
-def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.ndarray,
-                     leg_length: float, select: bool = True) -> PlaneGround:
-    """Fit from ``samples[foot] = (positions (F, dims), speed (F,))`` of each foot's lowest point.
+def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+                     up: np.ndarray, leg_length: float, select: bool = True) -> PlaneGround:
+    """Fit from ``samples[foot] = (height (F,), across (F, dims - 1), speed (F,))`` of each
+    foot's lowest point: its coordinate along ``up``, its coordinates along
+    ``horizontal_axes(up)`` (as `PlaneGround.height_of` takes them) and its speed.
 
     With ``select`` the fit uses each foot's low, slow samples (a guess at which are down);
     without, every sample given (the supports found by a first detection).
@@ -94,10 +96,9 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
     feet = list(samples)
     rows, heights, which = [], [], []
     for k, foot in enumerate(feet):
-        pos, speed = samples[foot]
-        stride = max(1, len(pos) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
-        pos, speed = pos[::stride], speed[::stride]
-        h = dot(pos, up)
+        h, across, speed = samples[foot]
+        stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
+        h, across, speed = h[::stride], across[::stride], speed[::stride]
         ok = np.flatnonzero(np.isfinite(h) & np.isfinite(speed))  # (a NaN coordinate: NaN h)
         if len(ok) < 3:
             continue
@@ -108,7 +109,7 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], up: np.n
             pick = low & slow if (low & slow).sum() >= 3 else low
             ok, h = ok[pick], h[pick]
         step = max(1, len(ok) // MAX_SAMPLES_PER_FOOT)
-        rows.append(dot(pos[ok[::step]], axes.T))
+        rows.append(across[ok[::step]])
         heights.append(h[::step])
         which.append(np.full(len(heights[-1]), k))
     if not rows:

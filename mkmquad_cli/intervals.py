@@ -86,14 +86,19 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
     counts = lengths[full]
     complete = bool(finite.all())
     w = np.empty(len(v))
-    for _ in range(iterations):
-        if complete:
-            np.multiply(v, use, out=w)
+    for i in range(iterations):
+        if complete and i == 0:  # every sample in use: the counts are the lengths
+            cnt = counts.astype(float)
+            s1 = np.add.reduceat(v, offsets)
+            np.multiply(v, v, out=w)
         else:
-            w = np.where(use, v, 0.0)
-        cnt = np.add.reduceat(use, offsets, dtype=np.int64).astype(float)
-        s1 = np.add.reduceat(w, offsets)
-        w *= w
+            if complete:
+                np.multiply(v, use, out=w)
+            else:
+                w = np.where(use, v, 0.0)
+            cnt = np.add.reduceat(use, offsets, dtype=np.int64).astype(float)
+            s1 = np.add.reduceat(w, offsets)
+            w *= w
         s2 = np.add.reduceat(w, offsets)
         with np.errstate(invalid="ignore", divide="ignore"):
             m = s1 / cnt
@@ -167,10 +172,13 @@ def fill_gaps(mask: np.ndarray, allowed: np.ndarray, max_len: int) -> np.ndarray
     gs, ge = runs(~np.asarray(mask, bool))
     inner = (gs > 0) & (ge < len(mask)) & (ge - gs <= max_len)
     if np.any(inner):
-        not_allowed = np.concatenate([[0], np.cumsum(~np.asarray(allowed, bool))])
         a, b = gs[inner], ge[inner]
-        keep = (not_allowed[b] - not_allowed[a]) == 0
-        return mask | cover(a[keep], b[keep], len(mask))
+        allowed = np.asarray(allowed, bool)
+        if not allowed.all():
+            not_allowed = np.concatenate([[0], np.cumsum(~allowed)])
+            keep = (not_allowed[b] - not_allowed[a]) == 0
+            a, b = a[keep], b[keep]
+        return mask | cover(a, b, len(mask))
     return mask
 
 

@@ -294,7 +294,8 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: np.matmul(axes, picked[j]).T for j, k in enumerate(LIMBS)}  # (F, dims - 1)
     low_speed = dict(zip(LIMBS, norm(vel), strict=True))
-    ground = fit_ground_plane({k: (low_pos[k], low_speed[k]) for k in LIMBS}, up, mean_leg)
+    ground = fit_ground_plane({k: (low_raw[k], low_across[k], low_speed[k]) for k in LIMBS}, up,
+                              mean_leg)
     centre = fp.centre().T
     belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
                                      centre)
@@ -324,7 +325,7 @@ def detect_support(points: Points, limb_map: LimbMap,
         known = np.isfinite(h) & np.isfinite(speed[k])
         m = np.flatnonzero(_stance(h / leg[k], speed_leg[k], thresholds, known, fps, coarse))
         m = m[::max(1, len(m) // (5 * MAX_SAMPLES_PER_FOOT))]  # the fit thins them out anyway
-        stance_samples[k] = (low_pos[k][m], np.zeros(len(m)))
+        stance_samples[k] = (low_raw[k][m], low_across[k][m], np.zeros(len(m)))
     if all(len(v[0]) >= 3 for v in stance_samples.values()):
         ground = fit_ground_plane(stance_samples, up, mean_leg, select=False)
 
@@ -493,9 +494,9 @@ def _stance(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarr
     where the foot's extremity itself has a sample (None: all); ``bridge``: joins the parts of
     one support split by unknown samples (`_bridge_unknown`), so that it is refined as one."""
     s_enter, s_exit = thresholds
-    with np.errstate(invalid="ignore"):
-        enter = known & (h < p.height_enter_leglen) & (s < s_enter)
-        keep = known & (h < p.height_exit_leglen) & (s < s_exit)
+    # (an unknown sample, NaN, compares False: never enters nor keeps)
+    enter = (h < p.height_enter_leglen) & (s < s_enter)
+    keep = (h < p.height_exit_leglen) & (s < s_exit)
     stance = _hysteresis(enter, keep)
     min_swing = int(np.ceil(p.min_swing_s * fps))
     # Close short gaps first, so that a contact split by one noisy sample is refined as one.
@@ -588,15 +589,16 @@ def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
     cand = lo[:, None] + offsets[None, :]  # (R, 7)
     valid = (cand >= np.maximum(first, 1)[:, None]) & (cand <= np.minimum(last, n - 3)[:, None])
     c = np.clip(cand, 1, n - 3)
+    before, here, next1, next2 = h[c - 1], h[c], h[c + 1], h[c + 2]
     with np.errstate(invalid="ignore"):
-        fall = h[c - 1] - h[c]
-        kink = h[c + 1] - 2 * h[c] + h[c - 1]
+        fall = before - here
+        kink = next1 - 2 * here + before
         # a fall that ends at c: the foot came down into c and stays down after it
-        after_hi = np.maximum(h[c + 1], h[c + 2])
-        after_lo = np.minimum(h[c + 1], h[c + 2])
+        after_hi = np.maximum(next1, next2)
+        after_lo = np.minimum(next1, next2)
         fall_pos = np.maximum(fall, 0)
-        stays = (after_hi <= h[c] + 0.25 * fall_pos) & (h[c] - after_lo <= 0.5 * fall_pos)
-        low = (h[c] <= p.height_exit_leglen) & (fall > 0) & stays
+        stays = (after_hi <= here + 0.25 * fall_pos) & (here - after_lo <= 0.5 * fall_pos)
+        low = (here <= p.height_exit_leglen) & (fall > 0) & stays
     if measured is not None:
         valid &= measured[c - 1] & measured[c] & measured[c + 1] & measured[c + 2]
     score = np.where(valid & low & np.isfinite(kink), kink, -np.inf)
@@ -726,8 +728,9 @@ def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
     if window > 1 and np.isfinite(speed).any():
         from scipy.ndimage import uniform_filter1d
 
-        filled = np.where(np.isfinite(speed), speed, np.nanmedian(speed))
-        speed = uniform_filter1d(filled, window, mode="nearest")
+        if not np.isfinite(speed.sum()):  # (a NaN-propagating sum)
+            speed = np.where(np.isfinite(speed), speed, np.nanmedian(speed))
+        speed = uniform_filter1d(speed, window, mode="nearest")
     return speed
 
 
