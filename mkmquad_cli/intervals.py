@@ -67,26 +67,28 @@ def median_mad(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
 def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                      clip: float = 2.5, iterations: int = 5):
     """Sigma-clipped mean and SD of the finite ``values`` inside each interval: samples beyond
-    ``clip`` SDs of their interval's mean are set aside and the statistics redone. Robust to a
-    minority of outliers (a lifting foot at a contact's ends). The intervals' samples are
-    gathered one after the other, so each sum is a sequential ``reduceat``."""
+    ``clip`` SDs of their interval's mean are set aside and the statistics redone, up to
+    ``iterations`` times. Robust to a minority of outliers (a lifting foot at a contact's ends).
+
+    The intervals' samples are gathered one after the other, so each sum is a sequential
+    ``reduceat``; each round redoes only the intervals whose samples in use changed in the last
+    (an interval's statistics depend on its own samples alone, so the others' stand)."""
     starts = np.asarray(starts, np.int64)
     lengths = np.maximum(np.asarray(ends, np.int64) - starts, 0)
     k = len(starts)
     mean = np.full(k, np.nan)
     std = np.full(k, np.nan)
-    full = lengths > 0
-    if not full.any():
+    full = np.flatnonzero(lengths > 0)
+    if not len(full):
         return mean, std
     idx, _ = members(starts, starts + lengths)
     v = values[idx]
-    finite = np.isfinite(v)
-    use = finite
-    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])[full]
-    counts = lengths[full]
-    complete = bool(finite.all())
-    w = np.empty(len(v))
+    use = np.isfinite(v)
+    complete = bool(use.all())
+    counts = lengths[full]  # the intervals in play (``full``): their samples, block by block
     for i in range(iterations):
+        offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        w = np.empty(len(v))
         if complete and i == 0:  # every sample in use: the counts are the lengths
             cnt = counts.astype(float)
             s1 = np.add.reduceat(v, offsets)
@@ -103,14 +105,20 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
         with np.errstate(invalid="ignore", divide="ignore"):
             m = s1 / cnt
             sd = np.sqrt(np.maximum(s2 / cnt - m**2, 0.0))
+        mean[full], std[full] = m, sd
+        if i == iterations - 1:
+            break
+        with np.errstate(invalid="ignore"):
             dev = np.subtract(v, np.repeat(m, counts), out=w)
             np.abs(dev, out=dev)
             # (a NaN sample compares False: never used)
             new_use = dev <= np.repeat(clip * sd + 1e-300, counts)
-        mean[full], std[full] = m, sd
-        if np.array_equal(new_use, use):
+        changed = np.logical_or.reduceat(new_use != use, offsets)
+        if not changed.any():
             break
-        use = new_use
+        keep, _ = members(offsets[changed], offsets[changed] + counts[changed])
+        v, use = v[keep], new_use[keep]
+        full, counts = full[changed], counts[changed]
     return mean, std
 
 
