@@ -41,14 +41,19 @@ def cover(starts: np.ndarray, ends: np.ndarray, n: int) -> np.ndarray:
 
 def members(starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frame indices of all intervals concatenated, and the interval each belongs to."""
+    lengths = np.maximum(np.asarray(ends, np.int64) - np.asarray(starts, np.int64), 0)
+    return frames(starts, ends), np.repeat(np.arange(len(lengths)), lengths)
+
+
+def frames(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Frame indices of all intervals concatenated (`members` without the intervals)."""
     starts = np.asarray(starts, np.int64)
     lengths = np.maximum(np.asarray(ends, np.int64) - starts, 0)
-    gid = np.repeat(np.arange(len(starts)), lengths)
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]) if len(lengths) else lengths
     # the n-th member of interval g is frame starts[g] + (n - offsets[g])
     idx = np.arange(int(lengths.sum()), dtype=np.int64)
     idx += np.repeat(starts - offsets, lengths)
-    return idx, gid
+    return idx
 
 
 def median_mad(values: np.ndarray, starts: np.ndarray, ends: np.ndarray):
@@ -81,7 +86,7 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
     full = np.flatnonzero(lengths > 0)
     if not len(full):
         return mean, std
-    idx, _ = members(starts, starts + lengths)
+    idx = frames(starts, starts + lengths)
     v = values[idx]
     use = np.isfinite(v)
     complete = bool(use.all())
@@ -116,7 +121,7 @@ def clipped_mean_std(values: np.ndarray, starts: np.ndarray, ends: np.ndarray,
         changed = np.logical_or.reduceat(new_use != use, offsets)
         if not changed.any():
             break
-        keep, _ = members(offsets[changed], offsets[changed] + counts[changed])
+        keep = np.repeat(changed, counts)
         v, use = v[keep], new_use[keep]
         full, counts = full[changed], counts[changed]
     return mean, std

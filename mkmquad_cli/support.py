@@ -606,7 +606,7 @@ def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
     gain = score[np.arange(len(lo)), best]
     # The kink must stand out of the noise of a resting foot's height (its second differences
     # over all contacts), as well as exceed the floor.
-    idx, _ = iv.members(lo, np.maximum(lo, last))
+    idx = iv.frames(lo, np.maximum(lo, last))
     idx = idx[(idx >= 1) & (idx <= n - 2)]
     rest = h[idx + 1] - 2 * h[idx] + h[idx - 1]
     rest = rest[np.isfinite(rest)]
@@ -797,7 +797,7 @@ def _posture(limbs, locomotion, roles, feet, ground, params, limb_map):
             ls = limbs[k]
             r = roles[k]
             chain = limb_map.limbs[k].chain
-            frames, _ = iv.members(*locomotion[k])
+            frames = iv.frames(*locomotion[k])
             frames_total += len(frames)
             # heights of every foot point (wrist, phalanx, extremity) on locomotion frames
             hs_all = (np.take(feet_h[feet[k]], frames, axis=1) - ground.levels[k]) / ls.leg_length
