@@ -288,16 +288,14 @@ def detect_support(points: Points, limb_map: LimbMap,
     complete = fp.complete
     columns = np.stack([start[j] + lowest[k] for j, k in enumerate(LIMBS)])  # (4, F)
     vel = _picked_velocity(fp.feet, columns, picked, fps, params.smooth_s, complete)
-    # (F, dims) views of the (dims, F) rows, for the steps that take positions frame by frame
-    low_pos = {k: picked[j].T for j, k in enumerate(LIMBS)}
-    low_vel = {k: vel[j].T for j, k in enumerate(LIMBS)}
+    low_vel = {k: vel[j].T for j, k in enumerate(LIMBS)}  # (F, dims) views of the (dims, F) rows
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: np.matmul(axes, picked[j]).T for j, k in enumerate(LIMBS)}  # (F, dims - 1)
     low_speed = dict(zip(LIMBS, norm(vel), strict=True))
     ground = fit_ground_plane({k: (low_raw[k], low_across[k], low_speed[k]) for k in LIMBS}, up,
                               mean_leg)
     centre = fp.centre().T
-    belt, treadmill = _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params,
+    belt, treadmill = _belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params,
                                      centre)
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
     # Speed of the lowest point relative to the belt; a side view measures motion along the
@@ -392,9 +390,8 @@ def _velocity_rows(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
     if n < 3:
         return np.full(p.shape, np.nan)
     gaps = ~np.isfinite(p.sum(axis=-1))  # a row with any gap (NaN-propagating sum)
-    filled = np.ascontiguousarray(p)
+    filled = np.array(p) if gaps.any() else np.ascontiguousarray(p)  # (gaps filled in a copy)
     if gaps.any():
-        filled = filled.copy()
         t = np.arange(n)
         for c in np.flatnonzero(gaps):
             ok = np.isfinite(p[c])
@@ -678,8 +675,9 @@ def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     return gather_feet(pos, [], [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]).centre().T
 
 
-def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, centre):
-    """Velocity to subtract from foot velocities: the belt's, or zero over ground."""
+def _belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params, centre):
+    """Velocity to subtract from foot velocities: the belt's, or zero over ground; ``low_raw``:
+    each foot's lowest point along the up axis."""
     dims = points.dims
     forward = _body_axis(points, limb_map, ground)
     mean_leg = float(np.mean(list(leg.values())))
@@ -703,7 +701,7 @@ def _belt_velocity(points, limb_map, ground, low_pos, low_vel, leg, params, cent
     samples = []
     for k in LIMBS:
         v = dot(low_vel[k], forward)
-        h = dot(low_pos[k], ground.up)
+        h = low_raw[k]
         finite = np.isfinite(v) & np.isfinite(h)
         if finite.sum() < 3:
             continue
