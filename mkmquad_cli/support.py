@@ -534,7 +534,13 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
             below = np.zeros(n, bool)
             idx, gid = iv.members(lo[todo], hi[todo])
             below[idx] = h[idx] <= top[todo][gid]
-        lo[todo], hi[todo] = iv.first_last(below, lo[todo], hi[todo])
+        new_lo, new_hi = iv.first_last(below, lo[todo], hi[todo])
+        moved = (new_lo != lo[todo]) | (new_hi != hi[todo])
+        lo[todo], hi[todo] = new_lo, new_hi
+        # a contact whose samples stay the same would measure the same top again: it is done
+        todo = todo[moved]
+        if not len(todo):
+            break
     settled = (hi > lo) & np.isfinite(top)  # a foot that never settles stays as detected
     lo, hi = np.where(settled, lo, a), np.where(settled, hi, b)
     prev_end = np.concatenate([[0], b[:-1]])
