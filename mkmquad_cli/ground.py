@@ -138,11 +138,13 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray
     for _ in range(3):
         coef = _least_squares(design[keep], h[keep])
         resid = h - design @ coef
-        # The floor keeps noiseless data (a synthetic or retargeted motion with its feet exactly
-        # on a plane) from calling rounding errors outliers and dropping a whole foot.
-        sigma = (1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep])))
-                 + 1e-6 * leg_length)
-        new_keep = np.abs(resid) <= OUTLIER_SIGMA * sigma
+        # Outliers lie far from the bulk of the residuals, which a least-squares fit pulled by
+        # them does not centre on zero: judged about the residuals' median. The floor keeps
+        # noiseless data (a synthetic or retargeted motion with its feet exactly on a plane)
+        # from calling rounding errors outliers and dropping a whole foot.
+        centre = np.median(resid[keep])
+        sigma = 1.4826 * np.median(np.abs(resid[keep] - centre)) + 1e-6 * leg_length
+        new_keep = np.abs(resid - centre) <= OUTLIER_SIGMA * sigma
         for own in blocks:  # a foot never loses all its samples (its level would become
             if not new_keep[own].any():  # meaningless): keep its better half
                 r = np.abs(resid[own])

@@ -103,6 +103,20 @@ def test_posture_pattern_right_in_every_case(grid):
         assert sup.pattern_basis == "wrist_and_phalanx"
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_almost_noiseless_supports_keep_the_ground_flat(seed):
+    """A nearly noiseless bound: the supports found by the first pass hold a few landing and
+    lifting samples, and the refit judged outliers about zero rather than about the residuals'
+    median, so it kept only those few. Seed 0 tilted the ground by 84 degrees and missed half
+    the supports (errors of 127 frames)."""
+    motion, truth = synthesize(SynthSpec(gait="bound", posture="plantigrade", fps=60, units="cm",
+                                         noise_deg=0.003, strides=8, seed=seed))
+    sup = detect(motion)
+    assert sup.ground.tilt_deg < 0.1
+    td, lo = boundary_errors(truth, sup)
+    assert np.abs(np.concatenate([td, lo])).max() <= 1
+
+
 # --------------------------------------------------------------------------- invariances
 
 
