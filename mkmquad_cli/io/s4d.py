@@ -222,8 +222,8 @@ def _check_header(h, path: Path) -> None:
     if not isinstance(cons.get("pattern"), dict) or not isinstance(cons.get("ground"), dict):
         raise S4DFormatError("header: constraints need 'pattern' and 'ground' objects", path)
     _need(h, "arrays", list, path)
-    if h.get("skeleton") is not None and not isinstance(h["skeleton"], dict):
-        raise S4DFormatError("header: skeleton must be an object or null", path)
+    if "skeleton" not in h or (h["skeleton"] is not None and not isinstance(h["skeleton"], dict)):
+        raise S4DFormatError("header: field 'skeleton' is missing or not an object or null", path)
 
 
 def _read_array(e: dict, expected: tuple, data: np.ndarray, data_start: int, path: Path

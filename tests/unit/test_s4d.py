@@ -167,6 +167,23 @@ def test_hostile_headers_fail_cleanly(tmp_path_factory, data):
         pass
 
 
+def test_every_missing_header_field_fails_cleanly(tmp_path):
+    """Each field of the header removed in turn (a corrupted key name): a clean error, or a
+    valid motion where the field is optional. Found by the byte-corruption test: a missing
+    'skeleton' ended in a KeyError."""
+    raw = GOLDEN.read_bytes()
+    hlen = struct.unpack("<I", raw[12:16])[0]
+    header = json.loads(raw[16:16 + hlen])
+    for key in sorted(header):
+        path = tmp_path / f"no_{key}.s4d"
+        path.write_bytes(_rebuild({k: v for k, v in header.items() if k != key}, _data(raw, hlen)))
+        try:
+            read_s4d(path)
+        except S4DFormatError:
+            continue
+        assert key in ("axes", "loop"), key  # the optional ones: read without them
+
+
 def test_hostile_sizes_are_refused_before_allocating(tmp_path):
     """A header claiming 4 GB, or arrays of a billion frames, fail fast and small."""
     raw = GOLDEN.read_bytes()
