@@ -1,8 +1,8 @@
 """The ground under the feet, estimated from the data (never assumed at height 0).
 
-`fit_ground_plane` fits one plane (a line for 2-D side views) through the feet's low, slow samples
-with a contact level per foot: markers sit at different heights on fore and hind paws, and a
-walkway or a camera is seldom level. The result is a small object with one job, heights above the
+`fit_ground_plane` fits one plane (a line for 2-D side views) through the feet's slow samples,
+robustly, with a contact level per foot: markers sit at different heights on fore and hind paws,
+and a walkway or a camera is seldom level. The result is a small object with one job, heights above the
 ground, so that an uneven-terrain model can take its place later.
 """
 
@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Samples of each foot used for the fit: its lowest this fraction of frames...
-LOW_FRACTION = 0.3
-#: ... among its slowest this fraction of frames.
+#: Samples of each foot used for the first fit: its slowest this fraction of frames (a foot at
+#: rest is slow; the robust fit sets aside the slow samples off the ground).
 SLOW_FRACTION = 0.5
 #: Samples per foot used at most (evenly spread): plenty for a plane, cheap on long files.
 MAX_SAMPLES_PER_FOOT = 4000
@@ -88,28 +87,40 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray
     foot's lowest point: its coordinate along ``up``, its coordinates along
     ``horizontal_axes(up)`` (as `PlaneGround.height_of` takes them) and its speed.
 
-    With ``select`` the fit uses each foot's low, slow samples (a guess at which are down);
-    without, every sample given (the supports found by a first detection).
+    With ``select`` the fit uses each foot's slow samples (a guess at which are down; not the
+    lowest along the up axis: on a slope those are the downhill end of the walk), without,
+    every sample given (the supports found by a first detection). Either way the fit is robust:
+    samples far from the plane are set aside and the fit redone.
     """
     up = np.asarray(up, float)
     axes = horizontal_axes(up)
     feet = list(samples)
-    rows, heights, which = [], [], []
-    for k, foot in enumerate(feet):
+    usable = {}
+    for foot in feet:
         h, across, speed = samples[foot]
         stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
         h, across, speed = h[::stride], across[::stride], speed[::stride]
         ok = np.flatnonzero(np.isfinite(h) & np.isfinite(speed))  # (a NaN coordinate: NaN h)
-        if len(ok) < 3:
+        if len(ok) >= 3:
+            usable[foot] = (h[ok], across[ok], speed[ok])
+    if not select:
+        return _fit_plane({f: v[:2] for f, v in usable.items()}, feet, up, axes, leg_length)
+    slow = {f: s <= np.quantile(s, SLOW_FRACTION) for f, (_, _, s) in usable.items()}
+    return _fit_plane({f: (h[slow[f]], a[slow[f]]) for f, (h, a, _) in usable.items()}, feet,
+                      up, axes, leg_length)
+
+
+def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str],
+               up: np.ndarray, axes: np.ndarray, leg_length: float) -> PlaneGround:
+    """The plane and each foot's level through ``samples[foot] = (height, across)``, robustly
+    (outliers dropped and the fit redone); ``feet``: every foot, those without samples too."""
+    rows, heights, which = [], [], []
+    for k, foot in enumerate(feet):
+        if foot not in samples or not len(samples[foot][0]):
             continue
-        h, s = h[ok], speed[ok]
-        if select:
-            low = h <= np.quantile(h, LOW_FRACTION)
-            slow = s <= np.quantile(s, SLOW_FRACTION)
-            pick = low & slow if (low & slow).sum() >= 3 else low
-            ok, h = ok[pick], h[pick]
-        step = max(1, len(ok) // MAX_SAMPLES_PER_FOOT)
-        rows.append(across[ok[::step]])
+        h, across = samples[foot]
+        step = max(1, len(h) // MAX_SAMPLES_PER_FOOT)
+        rows.append(across[::step])
         heights.append(h[::step])
         which.append(np.full(len(heights[-1]), k))
     if not rows:

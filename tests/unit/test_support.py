@@ -117,6 +117,20 @@ def test_almost_noiseless_supports_keep_the_ground_flat(seed):
     assert np.abs(np.concatenate([td, lo])).max() <= 1
 
 
+def test_a_short_walk_down_a_slope_keeps_every_support():
+    """Three strides down a 6-degree slope: the feet's lowest samples along the up axis are all
+    at the downhill end, so a first fit to them tilted the ground by 30 degrees and the first two
+    supports of every limb were lost. The first fit takes the slow samples instead."""
+    motion, truth = synthesize(SynthSpec(gait="pace", posture="plantigrade", fps=240, units="cm",
+                                         noise_deg=0.003, heading_deg=-26, slope_deg=-6,
+                                         strides=3, seed=14))
+    sup = detect(motion)
+    assert abs(sup.ground.tilt_deg - 6) < 0.1
+    td, lo = boundary_errors(truth, sup)
+    assert len(td) == sum(len(v["stance"]) for v in truth.limbs.values()) - 1  # (one at frame 0)
+    assert np.abs(np.concatenate([td, lo])).max() <= 2
+
+
 # --------------------------------------------------------------------------- invariances
 
 
