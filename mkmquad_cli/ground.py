@@ -98,7 +98,7 @@ def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray
     usable = {}
     for foot in feet:
         h, across, speed = samples[foot]
-        stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
+        stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantile
         h, across, speed = h[::stride], across[::stride], speed[::stride]
         ok = np.flatnonzero(np.isfinite(h) & np.isfinite(speed))  # (a NaN coordinate: NaN h)
         if len(ok) >= 3:
@@ -158,7 +158,7 @@ def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str
         new_keep = np.abs(resid - centre) <= OUTLIER_SIGMA * sigma
         for own in blocks:  # a foot never loses all its samples (its level would become
             if not new_keep[own].any():  # meaningless): keep its better half
-                r = np.abs(resid[own])
+                r = np.abs(resid[own] - centre)
                 new_keep[own] = r <= np.median(r)
         if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep):
             break
