@@ -13,8 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Samples of each foot used for the first fit: its slowest this fraction of frames (a foot at
-#: rest is slow; the robust fit sets aside the slow samples off the ground).
+#: rest is slow; the robust fit sets aside the slow samples off the ground) ...
 SLOW_FRACTION = 0.5
+#: ... and, for an animal in place, among them its lowest this fraction of frames.
+LOW_FRACTION = 0.3
 #: Samples per foot used at most (evenly spread): plenty for a plane, cheap on long files.
 MAX_SAMPLES_PER_FOOT = 4000
 #: Residuals beyond this many robust standard deviations are dropped and the fit redone.
@@ -82,32 +84,40 @@ def horizontal_axes(up: np.ndarray) -> np.ndarray:
 
 
 def fit_ground_plane(samples: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
-                     up: np.ndarray, leg_length: float, select: bool = True) -> PlaneGround:
+                     up: np.ndarray, leg_length: float, select: bool = True,
+                     in_place: bool = False) -> PlaneGround:
     """Fit from ``samples[foot] = (height (F,), across (F, dims - 1), speed (F,))`` of each
     foot's lowest point: its coordinate along ``up``, its coordinates along
     ``horizontal_axes(up)`` (as `PlaneGround.height_of` takes them) and its speed.
 
-    With ``select`` the fit uses each foot's slow samples (a guess at which are down; not the
-    lowest along the up axis: on a slope those are the downhill end of the walk), without,
-    every sample given (the supports found by a first detection). Either way the fit is robust:
-    samples far from the plane are set aside and the fit redone.
+    With ``select`` the fit uses each foot's slow samples (a guess at which are down), not its
+    lowest along the up axis: on a slope those are the downhill end of the walk. An animal
+    ``in_place`` (on a treadmill, or a loop on the spot) does not travel along a slope, and there
+    a foot may turn back in the air more slowly than it slides on the belt: its lowest samples
+    among the slow ones are fitted. Without ``select``, every sample given (the supports found
+    by a first detection). Either way the fit is robust: samples far from the plane are set
+    aside and the fit redone.
     """
     up = np.asarray(up, float)
     axes = horizontal_axes(up)
     feet = list(samples)
-    usable = {}
+    picked = {}
     for foot in feet:
         h, across, speed = samples[foot]
-        stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantile
+        stride = max(1, len(h) // (5 * MAX_SAMPLES_PER_FOOT))  # enough for the quantiles
         h, across, speed = h[::stride], across[::stride], speed[::stride]
         ok = np.flatnonzero(np.isfinite(h) & np.isfinite(speed))  # (a NaN coordinate: NaN h)
-        if len(ok) >= 3:
-            usable[foot] = (h[ok], across[ok], speed[ok])
-    if not select:
-        return _fit_plane({f: v[:2] for f, v in usable.items()}, feet, up, axes, leg_length)
-    slow = {f: s <= np.quantile(s, SLOW_FRACTION) for f, (_, _, s) in usable.items()}
-    return _fit_plane({f: (h[slow[f]], a[slow[f]]) for f, (h, a, _) in usable.items()}, feet,
-                      up, axes, leg_length)
+        if len(ok) < 3:
+            continue
+        h, across, s = h[ok], across[ok], speed[ok]
+        if select:
+            pick = s <= np.quantile(s, SLOW_FRACTION)
+            if in_place:
+                low = h <= np.quantile(h, LOW_FRACTION)
+                pick = low & pick if (low & pick).sum() >= 3 else low
+            h, across = h[pick], across[pick]
+        picked[foot] = (h, across)
+    return _fit_plane(picked, feet, up, axes, leg_length)
 
 
 def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str],

@@ -292,11 +292,16 @@ def detect_support(points: Points, limb_map: LimbMap,
     low_raw = dict(zip(LIMBS, picked_h, strict=True))
     low_across = {k: np.matmul(axes, picked[j]).T for j, k in enumerate(LIMBS)}  # (F, dims - 1)
     low_speed = dict(zip(LIMBS, norm(vel), strict=True))
-    ground = fit_ground_plane({k: (low_raw[k], low_across[k], low_speed[k]) for k in LIMBS}, up,
-                              mean_leg)
     centre = fp.centre().T
-    belt, treadmill = _belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params,
+    # The belt first (it needs the up axis only): on a treadmill or in place a foot is slow,
+    # for the ground fit, where it stands on the belt, not where it turns back in the air.
+    level = PlaneGround(up, axes, np.zeros(len(axes)), dict.fromkeys(LIMBS, 0.0), 0.0)
+    belt, treadmill = _belt_velocity(points, limb_map, level, low_raw, low_vel, leg, params,
                                      centre)
+    on_belt = low_speed if not np.any(belt) else dict(zip(LIMBS, norm(vel - belt[:, None]),
+                                                          strict=True))
+    ground = fit_ground_plane({k: (low_raw[k], low_across[k], on_belt[k]) for k in LIMBS}, up,
+                              mean_leg, in_place=treadmill["mode"] != "ground")
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
     # Speed of the lowest point relative to the belt; a side view measures motion along the
     # ground line only (depth is invisible).

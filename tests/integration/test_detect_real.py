@@ -106,6 +106,23 @@ def test_dlc_horse_walk_has_plausible_stances():
 runner = CliRunner()
 
 
+def test_cat_loop_on_the_spot():
+    """The keyed cat walks on the spot (41 frames). Read off its positions by hand: the left
+    fore paw rests at its lowest (y = 2.4) in frames 12-20 and swings forward in frames 36-40;
+    the left hind paw rests in frames 0-10 and swings in frames 26-30. A ground fitted to the
+    paws' slow samples alone put every paw in support for the whole loop (a keyed paw comes down
+    vertically, more slowly than it slides back on the spot): on the spot the fit takes the
+    lowest of them."""
+    sup = detect_file(shared_file("cat_keyed/defaultAnim_Walk.bvh"))
+    assert sup.treadmill["mode"] != "ground"
+    for limb, down, swing in (("LF", range(12, 21), range(36, 41)),
+                              ("LH", range(0, 11), range(26, 31))):
+        mask = np.zeros(sup.frames, bool)
+        for a, b in sup.limbs[limb].stance:
+            mask[a:b] = True
+        assert mask[list(down)].all() and not mask[list(swing)].any(), limb
+
+
 def test_detect_json_shape_and_support_table(tmp_path):
     out = tmp_path / "support.csv"
     res = runner.invoke(app, ["detect", str(DOG_SAMPLE), "--json", "-o", str(out)])
