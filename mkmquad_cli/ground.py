@@ -1,9 +1,10 @@
 """The ground under the feet, estimated from the data (never assumed at height 0).
 
-`fit_ground_plane` fits one plane (a line for 2-D side views) through the feet's slow samples,
-robustly, with a contact level per foot: markers sit at different heights on fore and hind paws,
-and a walkway or a camera is seldom level. The result is a small object with one job, heights above the
-ground, so that an uneven-terrain model can take its place later.
+`fit_ground_plane` fits one plane (a line for 2-D side views) robustly through the feet's slow
+samples (on the spot, the lowest of them), with a contact level per foot: markers sit at
+different heights on fore and hind paws, and a walkway or a camera is seldom level. The result is
+a small object with one job, heights above the ground, so that an uneven-terrain model can take
+its place later.
 """
 
 from __future__ import annotations

@@ -683,7 +683,8 @@ def _body_axis(points: Points, limb_map: LimbMap, ground: PlaneGround) -> np.nda
 def girdle_centre(points: Points, limb_map: LimbMap) -> np.ndarray:
     """Mean of the four leg roots per frame (NaN where none is known)."""
     pos = points.positions
-    return gather_feet(pos, [], [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]).centre().T
+    roots = [points.index[limb_map.limbs[k].chain[0]] for k in LIMBS]
+    return gather_feet(pos, [], roots).centre().T
 
 
 def _belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params, centre):
