@@ -305,13 +305,8 @@ def detect_support(points: Points, limb_map: LimbMap,
     body = _body_speed(points, centre, ground, belt, params) / mean_leg  # leg lengths/s
     # Speed of the lowest point relative to the belt; a side view measures motion along the
     # ground line only (depth is invisible).
-    speed = {}
-    for j, k in enumerate(LIMBS):
-        if dims == 3 and not np.any(belt):
-            speed[k] = low_speed[k]
-            continue
-        rel = vel[j] - belt[:, None]
-        speed[k] = np.abs(along(rel, axes[0])) if dims == 2 else norm(rel)
+    speed = on_belt if dims == 3 else {
+        k: np.abs(along(vel[j] - belt[:, None], axes[0])) for j, k in enumerate(LIMBS)}
     tip = {k: fp.feet[sl.stop - 1].T for k, sl in zip(LIMBS, per_limb, strict=True)}  # (F, dims)
     thresholds = speed_thresholds(body, params)  # the same for every limb and both passes
     speed_leg = {k: speed[k] / leg[k] for k in LIMBS}  # leg lengths/s
@@ -352,9 +347,9 @@ def detect_support(points: Points, limb_map: LimbMap,
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     locomotion = _mark_locomotion(limbs, runs, points, foot_idx, belt, params)
-    feet = fp, dict(zip(LIMBS, per_limb, strict=True))
-    pattern, basis, fore, hind, w = _posture(limbs, locomotion, roles, feet, ground, params,
-                                             limb_map)
+    pattern, basis, fore, hind, w = _posture(limbs, locomotion, roles, fp,
+                                             dict(zip(LIMBS, per_limb, strict=True)), ground,
+                                             params, limb_map)
     warnings += w
     return Support(
         source=points.source, fps=fps, frames=points.n_frames, limbs=limbs, pattern=pattern,
@@ -733,7 +728,7 @@ def _body_speed(points, centre, ground, belt, params) -> np.ndarray:
     v = _velocity_rows(centre.T, points.fps, params.smooth_s)  # (dims, F) rows
     v -= belt[:, None]
     along = ground.horizontal @ v  # (dims - 1, F)
-    speed = np.abs(along[0]) if points.dims == 2 else np.sqrt(np.ones(len(along)) @ (along * along))
+    speed = np.abs(along[0]) if points.dims == 2 else norm(along)
     window = max(1, int(round(params.body_speed_window_s * points.fps)))
     if window > 1 and np.isfinite(speed).any():
         from scipy.ndimage import uniform_filter1d
@@ -790,10 +785,9 @@ def _mark_locomotion(limbs, runs, points, foot_idx, belt, params) -> dict:
     return out
 
 
-def _posture(limbs, locomotion, roles, feet, ground, params, limb_map):
-    """The pattern from the foot joints' heights on locomotion stance frames; ``feet``: every
-    limb's foot points (`FootPoints`) and the rows of each limb."""
-    fp, feet = feet
+def _posture(limbs, locomotion, roles, fp, feet, ground, params, limb_map):
+    """The pattern from the foot joints' heights on locomotion stance frames; ``fp``: every
+    limb's foot points (`FootPoints`), ``feet``: the rows of each limb in it."""
     feet_h = fp.along(ground.normal)  # (M, F) heights above the plane, before the levels
     warnings = []
     h_thr = params.height_enter_leglen
