@@ -17,9 +17,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mkmquad_cli.batch import BatchOptions, expand, run_batch  # noqa: E402
-from mkmquad_cli.synth import SynthSpec, write_synth  # noqa: E402
-from mkmquad_cli.vocabulary import GAIT_NAMES  # noqa: E402
+from mkmquad_cli.core.vocabulary import GAIT_NAMES  # noqa: E402
+from mkmquad_cli.gait.synth import SynthSpec, write_synth  # noqa: E402
+from mkmquad_cli.pipelines.batch import BatchOptions, expand, run_batch  # noqa: E402
 
 
 def main() -> None:
@@ -43,7 +43,7 @@ def main() -> None:
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                           dashboard_address=None, host="127.0.0.1") as cluster, \
                 Client(cluster) as client:
-            client.run(lambda: __import__("mkmquad_cli.classify"))  # workers warm
+            client.run(lambda: __import__("mkmquad_cli.pipelines.classify"))  # workers warm
             starts[n] = time.perf_counter() - t0
             out = tmp / f"run{n}" / "r.parquet"
             t1 = time.perf_counter()

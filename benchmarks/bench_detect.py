@@ -26,8 +26,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from bench_io import make_big_bvh  # noqa: E402
 
 from mkmquad_cli import find_limb_map, forward_kinematics, read_bvh  # noqa: E402
-from mkmquad_cli.points import Points  # noqa: E402
-from mkmquad_cli.support import detect_support  # noqa: E402
+from mkmquad_cli.core.points import Points  # noqa: E402
+from mkmquad_cli.detect.support import detect_support  # noqa: E402
 
 
 def main() -> None:

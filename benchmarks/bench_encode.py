@@ -33,16 +33,17 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_io import make_big_bvh  # noqa: E402
 
-from mkmquad_cli.detect import run_detect  # noqa: E402
-from mkmquad_cli.encode import encode_source, original_target, skeleton_target  # noqa: E402
+from mkmquad_cli.core.kinematics import forward_kinematics  # noqa: E402
+from mkmquad_cli.core.source import Source  # noqa: E402
+from mkmquad_cli.detect.limb_map import find_limb_map  # noqa: E402
+from mkmquad_cli.encode.reconstruct import reconstruct  # noqa: E402
+from mkmquad_cli.encode.retarget import retarget  # noqa: E402
+from mkmquad_cli.encode.targets import original_target, skeleton_target  # noqa: E402
+from mkmquad_cli.gait.synth import SynthSpec, synthesize  # noqa: E402
 from mkmquad_cli.io.bvh import read_bvh  # noqa: E402
-from mkmquad_cli.io.registry import Source  # noqa: E402
 from mkmquad_cli.io.s4d import read_s4d, write_s4d  # noqa: E402
-from mkmquad_cli.kinematics import forward_kinematics  # noqa: E402
-from mkmquad_cli.limbs import find_limb_map  # noqa: E402
-from mkmquad_cli.reconstruct import reconstruct  # noqa: E402
-from mkmquad_cli.retarget import retarget  # noqa: E402
-from mkmquad_cli.synth import SynthSpec, synthesize  # noqa: E402
+from mkmquad_cli.pipelines.detect import run_detect  # noqa: E402
+from mkmquad_cli.pipelines.encode import encode_source  # noqa: E402
 
 
 def timed(fn, repeat: int = 1):

@@ -22,13 +22,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mkmquad_cli.cut import source_loop  # noqa: E402
-from mkmquad_cli.encode import skeleton_target  # noqa: E402
+from mkmquad_cli.core.source import Source  # noqa: E402
+from mkmquad_cli.detect.limb_map import find_limb_map  # noqa: E402
+from mkmquad_cli.encode.targets import skeleton_target  # noqa: E402
 from mkmquad_cli.engine.runtime import Crowd, MotionBank  # noqa: E402
 from mkmquad_cli.engine.terrain import HeightMap  # noqa: E402
-from mkmquad_cli.io.registry import Source  # noqa: E402
-from mkmquad_cli.limbs import find_limb_map  # noqa: E402
-from mkmquad_cli.synth import SynthSpec, synthesize  # noqa: E402
+from mkmquad_cli.gait.synth import SynthSpec, synthesize  # noqa: E402
+from mkmquad_cli.pipelines.cut import source_loop  # noqa: E402
 
 FPS = 60.0
 

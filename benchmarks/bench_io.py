@@ -30,8 +30,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from mkmquad_cli.core.kinematics import forward_kinematics  # noqa: E402
 from mkmquad_cli.io.bvh import bvh_text_header, read_bvh  # noqa: E402
-from mkmquad_cli.kinematics import forward_kinematics  # noqa: E402
 
 SAMPLE = ROOT / "sample_data" / "dog_D1_009_pace_trot.bvh"
 

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 import cv2  # noqa: E402
 
 from mkmquad_cli import TrackOptions, find_limb_map, load  # noqa: E402
-from mkmquad_cli.track import fill_from_video  # noqa: E402
+from mkmquad_cli.detect.track import fill_from_video  # noqa: E402
 
 DATA = Path(os.environ.get("MKMQUAD_TEST_DATA", ROOT.parent / "shared" / "data"))
 BOB = DATA / "horse_dlc" / "20210201 Bob walk_28_1612213393134"

@@ -4,7 +4,7 @@ Run:  python benchmarks/sweep_detect.py [--cases 200] [--seed 0]
 
 Each case draws a gait, posture, frame rate, unit, animal size, joint-angle noise, heading,
 slope, floor height, stride count and seed, synthesizes the motion with its known footfalls
-(`mkmquad_cli.synth`), detects its supports and scores them as the tests do (touchdown and
+(`mkmquad_cli.gait.synth`), detects its supports and scores them as the tests do (touchdown and
 lift-off errors in frames, stance-frame F1, the posture pattern). Prints the worst cases and a
 summary per noise level: the tests hold detection to its bars at mild noise (0.1 degrees); this
 shows where it stands around them. The test suite's own grid is tests/unit/test_support.py.
@@ -25,9 +25,9 @@ sys.path.insert(0, str(ROOT / "tests" / "unit"))
 
 from test_support import boundary_errors, detect, f1  # noqa: E402  (the tests' own scoring)
 
-from mkmquad_cli.limbs import LIMBS  # noqa: E402
-from mkmquad_cli.synth import POSTURES, SynthSpec, synthesize  # noqa: E402
-from mkmquad_cli.vocabulary import GAIT_NAMES  # noqa: E402
+from mkmquad_cli.core.limbs import LIMBS  # noqa: E402
+from mkmquad_cli.core.vocabulary import GAIT_NAMES  # noqa: E402
+from mkmquad_cli.gait.synth import POSTURES, SynthSpec, synthesize  # noqa: E402
 
 NOISES_DEG = (0.0, 0.003, 0.1, 0.3, 0.6)
 

@@ -7,19 +7,22 @@ The Python API the commands are made of::
     src = load("sample_data/dog_D1_009_pace_trot.bvh")   # Source: .points (and .motion for BVH)
     limbs = find_limb_map(src.points)                     # LF RF LH RH chains and lengths
 
-Normalized motions (S4D) live in `mkmquad_cli.encode`, `.reconstruct`, `.retarget`, `.cut` and
+Normalized motions (S4D) live in `mkmquad_cli.pipelines.encode`, `.reconstruct`, `.retarget`, `.cut` and
 `.io.s4d` (docs/encode.md).
 """
 
-from .errors import BVHSyntaxError, LimbMapError, MkmquadError, TrackFormatError
+from .core.errors import BVHSyntaxError, LimbMapError, MkmquadError, TrackFormatError
+from .core.kinematics import forward_kinematics
+from .core.limbs import Limb, LimbMap
+from .core.motion import Motion
+from .core.points import Points
+from .core.skeleton import Skeleton
+from .core.source import Source
+from .detect.limb_map import find_limb_map
 from .io.bvh import read_bvh, write_bvh
-from .io.registry import Source, detect_format, load
+from .io.registry import detect_format
 from .io.tracks import TrackOptions
-from .kinematics import forward_kinematics
-from .limbs import Limb, LimbMap, find_limb_map
-from .motion import Motion
-from .points import Points
-from .skeleton import Skeleton
+from .pipelines.load import load
 
 __version__ = "0.1.0"
 

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ..errors import MkmquadError
+from ..core.errors import MkmquadError
 from .common import JsonOpt, handle_errors, print_json
 
 
@@ -42,10 +42,10 @@ def animate(
     """
     import json
 
-    from ..engine.animate import animate as run
-    from ..engine.animate import metrics, write_outputs
     from ..engine.scenario import read_scenario
     from ..io.atomic import atomic_write
+    from ..pipelines.animate import animate as run
+    from ..pipelines.animate import metrics, write_outputs
 
     if output.suffix.lower() != ".bvh":
         raise typer.BadParameter("-o must end in .bvh")
@@ -57,7 +57,7 @@ def animate(
         an = run(sc, progress=lambda f: bar.update(1))
     paths = write_outputs(an, output)
     if video is not None:
-        from ..engine.render import render
+        from ..plot.render import render
 
         render(an, video)
     report = metrics(an)

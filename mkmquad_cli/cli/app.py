@@ -12,8 +12,8 @@ from typing import Annotated
 import typer
 
 from .. import __version__
-from ..info import describe, format_text
 from ..io.points_table import write_points
+from ..pipelines.info import describe, format_text
 from .common import (
     CalibrateOpt,
     ColumnsOpt,
@@ -95,7 +95,7 @@ def info(
     from ..io.s4d import is_s4d
 
     if file.is_file() and is_s4d(file):
-        from ..info import describe_s4d, format_s4d_text
+        from ..pipelines.info import describe_s4d, format_s4d_text
 
         report = describe_s4d(file)
         if json_out:
@@ -105,7 +105,7 @@ def info(
         return
     src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
     limb_map, limb_error = None, None
-    from ..errors import LimbMapError
+    from ..core.errors import LimbMapError
 
     try:
         limb_map = limb_map_for(src, limb, limbs)

@@ -13,11 +13,15 @@ from typing import Annotated
 import click
 import typer
 
-from ..errors import MkmquadError
-from ..io.registry import FORMATS, Source, load
+from ..core.errors import MkmquadError
+from ..core.limbs import LimbMap
+from ..core.source import Source
+from ..detect.limb_map import find_limb_map
+from ..io.jsonutil import dumps
+from ..io.limb_file import parse_limb_options, read_limb_file
+from ..io.registry import FORMATS
 from ..io.tracks import DEFAULT_MIN_LIKELIHOOD, TrackOptions
-from ..jsonutil import dumps
-from ..limbs import LimbMap, find_limb_map, parse_limb_options, read_limb_file
+from ..pipelines.load import load
 
 # ---- options shared by every command that reads a motion or track file
 InputFile = Annotated[Path, typer.Argument(help="BVH, DeepLabCut .csv/.h5, SLEAP .slp, .c3d, or "

@@ -8,10 +8,10 @@ from typing import Annotated
 
 import typer
 
-from ..detect import format_support_text, repairs_summary, run_detect
-from ..errors import MkmquadError
+from ..core.errors import MkmquadError
+from ..detect.params import SupportParams
 from ..io.support_table import write_support_table
-from ..support import SupportParams
+from ..pipelines.detect import format_support_text, repairs_summary, run_detect
 from .common import (
     CalibrateOpt,
     ColumnsOpt,
@@ -160,7 +160,7 @@ def synth(
 
       mkmquad synth --gait rotary_gallop --posture digitigrade --fps 240 -o gallop.bvh
     """
-    from ..synth import SynthSpec, write_synth
+    from ..gait.synth import SynthSpec, write_synth
 
     try:
         spec = SynthSpec(gait=gait, posture=posture, fps=fps, units=units, leg_length_m=leg,
@@ -195,7 +195,7 @@ def _overlay(video, overlay, det, bouts=None) -> None:
         return
     if overlay is None or video is None:
         raise typer.BadParameter("--video and --overlay go together")
-    from ..overlay import write_overlay
+    from ..plot.overlay import write_overlay
 
     n = write_overlay(video, det.points, det.limb_map, det.support, overlay, bouts)
     typer.echo(f"wrote {overlay} ({n} frames)", err=True)
@@ -212,9 +212,9 @@ class _Footfalls:
 
 def _footfalls(file: Path, options, fmt, limb, limbs, params, fps, need_motion=False):
     """Supports and gaits of a motion/track file, or of a support table (classify and plot)."""
-    from ..classify import classify_detection, classify_table
-    from ..gait import GaitParams
+    from ..gait.params import GaitParams
     from ..io.support_table import looks_like_support_table, read_support_table
+    from ..pipelines.classify import classify_detection, classify_table
 
     params = params or GaitParams()
     if looks_like_support_table(file):
@@ -267,8 +267,8 @@ def classify(
 
       mkmquad classify supports.csv --json
     """
-    from ..classify import format_gait_text
-    from ..gait import GaitParams
+    from ..gait.params import GaitParams
+    from ..pipelines.classify import format_gait_text
 
     if reference not in ("LF", "RF", "LH", "RH"):
         raise typer.BadParameter("--reference must be LF, RF, LH or RH")
@@ -373,7 +373,7 @@ def analyze(
 
       mkmquad analyze sample_data/dog_D1_009_pace_trot.bvh -o out/dog
     """
-    from ..analyze import run_analyze
+    from ..pipelines.analyze import run_analyze
 
     steps = ["reading", "detecting supports", "classifying gaits", "writing tables",
              "drawing figures", "writing the report"]
@@ -384,7 +384,7 @@ def analyze(
         bar.update(1)
         a = run_analyze(src, lm, outdir, SupportParams(treadmill_speed=treadmill),
                         progress=lambda step: bar.update(1))
-    from ..classify import format_gait_text
+    from ..pipelines.classify import format_gait_text
 
     typer.echo(format_gait_text(a.gait, str(file)))
     typer.echo(f"report: {outdir / 'report.html'} (and report.md, figures, tables)")
@@ -432,7 +432,7 @@ def batch(
 
       mkmquad batch mocap/ -o encoded.parquet --do encode   (S4D files under encoded_files/)
     """
-    from ..batch import TASKS, BatchOptions, expand, run_batch
+    from ..pipelines.batch import TASKS, BatchOptions, expand, run_batch
 
     if do not in TASKS:
         raise typer.BadParameter(f"--do must be one of {', '.join(TASKS)}")
@@ -515,12 +515,12 @@ def track(
     """
     import numpy as np
 
+    from ..detect.limb_map import find_limb_map
+    from ..detect.swaps import repair_swaps
+    from ..detect.track import TrackParams, fill_from_video, keyframe_points, video_info
     from ..io.points_table import write_points
-    from ..io.registry import load
     from ..io.tracks import DEFAULT_MIN_LIKELIHOOD, TrackOptions
-    from ..limbs import find_limb_map
-    from ..swaps import repair_swaps
-    from ..track import TrackParams, fill_from_video, keyframe_points, video_info
+    from ..pipelines.load import load
 
     if (init_from is None) == (keyframes is None):
         raise typer.BadParameter("give one of --init-from and --keyframes")

@@ -9,7 +9,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from ..errors import MkmquadError
+from ..core.errors import MkmquadError
 from .common import (
     FormatOpt,
     InputFile,
@@ -38,8 +38,8 @@ PatternOpt = Annotated[str | None, typer.Option("--pattern", help="Override the 
 
 
 def _encode(file: Path, fmt, units, limb, limbs, height, speed, treadmill, pattern):
-    from ..detect import run_detect
-    from ..encode import encode_source
+    from ..pipelines.detect import run_detect
+    from ..pipelines.encode import encode_source
 
     src = load_input(file, track_options(units=units), fmt)
     lm = limb_map_for(src, limb, limbs)
@@ -48,7 +48,7 @@ def _encode(file: Path, fmt, units, limb, limbs, height, speed, treadmill, patte
 
 
 def _summary(nm, path: Path) -> dict:
-    from ..limbs import LIMBS
+    from ..core.limbs import LIMBS
 
     sup = nm.support
     return {"file": str(path), "frames": nm.n_frames, "fps": nm.fps, "body_size": nm.body_size,
@@ -128,12 +128,13 @@ def reconstruct(
 
       mkmquad reconstruct dog.s4d --morphology horse.toml -o dog_as_horse.bvh --plot sticks.png
     """
-    from ..encode import original_target
+    from ..encode.morphology import read_morphology
+    from ..encode.reconstruct import reconstruct as rebuild
+    from ..encode.retarget import PATTERNS, retarget
+    from ..encode.targets import original_target
     from ..io.bvh import write_bvh
     from ..io.s4d import read_s4d
-    from ..morphology import body_from_bvh, read_morphology
-    from ..reconstruct import reconstruct as rebuild
-    from ..retarget import PATTERNS, retarget
+    from ..pipelines.bodies import body_from_bvh
 
     if skeleton is not None and morphology is not None:
         raise typer.BadParameter("give --skeleton or --morphology, not both")
@@ -166,9 +167,9 @@ def reconstruct(
 
 
 def _stick_plot(nm, target, result, path: Path) -> None:
-    from ..encode import original_target
+    from ..encode.reconstruct import reconstruct as rebuild
+    from ..encode.targets import original_target
     from ..plot.sticks import stick_figures
-    from ..reconstruct import reconstruct as rebuild
 
     def legs(g):
         return {k: [j for j in g.legs[k].joints if j is not None] for k in g.legs}
@@ -212,14 +213,14 @@ def cut(
 
       mkmquad cut gallop.bvh --bout 0 --loop -o gallop_loop.bvh
     """
-    from ..classify import classify_detection
-    from ..cut import bout_cycle
-    from ..cut import cut as cut_motion
-    from ..encode import original_target
-    from ..gait import GaitParams
+    from ..encode.cut import bout_cycle
+    from ..encode.cut import cut as cut_motion
+    from ..encode.reconstruct import reconstruct as rebuild
+    from ..encode.targets import original_target
+    from ..gait.params import GaitParams
     from ..io.bvh import write_bvh
     from ..io.s4d import write_s4d
-    from ..reconstruct import reconstruct as rebuild
+    from ..pipelines.classify import classify_detection
 
     suffix = output.suffix.lower()
     if suffix not in (".s4d", ".bvh"):

@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..legs import components, cross, inner, two_sphere, unit, wrist_from_scalars
-from ..limbs import LIMBS
-from ..normalized import NormalizedMotion
-from ..pose import to_world
-from ..workspace import Workspace, apply, broadcast, count, scratch
+from ..core.limbs import LIMBS
+from ..core.normalized import NormalizedMotion
+from ..core.workspace import Workspace, apply, broadcast, count, scratch
+from ..encode.joint_rotations import to_world
+from ..encode.leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
 
 _LEG_CHANNELS = ("leg_direction", "leg_scalars", "plane_leg", "plane_upper", "plane_distal")
 #: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.

@@ -14,7 +14,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import MkmquadError
+from ..core.errors import MkmquadError
 
 #: Limits that keep a hostile scenario from asking for unbounded time or memory.
 MAX_DURATION_S = 24 * 3600.0

@@ -20,9 +20,10 @@ from enum import IntEnum
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from ..gait import STATE_BITS, canonical_cycle, state_name
-from ..limbs import LIMBS
-from ..vocabulary import gaits
+from ..core.gait_types import STATE_BITS, state_name
+from ..core.limbs import LIMBS
+from ..core.vocabulary import gaits
+from ..gait.automata import canonical_cycle
 
 # --------------------------------------------------------------------------- biped reference
 
@@ -278,7 +279,7 @@ def support_intervals(states: list[int], durations_s: list[float], fps: float
         for k in LIMBS:
             if s & STATE_BITS[k]:
                 down[k][a:b] = True
-    from ..intervals import run_list
+    from ..core.intervals import run_list
 
     return {k: [tuple(iv) for iv in run_list(down[k])] for k in LIMBS}
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MkmquadError
-from ..workspace import Workspace, broadcast, scratch
+from ..core.errors import MkmquadError
+from ..core.workspace import Workspace, broadcast, scratch
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import BVHSyntaxError
-from ..motion import Motion
-from ..skeleton import CHANNEL_NAMES, Skeleton
+from ..core.errors import BVHSyntaxError
+from ..core.motion import Motion
+from ..core.skeleton import CHANNEL_NAMES, Skeleton
 from .atomic import atomic_write
 
 _CANONICAL_CHANNEL = {c.lower(): c for c in CHANNEL_NAMES}

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import MkmquadError
-from ..points import Points
+from ..core.errors import MkmquadError
+from ..core.points import Points
 from .atomic import atomic_path, atomic_write
 
 TABLE_SUFFIXES = (".csv", ".parquet", ".npy")

@@ -2,28 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..errors import MkmquadError, UnsupportedFormatError
-from ..motion import Motion
-from ..points import Points
-from .bvh import read_bvh
-from .tracks import TrackOptions, read_c3d, read_dlc_csv, read_dlc_h5, read_marker_table, read_sleap
+from ..core.errors import MkmquadError, UnsupportedFormatError
+from ..core.points import Points
 
 FORMATS = ("bvh", "s4d", "dlc-csv", "dlc-h5", "sleap", "c3d", "table")
-
-
-@dataclass(frozen=True)
-class Source:
-    """What was read: the points always, the motion (skeleton + channels) for a BVH."""
-
-    points: Points
-    motion: Motion | None = None
-
-    @property
-    def format(self) -> str:
-        return self.points.format
 
 
 def detect_format(path: str | Path) -> str:
@@ -70,51 +54,6 @@ def _is_sleap_h5(path: Path) -> bool:
             return "/tracks" in h5 and "/node_names" in h5
     except Exception:  # not HDF5 at all: let the DLC reader give the error
         return False
-
-
-def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | None = None) -> Source:
-    """Read any supported file into a `Source`."""
-    fmt = fmt or detect_format(path)
-    if fmt == "bvh":
-        if options.calibration is not None:
-            raise MkmquadError("a calibration from two image points applies to 2-D tracks, "
-                               "not to a BVH", path)
-        motion = read_bvh(path)
-        pts = motion.points(up_axis=options.up_axis or "y")
-        units = options.units or guess_units_bvh(pts)
-        return Source(points=_with_units(pts, units), motion=motion)
-    if fmt == "s4d":
-        return _load_s4d(path)
-    readers = {
-        "dlc-csv": read_dlc_csv,
-        "dlc-h5": read_dlc_h5,
-        "sleap": read_sleap,
-        "c3d": read_c3d,
-        "table": read_marker_table,
-    }
-    if fmt not in readers:
-        raise UnsupportedFormatError(f"unknown format {fmt!r}; one of {', '.join(FORMATS)}", path)
-    from .tracks import calibrate
-
-    return Source(points=calibrate(readers[fmt](path, options), options.calibration, path))
-
-
-def _load_s4d(path: str | Path) -> Source:
-    """An S4D file rebuilt on its original body, so that every command that reads motions
-    (info, detect, classify, analyze, batch) reads S4D too."""
-    from ..encode import original_target
-    from ..reconstruct import reconstruct
-    from .s4d import read_s4d
-
-    nm = read_s4d(path)
-    motion = reconstruct(nm, original_target(nm)).motion
-    motion = Motion(motion.skeleton, motion.values, motion.frame_time, source=str(path))
-    pts = motion.points(units=nm.units)
-    return Source(points=replace(pts, format="s4d"), motion=motion)
-
-
-def _with_units(pts: Points, units: str) -> Points:
-    return replace(pts, units=units)
 
 
 def guess_units_bvh(points: Points) -> str:

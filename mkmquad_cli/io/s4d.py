@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MkmquadError
-from ..limbs import LIMBS
-from ..normalized import CHANNELS, NormalizedMotion
-from ..skeleton import CHANNEL_NAMES, Skeleton
+from ..core.errors import MkmquadError
+from ..core.limbs import LIMBS
+from ..core.normalized import CHANNELS, NormalizedMotion
+from ..core.skeleton import CHANNEL_NAMES, Skeleton
 from .atomic import atomic_write
 
 SIGNATURE = b"\x89S4D\r\n\x1a\n"

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..gait import GaitAnalysis
-from ..limbs import LIMBS
+from ..core.gait_types import GaitAnalysis
+from ..core.limbs import LIMBS
 from .atomic import atomic_write
 
 

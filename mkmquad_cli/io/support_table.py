@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..errors import TrackFormatError
-from ..limbs import LIMBS
+from ..core.errors import TrackFormatError
+from ..core.limbs import LIMBS
 from .atomic import atomic_write
 
 COLUMNS = ("limb", "start_frame", "end_frame", "start_s", "end_s")

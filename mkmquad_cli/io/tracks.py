@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import TrackFormatError, UnsupportedFormatError
-from ..points import UP_AXES, Points
+from ..core.errors import TrackFormatError, UnsupportedFormatError
+from ..core.points import UP_AXES, Points
 
 #: DeepLabCut's own default p-cutoff for plotting and analysis.
 DEFAULT_MIN_LIKELIHOOD = 0.6

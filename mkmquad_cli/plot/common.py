@@ -9,8 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..errors import MkmquadError  # noqa: E402
-from ..io.atomic import atomic_path  # noqa: E402
+from ..core.errors import MkmquadError
+from ..io.atomic import atomic_path
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 LIMB_COLOURS = {"LF": "#1f77b4", "RF": "#d62728", "LH": "#2ca02c", "RH": "#ff7f0e"}

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..limbs import LIMBS
-from ..support import Support
+from ..core.limbs import LIMBS
+from ..detect.support import Support
 from .common import LIMB_COLOURS, plt, save_figure
 
 

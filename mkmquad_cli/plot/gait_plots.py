@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..gait import GaitAnalysis, state_name, support_states
+from ..core.gait_types import GaitAnalysis, state_name, support_states
 from .common import LIMB_COLOURS, plt, save_figure
 
 DEFAULT_ORDER = ("LH", "LF", "RF", "RH")

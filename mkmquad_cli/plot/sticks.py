@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..limbs import LIMBS
+from ..core.limbs import LIMBS
 from .common import LIMB_COLOURS, plt, save_figure
 
 

@@ -9,11 +9,11 @@ reproducible; the script is what makes them, the scenario files are written by h
 from pathlib import Path
 
 import numpy as np
-
 from mkmquad_cli.cut import source_loop
+from mkmquad_cli.synth import SynthSpec, synthesize
+
 from mkmquad_cli.io.registry import Source
 from mkmquad_cli.io.s4d import write_s4d
-from mkmquad_cli.synth import SynthSpec, synthesize
 
 HERE = Path(__file__).parent
 

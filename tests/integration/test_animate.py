@@ -11,16 +11,17 @@ import pytest
 from testdata import SAMPLES
 from typer.testing import CliRunner
 
-from mkmquad_cli.classify import classify_detection
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.engine.animate import animate, character_motion, metrics
+from mkmquad_cli.core.kinematics import forward_kinematics
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.detect.limb_map import find_limb_map
 from mkmquad_cli.engine.scenario import read_scenario
 from mkmquad_cli.engine.terrain import terrain_from
-from mkmquad_cli.gait import GaitParams
-from mkmquad_cli.io.registry import load
-from mkmquad_cli.kinematics import forward_kinematics
-from mkmquad_cli.limbs import LIMBS, find_limb_map
+from mkmquad_cli.gait.params import GaitParams
+from mkmquad_cli.pipelines.animate import animate, character_motion, metrics
+from mkmquad_cli.pipelines.classify import classify_detection
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.load import load
 
 SCENES = SAMPLES / "scenarios"
 runner = CliRunner()
@@ -160,8 +161,8 @@ def test_real_dog_loops_pace_into_a_gallop(tmp_path):
     skeleton: the written BVH is classified pace, then rotary gallop, with the transition."""
     from testdata import DOG_SAMPLE, shared_file
 
-    from mkmquad_cli.cut import source_loop
     from mkmquad_cli.io.s4d import write_s4d
+    from mkmquad_cli.pipelines.cut import source_loop
 
     gallop_clip = shared_file("dog_mann/D1_010_KAN01_001.bvh")
     write_s4d(source_loop(load(DOG_SAMPLE), bout=0), tmp_path / "pace.s4d")

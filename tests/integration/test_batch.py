@@ -14,9 +14,9 @@ import pytest
 from testdata import DATA
 from typer.testing import CliRunner
 
-from mkmquad_cli.batch import BatchOptions, expand, run_batch
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.synth import SynthSpec, write_synth
+from mkmquad_cli.gait.synth import SynthSpec, write_synth
+from mkmquad_cli.pipelines.batch import BatchOptions, expand, run_batch
 
 runner = CliRunner()
 

@@ -9,9 +9,9 @@ from testdata import DATA, DOG_SAMPLE, shared_file
 from typer.testing import CliRunner
 
 from mkmquad_cli import TrackOptions, find_limb_map, load
-from mkmquad_cli.classify import classify_detection
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.detect import run_detect
+from mkmquad_cli.pipelines.classify import classify_detection
+from mkmquad_cli.pipelines.detect import run_detect
 
 VHDC = TrackOptions(columns=("Head", "Withers", "Sacrum", "FL", "FR", "HL", "HR"), fps=60,
                     units="m", up_axis="z")

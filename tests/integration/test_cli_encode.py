@@ -9,7 +9,7 @@ from testdata import DOG_SAMPLE
 from typer.testing import CliRunner
 
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.io.registry import load
+from mkmquad_cli.pipelines.load import load
 
 runner = CliRunner()
 

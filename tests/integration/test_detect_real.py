@@ -11,9 +11,9 @@ from typer.testing import CliRunner
 
 from mkmquad_cli import TrackOptions, find_limb_map, load
 from mkmquad_cli.cli.app import app
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.detect.support import detect_support
 from mkmquad_cli.io.support_table import read_support_table
-from mkmquad_cli.limbs import LIMBS
-from mkmquad_cli.support import detect_support
 
 VHDC = TrackOptions(columns=("Head", "Withers", "Sacrum", "FL", "FR", "HL", "HR"), fps=60,
                     units="m", up_axis="z")

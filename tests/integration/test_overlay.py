@@ -12,9 +12,10 @@ from typer.testing import CliRunner
 
 from mkmquad_cli import find_limb_map
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.overlay import VideoError, write_overlay
-from mkmquad_cli.support import detect_support
-from mkmquad_cli.synth import SynthSpec, leg_names, synthesize
+from mkmquad_cli.core.errors import VideoError
+from mkmquad_cli.detect.support import detect_support
+from mkmquad_cli.gait.synth import SynthSpec, leg_names, synthesize
+from mkmquad_cli.plot.overlay import write_overlay
 
 cv2 = pytest.importorskip("cv2")
 runner = CliRunner()
@@ -66,7 +67,7 @@ def test_overlay_has_every_frame_and_the_strip(side_view, tmp_path):
 def test_overlay_refuses_mismatched_or_unreadable_video(side_view, tmp_path):
     tracks, video, limb_file, n = side_view
     from mkmquad_cli import TrackOptions, load
-    from mkmquad_cli.limbs import read_limb_file
+    from mkmquad_cli.io.limb_file import read_limb_file
 
     pts = load(tracks, TrackOptions(fps=30)).points
     lm = find_limb_map(pts, read_limb_file(limb_file), method="file")

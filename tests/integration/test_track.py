@@ -15,8 +15,8 @@ from typer.testing import CliRunner
 
 from mkmquad_cli import TrackOptions, find_limb_map, load
 from mkmquad_cli.cli.app import app
-from mkmquad_cli.errors import TrackFormatError
-from mkmquad_cli.track import fill_from_video, keyframe_points
+from mkmquad_cli.core.errors import TrackFormatError
+from mkmquad_cli.detect.track import fill_from_video, keyframe_points
 
 cv2 = pytest.importorskip("cv2")
 runner = CliRunner()

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from mkmquad_cli import find_limb_map
-from mkmquad_cli.points import Points
-from mkmquad_cli.support import detect_support
-from mkmquad_cli.synth import SynthSpec, leg_names, synthesize
-from mkmquad_cli.track import fill_from_video
+from mkmquad_cli.core.points import Points
+from mkmquad_cli.detect.support import detect_support
+from mkmquad_cli.detect.track import fill_from_video
+from mkmquad_cli.gait.synth import SynthSpec, leg_names, synthesize
 
 cv2 = pytest.importorskip("cv2")
 W, H = 640, 360

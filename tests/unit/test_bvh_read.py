@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 from testdata import DATA, DOG_SAMPLE
 
 from mkmquad_cli import read_bvh
-from mkmquad_cli.kinematics import forward_kinematics
+from mkmquad_cli.core.kinematics import forward_kinematics
 
 FIRST_ROW_START = [-10.4168, 45.8224, -497.276]
 

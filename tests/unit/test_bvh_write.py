@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from testdata import DATA, DOG_SAMPLE, shared_file
 
 from mkmquad_cli import Motion, read_bvh, write_bvh
-from mkmquad_cli.skeleton import Skeleton
+from mkmquad_cli.core.skeleton import Skeleton
 
 
 def assert_same(a: Motion, b: Motion):

@@ -6,16 +6,18 @@ import numpy as np
 import pytest
 from testdata import DOG_SAMPLE
 
-from mkmquad_cli.classify import classify_detection
-from mkmquad_cli.cut import bout_cycle, cut, posture_gap
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source, original_target
-from mkmquad_cli.gait import GaitParams
-from mkmquad_cli.generic import EncodeError
-from mkmquad_cli.io.registry import Source, load
-from mkmquad_cli.limbs import find_limb_map
-from mkmquad_cli.reconstruct import reconstruct
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.encode.cut import bout_cycle, cut, posture_gap
+from mkmquad_cli.encode.generic_skeleton import EncodeError
+from mkmquad_cli.encode.reconstruct import reconstruct
+from mkmquad_cli.encode.targets import original_target
+from mkmquad_cli.gait.params import GaitParams
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.pipelines.classify import classify_detection
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
+from mkmquad_cli.pipelines.load import load
 
 
 def encoded(src):

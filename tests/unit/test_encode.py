@@ -6,14 +6,16 @@ import numpy as np
 import pytest
 from testdata import DOG_SAMPLE, SAMPLES, shared_file
 
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source, original_target
-from mkmquad_cli.generic import EncodeError
-from mkmquad_cli.io.registry import Source, load
-from mkmquad_cli.kinematics import forward_kinematics
-from mkmquad_cli.limbs import find_limb_map
-from mkmquad_cli.reconstruct import reconstruct
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.core.kinematics import forward_kinematics
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.encode.generic_skeleton import EncodeError
+from mkmquad_cli.encode.reconstruct import reconstruct
+from mkmquad_cli.encode.targets import original_target
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
+from mkmquad_cli.pipelines.load import load
 
 #: The issue's bar: every joint within 1e-6 of the body size.
 ROUND_TRIP_BODY = 1e-6
@@ -112,7 +114,7 @@ def test_missing_samples_are_refused():
 def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
     """Small blocks (many seams) and two threads give what one big block gives; the Euler
     channels stay continuous across block seams."""
-    import mkmquad_cli.reconstruct as rec
+    import mkmquad_cli.encode.reconstruct as rec
 
     src = load(DOG_SAMPLE)
     nm = encoded(src)
@@ -131,7 +133,7 @@ def test_blocks_and_threads_do_not_change_the_result(monkeypatch):
 def test_posture_only_places_every_joint_where_the_full_walk_does():
     """Without channels the walk skips the rotations no position needs; the positions must not
     change, on the source's own body and on another one (a synth horse: other spine, girdles)."""
-    from mkmquad_cli.encode import skeleton_target
+    from mkmquad_cli.encode.targets import skeleton_target
 
     nm = encoded(load(DOG_SAMPLE))
     horse, _ = synthesize(SynthSpec(gait="walk", posture="unguligrade", leg_length_m=1.5,

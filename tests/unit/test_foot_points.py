@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mkmquad_cli import foot_points as fp
+from mkmquad_cli.detect import foot_points as fp
 
 
 @pytest.mark.parametrize("frames", [5, fp.BLOCK_FRAMES - 1, fp.BLOCK_FRAMES + 3])

@@ -7,16 +7,13 @@ import numpy as np
 import pytest
 
 from mkmquad_cli import find_limb_map
-from mkmquad_cli.gait import (
-    GaitParams,
-    analyze_gait,
-    canonical_automaton,
-    state_name,
-    support_states,
-)
-from mkmquad_cli.support import detect_support
-from mkmquad_cli.synth import SynthSpec, synthesize
-from mkmquad_cli.vocabulary import GAIT_NAMES, gaits
+from mkmquad_cli.core.gait_types import state_name, support_states
+from mkmquad_cli.core.vocabulary import GAIT_NAMES, gaits
+from mkmquad_cli.detect.support import detect_support
+from mkmquad_cli.gait.automata import canonical_automaton
+from mkmquad_cli.gait.params import GaitParams
+from mkmquad_cli.gait.strides import analyze_gait
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
 
 ASYMMETRIC = {"canter", "transverse_gallop", "rotary_gallop", "half_bound", "bound"}
 LEADS = {"canter": ("L", "L"), "transverse_gallop": ("L", "L"), "rotary_gallop": ("R", "L")}
@@ -187,10 +184,10 @@ def test_reference_limb_is_selectable():
 def test_spatial_parameters_and_symmetry_on_synth():
     """Trot of the synthetic digitigrade: step length is half the stride, the base of support is
     the skeleton's own girdle width, and left and right are symmetric."""
-    from mkmquad_cli.classify import classify_detection
-    from mkmquad_cli.detect import run_detect
-    from mkmquad_cli.io.registry import Source
-    from mkmquad_cli.synth import HIP_WIDTH_LEGLEN, SHOULDER_WIDTH_LEGLEN
+    from mkmquad_cli.core.source import Source
+    from mkmquad_cli.gait.synth import HIP_WIDTH_LEGLEN, SHOULDER_WIDTH_LEGLEN
+    from mkmquad_cli.pipelines.classify import classify_detection
+    from mkmquad_cli.pipelines.detect import run_detect
 
     motion, truth = synthesize(SynthSpec(gait="trot", fps=120, units="cm", strides=8))
     pts = motion.points(units="cm")
@@ -209,8 +206,8 @@ def test_spatial_parameters_and_symmetry_on_synth():
 
 
 def test_joint_angles_by_hand():
-    from mkmquad_cli.angles import joint_angles
-    from mkmquad_cli.points import Points
+    from mkmquad_cli.core.points import Points
+    from mkmquad_cli.gait.angles import joint_angles
 
     pos = np.array([[[0, 1.0, 0], [0, 0, 0], [1.0, 0, 0], [2.0, 0, 0]]] * 3)
     pts = Points(("a", "b", "c", "d"), pos, fps=10.0)
@@ -220,7 +217,7 @@ def test_joint_angles_by_hand():
 
 
 def test_bout_angle_curves_on_synth():
-    from mkmquad_cli.angles import PERCENT, bout_angle_curves
+    from mkmquad_cli.gait.angles import PERCENT, bout_angle_curves
 
     motion, truth = synthesize(SynthSpec(gait="walk", fps=60, strides=6))
     pts = motion.points()

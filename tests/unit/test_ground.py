@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkmquad_cli.ground import fit_ground_plane, horizontal_axes
+from mkmquad_cli.detect.ground import fit_ground_plane, horizontal_axes
 
 UP = np.array([0.0, 1.0, 0.0])
 LEVELS = {"LF": 2.0, "RF": 2.5, "LH": 1.0, "RH": 0.8}

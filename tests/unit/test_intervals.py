@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import mkmquad_cli.intervals as iv
+import mkmquad_cli.core.intervals as iv
 
 masks = st.lists(st.booleans(), min_size=1, max_size=60).map(np.array)
 

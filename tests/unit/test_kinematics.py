@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from testdata import DATA, DOG_SAMPLE, shared_file
 
 from mkmquad_cli import Motion, forward_kinematics, read_bvh
-from mkmquad_cli.skeleton import CHANNEL_NAMES, Skeleton
+from mkmquad_cli.core.skeleton import CHANNEL_NAMES, Skeleton
 
 ORACLE_TOL_M = 2e-5
 

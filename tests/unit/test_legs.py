@@ -1,6 +1,6 @@
 """Analytic leg geometry against hand-computed values and its own invariants.
 
-Vector arrays are component-major (3, ...), as in `mkmquad_cli.legs`.
+Vector arrays are component-major (3, ...), as in `mkmquad_cli.encode.leg_geometry`.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mkmquad_cli.legs import half_plane, two_sphere, wrist_from_scalars
+from mkmquad_cli.encode.leg_geometry import half_plane, two_sphere, wrist_from_scalars
 
 
 def test_two_sphere_hand_computed():
@@ -67,7 +67,7 @@ def test_mission_formula_rebuilds_any_reachable_leg(a, b, c, h, u, m, p):
 def test_a_reused_workspace_gives_the_same_bits_and_allocates_no_more():
     """The engine's kernels write into a workspace; a second call with the same workspace
     allocates nothing new and gives exactly what a fresh call gives."""
-    from mkmquad_cli.workspace import Workspace
+    from mkmquad_cli.core.workspace import Workspace
 
     rng = np.random.default_rng(5)
     top, bottom, plane = (rng.normal(size=(3, 4, 300)) for _ in range(3))

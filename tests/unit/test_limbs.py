@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from testdata import DATA, DOG_SAMPLE, shared_file
 
 from mkmquad_cli import LimbMapError, TrackOptions, find_limb_map, load
-from mkmquad_cli.limbs import parse_limb_options, read_limb_file
+from mkmquad_cli.io.limb_file import parse_limb_options, read_limb_file
 
 DOG_CHAINS = {
     "LF": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end"),

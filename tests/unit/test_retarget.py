@@ -7,16 +7,19 @@ import numpy as np
 import pytest
 from testdata import DOG_SAMPLE, SAMPLES
 
-from mkmquad_cli.classify import classify_detection
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source, skeleton_target
-from mkmquad_cli.gait import GaitParams
-from mkmquad_cli.intervals import run_list
-from mkmquad_cli.io.registry import Source, load
-from mkmquad_cli.kinematics import forward_kinematics
-from mkmquad_cli.limbs import LIMBS, find_limb_map
-from mkmquad_cli.retarget import RAISED_MIN_LEGLEN, _Ground, retarget
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.core.intervals import run_list
+from mkmquad_cli.core.kinematics import forward_kinematics
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.encode.retarget import RAISED_MIN_LEGLEN, _Ground, retarget
+from mkmquad_cli.encode.targets import skeleton_target
+from mkmquad_cli.gait.params import GaitParams
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.pipelines.classify import classify_detection
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
+from mkmquad_cli.pipelines.load import load
 
 #: The issue's bar: stance feet slide at most 1% of the leg length and stay on the ground.
 SLIDE_LEGLEN = 0.01

@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mkmquad_cli.cut import source_loop
-from mkmquad_cli.encode import skeleton_target
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.encode.targets import skeleton_target
 from mkmquad_cli.engine.runtime import Crowd, MotionBank
 from mkmquad_cli.engine.terrain import Flat, HeightMap, Slope
-from mkmquad_cli.io.registry import Source
-from mkmquad_cli.limbs import find_limb_map
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.pipelines.cut import source_loop
 
 FPS = 60.0
 
@@ -178,8 +178,8 @@ def test_a_step_allocates_no_arrays(trot_loop, bodies):
 def test_the_girdle_turn_is_scipys_rotation():
     from scipy.spatial.transform import Rotation
 
+    from mkmquad_cli.core.workspace import Workspace
     from mkmquad_cli.engine.runtime import _turn
-    from mkmquad_cli.workspace import Workspace
 
     rng = np.random.default_rng(3)
     v, axis = rng.normal(size=(3, 50)), rng.normal(size=(3, 50))

@@ -12,11 +12,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testdata import DATA, DOG_SAMPLE, bounded
 
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source
-from mkmquad_cli.io.registry import load
+from mkmquad_cli.detect.limb_map import find_limb_map
 from mkmquad_cli.io.s4d import S4DFormatError, read_s4d, read_s4d_header, write_s4d
-from mkmquad_cli.limbs import find_limb_map
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
+from mkmquad_cli.pipelines.load import load
 
 GOLDEN = DATA / "s4d" / "v1.0_synth_walk.s4d"
 

@@ -48,11 +48,11 @@ def quat_to_matrix(q):
 
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
-    from mkmquad_cli.detect import run_detect
-    from mkmquad_cli.encode import encode_source
-    from mkmquad_cli.io.registry import load
+    from mkmquad_cli.detect.limb_map import find_limb_map
     from mkmquad_cli.io.s4d import write_s4d
-    from mkmquad_cli.limbs import find_limb_map
+    from mkmquad_cli.pipelines.detect import run_detect
+    from mkmquad_cli.pipelines.encode import encode_source
+    from mkmquad_cli.pipelines.load import load
 
     src = load(DOG_SAMPLE)
     path = tmp_path_factory.mktemp("spec") / "dog.s4d"

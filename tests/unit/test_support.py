@@ -9,17 +9,14 @@ import numpy as np
 import pytest
 
 from mkmquad_cli import Motion, find_limb_map
-from mkmquad_cli.limbs import LIMBS
-from mkmquad_cli.support import (
-    DetectionError,
-    SupportParams,
-    _despike,
-    _hysteresis,
-    detect_support,
-    foot_roles,
-)
-from mkmquad_cli.synth import POSTURES, SynthSpec, synthesize
-from mkmquad_cli.vocabulary import GAIT_NAMES
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.core.vocabulary import GAIT_NAMES
+from mkmquad_cli.detect.contacts import _hysteresis
+from mkmquad_cli.detect.params import DetectionError, SupportParams
+from mkmquad_cli.detect.posture import foot_roles
+from mkmquad_cli.detect.support import detect_support
+from mkmquad_cli.detect.velocity import despike_tracks
+from mkmquad_cli.gait.synth import POSTURES, SynthSpec, synthesize
 
 FPS = (30, 60, 120, 240)
 UNITS = ("m", "cm", "mm")
@@ -256,9 +253,9 @@ def test_despiking_keeps_a_sample_surer_than_its_neighbours():
     pos = rng.normal(size=(9, 2, 2))
     pos[4, 0] += 5.0  # a one-frame jump on point 0
     conf = np.full((9, 2), 0.95)
-    np.testing.assert_allclose(_despike(pos, conf)[4, 0], np.median(pos[3:6, 0], axis=0))
+    np.testing.assert_allclose(despike_tracks(pos, conf)[4, 0], np.median(pos[3:6, 0], axis=0))
     conf[[3, 5], 0] = 0.5  # ... but frame 4 is a keyframe between two filled samples
-    np.testing.assert_array_equal(_despike(pos, conf)[4, 0], pos[4, 0])
+    np.testing.assert_array_equal(despike_tracks(pos, conf)[4, 0], pos[4, 0])
 
 
 # --------------------------------------------------------------------------- pieces
@@ -305,8 +302,8 @@ def test_lowest_point_velocity_is_the_full_filter_taken_at_the_lowest_point(fps,
     """The fast path filters each foot's chosen series and redoes the frames where the choice
     changes within the window; it must equal filtering every point and picking afterwards, with
     the filter's end fits and with a gap (the full path)."""
-    from mkmquad_cli.foot_points import choose, lowest
-    from mkmquad_cli.support import _picked_velocity, _velocity
+    from mkmquad_cli.detect.foot_points import choose, lowest
+    from mkmquad_cli.detect.velocity import picked_velocity, velocity_of
 
     rng = np.random.default_rng(fps)
     n = 600
@@ -317,13 +314,13 @@ def test_lowest_point_velocity_is_the_full_filter_taken_at_the_lowest_point(fps,
     def picked():
         return np.stack([choose(coords[3 * j:3 * j + 3], low[j]) for j in range(4)])
 
-    full = _velocity(coords.reshape(36, n).T, fps, smooth).T.reshape(coords.shape)
+    full = velocity_of(coords.reshape(36, n).T, fps, smooth).T.reshape(coords.shape)
     want = full[columns, :, np.arange(n)].transpose(0, 2, 1)  # (4, dims, F)
     scale = np.abs(want).max()
-    np.testing.assert_allclose(_picked_velocity(coords, columns, picked(), fps, smooth), want,
+    np.testing.assert_allclose(picked_velocity(coords, columns, picked(), fps, smooth), want,
                                atol=1e-12 * scale)
     coords[4, :, 100] = np.nan  # a gap: the full path, NaN where the chosen point is missing
-    got = _picked_velocity(coords, columns, picked(), fps, smooth)
+    got = picked_velocity(coords, columns, picked(), fps, smooth)
     assert np.isfinite(got[..., :90]).all()
     missing = columns[:, 100] == 4  # the limb whose chosen point is the one with the gap
     assert np.isnan(got[missing, :, 100]).all() and np.isfinite(got[~missing, :, 100]).all()

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from mkmquad_cli import find_limb_map
-from mkmquad_cli.points import Points
-from mkmquad_cli.swaps import repair_swaps, side_pairs
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.core.points import Points
+from mkmquad_cli.detect.swaps import repair_swaps, side_pairs
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
 
 
 def side_view(gait: str, fps: float = 30.0) -> Points:

@@ -8,7 +8,6 @@ import itertools
 import numpy as np
 import pytest
 
-from mkmquad_cli.classify import classify_table
 from mkmquad_cli.engine.sync import (
     FORE,
     FS,
@@ -22,7 +21,8 @@ from mkmquad_cli.engine.sync import (
     synchronize,
     warp_speed,
 )
-from mkmquad_cli.gait import canonical_automaton, canonical_cycle
+from mkmquad_cli.gait.automata import canonical_automaton, canonical_cycle
+from mkmquad_cli.pipelines.classify import classify_table
 
 ALL = list(FS)
 

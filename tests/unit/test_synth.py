@@ -9,8 +9,15 @@ import numpy as np
 import pytest
 
 from mkmquad_cli import find_limb_map, read_bvh
-from mkmquad_cli.synth import POSTURES, SynthSpec, leg_names, synthesize, truth_path, write_synth
-from mkmquad_cli.vocabulary import GAIT_NAMES, gaits
+from mkmquad_cli.core.vocabulary import GAIT_NAMES, gaits
+from mkmquad_cli.gait.synth import (
+    POSTURES,
+    SynthSpec,
+    leg_names,
+    synthesize,
+    truth_path,
+    write_synth,
+)
 
 
 @pytest.mark.parametrize("gait", GAIT_NAMES)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mkmquad_cli.track import _interpolant
+from mkmquad_cli.detect.track import _interpolant
 
 
 def test_the_fallback_interpolation_neither_overshoots_nor_lifts_a_planted_hoof_early():

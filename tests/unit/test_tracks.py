@@ -141,7 +141,7 @@ def test_format_detection(tmp_path):
     assert detect_format(DATA / "Horse1_M1_walk1_kinematics.txt") == "table"
     p = tmp_path / "x.unknown"
     p.write_text("hello")
-    from mkmquad_cli.errors import UnsupportedFormatError
+    from mkmquad_cli.core.errors import UnsupportedFormatError
 
     with pytest.raises(UnsupportedFormatError, match="unknown file type"):
         detect_format(p)
@@ -155,7 +155,7 @@ def test_2d_calibration_turns_pixels_into_metres(tmp_path):
     np.testing.assert_allclose(pts.positions[1, 0], [2.0, 3.0])
     with pytest.raises(TrackFormatError, match="two distinct points"):
         load(p, TrackOptions(fps=10, calibration=(1, 1, 1, 1, 2.0)))
-    from mkmquad_cli.errors import MkmquadError
+    from mkmquad_cli.core.errors import MkmquadError
 
     with pytest.raises(MkmquadError, match="applies to 2-D tracks"):
         load(DATA / "bad" / "good.bvh", TrackOptions(calibration=(0, 0, 1, 0, 1.0)))

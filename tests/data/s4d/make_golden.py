@@ -8,12 +8,12 @@ it (or refuse it clearly), as ozz-animation keeps one archive per version.
 
 from pathlib import Path
 
-from mkmquad_cli.detect import run_detect
-from mkmquad_cli.encode import encode_source
-from mkmquad_cli.io.registry import Source
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
 from mkmquad_cli.io.s4d import write_s4d
-from mkmquad_cli.limbs import find_limb_map
-from mkmquad_cli.synth import SynthSpec, synthesize
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
 
 if __name__ == "__main__":
     motion, _ = synthesize(SynthSpec(gait="walk", posture="unguligrade", fps=30.0, strides=2,

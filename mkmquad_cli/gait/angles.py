@@ -1,0 +1,75 @@
+"""Joint angles of the leg chains per stride, time-normalized to % of stride and averaged per
+bout (mean ± SD curves): the figures lameness and gait work compare."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.gait_types import GaitAnalysis
+from ..core.limbs import LIMBS, LimbMap
+from ..core.points import Points
+
+#: Samples of a normalized stride (0, 1, ..., 100 %).
+PERCENT = np.linspace(0.0, 100.0, 101)
+
+
+def joint_angles(points: Points, chain: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Included angle (degrees, 180 = straight) at every interior joint of a chain, per frame."""
+    idx = [points.index[n] for n in chain]
+    out = {}
+    for a, j, b in zip(idx, idx[1:], idx[2:], strict=False):
+        u = points.positions[:, a] - points.positions[:, j]
+        v = points.positions[:, b] - points.positions[:, j]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.sum(u * v, axis=1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        out[points.names[j]] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return out
+
+
+@dataclass
+class AngleCurves:
+    bout: int
+    gait: str
+    strides: int
+    curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]  # limb -> joint -> (mean, sd)
+
+
+def bout_angle_curves(points: Points, limb_map: LimbMap, ga: GaitAnalysis) -> list[AngleCurves]:
+    """Per bout, per limb and joint: the mean and SD over its strides of the joint angle against
+    % of stride (strides resampled to 101 points)."""
+    angles = {k: joint_angles(points, limb_map.limbs[k].chain) for k in LIMBS}
+    out = []
+    for b_i, bout in enumerate(ga.bouts):
+        members = ga.strides[bout.first_stride:bout.first_stride + bout.strides]
+        curves: dict = {}
+        for k in LIMBS:
+            curves[k] = {}
+            for joint, series in angles[k].items():
+                rows = []
+                for s in members:
+                    seg = series[s.start:s.end + 1]
+                    if len(seg) < 2 or not np.isfinite(seg).all():
+                        continue
+                    x = np.linspace(0.0, 100.0, len(seg))
+                    rows.append(np.interp(PERCENT, x, seg))
+                if rows:
+                    arr = np.array(rows)
+                    curves[k][joint] = (arr.mean(axis=0), arr.std(axis=0))
+        out.append(AngleCurves(b_i, bout.gait, bout.strides, curves))
+    return out
+
+
+def curves_frame(curves: list[AngleCurves]):
+    """Long table: bout, gait, limb, joint, percent, mean_deg, sd_deg."""
+    import pandas as pd
+
+    rows = []
+    for c in curves:
+        for limb, joints in c.curves.items():
+            for joint, (mean, sd) in joints.items():
+                for p, m, d in zip(PERCENT, mean, sd, strict=True):
+                    rows.append((c.bout, c.gait, limb, joint, p, m, d))
+    return pd.DataFrame(rows, columns=["bout", "gait", "limb", "joint", "percent", "mean_deg",
+                                       "sd_deg"])

@@ -1,0 +1,283 @@
+"""Whole folders of files through one pipeline, on local processes or a Dask cluster.
+
+Each file is a pure task (`process_file`): it returns its rows, or the error it met — a bad file
+never stops the others. Every finished file leaves a part file (written atomically) in
+``OUTDIR/.parts``; a batch started again skips the files whose part exists for the same file
+content and options, so an interrupted batch completes to the same table. The final tables are
+assembled in sorted file order, whatever order the workers finish in: the same inputs give
+byte-identical outputs.
+"""
+
+from __future__ import annotations
+
+import glob
+import hashlib
+import json
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ..core.errors import MkmquadError
+from ..core.limbs import LIMBS
+from ..io.atomic import atomic_path, atomic_write
+
+TASKS = ("detect", "classify", "analyze", "encode")
+PARTS = ".parts"
+INPUT_SUFFIXES = (".bvh", ".s4d", ".csv", ".tsv", ".txt", ".h5", ".hdf5", ".slp", ".c3d")
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """What every file is run with (a plain, picklable record sent to the workers)."""
+
+    task: str = "classify"
+    fps: float | None = None
+    units: str | None = None
+    up_axis: str | None = None
+    columns: tuple[str, ...] | None = None
+    min_likelihood: float = 0.6
+    calibration: tuple[float, ...] | None = None
+
+    def key(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True)
+
+
+def expand(patterns: list[str]) -> list[Path]:
+    """Files matching the patterns (``**`` recurses), sorted, without duplicates."""
+    found: set[Path] = set()
+    for pattern in patterns:
+        p = Path(pattern)
+        if p.is_file():
+            found.add(p.resolve())
+        elif p.is_dir():  # a folder: the files of the formats mkmquad reads
+            found.update(q.resolve() for q in p.iterdir()
+                         if q.is_file() and q.suffix.lower() in INPUT_SUFFIXES)
+        else:
+            found.update(Path(m).resolve() for m in glob.glob(pattern, recursive=True)
+                         if Path(m).is_file())
+    return sorted(found)
+
+
+def part_name(path: Path, options: BatchOptions) -> str:
+    """The part file of a (file content, options) pair: content-addressed, so a changed file or
+    changed options is processed again."""
+    h = hashlib.sha256()
+    h.update(options.key().encode())
+    h.update(str(path).encode())
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:24] + ".json"
+
+
+def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
+    """Run the pipeline on one file; return its rows or its error (never raises)."""
+    from ..detect.limb_map import find_limb_map
+    from ..io.tracks import TrackOptions
+    from .classify import classify_detection
+    from .detect import run_detect
+    from .load import load
+
+    t0 = time.perf_counter()
+    out: dict = {"file": path, "rows": [], "bouts": [], "error": None}
+    try:
+        src = load(path, TrackOptions(fps=options.fps, units=options.units,
+                                      up_axis=options.up_axis, columns=options.columns,
+                                      min_likelihood=options.min_likelihood,
+                                      calibration=options.calibration))
+        lm = find_limb_map(src.points)
+        artefacts = Path(outdir) / _safe_name(path)
+        if options.task == "analyze":
+            from .analyze import run_analyze
+
+            a = run_analyze(src, lm, artefacts)
+            det, ga = a.detection, a.gait
+        elif options.task == "encode":
+            out["rows"].append(_encode_row(path, src, run_detect(src, lm), artefacts))
+            det = ga = None
+        else:
+            det = run_detect(src, lm)
+            ga = classify_detection(det) if options.task == "classify" else None
+            artefacts.mkdir(parents=True, exist_ok=True)
+            from ..io.support_table import write_support_table
+
+            write_support_table({k: v.stance for k, v in det.support.limbs.items()},
+                                det.support.fps, artefacts / "supports.csv")
+            if ga is not None:
+                from ..io.stride_table import write_stride_table
+
+                write_stride_table(ga, artefacts / "strides.csv")
+        if options.task == "encode":
+            pass
+        elif options.task == "detect":
+            sup = det.support
+            for k in LIMBS:
+                for a_, b_ in sup.limbs[k].stance:
+                    out["rows"].append({"file": path, "limb": k, "start_frame": a_,
+                                        "end_frame": b_, "start_s": a_ / sup.fps,
+                                        "end_s": b_ / sup.fps, "pattern": sup.pattern})
+        else:
+            from ..io.stride_table import stride_frame
+
+            table = stride_frame(ga)
+            table.insert(0, "file", path)
+            out["rows"] = table.to_dict("records")
+            for i, b in enumerate(ga.bouts):
+                out["bouts"].append({"file": path, "bout": i, "start_frame": b.start,
+                                     "end_frame": b.end, "gait": b.gait, "strides": b.strides,
+                                     "mean_beta": b.mean_beta,
+                                     "mean_limb_phase": b.mean_limb_phase,
+                                     "mean_speed": b.mean_speed})
+    except MkmquadError as e:
+        out["error"] = {"file": path, "error": type(e).__name__, "message": str(e)}
+    except Exception as e:  # a bug must not stop the batch either; it is recorded as such
+        out["error"] = {"file": path, "error": f"internal {type(e).__name__}",
+                        "message": f"{e} | {traceback.format_exc(limit=3).splitlines()[-1]}"}
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _encode_row(path: str, src, det, artefacts: Path) -> dict:
+    """Encode one file to ``artefacts/motion.s4d``; its row: what the file holds."""
+    import numpy as np
+
+    from ..io.s4d import write_s4d
+    from .encode import encode_source
+
+    nm = encode_source(src, det)
+    artefacts.mkdir(parents=True, exist_ok=True)
+    s4d = artefacts / "motion.s4d"
+    write_s4d(nm, s4d)
+    row = {"file": path, "s4d": str(s4d), "frames": nm.n_frames, "fps": nm.fps,
+           "units": nm.units, "body_size": nm.body_size, "pattern": nm.pattern["pattern"],
+           "spine_points": len(nm.spine)}
+    for j, k in enumerate(LIMBS):
+        row[f"stance_fraction_{k}"] = float(np.mean(nm.support[:, j] == 1))
+        row[f"leg_length_{k}"] = float(sum(v for key, v in nm.morphology[k].items()
+                                           if key != "joints"))
+    return row
+
+
+def _safe_name(path: str) -> str:
+    p = Path(path)
+    digest = hashlib.sha256(str(p).encode()).hexdigest()[:8]
+    return f"{p.stem}-{digest}"
+
+
+@dataclass
+class BatchSummary:
+    files: int
+    ok: int
+    failed: int
+    skipped: int
+    rows: int
+    gaits: dict
+
+
+def run_batch(files: list[Path], options: BatchOptions, output: str | Path,
+              workers: int = 0, scheduler: str | None = None,
+              progress: Callable[[dict], None] = lambda r: None) -> BatchSummary:
+    """Process ``files`` and write ``output`` (.parquet or .csv), its ``_bouts`` and
+    ``_errors`` tables beside it, and per-file artefacts in the folder ``<output stem>_files``.
+
+    ``workers``: 0 = one per core, 1 = serial in this process; ``scheduler``: the address of a
+    running Dask scheduler (``tcp://host:port``) to use instead of local processes."""
+    if options.task not in TASKS:
+        raise MkmquadError(f"--do must be one of {', '.join(TASKS)}")
+    output = Path(output)
+    if output.suffix.lower() not in (".parquet", ".csv"):
+        raise MkmquadError("the batch table must end in .parquet or .csv", output)
+    outdir = output.with_name(output.stem + "_files")
+    parts = outdir / PARTS
+    parts.mkdir(parents=True, exist_ok=True)
+    names = {f: part_name(f, options) for f in files}
+    todo = [f for f in files if not (parts / names[f]).exists()]
+    skipped = len(files) - len(todo)
+
+    def keep(result: dict) -> None:
+        f = Path(result["file"])
+        with atomic_write(parts / names[f]) as fh:
+            json.dump(result, fh, default=_json_default, sort_keys=True)
+        progress(result)
+
+    if todo:
+        if workers == 1 and scheduler is None:
+            for f in todo:
+                keep(process_file(str(f), options, str(outdir)))
+        else:
+            _run_dask(todo, options, outdir, workers, scheduler, keep)
+    results = [json.loads((parts / names[f]).read_text()) for f in files]
+    _write_tables(results, output)
+    rows = sum(len(r["rows"]) for r in results)
+    failed = sum(r["error"] is not None for r in results)
+    gaits: dict = {}
+    for r in results:
+        for b in r["bouts"]:
+            gaits[b["gait"]] = gaits.get(b["gait"], 0) + 1
+    return BatchSummary(files=len(files), ok=len(files) - failed, failed=failed,
+                        skipped=skipped, rows=rows, gaits=dict(sorted(gaits.items())))
+
+
+def _run_dask(todo, options, outdir, workers, scheduler, keep) -> None:
+    import os
+
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        n = workers or os.cpu_count() or 1
+        # One process per core: numerical libraries must not start their own thread pools in
+        # each worker (the workers inherit this environment), or they fight over the cores.
+        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ.setdefault(var, "1")
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, host="127.0.0.1")
+        client = Client(cluster)
+    try:
+        futures = [client.submit(process_file, str(f), options, str(outdir), pure=False,
+                                 key=f"mkmquad-{i}-{Path(f).name}") for i, f in enumerate(todo)]
+        for fut in as_completed(futures):
+            keep(fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    return str(o)
+
+
+def _write_tables(results: list[dict], output: Path) -> None:
+    rows = [row for r in results for row in r["rows"]]
+    bouts = [b for r in results for b in r["bouts"]]
+    errors = [r["error"] for r in results if r["error"]]
+    timing = [{"file": r["file"], "seconds": r["seconds"], "ok": r["error"] is None}
+              for r in results]
+    base = output.with_suffix("")
+    for table, path in ((rows, output), (bouts, Path(f"{base}_bouts{output.suffix}")),
+                        (errors, Path(f"{base}_errors{output.suffix}")),
+                        (timing, Path(f"{base}_timing{output.suffix}"))):
+        df = pd.DataFrame(table)
+        if output.suffix.lower() == ".csv":
+            with atomic_write(path, "w", newline="") as f:
+                df.to_csv(f, index=False)
+        else:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            with atomic_path(path) as tmp:
+                pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)

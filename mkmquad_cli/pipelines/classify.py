@@ -1,0 +1,77 @@
+"""The `classify` pipeline: supports in (detected from a file, or a support table), gaits out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..core.gait_types import GaitAnalysis
+from ..core.limbs import LIMBS
+from ..detect.locomotion import girdle_centre
+from ..gait.params import GaitParams
+from ..gait.strides import analyze_gait
+from .detect import Detection
+
+
+def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> GaitAnalysis:
+    """Gaits of a detection, with speed, stride length and Froude number from the positions."""
+    sup = det.support
+    pts_kin = _kinematics(det)
+    return analyze_gait({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
+                        unknown={k: v.unknown for k, v in sup.limbs.items()}, params=params,
+                        kinematics=pts_kin)
+
+
+def classify_table(intervals: dict, fps: float, params: GaitParams = GaitParams()) -> GaitAnalysis:
+    """Gaits of a footfall table (no positions: no speed)."""
+    n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
+    return analyze_gait(intervals, fps, n, params=params)
+
+
+def _kinematics(det: Detection) -> dict | None:
+    sup, lm = det.support, det.limb_map
+    pts = det.points
+    if pts is None:
+        return None
+    centre = girdle_centre(pts, lm)
+    ground = sup.ground
+    hind = [pts.index[lm.limbs[k].chain[0]] for k in ("LH", "RH")]
+    hip_h = [np.nanmedian(ground.height(pts.positions[:, i], k)) for i, k in zip(hind, ("LH", "RH"),
+                                                                                  strict=True)]
+    hip = float(np.nanmean(hip_h)) if np.isfinite(hip_h).any() else None
+    # Hips at the top of the hind leg chain only when the chain starts at the hip (skeletons);
+    # for markers the hind "root" is a hoof and the sacrum height stands in (the leg length).
+    if len(lm.limbs["LH"].chain) == 1:
+        hip = lm.limbs["LH"].length
+    prints = {}
+    for k in LIMBS:
+        st = np.array([a for a, _ in sup.limbs[k].stance], np.int64)
+        mid = np.array([(a + b) // 2 for a, b in sup.limbs[k].stance], np.int64)
+        ext = pts.index[lm.limbs[k].extremity]
+        prints[k] = (st, pts.positions[mid, ext] if len(mid) else np.zeros((0, pts.dims)))
+    return {"centre": centre, "horizontal": ground.horizontal, "hip_height": hip,
+            "units": pts.units, "prints": prints}
+
+
+def format_gait_text(ga: GaitAnalysis, source: str) -> str:
+    lines = [f"{Path(source).name}: {len(ga.strides)} strides "
+             f"({sum(s.steady for s in ga.strides)} steady), gait: {ga.gait or 'none'}"]
+    if ga.bouts:
+        lines.append(f"{'bout':>4} {'frames':>13} {'gait':18} {'strides':>7} {'β (%)':>6} "
+                     f"{'D (%)':>6} {'speed':>8} {'automaton':>9}")
+        for i, b in enumerate(ga.bouts):
+            lines.append(
+                f"{i:4d} {b.start:6d}-{b.end:<6d} {b.gait:18} {b.strides:7d} "
+                f"{_f(b.mean_beta, '.0f'):>6} {_f(b.mean_limb_phase, '.0f'):>6} "
+                f"{_f(b.mean_speed, '.3g'):>8} {_f(b.automaton_match, '.2f'):>9}")
+    for t in ga.transitions:
+        lines.append(f"transition: {t['from']} -> {t['to']} between frames {t['start']} and "
+                     f"{t['end']}")
+    for w in ga.warnings:
+        lines.append(f"warning: {w}")
+    return "\n".join(lines)
+
+
+def _f(v, fmt):
+    return "-" if v is None else format(v, fmt)
