@@ -1,40 +1,45 @@
 """BVH reader and writer.
 
-The hierarchy is parsed token by token with line numbers (no recursion, so deep nesting cannot
-overflow the stack); the MOTION block is parsed in chunks of whole lines, so memory
-stays near the size of the value table and no Python loop runs per frame: pandas' C tokenizer
-reads each chunk, and only a chunk that fails is normalized or examined line by line. Errors name the file,
-the line and the problem.
+The hierarchy is parsed token by token with line numbers (no recursion, linear in the number of
+tokens, nesting at most `MAX_DEPTH` levels); the MOTION table is streamed by `bvh_values` (no
+Python loop per frame, memory near the size of the float64 table). Errors name the file, the line
+and the problem.
 
 Conventions as files in the wild use them: any subset and order of the six channels per joint,
-``End Site`` in any case, tabs, CRLF, blank lines, names with colons or spaces. Position channels
-*replace* their joint's OFFSET component (for the root they are its position).
+``End Site`` in any case, tabs, CRLF, blank lines, blanks at a row's ends, a last row without its
+line end, names with colons or spaces. Position channels *replace* their joint's OFFSET component
+(for the root they are its position).
+
+Impossible values are refused: a non-finite number anywhere, a frame time under `MIN_FRAME_TIME`
+(a frame rate that overflows), and offsets or positions so large that world positions could
+overflow (the error names the joint).
 """
 
 from __future__ import annotations
 
-import io
 import math
 import os
 import re
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..core.errors import BVHSyntaxError
 from ..core.motion import Motion
 from ..core.skeleton import CHANNEL_NAMES, Skeleton
 from .atomic import atomic_write
+from .bvh_values import read_values
 
 _CANONICAL_CHANNEL = {c.lower(): c for c in CHANNEL_NAMES}
 _TOKEN = re.compile(r"[{}]|[^\s{}]+")
 _FRAMES = re.compile(r"^\s*frames\s*:?\s*(\S*)\s*$", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"^\s*frame\s+time\s*:?\s*(\S*)\s*$", re.IGNORECASE)
-#: Bytes of MOTION text handed to the numeric reader at once (whole lines), when the file
-#: needs the careful path; the fast path reads this many rows at a time.
-_CHUNK_BYTES = 8 << 20
-_ROWS_PER_BLOCK = 32768
+#: Deepest nesting of joints read (real skeletons stay under ~100 levels).
+MAX_DEPTH = 1000
+#: Shortest frame time read, in seconds (a frame rate of a million frames per second).
+MIN_FRAME_TIME = 1e-6
+#: Largest distance from the origin a point may reach by its offsets and position channels.
+MAX_REACH = 1e308
 
 
 def read_bvh(path: str | Path) -> Motion:
@@ -46,11 +51,60 @@ def read_bvh(path: str | Path) -> Motion:
         raise BVHSyntaxError(f"cannot open: {e.strerror}", path) from None
     with f:
         size = os.fstat(f.fileno()).st_size
-        skeleton, line_no = _read_hierarchy(f, path)
+        skeleton, joint_lines, line_no = _read_hierarchy(f, path)
         n_frames, frame_time, line_no = _read_motion_header(f, path, line_no)
-        remaining = size - f.tell()
-        values = _read_values(f, path, line_no, n_frames, skeleton.n_channels, remaining)
+        _check_capacity(path, line_no, n_frames, skeleton.n_channels, size - f.tell())
+        if skeleton.n_channels == 0:
+            values = np.zeros((n_frames, 0))
+        else:
+            values = read_values(f, path, line_no, n_frames, skeleton.n_channels)
+    _check_reach(skeleton, values, path, joint_lines)
     return Motion(skeleton=skeleton, values=values, frame_time=frame_time, source=str(path))
+
+
+def _check_capacity(path: Path, header_end: int, n_frames: int, n_channels: int, remaining: int):
+    if n_channels == 0:
+        if n_frames:
+            raise BVHSyntaxError("the hierarchy declares no channels but has frames", path)
+        return
+    # Each value takes at least two bytes ("0 "), so the file cannot hold more rows than this:
+    # refuse a hostile frame count before allocating anything for it.
+    capacity = remaining // (2 * n_channels) + 1
+    if n_frames > capacity:
+        raise BVHSyntaxError(
+            f"'Frames: {n_frames}' but the rest of the file can hold at most {capacity} frames "
+            "(truncated file?)",
+            path,
+            header_end - 1,
+        )
+
+
+def _check_reach(skeleton: Skeleton, values: np.ndarray, path: Path, lines: list[int]) -> None:
+    """Refuse offsets and positions that could make a world position overflow.
+
+    A point is at most the sum of the lengths of its chain's translations from the origin
+    (rotations keep lengths), each at most the sum of its absolute components; a position channel
+    contributes its largest absolute value. One pass over the position columns only."""
+    reach = np.abs(skeleton.offsets)
+    starts = skeleton.channel_start
+    for i, chans in enumerate(skeleton.channels):
+        for k, c in enumerate(chans):
+            if c.endswith("position") and len(values):
+                col = values[:, starts[i] + k]
+                reach[i, "XYZ".index(c[0])] = max(abs(float(col.max())), abs(float(col.min())))
+    with np.errstate(over="ignore"):
+        total = reach.sum(axis=1)
+        for i in range(1, len(skeleton)):
+            total[i] += total[skeleton.parents[i]]
+    bad = np.flatnonzero(~(total <= MAX_REACH))
+    if len(bad):
+        i = int(bad[0])
+        raise BVHSyntaxError(
+            f"joint {skeleton.names[i]!r}: its offsets and positions reach beyond {MAX_REACH:g} "
+            "from the origin, so its world positions would overflow",
+            path,
+            lines[i],
+        )
 
 
 # --------------------------------------------------------------------------- hierarchy
@@ -73,17 +127,22 @@ def _lines(f, path: Path, first_line: int = 1):
 
 
 class _Tokens:
-    """Tokens of the hierarchy with their line numbers; ends at the MOTION keyword."""
+    """Tokens of the hierarchy with their line numbers; ends at the MOTION keyword.
+
+    One line's tokens are held at a time and consumed by an index (a whole hierarchy on one
+    line stays linear)."""
 
     def __init__(self, f, path: Path):
         self.path = path
         self._lines = _lines(f, path)
-        self._buf: list[tuple[int, str, bool]] = []  # (line, token, last on its line)
+        self._toks: list[str] = []
+        self._pos = 0
+        self._no = 0  # line of the held tokens
         self.line = 0
         self.motion_line: int | None = None
 
     def _fill(self) -> bool:
-        while not self._buf:
+        while self._pos == len(self._toks):
             try:
                 no, text = next(self._lines)
             except StopIteration:
@@ -93,26 +152,28 @@ class _Tokens:
                 self.motion_line = no
                 self.line = no
                 return False
-            self._buf = [(no, t, k == len(toks) - 1) for k, t in enumerate(toks)]
+            self._toks, self._pos, self._no = toks, 0, no
         return True
 
     def peek(self) -> str | None:
-        return self._buf[0][1] if self._fill() else None
+        return self._toks[self._pos] if self._fill() else None
 
     def next(self, what: str) -> str:
         if not self._fill():
             where = "MOTION" if self.motion_line else "end of file"
             raise self.error(f"expected {what}, found {where}")
-        self.line, tok, _ = self._buf.pop(0)
-        return tok
+        self.line = self._no
+        self._pos += 1
+        return self._toks[self._pos - 1]
 
     def rest_of_line(self, what: str) -> str:
         """The remaining tokens of the current line up to a brace (a name with spaces)."""
-        if not self._fill() or self._buf[0][0] != self.line or self._buf[0][1] in "{}":
+        if not self._fill() or self._no != self.line or self._toks[self._pos] in "{}":
             raise self.error(f"expected {what}")
-        parts = []
-        while self._buf and self._buf[0][0] == self.line and self._buf[0][1] not in "{}":
-            parts.append(self._buf.pop(0)[1])
+        end = self._pos
+        while end < len(self._toks) and self._toks[end] not in "{}":
+            end += 1
+        parts, self._pos = self._toks[self._pos : end], end
         return " ".join(parts)
 
     def number(self, what: str) -> float:
@@ -129,7 +190,7 @@ class _Tokens:
         return BVHSyntaxError(message, self.path, self.line or None)
 
 
-def _read_hierarchy(f, path: Path) -> tuple[Skeleton, int]:
+def _read_hierarchy(f, path: Path) -> tuple[Skeleton, list[int], int]:
     tk = _Tokens(f, path)
     first = tk.peek()
     if first is None or first.upper() != "HIERARCHY":
@@ -145,11 +206,18 @@ def _read_hierarchy(f, path: Path) -> tuple[Skeleton, int]:
     channels: list[tuple[str, ...]] = []
     end_site: list[bool] = []
     seen: dict[str, int] = {}
+    # Stack of open blocks: (point index, is end site, line of its opening brace).
+    stack: list[tuple[int, bool, int]] = []
+
+    lines: list[int] = []
 
     def add(name: str, parent: int, is_end: bool) -> int:
+        if len(stack) >= MAX_DEPTH:
+            raise tk.error(f"joints nested deeper than {MAX_DEPTH} levels (not supported)")
         if name in seen:
             raise tk.error(f"duplicate joint name {name!r} (first at line {seen[name]})")
         seen[name] = tk.line
+        lines.append(tk.line)
         names.append(name)
         parents.append(parent)
         offsets.append((0.0, 0.0, 0.0))
@@ -157,8 +225,6 @@ def _read_hierarchy(f, path: Path) -> tuple[Skeleton, int]:
         end_site.append(is_end)
         return len(names) - 1
 
-    # Stack of open blocks: (point index, is end site, line of its opening brace).
-    stack: list[tuple[int, bool, int]] = []
     current = add(tk.rest_of_line("a ROOT name"), -1, False)
     _expect_open(tk)
     stack.append((current, False, tk.line))
@@ -220,7 +286,7 @@ def _read_hierarchy(f, path: Path) -> tuple[Skeleton, int]:
         channels=tuple(channels),
         is_end_site=np.array(end_site, dtype=bool),
     )
-    return skeleton, tk.motion_line
+    return skeleton, lines, tk.motion_line
 
 
 def _expect_open(tk: _Tokens) -> None:
@@ -274,6 +340,10 @@ def _read_motion_header(f, path: Path, motion_line: int) -> tuple[int, float, in
         raise BVHSyntaxError(f"frame time {m.group(1)!r} is not a number", path, no) from None
     if not (math.isfinite(frame_time) and frame_time > 0):
         raise BVHSyntaxError(f"frame time {m.group(1)} must be a positive number", path, no)
+    if frame_time < MIN_FRAME_TIME:
+        raise BVHSyntaxError(
+            f"frame time {m.group(1)} s is a frame rate above {1 / MIN_FRAME_TIME:,.0f} fps "
+            "(a frame time in other units?)", path, no)
     return n_frames, frame_time, no
 
 
@@ -282,169 +352,6 @@ def _next_nonblank(lines, path: Path, what: str, last: int) -> tuple[int, str]:
         if text.strip():
             return no, text
     raise BVHSyntaxError(f"file ends before '{what}'", path, last)
-
-
-def _read_values(
-    f, path: Path, header_end: int, n_frames: int, n_channels: int, remaining_bytes: int
-) -> np.ndarray:
-    """Parse the frame rows after the header, vectorized, in chunks of whole lines."""
-    if n_channels == 0:
-        if n_frames:
-            raise BVHSyntaxError("the hierarchy declares no channels but has frames", path)
-        return np.zeros((0, 0))
-    # Each value takes at least two bytes ("0 "), so the file cannot hold more rows than this:
-    # refuse a hostile frame count before allocating anything for it.
-    capacity = remaining_bytes // (2 * n_channels) + 1
-    if n_frames > capacity:
-        raise BVHSyntaxError(
-            f"'Frames: {n_frames}' but the rest of the file can hold at most {capacity} frames "
-            "(truncated file?)",
-            path,
-            header_end - 1,
-        )
-    fast = _read_all(f, n_frames, n_channels)
-    if fast is not None:
-        return fast
-    out = np.empty((n_frames, n_channels), dtype=np.float64)
-    filled = 0
-    line_no = header_end  # number of the last line consumed
-    carry = b""
-    while True:
-        block = f.read(_CHUNK_BYTES)
-        data = carry + block
-        if not block:
-            carry = b""
-        else:
-            cut = data.rfind(b"\n") + 1
-            if cut == 0:  # a single line longer than the chunk: keep reading
-                carry = data
-                continue
-            data, carry = data[:cut], data[cut:]
-        if data and not data.isspace():
-            rows = _parse_rows(data, path, line_no, n_channels)
-            if filled + len(rows) > n_frames:
-                extra_line = line_no + _line_of_row(data, n_frames - filled)
-                raise BVHSyntaxError(
-                    f"more frame rows than 'Frames: {n_frames}' declares", path, extra_line
-                )
-            out[filled : filled + len(rows)] = rows
-            filled += len(rows)
-        line_no += data.count(b"\n")
-        if not block:
-            break
-    if filled != n_frames:
-        raise BVHSyntaxError(
-            f"'Frames: {n_frames}' but {filled} frame rows follow (truncated file?)",
-            path,
-            line_no,
-        )
-    return out
-
-
-_SPACES = bytes.maketrans(b"\t\r\v\f", b"    ")
-
-
-def _single_spaced(data: bytes) -> bytes:
-    """Fold tabs, CR, runs of spaces and leading/trailing blanks to single spaces.
-
-    Newlines are never touched, so line numbers hold.
-    """
-    data = data.translate(_SPACES)
-    while b"  " in data:
-        data = data.replace(b"  ", b" ")
-    data = data.replace(b" \n", b"\n").replace(b"\n ", b"\n")
-    return data[1:] if data[:1] == b" " else data
-
-
-def _read_table(data: bytes) -> np.ndarray:
-    """pandas' C tokenizer with one space as the delimiter: the fastest exact float reader."""
-    table = pd.read_csv(
-        io.BytesIO(data), sep=" ", header=None, dtype=np.float64, na_filter=False,
-        engine="c", skip_blank_lines=True,
-    )
-    return table.to_numpy()
-
-
-def _read_all(f, n_frames: int, n_channels: int) -> np.ndarray | None:
-    """The common case in one pass of pandas' C reader over the rest of the file: single-spaced
-    finite rows of the right width and count, taken in blocks of rows so that memory stays near
-    the size of the table. Anything else returns None, and the chunked reader (which normalizes
-    blanks and names the bad line) takes over from the same place."""
-    start = f.tell()
-    out = np.empty((n_frames, n_channels), dtype=np.float64)
-    filled = 0
-    try:
-        reader = pd.read_csv(f, sep=" ", header=None, dtype=np.float64, na_filter=False,
-                             engine="c", skip_blank_lines=True, chunksize=_ROWS_PER_BLOCK)
-        with reader:
-            for block in reader:
-                rows = block.to_numpy()
-                if (rows.shape[1] != n_channels or filled + len(rows) > n_frames
-                        or not np.isfinite(rows).all()):
-                    raise ValueError("not the common case")
-                out[filled:filled + len(rows)] = rows
-                filled += len(rows)
-    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
-        filled = -1
-    if filled != n_frames:
-        f.seek(start)
-        return None
-    return out
-
-
-def _parse_rows(data: bytes, path: Path, line_no: int, n_channels: int) -> np.ndarray:
-    # The single-space reader is the fastest C path; it either parses a row exactly or fails
-    # (an empty field, a tab inside a field), and only then is the chunk normalized and retried.
-    rows = None
-    try:
-        rows = _read_table(data)
-    except ValueError:
-        try:
-            rows = _read_table(_single_spaced(data))
-        except ValueError:
-            pass
-    if rows is None or rows.shape[1] != n_channels or not np.isfinite(rows).all():
-        _raise_row_error(data, path, line_no, n_channels)
-    return rows
-
-
-def _line_of_row(data: bytes, row: int) -> int:
-    """1-based line (within ``data``) of the ``row``-th non-blank line (0-based)."""
-    k = -1
-    for i, raw in enumerate(data.split(b"\n"), start=1):
-        if raw.strip():
-            k += 1
-            if k == row:
-                return i
-    return data.count(b"\n")
-
-
-def _raise_row_error(data: bytes, path: Path, line_no: int, n_channels: int):
-    """Slow path, only on bad input: find the first bad row and say what is wrong with it."""
-    for i, raw in enumerate(data.split(b"\n"), start=1):
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError:
-            raise BVHSyntaxError("not UTF-8 text in the frame data", path, line_no + i) from None
-        fields = text.split()
-        if not fields:
-            continue
-        if len(fields) != n_channels:
-            raise BVHSyntaxError(
-                f"frame row has {len(fields)} values, the hierarchy declares {n_channels} channels",
-                path,
-                line_no + i,
-            )
-        for col, tok in enumerate(fields, start=1):
-            try:
-                v = float(tok)
-            except ValueError:
-                raise BVHSyntaxError(
-                    f"value {col} {tok[:20]!r} is not a number", path, line_no + i
-                ) from None
-            if not math.isfinite(v):
-                raise BVHSyntaxError(f"value {col} is {tok!r} (not finite)", path, line_no + i)
-    raise BVHSyntaxError("unreadable frame data", path, line_no + 1)
 
 
 # --------------------------------------------------------------------------- writer

@@ -168,7 +168,9 @@ Frame Time: 0.1
 
 
 def test_deep_nesting_does_not_overflow(tmp_path):
-    depth = 5000
+    from mkmquad_cli.io.bvh import MAX_DEPTH
+
+    depth = MAX_DEPTH
     lines = ["HIERARCHY", "ROOT J0", "{", "OFFSET 0 0 0", "CHANNELS 3 Xposition Yposition Zposition"]
     for k in range(1, depth):
         lines += [f"JOINT J{k}", "{", "OFFSET 0 1 0", "CHANNELS 0"]
@@ -191,7 +193,7 @@ def test_zero_frames_is_a_valid_file(tmp_path):
 @pytest.mark.parametrize("sep", [" ", "\t"])  # the fast path, and the careful one
 def test_chunk_boundaries_do_not_change_values(tmp_path, monkeypatch, sep):
     """Rows that straddle the readers' chunks are parsed whole, line numbers stay right."""
-    import mkmquad_cli.io.bvh as bvh
+    import mkmquad_cli.io.bvh_values as bvh
 
     rng = np.random.default_rng(3)
     rows = rng.normal(0, 50, (300, 9)).round(5)
@@ -200,6 +202,7 @@ def test_chunk_boundaries_do_not_change_values(tmp_path, monkeypatch, sep):
     path = write(tmp_path, p, name="many.bvh")
     whole = read_bvh(path).values
     monkeypatch.setattr(bvh, "_CHUNK_BYTES", 37)
-    monkeypatch.setattr(bvh, "_ROWS_PER_BLOCK", 7)
+    monkeypatch.setattr(bvh, "_BLOCK_BYTES", 300)  # a few rows per block of the fast path
+    monkeypatch.setattr(bvh, "_SNIFF_BYTES", 200)
     np.testing.assert_array_equal(read_bvh(path).values, whole)
     np.testing.assert_array_equal(whole, rows)
