@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BVHSyntaxError
+from ..core.errors import BVHSyntaxError
 
 #: Bytes of MOTION text per block of the fast path (Arrow's unit of work and of memory).
 _BLOCK_BYTES = 1 << 20
