@@ -5,8 +5,11 @@ replacing that component) followed by its rotation channels composed *intrinsica
 order, ``R = R_a1(θ1) · R_a2(θ2) · R_a3(θ3)`` (so ``Zrotation Xrotation Yrotation`` is scipy's
 ``from_euler("ZXY", ...)``). Orders may differ from joint to joint.
 
-How it is fast: frames are processed in blocks that fit the cache, all joints of one depth at
-once; each elementary rotation is applied directly to the parent's world matrix (it mixes two of
+How it is fast: the compiled kernel (`fk_kernel.c`, the optional extension `_mkmquad_fk`,
+imported on first use) does all of a frame's work in one pass, about 5× the numpy path measured
+side by side (`benchmarks/bench_io.py`). Without it (no C compiler at install, or
+``kernel="numpy"``) the numpy path runs: frames in blocks that fit the cache, all joints of one
+depth at once; each elementary rotation is applied directly to the parent's world matrix (it mixes two of
 its columns: six array operations), so no local matrix is ever built; sines and cosines come
 from one SIMD ``tan(θ/2)`` per angle (half-angle identities). The result is held to scipy's
 ``Rotation.from_euler`` by the tests.
@@ -14,6 +17,7 @@ from one SIMD ``tan(θ/2)`` per angle (half-angle identities). The result is hel
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -42,6 +46,40 @@ class _Plan:
     groups: tuple[_Group, ...]
     rot_columns: np.ndarray  # channel columns, in the order the trig tables hold them
     pos_columns: np.ndarray
+
+
+@lru_cache(maxsize=1)
+def _compiled():
+    """The compiled kernel, or None (``MKMQUAD_FK=numpy`` in the environment also says None)."""
+    if os.environ.get("MKMQUAD_FK") == "numpy":
+        return None
+    try:
+        import _mkmquad_fk
+    except ImportError:
+        return None
+    return _mkmquad_fk
+
+
+@lru_cache(maxsize=64)
+def _c_plan(skeleton: Skeleton) -> tuple[np.ndarray, ...]:
+    """Per point: offset, parent, up to three rotation axes and their columns (in file order),
+    and the column of each position channel per axis (-1 where the offset stands)."""
+    n = len(skeleton)
+    rot_axes = np.full((n, 3), -1, dtype=np.int64)
+    rot_cols = np.full((n, 3), -1, dtype=np.int64)
+    pos_cols = np.full((n, 3), -1, dtype=np.int64)
+    for i, chans in enumerate(skeleton.channels):
+        k = 0
+        for j, c in enumerate(chans):
+            col = int(skeleton.channel_start[i]) + j
+            if c.endswith("position"):
+                pos_cols[i, AXIS_INDEX[c[0]]] = col
+            else:
+                rot_axes[i, k], rot_cols[i, k] = AXIS_INDEX[c[0]], col
+                k += 1
+    parents = np.ascontiguousarray(skeleton.parents, dtype=np.int64)
+    offsets = np.ascontiguousarray(skeleton.offsets, dtype=np.float64)
+    return offsets, parents, rot_axes, rot_cols, pos_cols
 
 
 @lru_cache(maxsize=64)
@@ -123,18 +161,23 @@ class _Scratch:
 
 
 def forward_kinematics(
-    skeleton: Skeleton, values: np.ndarray, block_frames: int = BLOCK_FRAMES
+    skeleton: Skeleton, values: np.ndarray, block_frames: int = BLOCK_FRAMES, *,
+    kernel: str = "auto",
 ) -> np.ndarray:
     """World positions ``(frames, points, 3)`` of every point of ``skeleton``."""
-    return forward_kinematics_frames(skeleton, values, (), block_frames)[0]
+    return forward_kinematics_frames(skeleton, values, (), block_frames, kernel=kernel)[0]
 
 
 def forward_kinematics_frames(
-    skeleton: Skeleton, values: np.ndarray, rotations_of=(), block_frames: int = BLOCK_FRAMES
+    skeleton: Skeleton, values: np.ndarray, rotations_of=(), block_frames: int = BLOCK_FRAMES,
+    *, kernel: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray]:
     """World positions ``(frames, points, 3)`` and the world rotation matrices
     ``(frames, len(rotations_of), 3, 3)`` of the joints ``rotations_of`` (joints with children;
-    an end site has no rotation of its own)."""
+    an end site has no rotation of its own).
+
+    ``kernel``: "auto" (the compiled kernel where it is built, else numpy), "c" (an error
+    without it) or "numpy"; ``block_frames`` applies to the numpy path."""
     values = np.asarray(values, dtype=np.float64)
     n_frames, n_points = values.shape[0], len(skeleton)
     out = np.empty((n_frames, n_points, 3))
@@ -147,6 +190,20 @@ def forward_kinematics_frames(
     missing = [skeleton.names[i] for i in wanted if int(i) not in stored]
     if missing:
         raise ValueError(f"no rotation is kept for {missing} (end sites or leaves)")
+    compiled = None if kernel == "numpy" else _compiled()
+    if kernel == "c" and compiled is None:
+        raise RuntimeError("the compiled FK kernel _mkmquad_fk is not built")
+    if compiled is not None:
+        uniq, inverse = np.unique(wanted, return_inverse=True)
+        slots = np.full(n_points, -1, dtype=np.int64)
+        slots[uniq] = np.arange(len(uniq))
+        kept = rots if len(uniq) == len(wanted) else np.empty((n_frames, len(uniq), 3, 3))
+        vals = np.ascontiguousarray(values)
+        compiled.fk(n_frames, vals.shape[1], n_points, len(uniq), vals, *_c_plan(skeleton),
+                    slots, out, kept)
+        if not np.array_equal(inverse, np.arange(len(wanted))):
+            rots = kept[:, inverse]  # asked unsorted or twice: the order asked
+        return out, rots
     block = max(1, min(block_frames, n_frames))
     scratch = _Scratch(n_points, len(plan.rot_columns), len(plan.pos_columns), block)
     quarter = np.pi / 360.0  # degrees -> half-angle radians

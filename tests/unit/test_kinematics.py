@@ -16,6 +16,18 @@ from mkmquad_cli.core.skeleton import CHANNEL_NAMES, Skeleton
 ORACLE_TOL_M = 2e-5
 
 
+@pytest.fixture(autouse=True, params=["c", "numpy"])
+def kernel(request, monkeypatch):
+    """Every test runs on both FK kernels: the compiled one (where it is built) and numpy."""
+    from mkmquad_cli.core import kinematics
+
+    if request.param == "numpy":
+        monkeypatch.setattr(kinematics, "_compiled", lambda: None)
+    elif kinematics._compiled() is None:
+        pytest.skip("the compiled FK kernel _mkmquad_fk is not built here (no C compiler?)")
+    return request.param
+
+
 def reference_positions(path) -> np.ndarray:
     return np.loadtxt(path, delimiter=",").reshape(-1, 27, 3)
 
@@ -116,6 +128,19 @@ def test_motion_points_carries_topology():
     assert pts.names == m.skeleton.names
     np.testing.assert_array_equal(pts.parents, m.skeleton.parents)
     assert pts.fps == pytest.approx(60, rel=1e-5)
+
+
+def test_both_kernels_agree_on_positions_and_rotations():
+    from mkmquad_cli.core.kinematics import _compiled, forward_kinematics_frames
+
+    if _compiled() is None:
+        pytest.skip("the compiled FK kernel _mkmquad_fk is not built here")
+    m = read_bvh(DOG_SAMPLE)
+    asked = [4, 0, 4, 2]  # unsorted, one twice
+    pc, rc = forward_kinematics_frames(m.skeleton, m.values, asked, kernel="c")
+    pn, rn = forward_kinematics_frames(m.skeleton, m.values, asked, kernel="numpy")
+    np.testing.assert_allclose(pc, pn, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(rc, rn, atol=1e-12, rtol=0)
 
 
 def test_large_block_and_many_blocks_agree():
