@@ -44,16 +44,11 @@ def detect_format(path: str | Path) -> str:
 
 
 def _is_sleap_h5(path: Path) -> bool:
-    """SLEAP analysis files store a 'tracks' dataset; DeepLabCut H5 files are pandas tables."""
-    try:
-        import tables
-    except ImportError:
-        return False
-    try:
-        with tables.open_file(str(path), "r") as h5:
-            return "/tracks" in h5 and "/node_names" in h5
-    except Exception:  # not HDF5 at all: let the DLC reader give the error
-        return False
+    """SLEAP analysis files store a 'tracks' dataset; DeepLabCut H5 files are pandas tables.
+    Sniffed with h5py by link names only: PyTables would unpickle the root's attributes."""
+    from .hdf5 import is_sleap_h5
+
+    return is_sleap_h5(path)
 
 
 def guess_units_bvh(points: Points) -> str:

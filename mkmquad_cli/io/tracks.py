@@ -1,8 +1,9 @@
 """Track and marker tables into `Points`.
 
 Sources: DeepLabCut CSV (3-row header, or 4 rows for multi-animal projects) and H5 (pandas HDF,
-through PyTables); SLEAP files through the optional ``sleap-io``; C3D through the optional
-``ezc3d``; plain marker tables (CSV/TSV/whitespace, with or without a header) described by options.
+read from its raw arrays by ``io.hdf5``, never unpickled); SLEAP files through the optional
+``sleap-io``; C3D through the optional ``ezc3d``; plain marker tables (CSV/TSV/whitespace, with
+or without a header) described by options.
 
 Confidence is kept as read; samples under ``min_likelihood`` become NaN positions (missing), never
 dropped rows, so frame numbers stay those of the source. 2-D tracks stay 2-D.
@@ -21,6 +22,7 @@ import pandas as pd
 
 from ..core.errors import TrackFormatError, UnsupportedFormatError
 from ..core.points import UP_AXES, Points
+from .hdf5 import DEFAULT_MAX_FRAMES
 
 #: DeepLabCut's own default p-cutoff for plotting and analysis.
 DEFAULT_MIN_LIKELIHOOD = 0.6
@@ -42,6 +44,8 @@ class TrackOptions:
     #: 2-D calibration: two image points and the distance between them in metres
     #: (x1, y1, x2, y2, metres): pixels become metres, so speeds and strides come out in m.
     calibration: tuple[float, float, float, float, float] | None = None
+    #: the most frames (rows) a file may declare: checked before anything is allocated.
+    max_frames: int = DEFAULT_MAX_FRAMES
 
 
 # --------------------------------------------------------------------------- DeepLabCut
@@ -80,14 +84,11 @@ def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Po
 
 
 def read_dlc_h5(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    """A DeepLabCut ``.h5`` (a pandas HDF5 table), read with h5py: never unpickled."""
+    from .hdf5 import read_pandas_h5
+
     path = Path(path)
-    try:
-        df = pd.read_hdf(path)
-    except Exception as e:  # PyTables raises its own HDF5 errors for any damaged file
-        raise TrackFormatError(f"not a DeepLabCut H5 table: {_first_line(e)}", path) from None
-    if not isinstance(df, pd.DataFrame):
-        raise TrackFormatError("the H5 file holds no table", path)
-    return _from_dlc_frame(df, path, options)
+    return _from_dlc_frame(read_pandas_h5(path, options.max_frames), path, options)
 
 
 def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Points:
@@ -335,6 +336,13 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
         raise UnsupportedFormatError(
             "reading SLEAP files needs the optional extra: pip install 'mkmquad[sleap]'", path
         ) from None
+    from .hdf5 import open_h5, refuse_external
+
+    h5 = open_h5(path)  # .slp and analysis .h5 are HDF5: nothing may point into another file
+    try:
+        refuse_external(h5, path)
+    finally:
+        h5.close()
     try:
         labels = sleap_io.load_file(str(path))
     except Exception as e:  # sleap-io raises many types; all mean "not readable"

@@ -27,7 +27,7 @@ def test_dlc_csv_and_h5_agree():
 
 
 def test_dlc_low_likelihood_is_missing_not_dropped():
-    raw = pd.read_hdf(shared_file(JONES + ".h5"))
+    raw = pd.read_csv(shared_file(JONES + ".csv"), header=[0, 1, 2], index_col=0)  # the same
     scorer = raw.columns.get_level_values(0)[0]
     like = raw[(scorer, "LeftHindHoof", "likelihood")].to_numpy()
     pts = read_dlc_h5(shared_file(JONES + ".h5"), TrackOptions(min_likelihood=0.9))

@@ -60,9 +60,10 @@ def test_junk_with_every_suffix(tmp_path):
             load_or_clean_error(tmp_path, rng.integers(0, 256, size).astype(np.uint8).tobytes(),
                                 f"junk{suffix}")
     # a real HDF5 file that is not a DeepLabCut table
-    import pandas as pd
+    import h5py
 
-    pd.DataFrame({"a": [1.0, 2.0]}).to_hdf(tmp_path / "other.h5", key="x")
+    with h5py.File(tmp_path / "other.h5", "w") as h5:
+        h5["x"] = np.arange(2.0)
     load_or_clean_error(tmp_path, (tmp_path / "other.h5").read_bytes(), "other2.h5")
 
 
