@@ -12,6 +12,7 @@ dropped rows, so frame numbers stay those of the source. 2-D tracks stay 2-D.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ import pandas as pd
 from ..core.errors import TrackFormatError, UnsupportedFormatError
 from ..core.points import UP_AXES, Points
 from .hdf5 import DEFAULT_MAX_FRAMES
+from .rows import check_row_lengths
 
 #: DeepLabCut's own default p-cutoff for plotting and analysis.
 DEFAULT_MIN_LIKELIHOOD = 0.6
@@ -76,8 +78,10 @@ def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Po
     if len(head) < 4 or not head[0].lower().startswith("scorer"):
         raise TrackFormatError("not a DeepLabCut CSV (first row must start with 'scorer')", path, 1)
     levels = [0, 1, 2, 3] if head[1].lower().startswith("individuals") else [0, 1, 2]
+    data = _read_bytes(path)
+    check_row_lengths(path, data, ",", 0)
     try:
-        df = pd.read_csv(path, header=levels, index_col=0)
+        df = pd.read_csv(io.BytesIO(data), header=levels, index_col=0)
     except (ValueError, pd.errors.ParserError) as e:
         raise TrackFormatError(f"unreadable DeepLabCut CSV: {_first_line(e)}", path) from None
     return _from_dlc_frame(df, path, options)
@@ -190,9 +194,11 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
     sep = _sniff_separator(head[0])
     first = _split(head[0], sep)
     has_header = any(not _is_number(tok) for tok in first)
+    data = _read_bytes(path)
+    check_row_lengths(path, data, sep, 0)
     try:
         df = pd.read_csv(
-            path, sep=sep, header=0 if has_header else None, skipinitialspace=True,
+            io.BytesIO(data), sep=sep, header=0 if has_header else None, skipinitialspace=True,
         )
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as e:
         raise TrackFormatError(f"unreadable table: {_first_line(e)}", path) from None
@@ -203,9 +209,10 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
     else:
         names, blocks, conf_cols = _group_positional(df.shape[1], options, path)
     dims = len(blocks[0])
-    values = df.to_numpy()
-    try:
-        values = values.astype(float)
+    try:  # pd.to_numeric, not float(): float('\u0661') is 1.0, a table's numbers are ASCII
+        values = np.column_stack([
+            df[c].to_numpy(float) if pd.api.types.is_numeric_dtype(df[c])
+            else pd.to_numeric(df[c], errors="raise").to_numpy(float) for c in df.columns])
     except (ValueError, TypeError):
         bad_row, bad_col = _first_non_numeric(df)
         raise TrackFormatError(
@@ -297,8 +304,8 @@ def _group_positional(n_cols: int, options: TrackOptions, path: Path):
 
 
 def _sniff_separator(line: str) -> str:
-    if "\t" in line:
-        return "\t"
+    if "\t" in line:  # a tab after every comma (",\t", the MANN reference tables) is a comma
+        return "," if line.count(",\t") == line.count("\t") else "\t"
     try:
         return csv.Sniffer().sniff(line, delimiters=",;").delimiter
     except csv.Error:
@@ -310,6 +317,8 @@ def _split(line: str, sep: str) -> list[str]:
 
 
 def _is_number(tok: str) -> bool:
+    if not tok.isascii():
+        return False
     try:
         float(tok)
         return True
@@ -415,6 +424,13 @@ def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def _read_bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as e:
+        raise TrackFormatError(f"cannot open: {e.strerror}", path) from None
 
 
 def _head_lines(path: Path, n: int) -> list[str]:

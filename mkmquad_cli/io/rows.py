@@ -1,0 +1,78 @@
+"""Checks on the rows of a text table that pandas would let pass silently.
+
+``pandas.read_csv`` fills the cells missing from a short row (a file cut mid-row, a ragged row)
+with NaN, and a row with one cell too many turns the first column into the index: both exit 0
+with wrong data. Here every data row is counted against the header, vectorized over the bytes
+(no Python loop per row), and the first row that disagrees is an error naming its line. Numbers
+are ASCII: Python's ``float`` reads ``'١'`` (Arabic-Indic one) as 1.0, a table must not.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import TrackFormatError
+
+_WHITESPACE = np.zeros(256, bool)
+_WHITESPACE[[9, 11, 12, 13, 32]] = True  # tab, vt, ff, cr, space (newlines split the rows)
+
+
+def check_row_lengths(path: Path, data: bytes, sep: str, skip: int) -> None:
+    """Every non-blank line after the first ``skip`` lines has as many fields as line
+    ``skip`` (the first row counted: the header, or the first data row without one)."""
+    buf = np.frombuffer(data, np.uint8)
+    if buf.size == 0:
+        return
+    if b'"' in data and sep != r"\s+":
+        return _check_quoted(path, data, sep, skip)
+    nl = np.flatnonzero(buf == 10)
+    starts = np.r_[0, nl + 1]
+    ends = np.r_[nl, buf.size]
+    keep = starts < buf.size  # the empty piece after a final newline is not a line
+    starts, ends = starts[keep], ends[keep]
+    space = _WHITESPACE[buf]
+    content = np.r_[0, np.cumsum(~space & (buf != 10))]
+    blank = content[ends] == content[starts]
+    if sep == r"\s+":  # fields are runs of non-space: count where one starts
+        begin = ~space & (buf != 10)
+        begin[1:] &= space[:-1] | (buf[:-1] == 10)
+        marks = np.r_[0, np.cumsum(begin)]
+        fields = marks[ends] - marks[starts]
+    else:
+        marks = np.r_[0, np.cumsum(buf == ord(sep))]
+        fields = marks[ends] - marks[starts] + 1
+    lines = np.arange(1, starts.size + 1)
+    if starts.size <= skip:
+        return
+    expected = int(fields[skip])
+    rows = np.flatnonzero(~blank)
+    rows = rows[rows > skip]
+    wrong = rows[fields[rows] != expected]
+    if wrong.size:
+        k = int(wrong[0])
+        _fail(path, int(lines[k]), int(fields[k]), expected, int(ends[k]) == buf.size)
+
+
+def _check_quoted(path: Path, data: bytes, sep: str, skip: int) -> None:
+    """The same count where fields may be quoted (a separator inside quotes is no separator)."""
+    text = data.decode("utf-8-sig", errors="replace")
+    expected = None
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=sep)
+    for k, row in enumerate(reader):
+        if k < skip or not any(c.strip() for c in row):
+            continue
+        if expected is None:
+            expected = len(row)
+        elif len(row) != expected:
+            _fail(path, reader.line_num, len(row), expected, False)
+
+
+def _fail(path: Path, line: int, got: int, expected: int, last: bool) -> None:
+    what = "short" if got < expected else "long"
+    cut = " (the file ends mid-row: truncated?)" if last and got < expected else ""
+    raise TrackFormatError(f"row has {got} fields, the first row {expected}: a {what} row{cut}",
+                           path, line)
