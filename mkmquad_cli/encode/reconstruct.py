@@ -38,6 +38,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
 from ..core.motion import Motion
 from ..core.normalized import NormalizedMotion
@@ -209,12 +210,28 @@ def reconstruct(nm: NormalizedMotion, target: Target, legs_override=None,
     if channels:  # continuous angle curves over the whole motion (blocks were converted apart)
         cols = [c for i in range(len(sk)) for c in rotation_sequence(sk, i)[1]]
         values[:, cols] = unwrap_degrees(values[:, cols])
+    _finite_or_fail(points, values, sk, nm)
     motion = Motion(sk, values, nm.frame_time, source=nm.source)
     notes = [] if plan.same else [f"retargeted from {nm.source or 'the source'} "
                                   f"(body size {nm.body_size:g} {nm.units}) to body size "
                                   f"{gt.body_size:g}"]
     return Reconstruction(motion, points, clamped, notes,
                           swing_limited={k: np.concatenate(v) for k, v in limited.items()})
+
+
+def _finite_or_fail(points: np.ndarray, values: np.ndarray, sk: Skeleton,
+                    nm: NormalizedMotion) -> None:
+    """Never a NaN or an infinity out of reconstruct (docs/s4d.md): an error naming the first
+    frame and point instead (a motion built in memory is not checked as a file is on read)."""
+    bad = ~np.isfinite(points).all(axis=1)  # (points, frames)
+    if bad.any():
+        p, f = np.argwhere(bad)[0]
+        raise MkmquadError(f"reconstruct: point {sk.names[p]} is not finite at frame {f} "
+                           "(the motion's values are out of range)", nm.source or None)
+    rows = ~np.isfinite(values).all(axis=1)
+    if rows.any():
+        raise MkmquadError(f"reconstruct: a channel is not finite at frame "
+                           f"{int(np.argmax(rows))}", nm.source or None)
 
 
 class _Plan:

@@ -135,12 +135,7 @@ def read_s4d(path: str | Path) -> NormalizedMotion:
         if name not in shapes:
             continue  # an array of a later minor version: readers skip what they do not know
         arrays[name] = _read_array(e, shapes[name], data, data_start, path)
-    # Arrays this reader skips (a later minor version) still count toward the file's end.
-    end = max(e["offset"] + e["nbytes"] for e in header["arrays"] if isinstance(e, dict)
-              and isinstance(e.get("offset"), int) and isinstance(e.get("nbytes"), int))
-    if len(data) > end:
-        raise S4DFormatError(f"byte {data_start + end}: {len(data) - end} bytes after the last "
-                             "array (two files joined?)", path)
+    _check_layout(header["arrays"], data, data_start, path)
     _check_values(arrays, path)
     sk = _skeleton(header["skeleton"], path)
     return NormalizedMotion(
@@ -170,9 +165,12 @@ def _read_header(f, path: Path, size: int) -> tuple[dict, int]:
         header = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise S4DFormatError(f"byte 16: header is not UTF-8 JSON ({e})", path) from None
-    _check_header(header, path)
-    data_start = 16 + length + (-(16 + length) % 8)
-    f.seek(data_start)
+    _check_header(header, path, size)
+    pad = f.read(-(16 + length) % 8)
+    if pad.strip(b"\0"):
+        raise S4DFormatError(f"byte {16 + length}: the padding after the header is not zero",
+                             path)
+    data_start = 16 + length + len(pad)
     return header, data_start
 
 
@@ -185,7 +183,7 @@ def _need(header: dict, key: str, kind, path: Path, check=None):
     return value
 
 
-def _check_header(h, path: Path) -> None:
+def _check_header(h, path: Path, size: int) -> None:
     if not isinstance(h, dict):
         raise S4DFormatError("header: not a JSON object", path)
     if h.get("format") != "S4D":
@@ -194,14 +192,15 @@ def _check_header(h, path: Path) -> None:
     if not version.startswith(f"{MAJOR}."):
         raise S4DFormatError(f"header: version {version!r} disagrees with the binary major "
                              f"version {MAJOR}", path)
-    _need(h, "frames", int, path, lambda v: v >= 0)
+    # every frame takes at least its 4 support bytes: a larger count is a lie of the header
+    _need(h, "frames", int, path, lambda v: 0 <= v <= size // 4)
     positive = lambda v: math.isfinite(v) and v > 0  # noqa: E731
-    _need(h, "fps", (int, float), path, positive)
-    _need(h, "frame_time", (int, float), path, positive)
-    _need(h, "body_size", (int, float), path, positive)
+    _need(h, "fps", (int, float), path, lambda v: positive(v) and v <= MAX_FPS)
+    _need(h, "frame_time", (int, float), path, lambda v: positive(v) and v >= 1 / MAX_FPS)
+    _need(h, "body_size", (int, float), path, lambda v: positive(v) and v <= MAX_LENGTH)
     for key in ("units", "source", "root"):
         _need(h, key, str, path)
-    strings = lambda v: all(isinstance(x, str) for x in v)  # noqa: E731
+    strings = lambda v: all(isinstance(x, str) and _printable(x) for x in v)  # noqa: E731
     _need(h, "spine", list, path, lambda v: len(v) >= 1 and strings(v))
     _need(h, "spine_u", list, path, lambda v: len(v) == len(h["spine"]) and all(
         isinstance(x, (int, float)) and math.isfinite(x) for x in v))
@@ -209,7 +208,11 @@ def _check_header(h, path: Path) -> None:
         raise S4DFormatError("header: the root is not one of the spine points", path)
     _need(h, "segments", list, path, strings)
     _need(h, "segment_parents", list, path, lambda v: len(v) == len(h["segments"]) and strings(v))
-    _need(h, "spine_attach", dict, path, lambda v: set(v) == set(LIMBS))
+    _need(h, "spine_attach", dict, path, lambda v: set(v) == set(LIMBS) and all(
+        a in h["spine"] for a in v.values() if isinstance(a, str)) and strings(v.values()))
+    if not set(h["segment_parents"]) <= set(h["spine"]) | set(h["segments"]):
+        raise S4DFormatError("header: a segment parent is neither a spine point nor a segment",
+                             path)
     if h.get("limbs") != list(LIMBS):
         raise S4DFormatError(f"header: limbs must be {list(LIMBS)}", path)
     morph = _need(h, "morphology", dict, path, lambda v: set(LIMBS) <= set(v))
@@ -218,12 +221,41 @@ def _check_header(h, path: Path) -> None:
         if not (isinstance(joints, list) and len(joints) == 5
                 and all(j is None or isinstance(j, str) for j in joints)):
             raise S4DFormatError(f"header: morphology.{k}.joints must list 5 joint names", path)
+        for key, v in morph[k].items():
+            if key != "joints" and not (isinstance(v, int | float) and not isinstance(v, bool)
+                                        and math.isfinite(v) and 0 <= v <= MAX_LENGTH):
+                raise S4DFormatError(f"header: morphology.{k}.{key} is not a length ({v!r:.40})",
+                                     path)
     cons = _need(h, "constraints", dict, path)
     if not isinstance(cons.get("pattern"), dict) or not isinstance(cons.get("ground"), dict):
         raise S4DFormatError("header: constraints need 'pattern' and 'ground' objects", path)
-    _need(h, "arrays", list, path)
+    _need(h, "arrays", list, path, lambda v: len(v) <= 1000)
+    names = [_check_entry(e, path) for e in h["arrays"]]
+    if len(set(names)) != len(names):
+        raise S4DFormatError("header: an array is listed twice", path)
     if "skeleton" not in h or (h["skeleton"] is not None and not isinstance(h["skeleton"], dict)):
         raise S4DFormatError("header: field 'skeleton' is missing or not an object or null", path)
+
+
+def _check_entry(e, path: Path) -> str:
+    """One entry of 'arrays': every field of the right type and range, whatever its name."""
+    def is_int(v):
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    ok = (isinstance(e, dict) and isinstance(e.get("name"), str) and _printable(e["name"])
+          and isinstance(e.get("dtype"), str) and isinstance(e.get("shape"), list)
+          and len(e["shape"]) <= 8 and all(is_int(d) and 0 <= d < 2**40 for d in e["shape"])
+          and all(is_int(e.get(k)) and 0 <= e[k] < 2**62 for k in ("offset", "nbytes"))
+          and is_int(e.get("crc32")) and 0 <= e["crc32"] < 2**32)
+    if not ok:
+        raise S4DFormatError(f"header: an 'arrays' entry is malformed ({str(e)[:80]})", path)
+    return e["name"]
+
+
+def _printable(text: str) -> bool:
+    """A name: non-empty, without control characters, no surrounding blanks (BVH writes joint
+    names up to the end of a line)."""
+    return bool(text) and text.isprintable() and text.strip() == text and len(text) <= 256
 
 
 def _read_array(e: dict, expected: tuple, data: np.ndarray, data_start: int, path: Path
@@ -249,11 +281,56 @@ def _read_array(e: dict, expected: tuple, data: np.ndarray, data_start: int, pat
     return raw.view(_DTYPES[dt]).reshape(shape)
 
 
+def _check_layout(entries: list[dict], data: np.ndarray, data_start: int, path: Path) -> None:
+    """Every array (known or of a later minor version) inside the file, none overlapping, and
+    every byte between them zero: nothing hides in a valid file."""
+    spans = sorted((e["offset"], e["offset"] + e["nbytes"], e["name"]) for e in entries)
+    at = 0
+    for a, b, name in spans:
+        if b > len(data):
+            raise S4DFormatError(f"byte {data_start + len(data)}: array {name} lies outside the "
+                                 f"file (needs bytes up to {data_start + b})", path)
+        if a < at:
+            raise S4DFormatError(f"byte {data_start + a}: array {name} overlaps the one before",
+                                 path)
+        if np.any(data[at:a]):
+            raise S4DFormatError(f"byte {data_start + at}: non-zero padding before array {name}",
+                                 path)
+        at = b
+    if len(data) > at:
+        raise S4DFormatError(f"byte {data_start + at}: {len(data) - at} bytes after the last "
+                             "array (two files joined?)", path)
+
+
+#: Unit vectors must be unit to this tolerance, scalars within [0, 1] to it (the writer's
+#: rounding is ~1e-15).
+UNIT_TOLERANCE = 1e-6
+#: The largest length or coordinate (per body size) a file may hold, and frame rate.
+MAX_LENGTH = 1e9
+MAX_FPS = 1e6
+
+
 def _check_values(arrays: dict[str, np.ndarray], path: Path) -> None:
     for name, a in arrays.items():
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-            frame = int(np.argwhere(~np.isfinite(a))[0][0])
-            raise S4DFormatError(f"array {name}: non-finite value at frame {frame}", path)
+        if a.dtype.kind == "f" and not np.all(np.abs(a) <= MAX_LENGTH):
+            frame = int(np.argwhere(~(np.abs(a) <= MAX_LENGTH))[0][0])
+            what = "non-finite value" if not np.all(np.isfinite(a[frame])) else \
+                f"absurd value (|x| > {MAX_LENGTH:g})"
+            raise S4DFormatError(f"array {name}: {what} at frame {frame}", path)
+    s = arrays["leg_scalars"]
+    bad = (s < 0) | (s > 1 + UNIT_TOLERANCE)
+    if np.any(bad):
+        frame, limb, k = np.argwhere(bad)[0]
+        raise S4DFormatError(f"array leg_scalars: s{k + 1} of {LIMBS[limb]} is {s[frame, limb, k]:g}"
+                             f" at frame {frame}, outside [0, 1]", path)
+    for name in ("leg_direction", "plane_leg", "plane_upper", "plane_distal", "spine_lateral"):
+        norm = np.sqrt(np.einsum("...i,...i->...", arrays[name], arrays[name]))
+        bad = np.abs(norm - 1) > UNIT_TOLERANCE
+        if name == "plane_distal":  # zeros where the skeleton has no phalanx joint
+            bad &= norm > UNIT_TOLERANCE
+        if np.any(bad):
+            frame = int(np.argwhere(bad)[0][0])
+            raise S4DFormatError(f"array {name}: not a unit vector at frame {frame}", path)
     q = arrays["body_rotation"]
     if len(q) and np.max(np.abs(np.einsum("fi,fi->f", q, q) - 1.0)) > 1e-6:
         raise S4DFormatError("array body_rotation: quaternions are not of unit length", path)
@@ -274,6 +351,7 @@ def _loop(d, path: Path) -> dict | None:
 def _skeleton(d: dict | None, path: Path) -> Skeleton | None:
     if d is None:
         return None
+    _check_skeleton(d, path)
     try:
         names = tuple(d["names"])
         sk = Skeleton(names=names, parents=np.array(d["parents"], dtype=np.int64),
@@ -286,3 +364,43 @@ def _skeleton(d: dict | None, path: Path) -> Skeleton | None:
     except (KeyError, TypeError, ValueError) as e:
         raise S4DFormatError(f"header: skeleton is invalid ({e})", path) from None
     return sk
+
+
+def _check_skeleton(d: dict, path: Path) -> None:
+    """One tree in topological order whose BVH the project itself reads back: unique printable
+    names, one root first, every parent an earlier joint (not an end site), 0 to 6 distinct
+    channels on joints and none on end sites, finite offsets."""
+    def fail(why: str):
+        raise S4DFormatError(f"header: skeleton is invalid ({why})", path)
+
+    names, parents = d.get("names"), d.get("parents")
+    offsets, channels, end = d.get("offsets"), d.get("channels"), d.get("end_site")
+    if not (isinstance(names, list) and 1 <= len(names) <= 100_000):
+        fail("'names' must be a non-empty list")
+    n = len(names)
+    if not all(isinstance(x, str) and _printable(x) for x in names) or len(set(names)) != n:
+        fail("names must be unique, printable strings")
+    for key, v in (("parents", parents), ("offsets", offsets), ("channels", channels),
+                   ("end_site", end)):
+        if not (isinstance(v, list) and len(v) == n):
+            fail(f"'{key}' must list one entry per name")
+    if not all(isinstance(p, int) and not isinstance(p, bool) for p in parents):
+        fail("parents must be integers")
+    if parents[0] != -1 or any(not 0 <= p < i for i, p in enumerate(parents) if i):
+        fail("the root must come first with parent -1, every other point after its parent")
+    if not all(isinstance(e, bool) for e in end):
+        fail("end_site must be booleans")
+    if end[0]:
+        fail("the root cannot be an end site")
+    if any(end[p] for p in parents[1:]):
+        fail("an end site has a child")
+    for i, c in enumerate(channels):
+        if not (isinstance(c, list) and len(c) <= 6 and len(set(c)) == len(c)
+                and all(x in CHANNEL_NAMES for x in c)):
+            fail(f"channels of {names[i]!r} must be up to 6 distinct BVH channel names")
+        if end[i] and c:
+            fail(f"end site {names[i]!r} has channels")
+    if not all(isinstance(o, list) and len(o) == 3 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and abs(v) <= MAX_LENGTH
+            for v in o) for o in offsets):
+        fail(f"offsets must be [x, y, z] with |v| <= {MAX_LENGTH:g}")
