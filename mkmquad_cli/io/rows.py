@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TrackFormatError
+from ..core.errors import TrackFormatError
 
 _WHITESPACE = np.zeros(256, bool)
 _WHITESPACE[[9, 11, 12, 13, 32]] = True  # tab, vt, ff, cr, space (newlines split the rows)

@@ -127,8 +127,8 @@ def test_noise_in_leg_arrays_is_refused_on_read(tmp_path, name):
 def test_reconstruct_never_writes_nan():
     """A motion built in memory is not checked as a file is: reconstruct itself refuses to
     write non-finite values (3σ noise on the leg scalars made 93 NaN rows before)."""
-    from mkmquad_cli.encode import original_target
-    from mkmquad_cli.reconstruct import reconstruct
+    from mkmquad_cli.encode.reconstruct import reconstruct
+    from mkmquad_cli.encode.targets import original_target
 
     nm = read_s4d(GOLDEN)
     arrays = dict(nm.arrays)
