@@ -1,33 +1,68 @@
 """mkmquad: quadruped gait analysis and motion preprocessing after MKM-quad.
 
-The Python API the commands are made of::
+The Python API the commands are made of (docs/api.md lists each name with an example)::
 
-    from mkmquad_cli import load, read_bvh, write_bvh, forward_kinematics, find_limb_map
+    from mkmquad_cli import open_input, find_limb_map, run_detect, classify_detection
 
-    src = load("sample_data/dog_D1_009_pace_trot.bvh")   # Source: .points (and .motion for BVH)
-    limbs = find_limb_map(src.points)                     # LF RF LH RH chains and lengths
+    src = open_input("sample_data/dog_D1_009_pace_trot.bvh")  # Source: .points, .motion
+    limbs = find_limb_map(src.points)                         # LF RF LH RH chains and lengths
+    det = run_detect(src, limbs)                              # supports and posture
+    gaits = classify_detection(det)                           # strides, bouts, transitions
 
-Normalized motions (S4D) live in `mkmquad_cli.pipelines.encode`, `.reconstruct`, `.retarget`, `.cut` and
-`.io.s4d` (docs/encode.md).
+Names are imported on first use, so ``import mkmquad_cli`` stays cheap (the CLI starts at once).
 """
 
-from .core.errors import BVHSyntaxError, LimbMapError, MkmquadError, TrackFormatError
-from .core.kinematics import forward_kinematics
-from .core.limbs import Limb, LimbMap
-from .core.motion import Motion
-from .core.points import Points
-from .core.skeleton import Skeleton
-from .core.source import Source
-from .detect.limb_map import find_limb_map
-from .io.bvh import read_bvh, write_bvh
-from .io.registry import detect_format
-from .io.tracks import TrackOptions
-from .pipelines.load import load
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BVHSyntaxError", "Limb", "LimbMap", "LimbMapError", "MkmquadError", "Motion", "Points",
-    "Skeleton", "Source", "TrackFormatError", "TrackOptions", "detect_format", "find_limb_map",
-    "forward_kinematics", "load", "read_bvh", "write_bvh",
-]
+#: public name -> the module that defines it
+_API = {
+    # core types
+    "Skeleton": "core.skeleton", "Motion": "core.motion", "Points": "core.points",
+    "Source": "core.source", "Limb": "core.limbs", "LimbMap": "core.limbs", "LIMBS": "core.limbs",
+    "NormalizedMotion": "core.normalized", "GaitAnalysis": "core.gait_types",
+    "Stride": "core.gait_types", "Bout": "core.gait_types",
+    "MkmquadError": "core.errors", "BVHSyntaxError": "core.errors",
+    "TrackFormatError": "core.errors", "LimbMapError": "core.errors",
+    "forward_kinematics": "core.kinematics",
+    # reading and writing
+    "read_bvh": "io.bvh", "write_bvh": "io.bvh", "read_s4d": "io.s4d", "write_s4d": "io.s4d",
+    "TrackOptions": "io.tracks", "detect_format": "io.registry", "write_points": "io.points_table",
+    "load": "pipelines.load", "open_input": "pipelines.load", "InputOptions": "pipelines.load",
+    "limb_map_of": "pipelines.load",
+    # detection
+    "find_limb_map": "detect.limb_map", "detect_support": "detect.support",
+    "Support": "detect.support", "SupportParams": "detect.params",
+    "propose_thresholds": "detect.thresholds", "repair_swaps": "detect.swaps",
+    # gaits
+    "analyze_gait": "gait.strides", "GaitParams": "gait.params",
+    "canonical_automaton": "gait.automata", "synthesize": "gait.synth", "SynthSpec": "gait.synth",
+    # encoding
+    "reconstruct": "encode.reconstruct", "retarget": "encode.retarget", "cut": "encode.cut",
+    "original_target": "encode.targets", "skeleton_target": "encode.targets",
+    "read_morphology": "encode.morphology",
+    # pipelines
+    "run_detect": "pipelines.detect", "classify_detection": "pipelines.classify",
+    "classify_table": "pipelines.classify", "footfalls": "pipelines.classify",
+    "encode_source": "pipelines.encode", "run_analyze": "pipelines.analyze",
+    "run_batch": "pipelines.batch", "BatchOptions": "pipelines.batch",
+    "refill_tracks": "pipelines.track",
+}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mkmquad_cli' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # once imported, a plain attribute
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

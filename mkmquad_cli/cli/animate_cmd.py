@@ -8,7 +8,8 @@ from typing import Annotated
 import typer
 
 from ..core.errors import MkmquadError
-from .common import JsonOpt, handle_errors, print_json
+from .common import handle_errors, print_json
+from .options import JsonOpt
 
 
 def animate(

@@ -14,25 +14,9 @@ import typer
 from .. import __version__
 from ..io.points_table import write_points
 from ..pipelines.info import describe, format_text
-from .common import (
-    CalibrateOpt,
-    ColumnsOpt,
-    DimsOpt,
-    FormatOpt,
-    FpsOpt,
-    InputFile,
-    JsonOpt,
-    LikelihoodOpt,
-    LimbFileOpt,
-    LimbOpt,
-    UnitsOpt,
-    UpOpt,
-    handle_errors,
-    limb_map_for,
-    load_input,
-    print_json,
-    track_options,
-)
+from ..pipelines.load import InputOptions, limb_map_of, open_input
+from .common import OneLineErrors, handle_errors, print_json
+from .options import INPUTS, InputFile, JsonOpt, takes
 
 app = typer.Typer(
     name="mkmquad",
@@ -41,6 +25,7 @@ app = typer.Typer(
     "after Howell stride by stride, draw gait diagrams, and encode motions on a normalized "
     "skeleton (S4D) to rebuild them on any other animal. Start with: mkmquad analyze FILE -o "
     "OUTDIR.",
+    cls=OneLineErrors,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -64,19 +49,11 @@ def _main(
 
 @app.command()
 @handle_errors
+@takes(INPUTS)
 def info(
     file: InputFile,
     json_out: JsonOpt = False,
-    fps: FpsOpt = None,
-    units: UnitsOpt = None,
-    up: UpOpt = None,
-    columns: ColumnsOpt = None,
-    dims: DimsOpt = None,
-    min_likelihood: LikelihoodOpt = 0.6,
-    calibrate: CalibrateOpt = None,
-    fmt: FormatOpt = None,
-    limb: LimbOpt = None,
-    limbs: LimbFileOpt = None,
+    inputs: InputOptions = InputOptions(),
 ):
     """Describe a file: format, frame rate, frames, units, skeleton or keypoints, the limbs found
     (LF RF LH RH, each chain from shoulder/hip to extremity with its length) and anything
@@ -103,14 +80,14 @@ def info(
         else:
             typer.echo(format_s4d_text(report))
         return
-    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
+    src = open_input(file, inputs)
     limb_map, limb_error = None, None
     from ..core.errors import LimbMapError
 
     try:
-        limb_map = limb_map_for(src, limb, limbs)
+        limb_map = limb_map_of(src, inputs)
     except LimbMapError as e:
-        if limb or limbs:
+        if inputs.limb or inputs.limb_file:
             raise
         limb_error = e.message
     report = describe(src, limb_map, limb_error)
@@ -122,18 +99,12 @@ def info(
 
 @app.command()
 @handle_errors
+@takes(INPUTS)
 def points(
     file: InputFile,
     output: Annotated[Path, typer.Option("-o", "--output", help="Output table: .csv, .parquet "
                                          "or .npy (structured array).", show_default=False)],
-    fps: FpsOpt = None,
-    units: UnitsOpt = None,
-    up: UpOpt = None,
-    columns: ColumnsOpt = None,
-    dims: DimsOpt = None,
-    min_likelihood: LikelihoodOpt = 0.6,
-    calibrate: CalibrateOpt = None,
-    fmt: FormatOpt = None,
+    inputs: InputOptions = InputOptions(),
 ):
     """Write the world position of every point, one row per frame: frame, time, then
     <point>_x, <point>_y[, <point>_z] (and <point>_conf where the source has a confidence).
@@ -145,13 +116,16 @@ def points(
 
       mkmquad points sample_data/dog_D1_009_pace_trot.bvh -o dog_points.parquet
     """
-    src = load_input(file, track_options(fps, units, up, columns, dims, min_likelihood, calibrate), fmt)
+    src = open_input(file, inputs)
     write_points(src.points, output)
     typer.echo(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}",
                err=True)
 
 
-from .detect_cmd import analyze, batch, classify, detect, plot, synth, track  # noqa: E402
+from .batch_cmd import batch  # noqa: E402
+from .detect_cmd import detect, track  # noqa: E402
+from .gait_cmd import analyze, classify, plot  # noqa: E402
+from .synth_cmd import synth  # noqa: E402
 
 app.command()(analyze)
 app.command()(batch)

@@ -4,47 +4,26 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 import typer
 
 from ..core.errors import MkmquadError
-from .common import (
-    FormatOpt,
-    InputFile,
-    JsonOpt,
-    LimbFileOpt,
-    LimbOpt,
-    UnitsOpt,
-    handle_errors,
-    limb_map_for,
-    load_input,
-    print_json,
-    track_options,
-)
-from .detect_cmd import support_params
-
-HeightOpt = Annotated[float | None, typer.Option("--height", help="Support height threshold, "
-                                                 "leg lengths (as in detect).", min=0.0, max=1.0)]
-SpeedOpt = Annotated[float | None, typer.Option("--speed", help="Support speed threshold, leg "
-                                                "lengths per second (as in detect).", min=0.0,
-                                                max=10.0)]
-TreadmillOpt = Annotated[float | None, typer.Option("--treadmill", help="Belt speed, units/s.",
-                                                    min=0.0)]
-PatternOpt = Annotated[str | None, typer.Option("--pattern", help="Override the foot posture "
-                                                "stored in the file: plantigrade, digitigrade "
-                                                "or unguligrade.")]
+from ..detect.params import SupportParams
+from ..encode.retarget import PATTERNS
+from ..pipelines.load import InputOptions, limb_map_of, open_input
+from .common import handle_errors, print_json
+from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
 
 
-def _encode(file: Path, fmt, units, limb, limbs, height, speed, treadmill, pattern):
+def _encode(file: Path, inputs: InputOptions, detection: SupportParams):
     from ..pipelines.detect import run_detect
     from ..pipelines.encode import encode_source
 
-    src = load_input(file, track_options(units=units), fmt)
-    lm = limb_map_for(src, limb, limbs)
-    det = run_detect(src, lm, support_params(height, speed, treadmill, pattern))
-    return src, det, encode_source(src, det, pattern)
+    src = open_input(file, inputs)
+    det = run_detect(src, limb_map_of(src, inputs), detection)
+    return src, det, encode_source(src, det, detection.pattern_override)
 
 
 def _summary(nm, path: Path) -> dict:
@@ -57,19 +36,14 @@ def _summary(nm, path: Path) -> dict:
             "spine_points": len(nm.spine), "loop": nm.loop}
 
 
+@takes(INPUTS, DETECTION)
 def encode(
     file: InputFile,
     output: Annotated[Path, typer.Option("-o", "--output", help="The S4D file to write.",
                                          show_default=False)],
     json_out: JsonOpt = False,
-    height: HeightOpt = None,
-    speed: SpeedOpt = None,
-    treadmill: TreadmillOpt = None,
-    pattern: PatternOpt = None,
-    units: UnitsOpt = None,
-    fmt: FormatOpt = None,
-    limb: LimbOpt = None,
-    limbs: LimbFileOpt = None,
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
 ):
     """Encode a motion on the normalized quadruped skeleton and write it as S4D.
 
@@ -87,7 +61,7 @@ def encode(
     """
     from ..io.s4d import write_s4d
 
-    _, _, nm = _encode(file, fmt, units, limb, limbs, height, speed, treadmill, pattern)
+    _, _, nm = _encode(file, inputs, detection)
     write_s4d(nm, output)
     summary = _summary(nm, output)
     if json_out:
@@ -109,7 +83,8 @@ def reconstruct(
     morphology: Annotated[Path | None, typer.Option("--morphology", help="Target body from "
                                                     "segment lengths (TOML, see docs/encode.md)."
                                                     )] = None,
-    pattern: PatternOpt = None,
+    pattern: Annotated[Literal[PATTERNS] | None, typer.Option(
+        "--pattern", help="The target's foot posture (default: its own).")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Stick figures of the source and "
                                               "the result, side by side (.png/.svg/.pdf).")]
     = None,
@@ -130,7 +105,7 @@ def reconstruct(
     """
     from ..encode.morphology import read_morphology
     from ..encode.reconstruct import reconstruct as rebuild
-    from ..encode.retarget import PATTERNS, retarget
+    from ..encode.retarget import retarget
     from ..encode.targets import original_target
     from ..io.bvh import write_bvh
     from ..io.s4d import read_s4d
@@ -138,8 +113,6 @@ def reconstruct(
 
     if skeleton is not None and morphology is not None:
         raise typer.BadParameter("give --skeleton or --morphology, not both")
-    if pattern is not None and pattern not in PATTERNS:
-        raise typer.BadParameter(f"--pattern must be one of {', '.join(PATTERNS)}")
     if not file.exists():
         raise MkmquadError("no such file", file)
     nm = read_s4d(file)
@@ -187,6 +160,7 @@ def _stick_plot(nm, target, result, path: Path) -> None:
     stick_figures(bodies, path, frames, nm.support)
 
 
+@takes(INPUTS, DETECTION)
 def cut(
     file: InputFile,
     output: Annotated[Path, typer.Option("-o", "--output", help="Write .s4d (normalized) or "
@@ -197,10 +171,8 @@ def cut(
                                        "ends matched in posture and velocity, heading drift "
                                        "removed, the displacement per cycle stored.")] = False,
     json_out: JsonOpt = False,
-    units: UnitsOpt = None,
-    fmt: FormatOpt = None,
-    limb: LimbOpt = None,
-    limbs: LimbFileOpt = None,
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
 ):
     """Cut one bout found by `classify` (a trot, a gallop) out of a motion, optionally as a loop.
 
@@ -225,7 +197,7 @@ def cut(
     suffix = output.suffix.lower()
     if suffix not in (".s4d", ".bvh"):
         raise typer.BadParameter("-o must end in .s4d or .bvh")
-    src, det, nm = _encode(file, fmt, units, limb, limbs, None, None, None, None)
+    src, det, nm = _encode(file, inputs, detection)
     ga = classify_detection(det, GaitParams())
     if not ga.bouts:
         raise MkmquadError("classify finds no bout (two or more steady strides of one gait)",

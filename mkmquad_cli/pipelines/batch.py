@@ -23,7 +23,9 @@ import pandas as pd
 
 from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
+from ..detect.params import SupportParams
 from ..io.atomic import atomic_path, atomic_write
+from .load import InputOptions
 
 TASKS = ("detect", "classify", "analyze", "encode")
 PARTS = ".parts"
@@ -35,12 +37,8 @@ class BatchOptions:
     """What every file is run with (a plain, picklable record sent to the workers)."""
 
     task: str = "classify"
-    fps: float | None = None
-    units: str | None = None
-    up_axis: str | None = None
-    columns: tuple[str, ...] | None = None
-    min_likelihood: float = 0.6
-    calibration: tuple[float, ...] | None = None
+    inputs: InputOptions = InputOptions()
+    detection: SupportParams = SupportParams()
 
     def key(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -76,31 +74,27 @@ def part_name(path: Path, options: BatchOptions) -> str:
 
 def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
     """Run the pipeline on one file; return its rows or its error (never raises)."""
-    from ..detect.limb_map import find_limb_map
-    from ..io.tracks import TrackOptions
     from .classify import classify_detection
     from .detect import run_detect
-    from .load import load
+    from .load import limb_map_of, load
 
     t0 = time.perf_counter()
     out: dict = {"file": path, "rows": [], "bouts": [], "error": None}
     try:
-        src = load(path, TrackOptions(fps=options.fps, units=options.units,
-                                      up_axis=options.up_axis, columns=options.columns,
-                                      min_likelihood=options.min_likelihood,
-                                      calibration=options.calibration))
-        lm = find_limb_map(src.points)
+        src = load(path, options.inputs.track_options(), options.inputs.fmt)
+        lm = limb_map_of(src, options.inputs)
+        params = options.detection
         artefacts = Path(outdir) / _safe_name(path)
         if options.task == "analyze":
             from .analyze import run_analyze
 
-            a = run_analyze(src, lm, artefacts)
+            a = run_analyze(src, lm, artefacts, params)
             det, ga = a.detection, a.gait
         elif options.task == "encode":
-            out["rows"].append(_encode_row(path, src, run_detect(src, lm), artefacts))
+            out["rows"].append(_encode_row(path, src, run_detect(src, lm, params), artefacts))
             det = ga = None
         else:
-            det = run_detect(src, lm)
+            det = run_detect(src, lm, params)
             ga = classify_detection(det) if options.task == "classify" else None
             artefacts.mkdir(parents=True, exist_ok=True)
             from ..io.support_table import write_support_table
@@ -148,7 +142,7 @@ def _encode_row(path: str, src, det, artefacts: Path) -> dict:
     from ..io.s4d import write_s4d
     from .encode import encode_source
 
-    nm = encode_source(src, det)
+    nm = encode_source(src, det, det.support.params.pattern_override)
     artefacts.mkdir(parents=True, exist_ok=True)
     s4d = artefacts / "motion.s4d"
     write_s4d(nm, s4d)

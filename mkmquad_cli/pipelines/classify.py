@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..core.errors import MkmquadError
 from ..core.gait_types import GaitAnalysis
 from ..core.limbs import LIMBS
 from ..detect.locomotion import girdle_centre
+from ..detect.params import SupportParams
 from ..gait.params import GaitParams
 from ..gait.strides import analyze_gait
-from .detect import Detection
+from .detect import Detection, run_detect
+from .load import InputOptions, limb_map_of, open_input
 
 
 def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> GaitAnalysis:
@@ -75,3 +79,37 @@ def format_gait_text(ga: GaitAnalysis, source: str) -> str:
 
 def _f(v, fmt):
     return "-" if v is None else format(v, fmt)
+
+
+@dataclass
+class Footfalls:
+    """What `classify` and `plot` draw on: supports per limb, and their gaits."""
+
+    intervals: dict[str, list[tuple[int, int]]]
+    fps: float
+    frames: int
+    gait: GaitAnalysis
+    detection: Detection | None = None  # None for a support table
+
+
+def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
+              detection: SupportParams = SupportParams(), params: GaitParams = GaitParams(),
+              need_motion: bool = False) -> Footfalls:
+    """Supports and gaits of a motion or track file, or of a support table (`detect -o`)."""
+    from ..io.support_table import looks_like_support_table, read_support_table
+
+    path = Path(path)
+    if path.is_file() and looks_like_support_table(path):
+        if need_motion:
+            raise MkmquadError("this needs the motion file, not a support table", path)
+        intervals, table_fps = read_support_table(path)
+        rate = inputs.fps or table_fps
+        if not rate:
+            raise MkmquadError("the support table has no times: pass --fps", path)
+        n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
+        return Footfalls(intervals, rate, n, classify_table(intervals, rate, params))
+    src = open_input(path, inputs)
+    det = run_detect(src, limb_map_of(src, inputs), detection)
+    sup = det.support
+    return Footfalls({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
+                     classify_detection(det, params), det)

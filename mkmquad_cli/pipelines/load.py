@@ -2,16 +2,76 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..core.errors import MkmquadError, UnsupportedFormatError
+from ..core.limbs import LimbMap
 from ..core.motion import Motion
 from ..core.points import Points
 from ..core.source import Source
 from ..io.bvh import read_bvh
 from ..io.registry import FORMATS, detect_format, guess_units_bvh
-from ..io.tracks import TrackOptions, read_c3d, read_dlc_csv, read_dlc_h5, read_marker_table, read_sleap
+from ..io.tracks import (
+    DEFAULT_MIN_LIKELIHOOD,
+    TrackOptions,
+    read_c3d,
+    read_dlc_csv,
+    read_dlc_h5,
+    read_marker_table,
+    read_sleap,
+)
+
+
+@dataclass(frozen=True)
+class InputOptions:
+    """How to read an input file: what a table does not say about itself, the format, and the
+    limb mapping. One plain (picklable) record for every command and every batch worker, with
+    the same defaults everywhere; ``None`` means: infer from the file, or the documented default.
+    """
+
+    fps: float | None = None
+    units: str | None = None
+    up_axis: str | None = None
+    columns: tuple[str, ...] | None = None  # point names of a headerless marker table, in order
+    dims: int | None = None  # coordinates per point of a headerless marker table
+    min_likelihood: float = DEFAULT_MIN_LIKELIHOOD
+    individual: str | None = None  # multi-animal DLC / SLEAP: which animal
+    calibration: tuple[float, float, float, float, float] | None = None  # x1, y1, x2, y2, metres
+    fmt: str | None = None  # force the format (one of io.registry.FORMATS)
+    limb: tuple[str, ...] = ()  # explicit limbs, "LF=LeftHand_end", ...
+    limb_file: str | None = None  # a TOML/JSON limb mapping file
+
+    def track_options(self) -> TrackOptions:
+        return TrackOptions(fps=self.fps, units=self.units, up_axis=self.up_axis,
+                            columns=self.columns, dims=self.dims,
+                            min_likelihood=self.min_likelihood, individual=self.individual,
+                            calibration=self.calibration)
+
+
+def open_input(path: str | Path, inputs: InputOptions = InputOptions()) -> Source:
+    """`load` with the checks a user needs first: the file exists and is not a folder."""
+    path = Path(path)
+    if not path.exists():
+        raise MkmquadError("no such file", path)
+    if path.is_dir():
+        raise MkmquadError("is a folder, not a file", path)
+    return load(path, inputs.track_options(), inputs.fmt)
+
+
+def limb_map_of(source: Source, inputs: InputOptions = InputOptions()) -> LimbMap:
+    """The limb mapping of a source: found from the data, or as the options name it."""
+    from ..detect.limb_map import find_limb_map
+    from ..io.limb_file import parse_limb_options, read_limb_file
+
+    explicit: dict = {}
+    method = "option"
+    if inputs.limb_file is not None:
+        explicit.update(read_limb_file(inputs.limb_file))
+        method = "file"
+    if inputs.limb:
+        explicit.update(parse_limb_options(list(inputs.limb)))
+    return find_limb_map(source.points, explicit or None, method=method)
 
 
 def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | None = None) -> Source:

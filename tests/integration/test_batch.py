@@ -109,7 +109,7 @@ def test_batch_errors_are_clean(tmp_path):
     assert res.exit_code == 1 and "must end in .parquet or .csv" in res.stderr
     res = runner.invoke(app, ["batch", str(tmp_path / "a.bvh"), "-o", str(tmp_path / "r.csv"),
                               "--do", "bogus", "--workers", "1"])
-    assert res.exit_code == 2 and "--do must be one of" in res.stderr
+    assert res.exit_code == 2 and "'bogus' is not one of 'detect', 'classify'" in res.stderr
 
 
 def test_encode_batch_writes_one_s4d_per_file_and_a_row_each(folder, tmp_path):

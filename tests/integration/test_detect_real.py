@@ -158,13 +158,16 @@ def test_detect_overrides(tmp_path):
     assert d["pattern"] == "plantigrade" and d["pattern_basis"] == "user"
 
 
-@pytest.mark.parametrize("args,words", [
-    (["--limb", "LF=Nowhere"], "'Nowhere', which is not a point"),
-    (["--pattern", "tiptoe"], "pattern must be one of"),
-])
-def test_detect_errors_are_clean(args, words):
-    res = runner.invoke(app, ["detect", str(DOG_SAMPLE), *args])
-    assert res.exit_code == 1 and words in res.stderr and "Traceback" not in res.output
+def test_detect_errors_are_clean():
+    res = runner.invoke(app, ["detect", str(DOG_SAMPLE), "--limb", "LF=Nowhere"])
+    assert res.exit_code == 1 and "'Nowhere', which is not a point" in res.stderr
+    assert "Traceback" not in res.output
+
+
+def test_a_value_outside_an_options_choices_is_a_usage_error_listing_them():
+    res = runner.invoke(app, ["detect", str(DOG_SAMPLE), "--pattern", "tiptoe"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "'tiptoe' is not one of 'plantigrade', 'digitigrade', 'unguligrade'" in res.stderr
 
 
 def test_detect_on_a_file_with_no_legs():

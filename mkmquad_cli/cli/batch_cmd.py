@@ -1,0 +1,74 @@
+"""``mkmquad batch``: one pipeline over many files, into one tidy table."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from ..detect.params import SupportParams
+from ..pipelines.batch import TASKS
+from ..pipelines.load import InputOptions
+from .common import handle_errors, print_json
+from .options import DETECTION, INPUTS, JsonOpt, takes
+
+
+@takes(INPUTS, DETECTION)
+def batch(
+    patterns: Annotated[list[str], typer.Argument(help="Files, folders or glob patterns "
+                                                  "('data/**/*.bvh').", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The table: .parquet or .csv; "
+                                         "<name>_bouts, _errors and _timing tables and the "
+                                         "per-file artefacts (<name>_files/) go beside it.",
+                                         show_default=False)],
+    do: Annotated[Literal[TASKS], typer.Option("--do", help="detect (a row per support), classify or "
+                                    "analyze (a row per stride, plus the bouts table), encode "
+                                    "(an S4D file per input, a row per file).")]
+    = "classify",
+    workers: Annotated[int, typer.Option("--workers", help="Local processes (0 = one per core, "
+                                         "1 = serial, no Dask).", min=0)] = 0,
+    scheduler: Annotated[str | None, typer.Option("--scheduler", help="A running Dask "
+                                                  "scheduler, tcp://HOST:PORT.")] = None,
+    json_out: JsonOpt = False,
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
+):
+    """Run one pipeline over many files into one tidy table, on local processes or a Dask
+    cluster. A bad file is recorded in the errors table and never stops the others; a batch
+    started again skips the files already done (same content, same options) and ends with the
+    same table as an uninterrupted run.
+
+    Examples:
+
+      mkmquad batch 'mocap/**/*.bvh' -o results.parquet --do classify
+
+      mkmquad batch walkway/ -o supports.csv --do detect --fps 15 --workers 1
+
+      mkmquad batch 'mocap/*.bvh' -o results.parquet --scheduler tcp://10.0.0.5:8786
+
+      mkmquad batch mocap/ -o encoded.parquet --do encode   (S4D files under encoded_files/)
+    """
+    from ..pipelines.batch import BatchOptions, expand, run_batch
+
+    files = expand(patterns)
+    if not files:
+        raise typer.BadParameter(f"no file matches {' '.join(patterns)}")
+    options = BatchOptions(task=do, inputs=inputs, detection=detection)
+    with typer.progressbar(length=len(files), label=f"{do}", file=sys.stderr) as bar:
+        summary = run_batch(files, options, output, workers=workers, scheduler=scheduler,
+                            progress=lambda r: bar.update(1))
+        bar.update(summary.skipped)
+    if json_out:
+        from dataclasses import asdict
+
+        print_json(asdict(summary))
+    else:
+        typer.echo(f"{summary.files} files: {summary.ok} ok, {summary.failed} failed "
+                   f"({summary.skipped} already done); {summary.rows} rows; gaits (bouts): "
+                   + (", ".join(f"{g} {n}" for g, n in summary.gaits.items()) or "none"))
+        typer.echo(f"table: {output}")
+
+
+batch = handle_errors(batch)

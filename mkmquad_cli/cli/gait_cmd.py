@@ -1,0 +1,152 @@
+"""``mkmquad classify``, ``mkmquad plot`` and ``mkmquad analyze``: gaits, diagrams, the report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from ..core.limbs import LIMBS
+from ..detect.params import SupportParams
+from ..pipelines.load import InputOptions, limb_map_of, open_input
+from .common import handle_errors, print_json
+from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
+from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
+
+PLOT_KINDS = ("footfall", "gaitgraph", "strip", "detector")
+
+
+@takes(INPUTS, DETECTION)
+def classify(
+    file: InputFile,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the stride table "
+                                                "(one row per stride) to this CSV.")] = None,
+    json_out: JsonOpt = False,
+    reference: Annotated[Literal[LIMBS], typer.Option(
+        "--reference", help="Reference limb whose touchdowns start the strides.")] = "LH",
+    video: VideoOpt = None,
+    overlay: OverlayOpt = None,
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
+):
+    """Classify the gait stride by stride (Howell's nine gaits + pronk), then bouts and the
+    transitions between them.
+
+    Per stride: period, duty factor per limb, limb phase D, pair phases, leads, support states,
+    beats, suspensions, speed and stride length where positions allow. A bout is at least two
+    consecutive steady strides of one gait. Accepts everything detect accepts, or a support
+    table written by `mkmquad detect -o` (limb, start_frame, end_frame, start_s, end_s).
+
+    Examples:
+
+      mkmquad classify sample_data/dog_D1_009_pace_trot.bvh
+
+      mkmquad classify supports.csv --json
+    """
+    from ..gait.params import GaitParams
+    from ..pipelines.classify import footfalls, format_gait_text
+
+    found = footfalls(file, inputs, detection, GaitParams(reference=reference))
+    ga = found.gait
+    if overlay is not None:
+        if found.detection is None:
+            raise typer.BadParameter("--overlay needs the track file, not a support table")
+        draw_overlay(video, overlay, found.detection,
+                 {(b.start, b.end): b.gait.replace("_", " ") for b in ga.bouts})
+
+    if output is not None:
+        from ..io.stride_table import write_stride_table
+
+        write_stride_table(ga, output)
+    if json_out:
+        print_json(ga.to_dict(str(file)))
+    else:
+        typer.echo(format_gait_text(ga, str(file)))
+
+
+classify = handle_errors(classify)
+
+
+@takes(INPUTS, DETECTION)
+def plot(
+    file: InputFile,
+    output: Annotated[Path, typer.Option("-o", "--output", help="Figure file: .png, .svg or .pdf.",
+                                         show_default=False)],
+    kind: Annotated[Literal[PLOT_KINDS], typer.Option("--kind", help="footfall (bars per limb over time), "
+                                      "gaitgraph (Hildebrand: hind duty factor vs limb phase), "
+                                      "strip (support-pattern strip) or detector (detector "
+                                      "view).")] = "footfall",
+    order: Annotated[str, typer.Option("--order", help="Limb order of the footfall diagram, top "
+                                       "to bottom.")] = "LH,LF,RF,RH",
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
+):
+    """Draw a gait diagram: footfall diagram, Hildebrand gait graph, support-pattern strip or
+    the detector view. Accepts what classify accepts (a file, or a support table).
+
+    Examples:
+
+      mkmquad plot sample_data/dog_D1_009_pace_trot.bvh --kind gaitgraph -o graph.svg
+
+      mkmquad plot supports.csv --kind footfall --order LF,RF,LH,RH -o footfall.pdf
+    """
+    from ..plot import detector_view, footfall_diagram, gait_graph, support_strip
+
+    limb_order = tuple(x.strip() for x in order.split(","))
+    if sorted(limb_order) != sorted(("LF", "RF", "LH", "RH")):
+        raise typer.BadParameter("--order must list LF, RF, LH and RH once each")
+    from ..pipelines.classify import footfalls
+
+    f = footfalls(file, inputs, detection, need_motion=(kind == "detector"))
+    intervals, rate, n, ga, det = f.intervals, f.fps, f.frames, f.gait, f.detection
+    if kind == "footfall":
+        footfall_diagram(intervals, rate, output, ga, order=limb_order)
+    elif kind == "gaitgraph":
+        gait_graph(ga, output)
+    elif kind == "strip":
+        support_strip(intervals, rate, n, output)
+    else:
+        detector_view(det.support, output)
+    typer.echo(f"wrote {output}", err=True)
+
+
+plot = handle_errors(plot)
+
+
+@takes(INPUTS, DETECTION)
+def analyze(
+    file: InputFile,
+    outdir: Annotated[Path, typer.Option("-o", "--output", help="Folder for the report, figures "
+                                         "and tables (created if needed).", show_default=False)],
+    inputs: InputOptions = InputOptions(),
+    detection: SupportParams = SupportParams(),
+):
+    """The main job: read a file, detect supports and posture, classify gaits stride by stride,
+    draw the figures and write a one-page report (report.md and a self-contained
+    report.html) with the tables (supports.csv, strides.csv) and JSON (detect.json,
+    classify.json) beside it.
+
+    Example:
+
+      mkmquad analyze sample_data/dog_D1_009_pace_trot.bvh -o out/dog
+    """
+    from ..pipelines.analyze import run_analyze
+
+    steps = ["reading", "detecting supports", "classifying gaits", "writing tables",
+             "drawing figures", "writing the report"]
+    with typer.progressbar(length=len(steps), label="analyzing", file=sys.stderr,
+                           show_eta=False) as bar:
+        src = open_input(file, inputs)
+        lm = limb_map_of(src, inputs)
+        bar.update(1)
+        a = run_analyze(src, lm, outdir, detection,
+                        progress=lambda step: bar.update(1))
+    from ..pipelines.classify import format_gait_text
+
+    typer.echo(format_gait_text(a.gait, str(file)))
+    typer.echo(f"report: {outdir / 'report.html'} (and report.md, figures, tables)")
+
+
+analyze = handle_errors(analyze)
