@@ -7,7 +7,7 @@ slope, floor height, stride count and seed, synthesizes the motion with its know
 (`mkmquad_cli.gait.synth`), detects its supports and scores them as the tests do (touchdown and
 lift-off errors in frames, stance-frame F1, the posture pattern). Prints the worst cases and a
 summary per noise level: the tests hold detection to its bars at mild noise (0.1 degrees); this
-shows where it stands around them. The test suite's own grid is tests/unit/test_support.py.
+shows where it stands around them. The test suite's own grid is tests/unit/detect/test_support.py.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests" / "unit"))
+sys.path.insert(0, str(ROOT / "tests" / "unit" / "detect"))
 
 from test_support import boundary_errors, detect, f1  # noqa: E402  (the tests' own scoring)
 
