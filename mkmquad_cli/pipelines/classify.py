@@ -19,7 +19,20 @@ from .load import InputOptions, limb_map_of, open_input
 
 
 def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> GaitAnalysis:
-    """Gaits of a detection, with speed, stride length and Froude number from the positions."""
+    """Gaits of a detection, with speed, stride length and Froude number from the positions.
+
+    Parameters
+    ----------
+    det : Detection
+        What `run_detect` returned.
+    params : GaitParams
+
+    Returns
+    -------
+    GaitAnalysis
+        Strides (Hildebrand parameters, Howell gait or the reason for none), bouts,
+        transitions.
+    """
     sup = det.support
     pts_kin = _kinematics(det)
     return analyze_gait({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
@@ -95,7 +108,27 @@ class Footfalls:
 def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
               detection: SupportParams = SupportParams(), params: GaitParams = GaitParams(),
               need_motion: bool = False) -> Footfalls:
-    """Supports and gaits of a motion or track file, or of a support table (`detect -o`)."""
+    """Supports and gaits of a motion or track file, or of a support table (`detect -o`).
+
+    Parameters
+    ----------
+    path : str or Path
+        A motion or track file, or a support table (limb, start_frame, end_frame, ...).
+    inputs : InputOptions
+        How to read the file (``inputs.fps`` gives a support table without times its rate).
+    detection : SupportParams
+        The support thresholds.
+    params : GaitParams
+        The stride analysis and classifier settings.
+    need_motion : bool
+        Refuse a support table (the caller needs the motion, e.g. for the detector view).
+
+    Returns
+    -------
+    Footfalls
+        Supports per limb, fps, frames, the `GaitAnalysis`, and the detection (None for a
+        table).
+    """
     from ..io.support_table import looks_like_support_table, read_support_table
 
     path = Path(path)

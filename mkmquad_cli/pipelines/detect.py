@@ -27,7 +27,27 @@ def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = Suppor
     """Detect supports; with ``auto``, propose thresholds from the data and detect again.
 
     Pose-estimation tracks (points with a confidence) first have their left/right identity
-    swaps undone and doubled labels dropped (`swaps.repair_swaps`), unless ``repair`` is off."""
+    swaps undone and doubled labels dropped (`swaps.repair_swaps`), unless ``repair`` is off.
+
+    Parameters
+    ----------
+    source : Source
+        What `open_input` returned.
+    limb_map : LimbMap
+        The four legs (`find_limb_map`, `limb_map_of`).
+    params : SupportParams
+        The thresholds (fractions of the leg length, leg lengths per second).
+    auto : bool
+        Propose thresholds from the height and speed distributions and use them.
+    repair : bool
+        Undo left/right swaps of pose tracks first.
+
+    Returns
+    -------
+    Detection
+        ``.support`` (stance intervals per limb, posture pattern, ground), the limb map, the
+        proposal (``auto``) and the repairs.
+    """
     points, repairs = source.points, None
     if repair and points.confidence is not None:
         points, repairs = repair_swaps(points, limb_map)

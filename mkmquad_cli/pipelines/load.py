@@ -50,7 +50,21 @@ class InputOptions:
 
 
 def open_input(path: str | Path, inputs: InputOptions = InputOptions()) -> Source:
-    """`load` with the checks a user needs first: the file exists and is not a folder."""
+    """Read any input file, with the checks a user needs first.
+
+    Parameters
+    ----------
+    path : str or Path
+        A BVH, S4D, DeepLabCut .csv/.h5, SLEAP .slp, C3D or marker-table file.
+    inputs : InputOptions
+        What the file does not say about itself (fps, units, up axis, columns...), the format
+        to force, the individual to read.
+
+    Returns
+    -------
+    Source
+        ``.points`` (every point's world position per frame) and, for a BVH or S4D, ``.motion``.
+    """
     path = Path(path)
     if not path.exists():
         raise MkmquadError("no such file", path)
@@ -60,7 +74,21 @@ def open_input(path: str | Path, inputs: InputOptions = InputOptions()) -> Sourc
 
 
 def limb_map_of(source: Source, inputs: InputOptions = InputOptions()) -> LimbMap:
-    """The limb mapping of a source: found from the data, or as the options name it."""
+    """The limb mapping of a source: found from the data, or as the options name it.
+
+    Parameters
+    ----------
+    source : Source
+        What `open_input` returned.
+    inputs : InputOptions
+        ``limb`` (``"LF=LeftHand_end"`` entries) and ``limb_file`` name limbs explicitly; the
+        rest is found from topology and geometry.
+
+    Returns
+    -------
+    LimbMap
+        The chains of LF RF LH RH (shoulder/hip to extremity) with their lengths.
+    """
     from ..detect.limb_map import find_limb_map
     from ..io.limb_file import parse_limb_options, read_limb_file
 
@@ -75,7 +103,20 @@ def limb_map_of(source: Source, inputs: InputOptions = InputOptions()) -> LimbMa
 
 
 def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | None = None) -> Source:
-    """Read any supported file into a `Source`."""
+    """Read any supported file into a `Source` (`open_input` adds the user-facing checks).
+
+    Parameters
+    ----------
+    path : str or Path
+    options : TrackOptions
+        What a table does not say about itself.
+    fmt : str, optional
+        Force the format (one of `io.registry.FORMATS`); inferred from the file otherwise.
+
+    Returns
+    -------
+    Source
+    """
     fmt = fmt or detect_format(path)
     if fmt == "bvh":
         if options.calibration is not None:

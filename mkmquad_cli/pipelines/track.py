@@ -40,7 +40,31 @@ def refill_tracks(video: str | Path, inputs: InputOptions = InputOptions(),
                   init_from: str | Path | None = None, keyframes: str | Path | None = None,
                   refill_below: float = REFILL_BELOW, max_gap: int = 8, repair: bool = False,
                   progress: Callable[[int], None] = lambda i: None) -> Refill:
-    """Fill the tracks of ``init_from`` (a pose file) or ``keyframes`` from ``video``."""
+    """Fill the tracks of ``init_from`` (a pose file) or ``keyframes`` from ``video``.
+
+    Parameters
+    ----------
+    video : str or Path
+        The video the tracks come from (any format OpenCV reads).
+    inputs : InputOptions
+        How to read the pose file; ``min_likelihood`` is what the swap repair judges on.
+    init_from, keyframes : str or Path, optional
+        Exactly one: a pose file whose samples under ``refill_below`` are refilled, or
+        keyframes (frame, point, x, y) between which every frame is filled.
+    refill_below : float
+        Confidence under which a pose-file sample is refilled from the video.
+    max_gap : int
+        Longest gap (frames) filled by optical flow; longer ones are interpolated.
+    repair : bool
+        Undo left/right identity swaps of the pose file first.
+    progress : callable
+        Called with each frame index as the video is read.
+
+    Returns
+    -------
+    Refill
+        The filled points, the fill report and the repairs made.
+    """
     if (init_from is None) == (keyframes is None):
         raise MkmquadError("give one of a pose file (--init-from) and keyframes (--keyframes)")
     if repair and init_from is None:
