@@ -36,6 +36,12 @@ def synth(
                                          "travel, degrees.", min=-45.0, max=45.0)] = 0.0,
     floor: Annotated[float, typer.Option("--floor", help="Ground height, in units.")] = 0.0,
     seed: Annotated[int, typer.Option("--seed")] = 0,
+    period: Annotated[float | None, typer.Option("--period", help="Stride period in seconds "
+                                                 "(default: the gait's own for the size).",
+                                                 min=0.0)] = None,
+    offset: Annotated[str, typer.Option("--offset", help="Time of frame 0 in the footfall "
+                                        "timeline, in frames [0, 1), or 'random' (from --seed): "
+                                        "footfalls then fall between samples.")] = "0",
     json_out: JsonOpt = False,
 ):
     """Generate a synthetic quadruped BVH with known footfalls, and its ground truth.
@@ -53,7 +59,8 @@ def synth(
     try:
         spec = SynthSpec(gait=gait, posture=posture, fps=fps, units=units, leg_length_m=leg,
                          speed=speed, strides=strides, noise_deg=noise, heading_deg=heading,
-                         slope_deg=slope, floor=floor, seed=seed)
+                         slope_deg=slope, floor=floor, seed=seed, period_s=period,
+                         subframe_offset=offset if offset == "random" else float(offset))
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
     truth = write_synth(spec, output)

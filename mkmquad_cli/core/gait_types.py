@@ -49,6 +49,15 @@ class Stride:
     step_length: dict[str, float | None] = field(default_factory=dict)
     step_width: dict[str, float | None] = field(default_factory=dict)
     overreach: dict[str, float | None] = field(default_factory=dict)
+    #: Continuous times (s) of the stride's start (the reference touchdown) and of each limb's
+    #: touchdown and lift-off in it: what β, D, the pair phases and the leads are computed from.
+    start_s: float = 0.0
+    touchdown_s: dict[str, float | None] = field(default_factory=dict)
+    lift_off_s: dict[str, float | None] = field(default_factory=dict)
+    #: "subframe" (events interpolated between frames) or "frames" (a table's whole frames).
+    timing: str = "frames"
+    #: Why this stride has no gait (machine-readable; None when it has one).
+    reason: str | None = None
 
     @property
     def duty_hind(self) -> float | None:
@@ -74,6 +83,13 @@ class Bout:
     mean_speed: float | None
     automaton_match: float | None = None
     observed_cycle: list[str] = field(default_factory=list)
+    #: Circular means (``mean_limb_phase`` is one too) and circular spreads (circular SD, % of
+    #: stride) of the phases over the bout's strides.
+    limb_phase_spread: float | None = None
+    mean_fore_phase: float | None = None
+    fore_phase_spread: float | None = None
+    mean_hind_phase: float | None = None
+    hind_phase_spread: float | None = None
 
 
 @dataclass

@@ -27,6 +27,7 @@ from ..core import intervals as iv
 from ..core.limbs import LIMBS, LimbMap
 from ..core.points import Points
 from .contacts import _runs, bridge_unknown, fill_non_steps, speed_thresholds, stance_mask
+from .events import subframe_events
 from .foot_points import along, choose, norm
 from .foot_points import gather as gather_feet
 from .foot_points import lowest as lowest_row
@@ -47,6 +48,10 @@ class LimbSupport:
     leg_length: float
     contact_fraction: dict[str, float] = field(default_factory=dict)  # joint -> fraction down
     locomotion_stance: list[tuple[int, int]] = field(default_factory=list)
+    #: Continuous touchdown / lift-off of each stance, in frames (`events.subframe_events`);
+    #: NaN where the stance runs into a clip edge (no event there).
+    touchdown_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    lift_off_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def duty_factor(self) -> float | None:
@@ -111,11 +116,17 @@ class Support:
                     "leg_length": v.leg_length,
                     "contact_fraction": v.contact_fraction,
                     "locomotion_stance": [list(iv) for iv in v.locomotion_stance],
+                    "touchdown_s": _seconds(v.touchdown_t, self.fps),
+                    "lift_off_s": _seconds(v.lift_off_t, self.fps),
                 }
                 for k, v in self.limbs.items()
             },
             "warnings": self.warnings,
         }
+
+
+def _seconds(t: np.ndarray, fps: float) -> list[float | None]:
+    return [None if not np.isfinite(x) else round(float(x) / fps, 6) for x in t]
 
 
 def mean_duration_s(intervals, fps) -> float | None:
@@ -219,8 +230,10 @@ def detect_support(points: Points, limb_map: LimbMap,
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
             if stance.any() else names[-1]
         runs[k] = iv.runs(stance)
+        td_t, lo_t = subframe_events(h, *runs[k], floor=params.refine_floor_leglen * leg[k])
         limbs[k] = LimbSupport(point=point, stance=iv.as_list(*runs[k]), unknown=_runs(~known),
-                               height=h, speed=s, leg_length=leg[k])
+                               height=h, speed=s, leg_length=leg[k], touchdown_t=td_t,
+                               lift_off_t=lo_t)
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     locomotion = mark_locomotion(limbs, runs, points, foot_idx, belt, params)

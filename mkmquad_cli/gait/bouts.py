@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.circular import circular_mean_pct, circular_spread_pct
 from ..core.gait_types import Bout, Stride
 from .params import GaitParams
 
@@ -21,8 +22,13 @@ def find_bouts(strides: list[Stride], p: GaitParams):
             bouts.append(Bout(
                 start=members[0].start, end=members[-1].end, gait=g, strides=j - i,
                 first_stride=i, mean_beta=_mean([s.duty_hind for s in members]),
-                mean_limb_phase=_mean([s.limb_phase for s in members]),
+                mean_limb_phase=circular_mean_pct([s.limb_phase for s in members]),
                 mean_speed=_mean([s.speed for s in members]),
+                limb_phase_spread=circular_spread_pct([s.limb_phase for s in members]),
+                mean_fore_phase=circular_mean_pct([s.fore_phase for s in members]),
+                fore_phase_spread=circular_spread_pct([s.fore_phase for s in members]),
+                mean_hind_phase=circular_mean_pct([s.hind_phase for s in members]),
+                hind_phase_spread=circular_spread_pct([s.hind_phase for s in members]),
             ))
             i = j
         else:

@@ -13,11 +13,29 @@ def classify_stride(s: Stride, p: GaitParams, features: dict | None = None
     """Howell's gait of one stride by the GAITS.md criteria: (gait, subtype, speed class).
     ``features``: pooled asymmetry features (see `pooled_features`) to use instead of the
     stride's own."""
-    if s.limb_phase is None or s.fore_phase is None or s.hind_phase is None:
-        return None, None, None
+    return classify_stride_reason(s, p, features)[:3]
+
+
+def together_pct(s: Stride, p: GaitParams) -> float:
+    """"Together" (pronk, bound, canter), in % of this stride: ``tau``, or ``together_s``
+    seconds when set. Only where the events are whole frames (a table) is it at least one
+    frame: a detection one frame off is indistinguishable at that rate."""
+    tau = p.tau if p.together_s is None else 100.0 * p.together_s / s.period_s
+    return tau if s.timing == "subframe" else max(tau, s.frame_pct * 1.001)
+
+
+def classify_stride_reason(s: Stride, p: GaitParams, features: dict | None = None
+                           ) -> tuple[str | None, str | None, str | None, str | None]:
+    """(gait, subtype, speed class, reason): the reason says why there is no gait (None when
+    there is one), in words a program can match (``"fore pair phase 35% ..."``)."""
+    missing = [name for name, v in (("limb phase D", s.limb_phase), ("fore pair phase",
+               s.fore_phase), ("hind pair phase", s.hind_phase)) if v is None]
+    if missing:
+        return None, None, None, f"no {', '.join(missing)}: a limb has no touchdown"
     d, beta = s.limb_phase, s.duty_hind
-    sym = abs(s.fore_phase - 50) <= p.symmetric_tol and abs(s.hind_phase - 50) <= p.symmetric_tol
-    if sym:
+    sym_f = abs(s.fore_phase - 50) <= p.symmetric_tol
+    sym_h = abs(s.hind_phase - 50) <= p.symmetric_tol
+    if sym_f and sym_h:
         speed_class = None if beta is None else ("walking" if beta >= p.walk_min_duty
                                                  else "running")
         if d <= p.pace_max_d or d >= 100 - p.pace_max_d:
@@ -25,45 +43,48 @@ def classify_stride(s: Stride, p: GaitParams, features: dict | None = None
         elif p.trot_d[0] <= d <= p.trot_d[1]:
             gait = "trot"
         elif beta is None:
-            return None, _subtype(d, p), None
+            return None, _subtype(d, p), None, (f"limb phase D {d:.0f}% is a walk or amble and "
+                                                "the hind duty factor is unknown")
         else:
             gait = "walk" if beta >= p.walk_min_duty else "amble"
-        return gait, _subtype(d, p), speed_class if gait in ("pace", "trot") else None
+        return gait, _subtype(d, p), speed_class if gait in ("pace", "trot") else None, None
     f = features or asymmetry_features(s)
-    # "Together" is within tau, or within one frame when a frame is longer than tau: a
-    # detection one frame off is indistinguishable at that rate. Pooling the features over
-    # neighbouring strides (at coarse rates) is what keeps a real lag of 1-2 frames apart.
-    tau = max(p.tau, s.frame_pct * 1.001)
+    tau = together_pct(s, p)
     if f["span"] is not None and f["span"] <= tau:
-        return "pronk", None, None
+        return "pronk", None, None, None
     if f["lag_h"] <= tau and f["lag_f"] <= tau:
-        return "bound", None, None
+        return "bound", None, None, None
     if f["lag_h"] <= tau:
-        return "half_bound", None, None
+        return "half_bound", None, None, None
     if f["canter_dt"] is not None and f["canter_dt"] <= tau and s.suspensions >= 1:
-        return "canter", None, None
+        return "canter", None, None, None
     if s.fore_lead and s.hind_lead:
-        return ("transverse_gallop" if s.fore_lead == s.hind_lead else "rotary_gallop"), None, None
-    return None, None, None
+        gait = "transverse_gallop" if s.fore_lead == s.hind_lead else "rotary_gallop"
+        return gait, None, None, None
+    pair, phase = ("hind", s.hind_phase) if sym_f else ("fore", s.fore_phase)
+    other = "fore" if pair == "hind" else "hind"
+    return None, None, None, (f"{pair} pair phase {phase:.0f}% is neither symmetric "
+                              f"(50 ± {p.symmetric_tol:g}%) nor together (≤ {tau:.1f}%) while "
+                              f"the {other} pair is symmetric")
 
 
 def asymmetry_features(s: Stride) -> dict:
     """What tells the asymmetric gaits apart, in % of the stride: the lags of the fore and hind
     pairs (pair phases folded to [0, 50]), the smallest arc holding all four touchdowns (pronk),
-    and the lag between the leading hind and the trailing fore (canter)."""
-    period = s.end - s.start
-    tds = [t for t in s.touchdown.values() if t is not None]
-    rel = sorted(((t - s.start) / period * 100) % 100 for t in tds)
+    and the lag between the leading hind and the trailing fore (canter). From the continuous
+    touchdown times."""
+    rel = {k: ((t - s.start_s) / s.period_s * 100) % 100 for k, t in s.touchdown_s.items()
+           if t is not None}
     span = None
-    if len(tds) == 4:
-        gaps = np.diff(rel + [rel[0] + 100])
+    if len(rel) == 4:
+        r = sorted(rel.values())
+        gaps = np.diff(r + [r[0] + 100])
         span = 100 - float(gaps.max())
     canter_dt = None
     lead_hind = {"L": "LH", "R": "RH"}.get(s.hind_lead)
     trail_fore = {"L": "RF", "R": "LF"}.get(s.fore_lead)
-    if lead_hind and trail_fore and s.touchdown[lead_hind] is not None and \
-            s.touchdown[trail_fore] is not None:
-        dt = abs(s.touchdown[lead_hind] - s.touchdown[trail_fore]) / period * 100
+    if lead_hind in rel and trail_fore in rel:
+        dt = abs(rel[lead_hind] - rel[trail_fore])
         canter_dt = min(dt, 100 - dt)
     return {"lag_f": min(s.fore_phase, 100 - s.fore_phase),
             "lag_h": min(s.hind_phase, 100 - s.hind_phase), "span": span, "canter_dt": canter_dt}

@@ -14,15 +14,16 @@ class GaitParams:
     pace_max_d: float = 10.0  # pace: D <= this or >= 100 - this
     trot_d: tuple[float, float] = (40.0, 60.0)
     walk_min_duty: float = 50.0  # walk vs amble (hind duty factor)
-    tau: float = 5.0  # "together" for footfalls (pronk, bound, canter)
+    tau: float = 5.0  # "together" for footfalls (pronk, bound, canter), % of the stride
+    #: "Together" in seconds instead (None: ``tau`` % of each stride).
+    together_s: float | None = None
     singlefoot_tol: float = 3.0
     steady_period_tol: float = 0.20  # period within 20% of the median of its neighbours
     max_turn_deg: float = 30.0  # heading change over a stride that makes it a turn
     min_bout_strides: int = 2
     beat_tol: float = 5.0  # touchdowns closer than this (% of stride) are one beat
-    #: Footfalls up to this fraction of a stride before the reference touchdown belong to its
-    #: stride (pairs that land "together" come a frame or two early). 0.18 keeps the window edge
-    #: clear of every gait's footfall phases (walk 75%, gallop 88%, canter 70%).
+    #: Unused since footfalls are assigned to strides by circular phase (`gait.strides`); kept
+    #: so that code setting it still runs.
     window_shift: float = 0.18
     max_unknown_s: float = 0.15  # an unknown gap longer than this makes its stride unsteady
     #: When a frame is longer than tau, asymmetric strides are judged on their features

@@ -1,9 +1,17 @@
 """Strides, Hildebrand parameters and Howell's gaits, stride by stride, then bouts and
 transitions (GAITS.md holds the vocabulary and the criteria; ``data/gaits.toml`` the gaits).
 
-Input is footfall timing only — support intervals per limb and the frame rate — so a table from
+Input is footfall timing only — support intervals per limb and the frame rate, and optionally
+each contact's continuous touchdown / lift-off times (`detect.events`) — so a table from
 another tool (hand-labelled, a pressure walkway) is classified like our own detections. Speed,
-stride length and the Froude number are added where positions are given."""
+stride length and the Froude number are added where positions are given.
+
+Which footfall belongs to which stride is decided by circular phase, not by a fixed window:
+each limb's touchdowns are placed in the reference stride that holds them, their phase there is
+averaged circularly over the neighbouring strides, and the stride takes the touchdown nearest
+that expected phase, within half a stride either side. However early or late a limb lands
+(a gallop's non-lead hind ~18% before the reference), no stride is lost for it. Everything is
+searchsorted / cumulative sums: linear in the number of strides."""
 
 from __future__ import annotations
 
@@ -15,101 +23,118 @@ from ..core.gait_types import GaitAnalysis, Stride, rle_durations, state_name, s
 from ..core.limbs import LIMBS
 from .automata import match_automaton
 from .bouts import find_bouts
-from .classifier import classify_stride, pooled_features
+from .classifier import classify_stride_reason, pooled_features
 from .params import GaitParams
+from .spatial import add_kinematics
 
-G = 9.81
+#: Strides either side over which a limb's expected phase is averaged.
+PHASE_NEIGHBOURS = 2
 
 
-UNIT_TO_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+def _contacts(intervals, events, n_frames):
+    """Per limb: integer starts and ends, continuous touchdown / lift-off (frames; NaN where the
+    contact runs into a clip edge), sorted by start."""
+    out = {}
+    for k in LIMBS:
+        ivs = np.asarray(intervals.get(k, []), np.int64).reshape(-1, 2)
+        a, b = ivs[:, 0], ivs[:, 1]
+        if events is not None and k in events:
+            td, lo = (np.asarray(x, float) for x in events[k])
+        else:
+            td, lo = a.astype(float), b.astype(float)
+        td = np.where(a > 0, td, np.nan)
+        lo = np.where(b < n_frames, lo, np.nan)
+        out[k] = (a, b, td, lo)
+    return out
 
 
-def _phase(a: int | None, b: int | None, period: int) -> float | None:
-    if a is None or b is None:
-        return None
-    return 100.0 * (((b - a) / period) % 1.0)
+def _expected_phase(t: np.ndarray, t_ref: np.ndarray) -> np.ndarray:
+    """Per reference stride, the circular mean phase (fraction) of the touchdowns ``t`` of one
+    limb in the strides around it (NaN where there are none)."""
+    m = len(t_ref) - 1
+    j = np.searchsorted(t_ref, t, side="right") - 1
+    keep = (j >= 0) & (j < m)
+    j, tt = j[keep], t[keep]
+    ph = (tt - t_ref[j]) / (t_ref[j + 1] - t_ref[j])
+    z = np.exp(2j * np.pi * ph)
+    csum = np.concatenate([[0], np.cumsum(z)])
+    lo = np.searchsorted(j, np.arange(m) - PHASE_NEIGHBOURS, side="left")
+    hi = np.searchsorted(j, np.arange(m) + PHASE_NEIGHBOURS, side="right")
+    mean = csum[hi] - csum[lo]
+    out = np.full(m, np.nan)
+    ok = np.abs(mean) > 1e-9
+    out[ok] = (np.angle(mean[ok]) / (2 * np.pi)) % 1.0
+    return out
+
+
+def _doubtful_frames(contacts, unknown, n_frames, params, fps) -> np.ndarray:
+    """Unknown samples matter where they could hide a footfall: at a contact's ends, or in a
+    long gap. A short gap inside a swing or inside a bridged support changes no timing."""
+    doubtful = np.zeros(n_frames + 1, bool)
+    for k, ivs in (unknown or {}).items():
+        u = np.asarray(ivs, np.int64).reshape(-1, 2)
+        if not len(u) or k not in contacts:
+            continue
+        a, b = contacts[k][:2]
+        edges = np.unique(np.concatenate([a, b]))
+        i = np.searchsorted(edges, u[:, 0] - 1, side="left")
+        near = (i < len(edges)) & (edges[np.minimum(i, len(edges) - 1)] <= u[:, 1] + 1)
+        long_gap = (u[:, 1] - u[:, 0]) > params.max_unknown_s * fps
+        for ua, ub in u[near | long_gap]:
+            doubtful[ua:ub] = True
+    return doubtful
 
 
 def analyze_gait(intervals: dict[str, list[tuple[int, int]]], fps: float, n_frames: int,
                  unknown: dict[str, list[tuple[int, int]]] | None = None,
-                 params: GaitParams = GaitParams(), kinematics: dict | None = None) -> GaitAnalysis:
+                 params: GaitParams = GaitParams(), kinematics: dict | None = None,
+                 events: dict[str, tuple] | None = None) -> GaitAnalysis:
     """Strides from the reference limb's touchdowns, their parameters and gaits, bouts and
-    transitions. ``kinematics`` (optional): ``{"centre": (F, dims) girdle centre positions,
-    "horizontal": (k, dims) ground axes, "hip_height": float, "units": str}``."""
+    transitions. ``events`` (optional): per limb, the continuous touchdown and lift-off times
+    (frames) of its intervals, e.g. ``Support.limbs[k].touchdown_t``; without them the frames
+    themselves are the events. ``kinematics`` (optional): ``{"centre": (F, dims) girdle centre
+    positions, "horizontal": (k, dims) ground axes, "hip_height": float, "units": str}``."""
     ref = params.reference
     if ref not in LIMBS:
         raise ValueError(f"reference limb must be one of {LIMBS}")
-    starts = {k: np.array([a for a, _ in intervals.get(k, [])], np.int64) for k in LIMBS}
-    ends = {k: np.array([b for _, b in intervals.get(k, [])], np.int64) for k in LIMBS}
-    td_ref = starts[ref][starts[ref] > 0]  # a contact already running at frame 0 has no touchdown
+    timing = "subframe" if events is not None else "frames"
+    contacts = _contacts(intervals, events, n_frames)
     states = support_states(intervals, n_frames)
-    # Unknown samples matter where they could hide a footfall: at a contact's ends, or in a
-    # long gap. A short gap inside a swing or inside a bridged support changes no timing.
-    doubtful = np.zeros(n_frames + 1, bool)
-    for k, ivs in (unknown or {}).items():
-        edges = set(starts[k].tolist()) | set(ends[k].tolist())
-        for a, b in ivs:
-            near_edge = any(a - 1 <= e <= b + 1 for e in edges)
-            if near_edge or (b - a) > params.max_unknown_s * fps:
-                doubtful[a:b] = True
-    strides: list[Stride] = []
-    for a, b in zip(td_ref[:-1], td_ref[1:], strict=False):
-        period = int(b - a)
-        td: dict[str, int | None] = {}
-        duty: dict[str, float | None] = {}
-        counts = {}
-        # A limb's footfall belongs to this stride when it lands in [a - δ, b - δ): feet that
-        # land "together" with the reference may come a frame or two before it.
-        delta = params.window_shift * period
-        for k in LIMBS:
-            inside = (starts[k] >= a - delta) & (starts[k] < b - delta) & (starts[k] > 0)
-            core = (starts[k] >= a + delta) & (starts[k] < b - delta)
-            counts[k] = int(inside.sum()) if inside.sum() < 2 else 1 + int(core.sum() >= 2)
-            if inside.any():
-                i = int(np.flatnonzero(inside)[0])
-                td[k] = int(starts[k][i])
-                closed = ends[k][i] < n_frames
-                duty[k] = float((ends[k][i] - starts[k][i]) / period) if closed else None
-            else:
-                td[k], duty[k] = None, None
-        d = _phase(td["LH"], td["LF"], period)
-        phi_f = _phase(td["LF"], td["RF"], period)
-        phi_h = _phase(td["LH"], td["RH"], period)
-        seg = states[a:b]
-        rle, durations = rle_durations(seg)
-        frac = Counter(seg.tolist())
-        susp_runs = sum(1 for s in rle if s == 0)
-        times = sorted(((t - a) / period * 100) for t in td.values() if t is not None)
-        beats = _beats(times, params.beat_tol)
-        stride = Stride(
-            start=int(a), end=int(b), period_s=period / fps, touchdown=td, duty_factor=duty,
-            limb_phase=d, fore_phase=phi_f, hind_phase=phi_h,
-            fore_lead=_lead(phi_f, params), hind_lead=_lead(phi_h, params),
-            beats=beats, suspensions=susp_runs, suspension_fraction=frac.get(0, 0) / period,
-            states=rle, state_durations=durations,
-            state_fraction={state_name(s): c / period for s, c in sorted(frac.items())},
-            frame_pct=100.0 / period,
-        )
-        stride.symmetry = _symmetry(td, duty, period)
-        reasons = []
-        if any(c == 0 for c in counts.values()):
-            reasons.append("a limb has no touchdown")
-        if any(c > 1 for c in counts.values()):
-            reasons.append("a limb touches down twice")
-        if doubtful[a:b].any():
-            reasons.append("unknown samples at a footfall")
-        if any(v is None for v in duty.values()):
-            reasons.append("a contact runs past the clip")
-        if reasons:
-            stride.steady, stride.unsteady_reason = False, "; ".join(reasons)
-        strides.append(stride)
+    doubtful = _doubtful_frames(contacts, unknown, n_frames, params, fps)
+    a_ref, _, td_ref, _ = contacts[ref]
+    has_td = np.isfinite(td_ref)  # a contact already running at frame 0 has no touchdown
+    a_ref, t_ref = a_ref[has_td], td_ref[has_td]
+    m = max(len(t_ref) - 1, 0)
+    picks = {}
+    for k in LIMBS:
+        a, b, td, lo = contacts[k]
+        ok = np.flatnonzero(np.isfinite(td))
+        t = td[ok]
+        phase = _expected_phase(t, t_ref) if m else np.zeros(0)
+        phase = np.where(np.isfinite(phase), phase, 0.0 if k == ref else 0.5)
+        if k == ref:
+            phase[:] = 0.0
+        period = np.diff(t_ref)
+        centre = t_ref[:-1] + phase * period
+        first = np.searchsorted(t, centre - 0.5 * period, side="left")
+        last = np.searchsorted(t, centre + 0.5 * period, side="left")
+        # the touchdown nearest the expected phase (when two fall in the window)
+        cand = np.clip(np.stack([first, np.maximum(last - 1, first)]), 0, max(len(t) - 1, 0))
+        dist = np.abs(t[cand] - centre) if len(t) else np.zeros_like(cand, float)
+        near = cand[np.argmin(dist, axis=0), np.arange(m)] if m else np.zeros(0, np.int64)
+        picks[k] = (last - first, ok[near] if len(ok) else near)
+    strides = [_stride(i, a_ref, t_ref, contacts, picks, states, doubtful, fps, n_frames,
+                       params, timing) for i in range(m)]
     _mark_period_outliers(strides, params)
     if kinematics is not None:
-        _add_kinematics(strides, kinematics, fps, params)
+        add_kinematics(strides, kinematics, fps, params)
     for i, s in enumerate(strides):
         if s.steady:
-            pooled = pooled_features(strides, i, params) if s.frame_pct > params.tau else None
-            s.gait, s.subtype, s.speed_class = classify_stride(s, params, pooled)
+            pooled = pooled_features(strides, i, params) \
+                if timing == "frames" and s.frame_pct > params.tau else None
+            s.gait, s.subtype, s.speed_class, s.reason = classify_stride_reason(s, params, pooled)
+        else:
+            s.reason = f"not steady: {s.unsteady_reason}"
     bouts, transitions = find_bouts(strides, params)
     for bout in bouts:
         match_automaton(bout, strides)
@@ -122,6 +147,81 @@ def analyze_gait(intervals: dict[str, list[tuple[int, int]]], fps: float, n_fram
     return GaitAnalysis(fps=fps, strides=strides, bouts=bouts, transitions=transitions,
                         gait=Counter(labels).most_common(1)[0][0] if labels else None,
                         warnings=warnings)
+
+
+def _stride(i, a_ref, t_ref, contacts, picks, states, doubtful, fps, n_frames, params,
+            timing) -> Stride:
+    a, b = int(a_ref[i]), int(a_ref[i + 1])
+    t0, period = float(t_ref[i]), float(t_ref[i + 1] - t_ref[i])
+    td, duty, td_s, lo_s, rel = {}, {}, {}, {}, {}
+    reasons = []
+    for k in LIMBS:
+        count, j = picks[k][0][i], picks[k][1][i]
+        starts, _, tdt, lot = contacts[k]
+        if count == 0:
+            reasons.append(f"limb {k} has no touchdown in the stride")
+            td[k] = duty[k] = td_s[k] = lo_s[k] = None
+            continue
+        if count > 1:
+            reasons.append(f"limb {k} touches down {count} times")
+        td[k] = int(starts[j])
+        td_s[k] = float(tdt[j]) / fps
+        rel[k] = (float(tdt[j]) - t0) / period
+        if np.isfinite(lot[j]):
+            lo_s[k] = float(lot[j]) / fps
+            duty[k] = float((lot[j] - tdt[j]) / period)
+            if not 0.0 < duty[k] < 1.0:
+                reasons.append(f"duty factor {k} {100 * duty[k]:.0f}% outside (0, 100%)")
+        else:
+            lo_s[k] = duty[k] = None
+            reasons.append(f"limb {k}'s contact runs past the clip's end")
+    d = _phase(rel.get("LH"), rel.get("LF"))
+    phi_f = _phase(rel.get("LF"), rel.get("RF"))
+    phi_h = _phase(rel.get("LH"), rel.get("RH"))
+    seg = states[a:b]
+    rle, durations = rle_durations(seg)
+    frac = Counter(seg.tolist())
+    n_seg = max(b - a, 1)
+    times = sorted((100 * x) % 100 for x in rel.values())
+    s = Stride(
+        start=a, end=b, period_s=period / fps, touchdown=td, duty_factor=duty,
+        limb_phase=d, fore_phase=phi_f, hind_phase=phi_h,
+        fore_lead=_lead(phi_f, params), hind_lead=_lead(phi_h, params),
+        beats=_beats(times, params.beat_tol), suspensions=sum(1 for x in rle if x == 0),
+        suspension_fraction=frac.get(0, 0) / n_seg, states=rle, state_durations=durations,
+        state_fraction={state_name(x): c / n_seg for x, c in sorted(frac.items())},
+        frame_pct=100.0 / period, start_s=t0 / fps, touchdown_s=td_s, lift_off_s=lo_s,
+        timing=timing,
+    )
+    s.symmetry = _symmetry(rel, duty)
+    if timing == "subframe" and all(duty.get(k) is not None for k in LIMBS):
+        # from the continuous events: a suspension shorter than a frame is still one
+        s.suspensions = _circular_gaps([(rel[k] % 1.0, duty[k]) for k in LIMBS])
+    if doubtful[a:b].any():
+        reasons.append("unknown samples at a footfall")
+    if reasons:
+        s.steady, s.unsteady_reason = False, "; ".join(reasons)
+    return s
+
+
+def _circular_gaps(arcs: list[tuple[float, float]]) -> int:
+    """Gaps in the union of arcs (start, length) on a circle of circumference 1."""
+    if any(length >= 1.0 for _, length in arcs):
+        return 0
+    ends = sorted(arcs)
+    gaps, reach = 0, ends[0][0] + ends[0][1]
+    for start, length in ends[1:]:
+        if start > reach:
+            gaps += 1
+        reach = max(reach, start + length)
+    return gaps + (ends[0][0] + 1.0 > reach)
+
+
+def _phase(a: float | None, b: float | None) -> float | None:
+    """Phase of ``b`` after ``a`` in % of the stride, [0, 100)."""
+    if a is None or b is None:
+        return None
+    return float(100.0 * ((b - a) % 1.0))
 
 
 def _beats(times: list[float], tol: float) -> int:
@@ -156,87 +256,20 @@ def _mark_period_outliers(strides: list[Stride], params: GaitParams) -> None:
                                                         "period far from its neighbours'"]))
 
 
-def _add_kinematics(strides, kin, fps, params) -> None:
-    centre = np.asarray(kin["centre"], float)
-    axes = np.asarray(kin["horizontal"], float)
-    scale = UNIT_TO_M.get(kin.get("units", ""), None)
-    hip = kin.get("hip_height")
-    for s in strides:
-        seg = centre[s.start:s.end + 1] @ axes.T
-        if len(seg) < 2 or not np.isfinite(seg[[0, -1]]).all():
-            continue
-        disp = seg[-1] - seg[0]
-        s.stride_length = float(np.linalg.norm(disp))
-        s.speed = s.stride_length / s.period_s
-        if seg.shape[1] == 2:
-            v = np.diff(seg, axis=0)
-            ok = np.linalg.norm(v, axis=1) > 0
-            if ok.sum() >= 2:
-                ang = np.unwrap(np.arctan2(v[ok, 1], v[ok, 0]))
-                turn = np.degrees(abs(ang[-1] - ang[0]))
-                if turn > params.max_turn_deg:
-                    s.steady = False
-                    s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason, "a turn"]))
-        if scale is not None and hip:
-            s.froude = (s.speed * scale) ** 2 / (G * hip * scale)
-    if "prints" in kin:
-        _add_spatial(strides, kin)
-
-
-def _symmetry(td, duty, period) -> dict[str, float | None]:
+def _symmetry(rel: dict[str, float], duty) -> dict[str, float | None]:
+    """Symmetry indices in %: of the duty factors, and of the left->right vs right->left step
+    times (from the touchdown phases ``rel``, fractions of the stride)."""
     def si(left, right):
         if left is None or right is None or left + right == 0:
             return None
         return 200.0 * (left - right) / (left + right)
 
-    out = {"duty_fore": si(duty["LF"], duty["RF"]), "duty_hind": si(duty["LH"], duty["RH"])}
+    out = {"duty_fore": si(duty.get("LF"), duty.get("RF")),
+           "duty_hind": si(duty.get("LH"), duty.get("RH"))}
     for pair, (lk, rk) in (("fore", ("LF", "RF")), ("hind", ("LH", "RH"))):
-        if td[lk] is None or td[rk] is None:
+        if lk not in rel or rk not in rel:
             out[f"step_time_{pair}"] = None
             continue
-        left_to_right = (td[rk] - td[lk]) % period
-        out[f"step_time_{pair}"] = si(left_to_right, period - left_to_right)
+        left_to_right = (rel[rk] - rel[lk]) % 1.0
+        out[f"step_time_{pair}"] = si(left_to_right, 1.0 - left_to_right)
     return out
-
-
-def _add_spatial(strides, kin) -> None:
-    """Step length, step width and overreach from the footprints (mid-contact positions)."""
-    axes = np.asarray(kin["horizontal"], float)
-    prints = kin["prints"]  # limb -> (starts (n,), positions (n, dims))
-    centre = np.asarray(kin["centre"], float)
-    ground = {k: (st, pos @ axes.T) for k, (st, pos) in prints.items()}
-
-    def print_at(limb, frame, after=True):
-        st, xy = ground[limb]
-        i = np.searchsorted(st, frame, side="left" if after else "right")
-        i = i if after else i - 1
-        return xy[i] if 0 <= i < len(st) else None
-
-    for s in strides:
-        seg = centre[s.start:s.end + 1] @ axes.T
-        if not np.isfinite(seg[[0, -1]]).all():
-            continue
-        disp = seg[-1] - seg[0]
-        norm = np.linalg.norm(disp)
-        if norm == 0:
-            continue
-        fwd = disp / norm
-        left = np.array([-fwd[1], fwd[0]]) if len(fwd) == 2 else None
-        for pair, (lk, rk) in (("fore", ("LF", "RF")), ("hind", ("LH", "RH"))):
-            if s.touchdown[lk] is None:
-                continue
-            p_l = print_at(lk, s.touchdown[lk])
-            p_r = print_at(rk, s.touchdown[lk])  # the right footfall after the left one
-            if p_l is None or p_r is None:
-                continue
-            s.step_length[pair] = float((p_r - p_l) @ fwd)
-            if left is not None:
-                s.step_width[pair] = float(abs((p_r - p_l) @ left))
-        for side in "LR":
-            hind, fore = f"{side}H", f"{side}F"
-            if s.touchdown[hind] is None:
-                continue
-            p_h = print_at(hind, s.touchdown[hind])
-            p_f = print_at(fore, s.touchdown[hind], after=False)
-            if p_h is not None and p_f is not None:
-                s.overreach[side] = float((p_h - p_f) @ fwd)

@@ -73,6 +73,12 @@ class SynthSpec:
     slope_deg: float = 0.0  # ground tilt along the direction of travel
     floor: float = 0.0  # ground height at the origin, in units
     seed: int = 0
+    #: Stride period in seconds (None: the gait's own for this size, or from ``speed``): short
+    #: strides at a low frame rate are where a lag of one frame is a large part of a stride.
+    period_s: float | None = None
+    #: Time of frame 0 within the footfall timeline, in frames: real capture starts anywhere,
+    #: so footfalls fall between samples. "random": drawn from ``seed`` in [0, 1).
+    subframe_offset: float | str = 0.0
 
     def __post_init__(self):
         if self.gait not in gaits():
@@ -85,6 +91,11 @@ class SynthSpec:
             raise ValueError("fps, leg length and strides must be positive")
         if self.speed is not None and not self.speed > 0:
             raise ValueError("speed must be positive")
+        if self.period_s is not None and not self.period_s > 0:
+            raise ValueError("period must be positive")
+        if self.subframe_offset != "random" and not (
+                isinstance(self.subframe_offset, int | float) and 0 <= self.subframe_offset < 1):
+            raise ValueError("subframe offset must be 'random' or in [0, 1) frame")
 
 
 @dataclass(frozen=True)
@@ -99,7 +110,10 @@ class SynthTruth:
     speed: float  # units/s
     duty: float
     touchdown_phase: dict[str, float]
-    limbs: dict[str, dict]  # limb -> {"point": extremity, "stance": [[start, end), ...]}
+    #: limb -> {"point": extremity, "stance": [[start, end), ...], "touchdown_frames": [...],
+    #: "lift_off_frames": [...]}: the continuous event times (frames) inside the clip.
+    limbs: dict[str, dict]
+    subframe_offset: float = 0.0  # frames
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2)
@@ -128,11 +142,17 @@ def synthesize(spec: SynthSpec) -> tuple[Motion, SynthTruth]:
     upper = {k: seg[k][0] + seg[k][1] for k in "FH"}
     stride = g.stride_leglen * min(upper.values())
     period = g.period_s_per_sqrt_m * np.sqrt(spec.leg_length_m)
-    speed = spec.speed if spec.speed is not None else stride / period
-    period = stride / speed
+    if spec.period_s is not None:
+        period = spec.period_s
+        speed = stride / period
+    else:
+        speed = spec.speed if spec.speed is not None else stride / period
+        period = stride / speed
     duty = g.duty
     frames = int(round(spec.strides * period * spec.fps)) + 1
-    t = np.arange(frames) / spec.fps
+    offset = float(rng.uniform(0.0, 1.0)) if spec.subframe_offset == "random" \
+        else float(spec.subframe_offset)
+    t = (np.arange(frames) + offset) / spec.fps
 
     # Girdle heights: the wrist/ankle height in stance plus a nearly straight upper leg.
     def wrist_height(k):
@@ -190,10 +210,21 @@ def synthesize(spec: SynthSpec) -> tuple[Motion, SynthTruth]:
         gait=spec.gait, posture=spec.posture, fps=spec.fps, frames=frames, units=spec.units,
         leg_length=float(seg["F"].sum()), period_s=float(period), speed=float(speed),
         duty=duty, touchdown_phase=dict(g.touchdown),
-        limbs={limb: {"point": leg_names(limb)[-1], "stance": _runs(stance_truth[limb])}
+        limbs={limb: {"point": leg_names(limb)[-1], "stance": _runs(stance_truth[limb]),
+                      **_events(g.touchdown[limb], duty, period, spec.fps, offset, frames)}
                for limb in LIMBS},
+        subframe_offset=offset,
     )
     return motion, truth
+
+
+def _events(phase, duty, period, fps, offset, frames) -> dict:
+    """Continuous touchdown and lift-off times (frames, 0 = the first sample) in the clip."""
+    c = np.arange(-1, int(frames / (period * fps)) + 2)
+    td = (c + phase) * period * fps - offset
+    lo = td + duty * period * fps
+    inside = lambda x: [round(float(v), 6) for v in x if 0 < v < frames - 1]  # noqa: E731
+    return {"touchdown_frames": inside(td), "lift_off_frames": inside(lo)}
 
 
 def _two_bone(top: np.ndarray, end: np.ndarray, l1: float, l2: float, bend_forward: bool):

@@ -22,7 +22,8 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
             "stride": i, "bout": bout_of.get(i), "start_frame": s.start, "end_frame": s.end,
             "start_s": s.start / ga.fps, "period_s": s.period_s, "gait": s.gait,
             "subtype": s.subtype, "speed_class": s.speed_class, "steady": s.steady,
-            "unsteady_reason": s.unsteady_reason, "beta": s.duty_hind,
+            "unsteady_reason": s.unsteady_reason, "reason": s.reason, "timing": s.timing,
+            "start_time_s": s.start_s, "beta": s.duty_hind,
             "limb_phase": s.limb_phase, "fore_phase": s.fore_phase, "hind_phase": s.hind_phase,
             "fore_lead": s.fore_lead, "hind_lead": s.hind_lead, "beats": s.beats,
             "suspensions": s.suspensions, "suspension_fraction": s.suspension_fraction,
@@ -32,6 +33,8 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
         for k in LIMBS:
             row[f"duty_{k}"] = s.duty_factor[k]
             row[f"touchdown_{k}"] = s.touchdown[k]
+            row[f"touchdown_s_{k}"] = s.touchdown_s.get(k)
+            row[f"lift_off_s_{k}"] = s.lift_off_s.get(k)
         for name, values in (("symmetry", s.symmetry), ("step_length", s.step_length),
                              ("step_width", s.step_width), ("overreach", s.overreach)):
             for key, v in values.items():

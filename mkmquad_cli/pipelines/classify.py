@@ -37,7 +37,8 @@ def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> Gai
     pts_kin = _kinematics(det)
     return analyze_gait({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
                         unknown={k: v.unknown for k, v in sup.limbs.items()}, params=params,
-                        kinematics=pts_kin)
+                        kinematics=pts_kin,
+                        events={k: (v.touchdown_t, v.lift_off_t) for k, v in sup.limbs.items()})
 
 
 def classify_table(intervals: dict, fps: float, params: GaitParams = GaitParams()) -> GaitAnalysis:

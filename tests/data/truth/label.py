@@ -383,6 +383,19 @@ NOTES = {
 }
 
 
+# The gait of each locomotion segment, read from these footfalls (phases of the LH stride, see
+# README): [first frame, end frame), gait. Strides between segments (transitions) are not judged.
+GAITS = {
+    "D1_007": [(90, 593, "pace")],
+    "D1_009": [(200, 350, "pace"), (400, 548, "trot")],
+    "D1_010": [(400, 567, "rotary_gallop")],
+    "D1_001": [],
+    "walk1": [(0, 600, "walk")],
+    "trot1": [(0, 600, "trot")],
+    "jones_walk": [(0, 128, "walk")],
+}
+
+
 def summary(clip):
     """Per stride of LH (touchdown to touchdown): duty factors and the phases of the others."""
     ev, fps, _ = final_events(clip)
@@ -427,6 +440,8 @@ def write_toml(clip, path):
         out.append("touchdown_subframe = [" + ", ".join(f"{c['td_sub']:.2f}" for c in td) + "]")
         out.append("lift_off_subframe = [" + ", ".join(f"{c['lo_sub']:.2f}" for c in lo) + "]")
         out.append("")
+    for a, b, g in GAITS[clip]:
+        out += ["[[gait]]", f"start = {a}", f"end = {b}", f'gait = "{g}"', ""]
     out.append("[notes]")
     out.append("doubts = [")
     out += [f'  "{t}",' for t in NOTES[clip]]

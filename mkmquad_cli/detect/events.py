@@ -1,0 +1,96 @@
+"""Touchdown and lift-off in continuous time: each contact's ends to a fraction of a frame.
+
+The support intervals are whole frames (a foot is down or not in a sample), but the event
+between two samples is not: at 30 fps a stride of 0.3 s is 9 frames, and placing each event on
+a frame biases duty factors and pair lags by up to a frame (11% of that stride). The contact
+signal is the foot's height above its contact level; the event is where that signal crosses
+the contact's own top (its lowest sample plus four robust SDs of the limb's resting noise, at
+least a floor), linearly interpolated between the two samples around the crossing:
+
+* touchdown: the first descent through the top within a frame or so of the detected start
+  (frames ``a - 2 .. a + 1``), at ``k - 1 + (h[k-1] - top) / v`` with ``v`` the descent per
+  frame there (`_slope`);
+* lift-off: the last rise through the top near the detected end (frames ``b - 2 .. b + 1``),
+  likewise.
+
+A crossing that is not seen there (an unknown sample, a foot whose height stays above its top
+while it rolls, a contact at a clip edge) leaves the event at the middle of the frame interval
+that must hold it (``a - 0.5``, ``b - 0.5``): unbiased, and never more than half a frame from the
+truth that the integer frames imply. Times are in frames (float); seconds = frames / fps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core import intervals as iv
+
+#: How far (frames) the crossing may lie from the detected frame on either side.
+REACH = 1
+
+
+def _slope(here: np.ndarray, beyond: np.ndarray) -> np.ndarray:
+    """The foot's vertical speed (per frame) at the crossing: the step across it, or the step
+    before it (touchdown) / after it (lift-off) when that is steeper. A foot that lands between
+    two samples is on its level at the second: the step across the crossing then understates
+    the descent and puts the event late; the neighbouring step's speed does not."""
+    return np.fmax(here, np.where(beyond > 0, beyond, 0.0))
+
+
+def subframe_events(h: np.ndarray, starts: np.ndarray, ends: np.ndarray, floor: float,
+                    sigmas: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous touchdown and lift-off times (frames) of the contacts ``[starts, ends)`` of
+    one limb, from its height ``h`` above the ground (any unit; ``floor``: the least band in the
+    same unit). A contact running from frame 0 has touchdown NaN; one running to the last frame
+    has lift-off NaN (no event inside the clip)."""
+    a = np.asarray(starts, np.int64)
+    b = np.asarray(ends, np.int64)
+    n = len(h)
+    td = np.full(len(a), np.nan)
+    lo = np.full(len(a), np.nan)
+    if not len(a):
+        return td, lo
+    # Each contact's floor is its lowest sample; the noise is the limb's (the median of its
+    # contacts' robust SDs): a short contact's first and last samples, still falling or already
+    # lifting, would widen its own spread and put its top above them.
+    _, mad = iv.median_mad(h, a, b)
+    noise = float(np.nanmedian(mad)) if np.isfinite(mad).any() else 0.0
+    idx, gid = iv.members(a, b)
+    v = h[idx]
+    low = np.full(len(a), np.inf)
+    np.minimum.at(low, gid[np.isfinite(v)], v[np.isfinite(v)])
+    top = np.where(np.isfinite(low), low, np.nan) + max(2 * sigmas * noise, floor)
+    offsets = np.arange(-REACH, REACH + 2)  # k = a-1 .. a+1 (crossing between k-1 and k)
+    prev_end = np.concatenate([[0], b[:-1]])
+    next_start = np.concatenate([a[1:], [n]])
+
+    # touchdown: first k with h[k-1] > top >= h[k]
+    k = a[:, None] + offsets[None, :-1]
+    ok = (k >= np.maximum(prev_end, 1)[:, None]) & (k < b[:, None])
+    kc = np.clip(k, 1, n - 1)
+    hp, hk, hpp = h[kc - 1], h[kc], h[np.maximum(kc - 2, 0)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cross = ok & (hp > top[:, None]) & (hk <= top[:, None])
+        frac = (hp - top[:, None]) / _slope(hp - hk, hpp - hp)
+    first = np.argmax(cross, axis=1)
+    rows = np.arange(len(a))
+    found = cross[rows, first]
+    td[:] = a - 0.5
+    td[found] = (kc[rows, first] - 1 + frac[rows, first])[found]
+    td[a == 0] = np.nan
+
+    # lift-off: last k with h[k] <= top < h[k+1] (crossing between k and k+1)
+    k = b[:, None] - 1 + offsets[None, :-1]  # k = b-2 .. b
+    ok = (k >= a[:, None]) & (k + 1 < np.minimum(next_start, n)[:, None] + 1) & (k + 1 < n)
+    kc = np.clip(k, 0, n - 2)
+    hk, hn, hnn = h[kc], h[kc + 1], h[np.minimum(kc + 2, n - 1)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cross = ok & (hk <= top[:, None]) & (hn > top[:, None])
+        frac = 1.0 - (hn - top[:, None]) / _slope(hn - hk, hnn - hn)
+    last = cross.shape[1] - 1 - np.argmax(cross[:, ::-1], axis=1)
+    found = cross[rows, last]
+    lo[:] = b - 0.5
+    lo[found] = (kc[rows, last] + frac[rows, last])[found]
+    lo[b >= n] = np.nan
+    return td, lo
+

@@ -1,0 +1,79 @@
+"""Speed, stride length, Froude number, turns and the spatial parameters of strides, from the
+girdle centre and the footprints (where positions are given)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+G = 9.81
+UNIT_TO_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+
+def add_kinematics(strides, kin, fps, params) -> None:
+    centre = np.asarray(kin["centre"], float)
+    axes = np.asarray(kin["horizontal"], float)
+    scale = UNIT_TO_M.get(kin.get("units", ""), None)
+    hip = kin.get("hip_height")
+    for s in strides:
+        seg = centre[s.start:s.end + 1] @ axes.T
+        if len(seg) < 2 or not np.isfinite(seg[[0, -1]]).all():
+            continue
+        disp = seg[-1] - seg[0]
+        s.stride_length = float(np.linalg.norm(disp))
+        s.speed = s.stride_length / s.period_s
+        if seg.shape[1] == 2:
+            v = np.diff(seg, axis=0)
+            ok = np.linalg.norm(v, axis=1) > 0
+            if ok.sum() >= 2:
+                ang = np.unwrap(np.arctan2(v[ok, 1], v[ok, 0]))
+                turn = np.degrees(abs(ang[-1] - ang[0]))
+                if turn > params.max_turn_deg:
+                    s.steady = False
+                    s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason, "a turn"]))
+        if scale is not None and hip:
+            s.froude = (s.speed * scale) ** 2 / (G * hip * scale)
+    if "prints" in kin:
+        _add_spatial(strides, kin)
+
+
+def _add_spatial(strides, kin) -> None:
+    """Step length, step width and overreach from the footprints (mid-contact positions)."""
+    axes = np.asarray(kin["horizontal"], float)
+    prints = kin["prints"]  # limb -> (starts (n,), positions (n, dims))
+    centre = np.asarray(kin["centre"], float)
+    ground = {k: (st, pos @ axes.T) for k, (st, pos) in prints.items()}
+
+    def print_at(limb, frame, after=True):
+        st, xy = ground[limb]
+        i = np.searchsorted(st, frame, side="left" if after else "right")
+        i = i if after else i - 1
+        return xy[i] if 0 <= i < len(st) else None
+
+    for s in strides:
+        seg = centre[s.start:s.end + 1] @ axes.T
+        if not np.isfinite(seg[[0, -1]]).all():
+            continue
+        disp = seg[-1] - seg[0]
+        norm = np.linalg.norm(disp)
+        if norm == 0:
+            continue
+        fwd = disp / norm
+        left = np.array([-fwd[1], fwd[0]]) if len(fwd) == 2 else None
+        for pair, (lk, rk) in (("fore", ("LF", "RF")), ("hind", ("LH", "RH"))):
+            if s.touchdown[lk] is None:
+                continue
+            p_l = print_at(lk, s.touchdown[lk])
+            p_r = print_at(rk, s.touchdown[lk])  # the right footfall after the left one
+            if p_l is None or p_r is None:
+                continue
+            s.step_length[pair] = float((p_r - p_l) @ fwd)
+            if left is not None:
+                s.step_width[pair] = float(abs((p_r - p_l) @ left))
+        for side in "LR":
+            hind, fore = f"{side}H", f"{side}F"
+            if s.touchdown[hind] is None:
+                continue
+            p_h = print_at(hind, s.touchdown[hind])
+            p_f = print_at(fore, s.touchdown[hind], after=False)
+            if p_h is not None and p_f is not None:
+                s.overreach[side] = float((p_h - p_f) @ fwd)

@@ -1,0 +1,166 @@
+"""Issue 16: gait numbers a researcher can publish. Each test reproduces one of the failures seen
+(against truth known independently: the generator's continuous events, hand-made footfall
+tables) and holds the fix."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from mkmquad_cli import find_limb_map
+from mkmquad_cli.core.circular import circular_mean_pct, circular_spread_pct
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.gait.strides import analyze_gait
+from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.io.stride_table import stride_frame
+from mkmquad_cli.pipelines.classify import classify_detection
+from mkmquad_cli.pipelines.detect import run_detect
+
+
+def detect_synth(spec: SynthSpec):
+    motion, truth = synthesize(spec)
+    pts = motion.points()
+    return run_detect(Source(points=pts, motion=motion), find_limb_map(pts)), truth
+
+
+def table(period, duty, phases, strides=8, offset=10, jitter=None):
+    """limb -> [start, end) for touchdowns at ``phases`` (fractions) of each stride;
+    ``jitter``: limb -> per-stride phase offsets added in turn."""
+    out = {}
+    for k, ph in phases.items():
+        ivs = []
+        for i in range(strides):
+            p = ph + (jitter[k][i % len(jitter[k])] if jitter and k in jitter else 0.0)
+            a = int(round(offset + (i + p) * period))
+            ivs.append((a, a + int(round(duty * period))))
+        out[k] = ivs
+    return out
+
+
+# 1. frame quantisation: sub-frame events, β/D/lags from continuous times --------------------
+@pytest.mark.parametrize("gait,leg", [("transverse_gallop", 0.25), ("rotary_gallop", 0.15),
+                                      ("transverse_gallop", 0.2)])
+def test_short_strides_at_30_fps_keep_their_gait_and_duty_factor(gait, leg):
+    """The issue's own reproductions: these classified as bound / half_bound at 30 fps."""
+    det, truth = detect_synth(SynthSpec(gait=gait, fps=30, leg_length_m=leg))
+    ga = classify_detection(det)
+    steady = [s for s in ga.strides if s.steady]
+    assert len(steady) >= 3
+    assert {s.gait for s in steady} == {gait}
+    # leads from the generator's phases: transverse LF/LH lead, rotary RF/LH (gaits.toml)
+    lead = ("L", "L") if gait == "transverse_gallop" else ("R", "L")
+    assert all((s.fore_lead, s.hind_lead) == lead for s in steady)
+    assert all(abs(s.duty_hind - 100 * truth.duty) <= 4 for s in steady)
+
+
+def test_detect_reports_touchdown_and_lift_off_in_seconds_to_a_fraction_of_a_frame():
+    det, truth = detect_synth(SynthSpec(gait="trot", fps=30, leg_length_m=0.3, strides=8,
+                                        subframe_offset="random", seed=7))
+    out = det.support.to_dict()["limbs"]
+    errs = []
+    for k in LIMBS:
+        for key, true_key in (("touchdown_s", "touchdown_frames"), ("lift_off_s", "lift_off_frames")):
+            found = np.array([t for t in out[k][key] if t is not None]) * truth.fps
+            for t in truth.limbs[k][true_key]:
+                if 1 < t < truth.frames - 2:
+                    errs.append(np.min(np.abs(found - t)))
+    errs = np.array(errs)
+    assert len(errs) >= 50
+    assert np.median(errs) <= 0.5 and errs.max() <= 1.0
+
+
+def test_stride_table_has_event_times_in_seconds():
+    t = table(50, 0.6, {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75})
+    df = stride_frame(analyze_gait(t, 100.0, 600))
+    for k in LIMBS:
+        assert f"touchdown_s_{k}" in df and f"lift_off_s_{k}" in df
+    row = df.iloc[1]
+    assert row["touchdown_s_LH"] == pytest.approx(row["start_time_s"])
+    assert row["lift_off_s_LH"] - row["touchdown_s_LH"] == pytest.approx(0.30)
+
+
+# 2. no stride lost for where its footfalls fall; linear in strides -----------------------------
+def test_a_hind_that_lands_18_percent_early_loses_no_stride():
+    """A rotary gallop whose non-lead hind lands 17-19% of a stride before the reference: the
+    old fixed window (18% before) took it in some strides and missed it in others."""
+    phases = {"LH": 0.0, "RH": -0.18, "LF": 0.30, "RF": 0.42}
+    t = table(100, 0.3, phases, strides=10, offset=40, jitter={"RH": [0.01, -0.01]})
+    ga = analyze_gait(t, 100.0, 1100)
+    assert len(ga.strides) == 9
+    assert all(s.steady for s in ga.strides[:-1]), [s.unsteady_reason for s in ga.strides]
+    assert {s.gait for s in ga.strides[:-1]} == {"rotary_gallop"}
+
+
+def test_a_contact_past_the_clip_is_said_only_where_it_is_true():
+    t = table(100, 0.6, {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75}, strides=7)
+    n = t["RF"][-3][0] + 45  # the clip ends 45 frames into the last full stride's RF contact
+    t = {k: [(a, min(b, n)) for a, b in v if a < n] for k, v in t.items()}
+    ga = analyze_gait(t, 100.0, n)
+    past = [s for s in ga.strides if "runs past" in (s.unsteady_reason or "")]
+    assert len(past) == 1 and past[0].touchdown["RF"] == t["RF"][-1][0]
+    assert "limb RF's contact runs past the clip's end" in past[0].unsteady_reason
+    assert all(s.steady for s in ga.strides if s not in past)
+
+
+def test_stride_analysis_is_linear_in_the_number_of_strides():
+    """Issue 20: time per stride at 10x the strides within 1.3x of the small case (best of
+    alternated rounds, one run)."""
+    phases = {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75}
+    small = table(40, 0.6, phases, strides=100)
+    big = table(40, 0.6, phases, strides=1000)
+    best = {100: np.inf, 1000: np.inf}
+    for _ in range(3):
+        for n, t in ((100, small), (1000, big)):
+            t0 = time.process_time()
+            analyze_gait(t, 100.0, 40 * (n + 2))
+            best[n] = min(best[n], (time.process_time() - t0) / n)
+    assert best[1000] <= 1.3 * best[100], best
+
+
+# 4. circular means and spreads -----------------------------------------------------------------
+def test_circular_mean_of_97_and_9_percent_is_3_not_53():
+    assert circular_mean_pct([97.4, 9.3]) == pytest.approx(3.35, abs=0.01)
+    assert circular_spread_pct([50, 50]) == pytest.approx(0.0, abs=1e-6)
+    assert circular_spread_pct([97.4, 9.3]) == pytest.approx(circular_spread_pct([40, 51.9]), abs=1e-9)
+
+
+def test_a_pace_bout_reports_its_circular_mean_limb_phase():
+    """Pace strides with D = 97.4% and 9.3% in turn: the bout's D is ~3%, not 53% ("trot")."""
+    t = table(100, 0.5, {"LH": 0.0, "LF": 0.0, "RH": 0.5, "RF": 0.5}, strides=10,
+              jitter={"LF": [-0.026, 0.093], "RF": [-0.026, 0.093]})
+    ga = analyze_gait(t, 100.0, 1100)
+    (bout,) = ga.bouts
+    assert bout.gait == "pace"
+    assert min(bout.mean_limb_phase, 100 - bout.mean_limb_phase) < 5
+    assert 4 < bout.limb_phase_spread < 10
+
+
+# 5. impossible values are not steady, with a reason --------------------------------------------
+def test_a_duty_factor_over_100_percent_is_not_steady_and_says_why():
+    t = table(100, 0.6, {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75}, strides=8)
+    rh = t["RH"]
+    t["RH"] = rh[:3] + [(rh[3][0], rh[3][0] + 250)] + rh[6:]  # RH stands through 2.5 strides
+    ga = analyze_gait(t, 100.0, 900)
+    bad = [s for s in ga.strides if s.duty_factor["RH"] is not None and s.duty_factor["RH"] >= 1]
+    assert bad
+    for s in bad:
+        assert not s.steady and "duty factor RH 250% outside (0, 100%)" in s.unsteady_reason
+    assert all(s.duty_factor[k] is None or 0 < s.duty_factor[k] < 1
+               for s in ga.strides if s.steady for k in LIMBS)
+
+
+# 6. every stride without a gait says why -------------------------------------------------------
+def test_every_stride_without_a_gait_has_a_machine_readable_reason():
+    # hind pair symmetric, fore pair at 35%: no Howell gait
+    t = table(100, 0.6, {"LH": 0.0, "RH": 0.5, "LF": 0.2, "RF": 0.55}, strides=6)
+    ga = analyze_gait(t, 100.0, 800)
+    blank = [s for s in ga.strides if s.gait is None]
+    assert blank and all(s.reason for s in blank)
+    steady_blank = [s for s in blank if s.steady]
+    assert steady_blank and all(s.reason.startswith("fore pair phase 35%") for s in steady_blank)
+    df = stride_frame(ga)
+    assert df.loc[df["gait"].isna(), "reason"].notna().all()
+    assert all(s.reason is None for s in ga.strides if s.gait is not None)
