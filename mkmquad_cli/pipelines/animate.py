@@ -227,22 +227,19 @@ def _safe(name: str) -> str:
 
 
 def metrics(an: Animation) -> dict:
-    """Timing and quality figures of a run."""
+    """Timing and quality figures of a run; the foot figures are measured from the output
+    postures (the BVH's feet), not from the runtime's support states (`engine.quality`)."""
+    from .quality import quality
+
     legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T  # (4, C)
-    slide = 0.0
-    ext = an.joints["extremity"]
-    for j in range(4):
-        for c in range(len(an.names)):
-            on = np.flatnonzero(np.diff(np.concatenate([[0], an.stance[:, j, c], [0]])
-                                        .astype(int)))
-            for a, b in zip(on[::2], on[1::2], strict=True):
-                x = ext[a:b, :, j, c]
-                slide = max(slide, float(np.linalg.norm(x - x[0], axis=1).max() / legs[j, c]))
+    q = quality(an.joints["extremity"], legs, terrain_from(an.scenario.terrain),
+                1.0 / an.scenario.fps, an.clamped, an.names, an.transitions)
     budget_ms = 1e3 / an.scenario.fps
     return {"frames": an.frames, "characters": len(an.names),
             "step_ms": {"mean": float(an.step_ms.mean()), "p95": float(np.percentile(
                 an.step_ms, 95)), "max": float(an.step_ms.max())},
             "real_time_factor": float(budget_ms / max(an.step_ms.mean(), 1e-9)),
-            "foot_slide_leglen_max": slide,
-            "clamped_leg_frames": int(an.clamped.sum()),
+            "foot_slide_leglen_max": q["worst"].get("slide_leglen", 0.0),
+            "pop_leglen_s_max": q["worst"].get("pop_leglen_s", 0.0),
+            "clamped_leg_frames": int(an.clamped.sum()), "quality": q,
             "transitions": an.transitions, "motion_gaits": an.motion_gaits}

@@ -126,7 +126,7 @@ walk = "{SCENES / 'walk_loop.s4d'}"
 trot = "{SCENES / 'trot_loop.s4d'}"
 [[character]]
 name = "dog"
-morphology = "{SCENES / 'dog.toml'}"
+morphology = "{SAMPLES / 'bodies' / 'dog.toml'}"
 [[command]]
 at_s = 0.0
 character = "dog"

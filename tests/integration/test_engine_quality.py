@@ -1,0 +1,109 @@
+"""Every sample scenario, judged from the written BVH as an animator would (issue 19): a reader
+and forward kinematics of the test's own (`bvh_measure`), the terrain, and a foot "down" when
+within the contact height of the ground. No foot slides more than 1% of its leg while down, in
+or out of transitions; no pop (no foot's velocity changes between two frames by more than twice
+the most any of the scene's motions changes it when played alone); no foot under the terrain;
+and `--metrics` reports the same figures."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+from bvh_measure import feet, measure
+from testdata import SAMPLES
+from typer.testing import CliRunner
+
+from mkmquad_cli.cli.app import app
+from mkmquad_cli.engine.scenario import read_scenario
+from mkmquad_cli.engine.terrain import terrain_from
+
+SCENES = SAMPLES / "scenarios"
+BODIES = SAMPLES / "bodies"
+runner = CliRunner()
+SCENARIOS = sorted(p.name for p in SCENES.glob("*.toml"))
+
+
+def _run(scene, out):
+    res = runner.invoke(app, ["animate", str(scene), "-o", str(out), "--metrics",
+                              str(out.with_suffix(".json"))])
+    assert res.exit_code == 0, res.output
+    return json.loads(out.with_suffix(".json").read_text())
+
+
+def _outputs(report):
+    from pathlib import Path
+
+    return [Path(p) for p in report["outputs"]]
+
+
+@pytest.fixture(scope="module")
+def steady_pop(tmp_path_factory):
+    """Per motion file, the largest foot velocity change of the motion played alone on flat
+    ground by the dog for 3 s (measured from its BVH as below)."""
+    cache = {}
+
+    def of(motion_file):
+        if motion_file not in cache:
+            d = tmp_path_factory.mktemp("steady")
+            scene = d / "s.toml"
+            scene.write_text(f"""[scene]
+duration_s = 3.0
+[motions]
+m = "{motion_file}"
+[[character]]
+name = "dog"
+morphology = "{BODIES / 'dog.toml'}"
+[[command]]
+at_s = 0.0
+character = "dog"
+action = "start"
+motion = "m"
+""")
+            rep = _run(scene, d / "s.bvh")
+            tips, legs, dt = feet(_outputs(rep)[0])
+            cache[motion_file] = measure(tips, legs, dt, lambda x, z: np.zeros_like(x))["pop"]
+        return cache[motion_file]
+
+    return of
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_no_skating_no_pop_measured_from_the_bvh(name, tmp_path, steady_pop):
+    scene = SCENES / name
+    sc = read_scenario(scene)
+    ground = terrain_from(sc.terrain)
+    report = _run(scene, tmp_path / "out.bvh")
+    q = report["quality"]
+    limit = 2.0 * max(steady_pop(str(p)) for p in sc.motions.values())
+    for path, char in zip(_outputs(report), sc.characters, strict=True):
+        tips, legs, dt = feet(path)
+        t = np.arange(len(tips)) * dt
+        whole = measure(tips, legs, dt, ground)
+        mine = q["characters"][char.name]
+        # --metrics reports what the BVH shows
+        assert mine["slide_leglen"] == pytest.approx(whole["slide"], abs=1e-4)
+        assert mine["pop_leglen_s"] == pytest.approx(whole["pop"], rel=1e-3, abs=1e-3)
+        assert mine["penetration_leglen"] == pytest.approx(whole["penetration"], abs=1e-4)
+        assert abs(mine["skating_frames"] - whole["skating_frames"]) <= 2
+        assert whole["slide"] <= 0.01, (char.name, whole)
+        assert whole["pop"] <= limit, (char.name, whole, limit)
+        assert whole["penetration"] <= 0.005, (char.name, whole)
+        for tr in q["transitions"]:
+            if tr["character"] != char.name:
+                continue
+            window = (t >= tr["from_s"] - 1e-9) & (t <= tr["to_s"] + 1e-9)
+            w = measure(tips, legs, dt, ground, window)
+            assert tr["slide_leglen"] == pytest.approx(w["slide"], abs=1e-4)
+            assert tr["pop_leglen_s"] == pytest.approx(w["pop"], rel=1e-3, abs=1e-3)
+            assert w["slide"] <= 0.01 and w["pop"] <= limit, (char.name, tr, w)
+
+
+def test_every_scenario_says_what_it_shows():
+    for name in SCENARIOS:
+        text = (SCENES / name).read_text()
+        assert text.startswith("# "), name
+        tomllib.loads(text)
