@@ -31,6 +31,7 @@ from ..core.normalized import NormalizedMotion
 from ..core.workspace import Workspace, apply, broadcast, count, scratch
 from ..encode.joint_rotations import to_world
 from ..encode.leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
+from .contacts import FootContacts
 
 _LEG_CHANNELS = ("leg_direction", "leg_scalars", "plane_leg", "plane_upper", "plane_distal")
 #: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.
@@ -101,6 +102,13 @@ class MotionBank:
     body: np.ndarray  # (3, 3, N)
     legs: dict[str, np.ndarray]  # channel -> (3, 4, N)
     support: np.ndarray  # (4, N) bool, stance
+    to_touchdown: np.ndarray | None = None  # (4, N) frames from each frame to the next stance
+
+    def __post_init__(self):
+        if self.to_touchdown is None:
+            self.to_touchdown = np.zeros(self.support.shape)
+            for s0, n in zip(self.start, self.length, strict=True):
+                self.to_touchdown[:, s0:s0 + n] = frames_to_touchdown(self.support[:, s0:s0 + n])
 
     @classmethod
     def of(cls, motions: dict[str, NormalizedMotion]) -> MotionBank:
@@ -126,6 +134,20 @@ class MotionBank:
                    ground, components(np.concatenate(roots)),
                    np.ascontiguousarray(body.transpose(1, 2, 0)),
                    {k: components(cat[k]) for k in _LEG_CHANNELS}, cat["support"].T == 1)
+
+
+def frames_to_touchdown(support: np.ndarray) -> np.ndarray:
+    """Per leg and frame of a cyclic support (4, n), the frames until the leg is next down
+    (0 where it is down; a leg never down: n)."""
+    n = support.shape[1]
+    out = np.full(support.shape, float(n))
+    for j in range(4):
+        down = np.flatnonzero(support[j])
+        if len(down):
+            nxt = np.concatenate([down, down + n])
+            k = np.searchsorted(nxt, np.arange(n))
+            out[j] = nxt[k] - np.arange(n)
+    return out
 
 
 def _turn(v: np.ndarray, axis: np.ndarray, cos: np.ndarray, sin: np.ndarray,
@@ -195,8 +217,6 @@ class Crowd:
         a = np.radians(np.zeros(c) if heading_deg is None else np.asarray(heading_deg, float))
         cos, sin, zero, one = np.cos(a), np.sin(a), np.zeros(c), np.ones(c)
         self.heading = np.array([[cos, zero, sin], [zero, one, zero], [-sin, zero, cos]])
-        self.footprint = np.zeros((3, 4, c))
-        self.planted = np.zeros((4, c), bool)
         self.t = None
         #: Per character, the foot posture its supports take: 0 keep the motion's, 1
         #: plantigrade (metapodials flat), 2 digitigrade or 3 unguligrade (metapodials raised).
@@ -215,6 +235,8 @@ class Crowd:
         self._raised_min = RAISED_MIN_LEGLEN * (self.upper + self.distal)
         self._length_f = bank.length.astype(float)
         self._ws = Workspace()
+        self.contacts = FootContacts(c, self.upper + self.distal)
+        self._dt = 0.0
 
     @classmethod
     def of(cls, bank: MotionBank, targets, terrain, **kw) -> Crowd:
@@ -351,6 +373,8 @@ class Crowd:
         legs = {k: self._lerp(ws, k, b.legs[k], *frames) for k in _LEG_CHANNELS}
         support = np.take(b.support, frames[0], axis=1, out=ws("support", (4, len(phase)), bool),
                           mode="clip")
+        legs["to_touchdown"] = np.take(b.to_touchdown, frames[0], axis=1,
+                                       out=ws("to_touchdown", (4, len(phase))), mode="clip")
         return root, body, legs, support
 
     def _advance(self, ws: Workspace, phase: np.ndarray, motion: np.ndarray, dt: float,
@@ -368,7 +392,7 @@ class Crowd:
         """All characters at scenario time ``t`` (steps must come in increasing time). The
         result's arrays are overwritten by the next step."""
         dt = 0.0 if self.t is None else t - self.t
-        self.t = t
+        self.t, self._dt = t, dt
         velocity, height, body, legs, stance = self._posture(t, dt)
         root, body, shoulder = self._place(velocity, height, body)
         return self._legs(root, body, shoulder, legs, stance)
@@ -443,6 +467,7 @@ class Crowd:
             apply(np.multiply, legs[k], keep, legs[k])
             legs[k] += apply(np.multiply, legs_b[k], w, legs_b[k])
         np.copyto(stance, stance_b, where=blending)
+        np.copyto(legs["to_touchdown"], legs_b["to_touchdown"], where=blending)
         done = np.greater_equal(t, self.blend_to, out=ws("done", (c,), bool))
         done &= blending
         if count(done):  # the new motion is now the only one
@@ -495,6 +520,7 @@ class Crowd:
                 legs[ch] += apply(np.multiply, legs_k[ch], wk[1:], legs_k[ch])
             apply(np.greater, wk[1:], best, more)
             np.copyto(stance, stance_k, where=more)
+            np.copyto(legs["to_touchdown"], legs_k["to_touchdown"], where=more)
             apply(np.maximum, best, wk[1:], best)
         return stance
 
@@ -579,16 +605,25 @@ class Crowd:
         wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper, self.distal,
                                            s, ws.sub("leg"))
         foot = self._stance_foot(np.subtract(ext, wrist, out=ws("foot", vec)))
-        # Footprints: set on touchdown on the terrain where the foot comes down, dropped on lift.
-        landing = np.logical_not(self.planted, out=ws("landing", shape, bool))
-        landing &= stance
-        if count(landing):
-            ground = self.terrain(ext[0], ext[2], ws=ws.sub("terrain"))
-            np.copyto(self.footprint[0], ext[0], where=landing)
-            np.copyto(self.footprint[1], ground, where=landing)
-            np.copyto(self.footprint[2], ext[2], where=landing)
-        self.planted[...] = stance
-        np.copyto(ext, self.footprint, where=stance)
+        # Contacts (engine.contacts): planted feet stay on their footprints until the motion
+        # lifts them; swings are planned from the footprint to the motion's footfall. The whole
+        # distal part follows its tip: wrist += (tip − the motion's tip).
+        moved = ws("moved_tip", vec)
+        moved[...] = ext
+        fps = np.take(self.bank.fps, self.motion, out=ws("fps", (shape[1],)), mode="clip")
+        fps *= self.rate
+        np.maximum(fps, 1e-9, out=fps)
+        swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
+        base = self.terrain(root[0], root[2], ws=ws.sub("base"))
+        changing = np.greater_equal(self.next_motion, 0, out=ws("changing", (shape[1],), bool))
+        for k in range(EXTRA_ACTIONS):
+            changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
+                                                                         bool))
+        planted = self.contacts.update(ws.sub("contacts"), self._dt, ext, stance, swing_s,
+                                       self.terrain, base, changing)
+        np.subtract(ext, moved, out=moved)
+        wrist += moved
+        stance = planted
         np.copyto(wrist, np.subtract(ext, foot, out=foot), where=stance)
         self._lower_girdles(ws.sub("girdles"), root, body, shoulder, wrist, ext, stance)
         # Swing feet stay above the terrain: lift = where(stance, 0, -min(ext_y − ground, 0)).
@@ -619,7 +654,8 @@ class Crowd:
     def _lower_girdles(self, ws, root, body, shoulder, wrist, ext, stance) -> None:
         """h_bust / h_root (in place): lower each girdle until its stance legs reach their
         wrists. The body stays rigid: the hind girdle (and the root) come down by translating
-        the body, the fore girdle by pitching it about the hind girdle; swinging legs follow."""
+        the body, the fore girdle by pitching it about the hind girdle; swinging tips stay
+        where their swing puts them (engine.contacts)."""
         shape = stance.shape
         c = shape[1]
         v = np.subtract(shoulder, wrist, out=ws("v", (3,) + shape))
@@ -665,8 +701,4 @@ class Crowd:
             body[:, i] = _turn(column, axis, cos, sin, ws.sub("turn"))
         moved = to_world(body, self.girdles, out=ws("moved", (3,) + shape), ws=ws)
         apply(np.add, moved, root[:, None], moved)
-        moved -= shoulder
-        shoulder += moved
-        swing = np.logical_not(stance, out=ws("swing", shape, bool))
-        np.copyto(wrist, np.add(wrist, moved, out=v), where=swing)
-        np.copyto(ext, np.add(ext, moved, out=v), where=swing)
+        shoulder[...] = moved  # swinging tips keep the place their swing plan gives them

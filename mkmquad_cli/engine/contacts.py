@@ -1,0 +1,320 @@
+"""Foot contacts that hold through every transition (docs/engine.md, "Contacts").
+
+The sampled (and blended) motion proposes, per foot, a tip position and a support flag; this
+layer decides where the tip really is, for a crowd at once (arrays (…, 4, C)):
+
+- **Planted.** A foot that touches down gets a footprint on the terrain where it is and stays
+  there until it lifts, whatever state the automaton (or a blend of two) is in: the motion no
+  longer supports it *and* its support lasted MIN_STANCE_S or its tip has left the ground
+  (above the contact height, or LEAVE_LEGLEN from the footprint).
+- **Swing, planned.** At lift-off the foot's swing is planned: it starts from the footprint, its
+  duration is the time the motion gives to its next touchdown (at the character's rate, at
+  least MIN_SWING_S). Along the swing, with s its progress (0…1), m the minimum-jerk profile
+  10u³ − 15u⁴ + 6u⁵ of u = (s − RISE)/(1 − 2·RISE) clipped to 0…1 (zero velocity and
+  acceleration at both ends), the tip's ground-plane position is (1 − m)·footprint + m·(the
+  motion's tip) and its height over the terrain the larger of m·(the motion's own clearance)
+  and CLEARANCE_LEGLEN·sin²(πs) leg lengths: it leaves the ground without velocity, rises
+  before it moves (it is above the contact height before u > 0) and comes down vertically
+  on the motion's own footfall.
+- **Touchdown when the plan says so.** A swing ends on the frame the motion puts the foot
+  down (or its tip touches: within CONTACT_LEGLEN of its ground) with the swing done and the
+  tip within the contact height. A foot the motion puts down otherwise (a gait change cut its
+  swing short, or its tip is still high) lands by a planned *landing*: from its position and
+  velocity at that frame, the ground-plane velocity falls as (1 − u)³ to zero (it is nearly
+  still before the tip is low) and the height is a
+  cubic Hermite to the ground with zero end velocity, over the swing's remaining time (between
+  LAND_MIN_S and LAND_MAX_S): no jump of position, a bounded change of velocity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.workspace import Workspace, count
+
+#: The swing's least clearance over the terrain at mid-swing (leg lengths).
+CLEARANCE_LEGLEN = 0.06
+#: A landing the motion asks for lasts between these times (seconds).
+LAND_MIN_S = 0.10
+LAND_MAX_S = 0.25
+#: Within this height (leg lengths) a swinging foot of the motion touches the ground.
+CONTACT_LEGLEN = 0.02
+#: A planted foot whose motion tip has gone this far from it (leg lengths) lifts.
+LEAVE_LEGLEN = 0.35
+#: A planned swing's acceleration stays under this (leg lengths per second²).
+ACCEL_LEGLEN = 100.0
+#: A support that ends after lasting this long lifts the foot at once (seconds).
+MIN_STANCE_S = 0.1
+#: A swing lasts at least this long (seconds).
+MIN_SWING_S = 0.15
+#: The share of a planned swing at its start where the tip only rises, and the progress at
+#: which it begins its landing.
+RISE = 0.15
+LAND_AT = 0.7
+#: A planned swing's least clearance at mid-swing (leg lengths).
+PLANNED_CLEARANCE_LEGLEN = 0.15
+
+
+class FootContacts:
+    """Per-foot state of a crowd (4, C): planted, footprint, swing progress and landing."""
+
+    def __init__(self, c: int, legs: np.ndarray):
+        shape = (4, c)
+        self.planted = np.zeros(shape, bool)
+        self.footprint = np.zeros((3,) + shape)
+        self.progress = np.ones(shape)  # swing progress s (1: no swing under way)
+        self.rate = np.zeros(shape)  # swing progress per second
+        self.clear = CLEARANCE_LEGLEN * np.asarray(legs, float)  # (4, C)
+        self.contact = CONTACT_LEGLEN * np.asarray(legs, float)
+        self.clear_planned = PLANNED_CLEARANCE_LEGLEN * np.asarray(legs, float)
+        self.leave2 = (LEAVE_LEGLEN * np.asarray(legs, float)) ** 2
+        self.landing = np.zeros(shape, bool)  # a planned landing is under way
+        self.land_from = np.zeros((3,) + shape)  # its start: x, height over the terrain, z
+        self.land_v = np.zeros((3,) + shape)  # its start velocity (height rate in [1])
+        self.land_u = np.zeros(shape)  # its progress (0…1)
+        self.land_rate = np.zeros(shape)
+        self.prev_stance = np.zeros(shape, bool)
+        self.down_s = np.zeros(shape)  # time since touchdown
+        self.prev_tip = np.zeros((3,) + shape)  # the motion's tips at the last frame
+        self.accel = ACCEL_LEGLEN * np.asarray(legs, float)
+        self.planned = np.zeros(shape, bool)  # the swing under way is a planned one
+        self.offset = np.zeros((3,) + shape)  # a following swing's start: footprint − tip
+        self.prev = np.zeros((3,) + shape)  # last frame's tips, and their heights
+        self.prev_h = np.zeros(shape)
+        self.started = False
+
+    def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
+               swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray
+               ) -> np.ndarray:
+        """Move the tips ``ext`` (3, 4, C, the motion's, in place) to where the contacts put
+        them; ``stance`` (4, C) the motion's support flags, ``swing_s`` (4, C) the time the
+        motion gives each foot to its next touchdown, ``base`` (C,) the terrain's height under
+        each character's root (the level the motion's own heights are measured from),
+        ``changing`` (C,) the characters whose motion is changing (a gait change or a blend of
+        actions: their swings are planned, the others follow the motion). Returns the planted
+        mask."""
+        shape = stance.shape
+        planted, s = self.planted, self.progress
+        clear_m = np.subtract(ext[1], base, out=ws("clear_m", shape))
+        tip_v = np.subtract(ext, self.prev_tip, out=ws("tip_v", ext.shape))  # × dt
+        self.prev_tip[...] = ext
+        # Lift-off: a planted foot lifts when the motion no longer supports it and its tip has
+        # left the ground (risen above the contact height, or gone LEAVE_LEGLEN from the
+        # footprint): a flag that flickers during a gait change lifts nothing.
+        # lifting = planted & ~stance & (clear_m > contact | |ext − footprint|² > leave²)
+        lifting = np.greater(clear_m, self.contact, out=ws("lifting", shape, bool))
+        gap = ws("gap", shape)
+        np.subtract(ext[0], self.footprint[0], out=gap)
+        np.multiply(gap, gap, out=gap)
+        gap_z = np.subtract(ext[2], self.footprint[2], out=ws("gap_z", shape))
+        gap += np.multiply(gap_z, gap_z, out=gap_z)
+        lifting |= np.greater(gap, self.leave2, out=ws("far", shape, bool))
+        # ... or its support ended after a stance of at least MIN_STANCE_S (a flag that
+        # flickers on for a frame or two during a gait change lifts nothing)
+        settled = np.greater_equal(self.down_s, MIN_STANCE_S, out=ws("settled", shape, bool))
+        settled &= self.prev_stance
+        lifting |= settled
+        lifting &= planted
+        lifting &= np.logical_not(stance, out=ws("up", shape, bool))
+        if count(lifting):
+            np.copyto(s, 0.0, where=lifting)
+            r = np.maximum(swing_s, MIN_SWING_S, out=ws("swing_s", shape))
+            np.copyto(self.planned, np.broadcast_to(changing, shape), where=lifting)
+            if count(self.planned) and self.started:
+                self._stretch(ws.sub("stretch"), dt, ext, tip_v, r)
+            np.divide(1.0, r, out=r)
+            np.copyto(self.rate, r, where=lifting)
+            np.copyto(planted, False, where=lifting)
+            # the gap from the motion's tip of the last frame (its lift began then): the
+            # foot moves, and rises, on its first swing frame as the motion's tip did
+            gap = np.subtract(self.footprint, ext, out=ws("offset", ext.shape))
+            gap += tip_v
+            np.subtract(tip_v[1], clear_m, out=gap[1])  # height over the terrain: from 0
+            np.copyto(self.offset, gap, where=lifting)
+        swinging = np.logical_not(planted, out=ws("swinging", shape, bool))
+        free = np.logical_not(self.landing, out=ws("free", shape, bool))
+        free &= swinging  # swinging on the plan, not landing
+        step = np.multiply(self.rate, dt, out=ws("step", shape))
+        np.copyto(step, 0.0, where=np.logical_not(free, out=ws("fixed", shape, bool)))
+        s += step
+        np.minimum(s, 1.0, out=s)
+        height = ws("h", shape)  # each tip's height over the terrain
+        height.fill(0.0)
+        if count(swinging):
+            out = self._swing(ws, ext, s, terrain, base, height)
+            if count(self.landing):
+                self._land(ws.sub("land"), dt, out, height, terrain)
+            np.copyto(ext, out, where=swinging)
+        low = np.less_equal(height, self.contact, out=ws("low", shape, bool))
+        done = np.greater_equal(s, 1.0 - 1e-9, out=ws("done", shape, bool))
+        # Touchdown on the plan: the swing done, the tip low, the motion down or touching.
+        touch = np.less_equal(clear_m, self.contact, out=ws("touch", shape, bool))
+        touch |= stance
+        touch &= done
+        touch &= low
+        touch &= free
+        # The motion puts down a foot its plan cannot land now: a planned landing begins.
+        ask = np.logical_and(free, stance, out=ws("ask", shape, bool))
+        ask &= np.logical_not(self.planned, out=ws("following", shape, bool))
+        # A planned swing lands by plan from LAND_AT of its progress, still high.
+        late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
+        late &= self.planned
+        late &= free
+        ask |= late
+        ask &= np.logical_not(touch, out=ws("not_touch", shape, bool))
+        if count(ask) and self.started:
+            self._begin_landing(ws.sub("begin"), dt, ask, ext, height)
+        # Landings that are over touch down too.
+        over = np.greater_equal(self.land_u, 1.0 - 1e-9, out=ws("over", shape, bool))
+        over &= self.landing
+        touch |= over
+        if not self.started:  # the first frame: the motion's supports are down
+            touch |= np.logical_and(swinging, stance, out=ws("first", shape, bool))
+        if count(touch):
+            ground = terrain(ext[0], ext[2], ws=ws.sub("terrain"))
+            np.copyto(self.footprint[0], ext[0], where=touch)
+            np.copyto(self.footprint[1], ground, where=touch)
+            np.copyto(self.footprint[2], ext[2], where=touch)
+            planted |= touch
+            np.copyto(self.landing, False, where=touch)
+            np.copyto(s, 1.0, where=touch)
+        self.prev_stance[...] = stance
+        self.down_s += dt
+        np.copyto(self.down_s, 0.0, where=touch)
+        np.copyto(ext, self.footprint, where=planted)
+        np.copyto(height, 0.0, where=planted)
+        self.prev[...] = ext
+        self.prev_h[...] = height
+        self.started = True
+        return planted
+
+    def _swing(self, ws, ext, s, terrain, base, height) -> np.ndarray:
+        """The swing tips (3, 4, C), their heights over the terrain into ``height``. A
+        *following* swing (the motion is not changing) is the motion's own tip plus the gap
+        it had at lift-off (footprint − tip), fading out by the minimum-jerk m(s): exactly
+        the motion once the gap is closed, so a steady gait plays as captured. A *planned*
+        swing (started during a change) goes from the footprint to the motion's tip by
+        m((s − RISE)/(1 − 2·RISE)): it rises before it moves and comes down vertically. Both
+        keep at least CLEARANCE_LEGLEN·sin²(πs) over the terrain."""
+        shape = s.shape
+        m = _min_jerk(s, ws("m", shape))
+        keep = np.subtract(1.0, m, out=ws("keep", shape))
+        out = ws("out", ext.shape)
+        for i in (0, 2):  # following: ext + (1 − m) · offset
+            np.multiply(self.offset[i], keep, out=out[i])
+            out[i] += ext[i]
+        h = np.subtract(ext[1], base, out=height)  # the motion's own clearance
+        h += np.multiply(self.offset[1], keep, out=ws("term", shape))
+        if count(self.planned):
+            u = np.subtract(s, RISE, out=ws("u", shape))
+            u /= LAND_AT - RISE
+            np.clip(u, 0.0, 1.0, out=u)
+            mp = _min_jerk(u, ws("mp", shape))
+            kp = np.subtract(1.0, mp, out=ws("kp", shape))
+            plan = ws("plan", shape)
+            for i in (0, 2):  # planned: (1 − m') · footprint + m' · ext
+                np.multiply(self.footprint[i], kp, out=plan)
+                plan += np.multiply(ext[i], mp, out=ws("term", shape))
+                np.copyto(out[i], plan, where=self.planned)
+            np.subtract(ext[1], base, out=plan)
+            plan *= mp
+            np.copyto(h, plan, where=self.planned)
+        arc = np.multiply(s, np.pi, out=ws("arc", shape))
+        np.sin(arc, out=arc)
+        np.multiply(arc, arc, out=arc)
+        floor = ws("floor", shape)
+        floor[...] = self.clear
+        np.copyto(floor, self.clear_planned, where=self.planned)
+        arc *= floor
+        np.maximum(h, arc, out=h)
+        out[1] = terrain(out[0], out[2], ws=ws.sub("terrain"))
+        out[1] += h
+        return out
+
+    def _stretch(self, ws, dt, ext, tip_v, duration) -> None:
+        """Planned swings last long enough for their travel (in place on ``duration``,
+        where planned): a minimum-jerk move over D in T peaks at 5.77·D/T² of acceleration,
+        so T ≥ √(5.77·D/ACCEL), D the gap from the footprint to the motion's tip plus the
+        tip's travel over the predicted swing."""
+        shape = duration.shape
+        d = ws("d", shape)
+        np.hypot(np.subtract(ext[0], self.footprint[0], out=ws("dx", shape)),
+                 np.subtract(ext[2], self.footprint[2], out=ws("dz", shape)), out=d)
+        v = np.hypot(tip_v[0], tip_v[2], out=ws("v", shape))
+        v *= duration
+        v /= max(dt, 1e-9)
+        d += v
+        d *= 5.77
+        d /= self.accel
+        np.sqrt(d, out=d)
+        np.copyto(duration, np.maximum(duration, d, out=d), where=self.planned)
+
+    def _begin_landing(self, ws, dt, ask, ext, height) -> None:
+        """Landings for the feet ``ask``: from their tips now (``ext``, this frame's swing
+        position) and their velocity since the last frame, over the swing's remaining time."""
+        shape = ask.shape
+        np.copyto(self.land_from[0], ext[0], where=ask)
+        np.copyto(self.land_from[1], height, where=ask)
+        np.copyto(self.land_from[2], ext[2], where=ask)
+        v = ws("v", (3,) + shape)
+        for i in (0, 2):
+            np.subtract(ext[i], self.prev[i], out=v[i])
+        np.subtract(height, self.prev_h, out=v[1])
+        v /= max(dt, 1e-9)
+        np.copyto(self.land_v, v, where=ask)
+        rest = np.subtract(1.0, self.progress, out=ws("rest", shape))
+        rest /= np.maximum(self.rate, 1e-9, out=ws("rate", shape))
+        np.clip(rest, LAND_MIN_S, LAND_MAX_S, out=rest)
+        np.copyto(self.land_rate, np.divide(1.0, rest, out=rest), where=ask)
+        np.copyto(self.land_u, 0.0, where=ask)
+        self.landing |= ask
+
+    def _land(self, ws, dt, out, height, terrain) -> None:
+        """The landing tips (in ``out`` and ``height``, where landing): with T its duration
+        and u its progress, ground plane p0 + v0·T·(1 − (1 − u)⁴)/4 (velocity v0 (1 − u)³),
+        height h0·(2u³ − 3u² + 1) + w0·T·(u³ − 2u² + u) (a cubic Hermite to the ground
+        with zero end velocity), at least 0."""
+        shape = self.land_u.shape
+        u = self.land_u
+        step = np.multiply(self.land_rate, dt, out=ws("step", shape))
+        np.copyto(step, 0.0, where=np.logical_not(self.landing, out=ws("idle", shape, bool)))
+        u += step
+        np.minimum(u, 1.0, out=u)
+        span = np.divide(1.0, np.maximum(self.land_rate, 1e-9, out=ws("span", shape)),
+                         out=ws("span", shape))
+        u2 = np.multiply(u, u, out=ws("u2", shape))
+        glide = np.subtract(1.0, u, out=ws("glide", shape))
+        np.power(glide, 4, out=glide)
+        np.subtract(1.0, glide, out=glide)
+        glide *= span
+        glide /= 4.0  # T (1 − (1 − u)⁴) / 4
+        x = ws("x", (3,) + shape)
+        for i in (0, 2):
+            np.multiply(self.land_v[i], glide, out=x[i])
+            x[i] += self.land_from[i]
+        u3 = np.multiply(u2, u, out=ws("u3", shape))
+        h00 = np.multiply(u3, 2.0, out=ws("h00", shape))
+        h00 -= np.multiply(u2, 3.0, out=ws("tmp", shape))
+        h00 += 1.0
+        h10 = np.subtract(u3, np.multiply(u2, 2.0, out=ws("tmp", shape)), out=ws("h10", shape))
+        h10 += u
+        h10 *= span
+        h = np.multiply(self.land_from[1], h00, out=ws("h", shape))
+        h += np.multiply(self.land_v[1], h10, out=h10)
+        np.maximum(h, 0.0, out=h)
+        x[1] = terrain(x[0], x[2], ws=ws.sub("terrain"))
+        x[1] += h
+        np.copyto(out, x, where=self.landing)
+        np.copyto(height, h, where=self.landing)
+
+
+def _min_jerk(s: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """m(s) = s³ (10 − 15 s + 6 s²), into ``out``."""
+    np.multiply(s, 6.0, out=out)
+    out -= 15.0
+    out *= s
+    out += 10.0
+    out *= s
+    out *= s
+    out *= s
+    return out
