@@ -51,6 +51,9 @@ MIN_SWING_S = 0.15
 #: which it begins its landing.
 RISE = 0.15
 LAND_AT = 0.7
+#: A support flag that comes on before this share of a following swing is done (a flicker
+#: of the blended flags) does not cut the swing short.
+ASK_AFTER = 0.5
 #: A planned swing's least clearance at mid-swing (leg lengths).
 PLANNED_CLEARANCE_LEGLEN = 0.15
 
@@ -156,6 +159,7 @@ class FootContacts:
         # The motion puts down a foot its plan cannot land now: a planned landing begins.
         ask = np.logical_and(free, stance, out=ws("ask", shape, bool))
         ask &= np.logical_not(self.planned, out=ws("following", shape, bool))
+        ask &= np.greater_equal(s, ASK_AFTER, out=ws("half", shape, bool))
         # A planned swing lands by plan from LAND_AT of its progress, still high.
         late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
         late &= self.planned
@@ -273,7 +277,7 @@ class FootContacts:
         """The landing tips (in ``out`` and ``height``, where landing): with T its duration
         and u its progress, ground plane p0 + v0·T·(1 − (1 − u)⁴)/4 (velocity v0 (1 − u)³),
         height h0·(2u³ − 3u² + 1) + w0·T·(u³ − 2u² + u) (a cubic Hermite to the ground
-        with zero end velocity), at least 0."""
+        with zero end velocity), kept above the contact height until u = 0.75."""
         shape = self.land_u.shape
         u = self.land_u
         step = np.multiply(self.land_rate, dt, out=ws("step", shape))
@@ -301,7 +305,16 @@ class FootContacts:
         h10 *= span
         h = np.multiply(self.land_from[1], h00, out=ws("h", shape))
         h += np.multiply(self.land_v[1], h10, out=h10)
-        np.maximum(h, 0.0, out=h)
+        # ... kept above the contact height until its last quarter (the glide is over by
+        # then): h = max(h, 1.2 · contact · (1 − m((u − 0.75) / 0.25)))
+        late = np.subtract(u, 0.75, out=ws("late", shape))
+        late /= 0.25
+        np.clip(late, 0.0, 1.0, out=late)
+        floor = _min_jerk(late, ws("floor", shape))
+        np.subtract(1.0, floor, out=floor)
+        floor *= self.contact
+        floor *= 1.2
+        np.maximum(h, floor, out=h)
         x[1] = terrain(x[0], x[2], ws=ws.sub("terrain"))
         x[1] += h
         np.copyto(out, x, where=self.landing)

@@ -615,7 +615,9 @@ class Crowd:
         np.maximum(fps, 1e-9, out=fps)
         swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
         base = self.terrain(root[0], root[2], ws=ws.sub("base"))
-        changing = np.greater_equal(self.next_motion, 0, out=ws("changing", (shape[1],), bool))
+        # the posture is changing: a gait change blending (from its switch on) or actions
+        changing = np.isfinite(self.blend_from, out=ws("changing", (shape[1],), bool))
+        changing &= np.less_equal(self.blend_from, self.t, out=ws("begun", (shape[1],), bool))
         for k in range(EXTRA_ACTIONS):
             changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
                                                                          bool))

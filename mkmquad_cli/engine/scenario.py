@@ -23,6 +23,10 @@ MAX_FRAMES = 10_000_000
 MAX_CHARACTERS = 100_000
 MAX_COMMANDS = 1_000_000
 MAX_TEXT_BYTES = 16 * 1024 * 1024
+#: characters × frames: what a run records (about 600 bytes per character-frame) and steps.
+MAX_CHARACTER_FRAMES = 2_000_000
+#: positions are within this distance of the origin (units of the scene).
+MAX_COORDINATE = 1e6
 ACTIONS = ("start", "stop", "priority", "gait", "speed")
 TERRAINS = ("flat", "slope", "heightmap")
 PATTERNS = ("plantigrade", "digitigrade", "unguligrade")
@@ -207,12 +211,17 @@ def _build(doc: dict, path: Path, check: bool) -> Scenario:
         pos = f.t.get("position", [0.0, 0.0, 0.0])
         if not (isinstance(pos, list) and len(pos) == 3 and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                for v in pos)):
-            f.fail("position", f"must be 3 finite numbers, not {pos!r:.40}")
+                and abs(v) <= MAX_COORDINATE for v in pos)):
+            f.fail("position", f"must be 3 numbers within ±{MAX_COORDINATE:g}, not {pos!r:.40}")
         characters.append(Character(name, skeleton, morphology, tuple(float(v) for v in pos),
                                     f.number("heading_deg", 0.0, lo=-360.0, hi=360.0),
                                     f.text("pattern", choices=PATTERNS)))
     names = [c.name for c in characters]
+    work = len(characters) * (int(round(duration * fps)) + 1)
+    if work > MAX_CHARACTER_FRAMES:
+        top.fail("character", f"× frames asks for {len(characters)} × "
+                              f"{int(round(duration * fps)) + 1} = {work} character-frames; at "
+                              f"most {MAX_CHARACTER_FRAMES} (shorten the scene or the crowd)")
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         top.fail("character", f"names {dup!r} twice")
@@ -255,7 +264,12 @@ def _terrain(f: _Fields, check: bool) -> Terrain:
     f.unknown({"kind", "height", "slope_deg", "direction_deg", "heightmap", "cell", "scale"})
     kind = f.text("kind", "flat", choices=TERRAINS)
     heightmap = f.file("heightmap", check, required=kind == "heightmap")
-    return Terrain(kind, f.number("height", 0.0, lo=-1e6, hi=1e6),
+    scale = f.number("scale", 1.0, lo=-1e6, hi=1e6)
+    if check and kind == "heightmap":  # its header, dtype and values, before any run
+        from .terrain import load_heightmap
+
+        load_heightmap(heightmap, scale)
+    return Terrain(kind, f.number("height", 0.0, lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
                    f.number("slope_deg", 0.0, lo=-60.0, hi=60.0),
                    f.number("direction_deg", 0.0, lo=-360.0, hi=360.0), heightmap,
                    f.number("cell", 1.0, positive=True, hi=1e6),

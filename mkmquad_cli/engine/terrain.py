@@ -98,18 +98,24 @@ def terrain_from(spec) -> Flat | Slope | HeightMap:
         return Flat(spec.height)
     if spec.kind == "slope":
         return Slope(spec.slope_deg, spec.direction_deg, spec.height)
-    return HeightMap(load_heightmap(spec.heightmap) * spec.scale, spec.cell, spec.height)
+    return HeightMap(load_heightmap(spec.heightmap, spec.scale) * spec.scale, spec.cell,
+                     spec.height)
 
 
-def load_heightmap(path: str | Path) -> np.ndarray:
-    """A height map from a .npy array or an image (grey levels 0…1), at least 2×2."""
+#: Limits that keep a hostile height map small: samples, and the size of any single value.
+MAX_HEIGHTMAP_SAMPLES = 16_000_000  # 4000 × 4000 (128 MB as float64)
+MAX_HEIGHT = 1e6
+
+
+def load_heightmap(path: str | Path, scale: float = 1.0) -> np.ndarray:
+    """A height map from a .npy array or an image (grey levels 0…1), at least 2×2, at most
+    MAX_HEIGHTMAP_SAMPLES samples, of numbers whose heights (× ``scale``) stay within
+    ±MAX_HEIGHT. A size is judged from the file's header before anything is allocated."""
     path = Path(path)
     if path.suffix.lower() == ".npy":
-        try:
-            a = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as e:
-            raise MkmquadError(f"not a numpy array file ({e})", path) from None
+        a = _read_npy(path)
     else:
+        _check_image_header(path)
         import cv2
 
         img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
@@ -123,4 +129,54 @@ def load_heightmap(path: str | Path) -> np.ndarray:
     if a.ndim != 2 or min(a.shape) < 2 or not np.all(np.isfinite(a)):
         raise MkmquadError(f"a height map must be a finite 2-D array of at least 2×2, not "
                            f"{a.shape}", path)
+    top = float(np.abs(a).max()) * abs(scale)
+    if not top <= MAX_HEIGHT:
+        raise MkmquadError(f"a height of {top:.3g} (value × scale); heights are at most "
+                           f"{MAX_HEIGHT:g}", path)
     return a
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    """A .npy array, its header checked first: a numeric dtype, two dimensions, at most
+    MAX_HEIGHTMAP_SAMPLES samples, and no more data claimed than the file holds."""
+    fmt = np.lib.format
+    try:
+        with open(path, "rb") as f:
+            version = fmt.read_magic(f)
+            read = fmt.read_array_header_2_0 if version >= (2, 0) else fmt.read_array_header_1_0
+            shape, fortran, dtype = read(f, max_header_size=10_000)
+            offset = f.tell()
+    except (ValueError, OSError, SyntaxError, TypeError) as e:
+        raise MkmquadError(f"not a numpy array file ({e})", path) from None
+    if dtype.kind not in "biuf" or dtype.hasobject:
+        raise MkmquadError(f"a height map holds numbers, not {dtype}", path)
+    if len(shape) != 2:
+        raise MkmquadError(f"a height map is 2-D, not of shape {shape}", path)
+    samples = int(np.prod(shape, dtype=object))
+    if samples > MAX_HEIGHTMAP_SAMPLES:
+        raise MkmquadError(f"a height map of {shape[0]}×{shape[1]} = {samples} samples; at most "
+                           f"{MAX_HEIGHTMAP_SAMPLES}", path)
+    need = samples * dtype.itemsize
+    have = path.stat().st_size - offset
+    if need > have:
+        raise MkmquadError(f"the header claims {shape[0]}×{shape[1]} {dtype} ({need} bytes) but "
+                           f"the file holds {have}", path)
+    try:
+        return np.load(path, allow_pickle=False)
+    except (ValueError, OSError) as e:
+        raise MkmquadError(f"not a numpy array file ({e})", path) from None
+
+
+def _check_image_header(path: Path) -> None:
+    """A PNG's size from its IHDR chunk, refused above MAX_HEIGHTMAP_SAMPLES before decoding
+    (other formats rely on OpenCV's own limit, CV_IO_MAX_IMAGE_PIXELS)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(24)
+    except OSError as e:
+        raise MkmquadError(f"cannot open: {e.strerror}", path) from None
+    if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
+        width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+        if width * height > MAX_HEIGHTMAP_SAMPLES:
+            raise MkmquadError(f"an image of {width}×{height} = {width * height} samples; at "
+                               f"most {MAX_HEIGHTMAP_SAMPLES}", path)

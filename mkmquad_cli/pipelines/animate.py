@@ -229,7 +229,7 @@ def _safe(name: str) -> str:
 def metrics(an: Animation) -> dict:
     """Timing and quality figures of a run; the foot figures are measured from the output
     postures (the BVH's feet), not from the runtime's support states (`engine.quality`)."""
-    from .quality import quality
+    from ..engine.quality import quality
 
     legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T  # (4, C)
     q = quality(an.joints["extremity"], legs, terrain_from(an.scenario.terrain),
