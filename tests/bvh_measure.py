@@ -126,7 +126,7 @@ def measure(tips: np.ndarray, legs: np.ndarray, dt: float, ground, frames=None) 
         p = tips[:, j] / legs[j]
         h = (tips[:, j, 1] - ground(tips[:, j, 0], tips[:, j, 2])) / legs[j]
         down = h <= CONTACT_LEGLEN
-        out["penetration"] = max(out["penetration"], float(np.max(-h[frames], initial=0.0)))
+        out["penetration"] = max(out["penetration"], float(np.max(-h[frames], initial=0.0))) + 0.0
         start = 0
         for i in range(f):
             if down[i] and (i == 0 or not down[i - 1]):

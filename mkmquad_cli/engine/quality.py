@@ -58,7 +58,7 @@ def foot_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
     return {"slide_leglen": float(slide.max(initial=0.0)),
             "skating_frames": int(skating.sum()),
             "pop_leglen_s": float(jump.max(initial=0.0)),
-            "penetration_leglen": float(max(below.max(initial=0.0), 0.0))}
+            "penetration_leglen": max(float(below.max(initial=0.0)), 0.0) + 0.0}
 
 
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
