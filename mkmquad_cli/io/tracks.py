@@ -23,6 +23,7 @@ import pandas as pd
 
 from ..core.errors import TrackFormatError, UnsupportedFormatError
 from ..core.points import UP_AXES, Points
+from ..core.text import clean_name
 from .hdf5 import DEFAULT_MAX_FRAMES
 from .rows import check_row_lengths
 
@@ -128,7 +129,7 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
     pos[~np.isfinite(pos)] = np.nan
     fps, fps_source = _fps(options, path)
     return Points(
-        names=tuple(str(p) for p in parts),
+        names=point_names(parts, path),
         positions=pos,
         fps=fps,
         up_axis=options.up_axis or ("-y" if dims == 2 else "z"),
@@ -232,7 +233,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
         raise TrackFormatError(f"up axis must be one of {UP_AXES}", path)
     fps, fps_source = _fps(options, path)
     return Points(
-        names=tuple(names),
+        names=point_names(names, path),
         positions=pos,
         fps=fps,
         up_axis=up,
@@ -373,7 +374,7 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
     if fps is None and labels.videos:
         fps = getattr(labels.videos[0], "fps", None)
     return Points(
-        names=tuple(n.name for n in labels.skeleton.nodes),
+        names=point_names((n.name for n in labels.skeleton.nodes), path),
         positions=pos,
         fps=float(fps) if fps else FALLBACK_FPS,
         up_axis=options.up_axis or "-y",
@@ -413,7 +414,7 @@ def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points
         except (KeyError, IndexError):
             units = "unknown"
     return Points(
-        names=names,
+        names=point_names(names, path),
         positions=pos,
         fps=float(options.fps or rate),
         up_axis=options.up_axis or "z",
@@ -424,6 +425,18 @@ def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def point_names(names, path: Path) -> tuple[str, ...]:
+    """Names from data are data: control and format characters removed (`clean_name`), and
+    names that then collide or vanish refused."""
+    out = tuple(clean_name(n) for n in names)
+    if any(not n for n in out):
+        raise TrackFormatError("a point name is empty (or only control characters)", path)
+    if len(set(out)) != len(out):
+        dup = next(n for n in out if out.count(n) > 1)
+        raise TrackFormatError(f"two points are named {dup!r}", path)
+    return out
 
 
 def _read_bytes(path: Path) -> bytes:

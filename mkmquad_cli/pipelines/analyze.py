@@ -12,6 +12,7 @@ from pathlib import Path
 from ..core.gait_types import GaitAnalysis
 from ..core.limbs import LimbMap
 from ..core.source import Source
+from ..core.text import md_escape, md_unescape
 from ..detect.params import SupportParams
 from ..detect.support import mean_duration_s
 from ..gait.params import GaitParams
@@ -93,12 +94,13 @@ def report_markdown(a: Analysis) -> str:
     pts = a.source.points
     info = describe(a.source, a.detection.limb_map)
     sup, ga = a.detection.support, a.gait
-    name = Path(pts.source).name
+    name = md_escape(Path(pts.source).name)  # names from data are data (core/text.py)
+    units = md_escape(pts.units)
     lines = [
         f"# Gait analysis: {name}",
         "",
-        f"- **File**: `{name}` ({info['format']}, {pts.dims}-D, {pts.n_frames} frames at "
-        f"{pts.fps:.5g} fps = {pts.duration_s:.2f} s, units {pts.units})",
+        f"- **File**: {name} ({info['format']}, {pts.dims}-D, {pts.n_frames} frames at "
+        f"{pts.fps:.5g} fps = {pts.duration_s:.2f} s, units {units})",
         f"- **Gait**: {ga.gait or 'none classified'}; {len(ga.bouts)} bout(s), "
         f"{len(ga.transitions)} transition(s), {sum(s.steady for s in ga.strides)} steady of "
         f"{len(ga.strides)} strides",
@@ -114,7 +116,7 @@ def report_markdown(a: Analysis) -> str:
     for i, b in enumerate(ga.bouts):
         lines.append(f"| {i} | {b.start}–{b.end} | {b.gait} | {b.strides} | "
                      f"{_fmt(b.mean_beta, '.0f')} | {_fmt(b.mean_limb_phase, '.0f')} | "
-                     f"{_fmt(b.mean_speed)} {pts.units}/s | {_fmt(b.automaton_match, '.2f')} |")
+                     f"{_fmt(b.mean_speed)} {units}/s | {_fmt(b.automaton_match, '.2f')} |")
     if not ga.bouts:
         lines.append("| – | – | no bout of two steady strides | – | – | – | – | – |")
     for t in ga.transitions:
@@ -124,14 +126,14 @@ def report_markdown(a: Analysis) -> str:
               "| limb | point | supports | mean stance (s) | duty factor |", "|---|---|---|---|---|"]
     for k, ls in sup.limbs.items():
         mean = mean_duration_s(ls.stance, sup.fps)
-        lines.append(f"| {k} | {ls.point} | {len(ls.stance)} | {_fmt(mean)} | "
+        lines.append(f"| {k} | {md_escape(ls.point)} | {len(ls.stance)} | {_fmt(mean)} | "
                      f"{_fmt(ls.duty_factor, '.2f')} |")
     lines += ["", "## Figures", ""]
     for fname, caption in FIGURES.items():
         lines += [f"![{caption}]({fname})", "", f"*{caption}.*", ""]
     warnings = info["warnings"] + sup.warnings + ga.warnings
     if warnings:
-        lines += ["## Warnings", ""] + [f"- {w}" for w in warnings] + [""]
+        lines += ["## Warnings", ""] + [f"- {md_escape(w)}" for w in warnings] + [""]
     lines += ["## Method", "",
               "Supports: lowest foot point under a height threshold above a fitted ground plane "
               "and slower than a speed threshold (fractions of the leg length), with hysteresis "
@@ -143,12 +145,16 @@ def report_markdown(a: Analysis) -> str:
 
 
 def report_html(a: Analysis, md: str) -> str:
-    """The report as one self-contained HTML page (figures embedded)."""
+    """The report as one self-contained HTML page (figures embedded).
+
+    Only the figures this module wrote are embedded, read from the paths it chose (`FIGURES`):
+    an image line that is not one of them is text, whatever the Markdown says."""
     body = []
     in_table = False
+    figures = {f"![{caption}]({fname})": fname for fname, caption in FIGURES.items()}
     for line in md.splitlines():
         if line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [_inline(c.strip()) for c in re.split(r"(?<!\\)\|", line.strip("|"))]
             if set("".join(cells)) <= set("-–: "):
                 continue
             if not in_table:
@@ -162,13 +168,12 @@ def report_html(a: Analysis, md: str) -> str:
             body.append("</table>")
             in_table = False
         if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+            body.append(f"<h1>{html.escape(md_unescape(line[2:]))}</h1>")
         elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            m = re.match(r"!\[(.*)\]\(([^()]*)\)$", line)
-            data = base64.b64encode((a.outdir / m.group(2)).read_bytes()).decode()
-            alt = html.escape(m.group(1))
+            body.append(f"<h2>{html.escape(md_unescape(line[3:]))}</h2>")
+        elif line in figures:
+            data = base64.b64encode((a.outdir / figures[line]).read_bytes()).decode()
+            alt = html.escape(FIGURES[figures[line]])
             body.append(f'<img alt="{alt}" src="data:image/png;base64,{data}">')
         elif line.startswith("- "):
             body.append(f"<p>• {_inline(line[2:])}</p>")
@@ -185,7 +190,16 @@ def report_html(a: Analysis, md: str) -> str:
 
 
 def _inline(text: str) -> str:
-    t = html.escape(text)
+    """Bold, italics and code of the report's own Markdown; an escaped character (all text from
+    data is escaped, core/text.py) is set aside first, so it is never read as syntax."""
+    kept: list[str] = []
+
+    def keep(m):
+        kept.append(m.group(1))
+        return f"\0{len(kept) - 1}\0"
+
+    t = html.escape(re.sub(r"\\(.)", keep, text.replace("\0", "")), quote=False)
     t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
     t = re.sub(r"\*(.+?)\*", r"<i>\1</i>", t)
-    return re.sub(r"`(.+?)`", r"<code>\1</code>", t)
+    t = re.sub(r"`(.+?)`", r"<code>\1</code>", t)
+    return re.sub("\0(\\d+)\0", lambda m: html.escape(kept[int(m.group(1))]), t)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.limbs import LIMBS
+from ..core.text import mpl_escape
 from ..detect.support import Support
 from .common import LIMB_COLOURS, plt, save_figure
 
@@ -45,14 +46,15 @@ def detector_view(support: Support, path: str | Path, title: str | None = None) 
             ax.tick_params(labelsize=8)
             if row == 0:
                 ax.set_title(("Foot height above its contact level" if col == 0 else
-                              "Foot speed") + f" — point {ls.point}" * (col == 0), fontsize=9)
+                              "Foot speed") + f" — point {mpl_escape(ls.point)}" * (col == 0),
+                             fontsize=9)
             if row == 0 and col == 1:
                 ax.legend(fontsize=7, loc="upper right")
         axes[row, 0].text(0.005, 0.95, f"{len(ls.stance)} supports", transform=axes[row, 0]
                           .transAxes, fontsize=7, va="top")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)", fontsize=8)
-    name = title or Path(support.source).name
+    name = mpl_escape(title or Path(support.source).name)  # '$' would start mathtext
     fig.suptitle(f"{name}: supports shaded, unknown hatched; pattern {support.pattern}"
                  f" ({support.pattern_basis})", fontsize=10)
     fig.tight_layout()

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.limbs import LIMBS
+from ..core.text import mpl_escape
 from .common import LIMB_COLOURS, plt, save_figure
 
 
@@ -49,7 +50,7 @@ def stick_figures(bodies: list[tuple[str, np.ndarray, np.ndarray, dict]], path: 
                     ax.plot(xs[tip], ys[tip], "o", ms=4, color=LIMB_COLOURS[k],
                             mfc=LIMB_COLOURS[k] if filled else "white")
         ax.set_aspect("equal")
-        ax.set_title(title, fontsize=9, loc="left")
+        ax.set_title(mpl_escape(title), fontsize=9, loc="left")
         ax.tick_params(labelsize=7)
     fig.suptitle("side view, frames left to right (travel removed); filled feet are in support",
                  fontsize=9)
