@@ -147,4 +147,7 @@ app.command()(animate)
 
 
 def main() -> None:
-    app()
+    """The ``mkmquad`` command: in a forked child, so that a native crash is one line."""
+    from .guard import run_guarded
+
+    run_guarded(app)

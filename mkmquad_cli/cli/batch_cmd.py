@@ -27,10 +27,17 @@ def batch(
                                     "analyze (a row per stride, plus the bouts table), encode "
                                     "(an S4D file per input, a row per file).")]
     = "classify",
-    workers: Annotated[int, typer.Option("--workers", help="Local processes (0 = one per core, "
-                                         "1 = serial, no Dask).", min=0)] = 0,
+    workers: Annotated[int, typer.Option("--workers", help="Local processes at a time (0 = one "
+                                         "per core, 1 = one file at a time); each file runs in "
+                                         "a process of its own, so a crash costs only that "
+                                         "file.", min=0)] = 0,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="A running Dask "
                                                   "scheduler, tcp://HOST:PORT.")] = None,
+    file_timeout: Annotated[float | None, typer.Option("--file-timeout", help="Seconds one file "
+                                                       "may take; a file over it (or whose "
+                                                       "process crashes) is tried once more, "
+                                                       "then recorded in the errors table.",
+                                                       min=0.001)] = None,
     json_out: JsonOpt = False,
     inputs: InputOptions = InputOptions(),
     detection: SupportParams = SupportParams(),
@@ -58,7 +65,8 @@ def batch(
     options = BatchOptions(task=do, inputs=inputs, detection=detection)
     with typer.progressbar(length=len(files), label=f"{do}", file=sys.stderr) as bar:
         summary = run_batch(files, options, output, workers=workers, scheduler=scheduler,
-                            progress=lambda r: bar.update(1))
+                            progress=lambda r: bar.update(1), file_timeout=file_timeout,
+                            warn=lambda m: typer.echo(f"\nmkmquad: warning: {m}", err=True))
         bar.update(summary.skipped)
     if json_out:
         from dataclasses import asdict

@@ -1,11 +1,68 @@
-"""Atomic output: a file appears whole or not at all."""
+"""Atomic output: a file appears whole or not at all.
+
+The temp file is ``.<name>.<pid>.<random>.part`` beside the target. An interrupted write removes
+it (any exception, Ctrl-C, and SIGTERM, which the CLI turns into an exit); a write killed outright
+(SIGKILL, a native crash) leaves it, and the next write to the same target removes every temp file
+of that target whose process is gone (`remove_stale`).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
+import time
 from pathlib import Path
+
+#: A temp file of the old naming (no pid in it) is stale after this long.
+STALE_AFTER_S = 3600.0
+
+
+def remove_stale(path: str | Path) -> list[Path]:
+    """Remove the temp files left beside ``path`` by writes to it whose process is dead."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    removed = []
+    try:
+        candidates = list(folder.glob(f".{_glob_escape(path.name)}.*.part"))
+    except OSError:
+        return removed
+    for tmp in candidates:
+        middle = tmp.name[len(path.name) + 2:-len(".part")]
+        pid = middle.split(".", 1)[0]
+        try:
+            if pid.isdigit() and "." in middle:
+                alive = _alive(int(pid))
+            else:
+                alive = time.time() - tmp.stat().st_mtime < STALE_AFTER_S
+            if not alive:
+                tmp.unlink()
+                removed.append(tmp)
+        except OSError:
+            continue
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def _glob_escape(name: str) -> str:
+    return "".join(f"[{c}]" if c in "*?[]" else c for c in name)
+
+
+def _temp(path: Path) -> tuple[int, str]:
+    remove_stale(path)
+    return tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".part",
+                            dir=path.parent or ".")
 
 
 def _umask() -> int:
@@ -24,7 +81,7 @@ def _publish(tmp: str | Path, path: Path) -> None:
 def atomic_write(path: str | Path, mode: str = "w", **open_kwargs):
     """Open a temp file beside ``path``; rename it over ``path`` only if the block succeeds."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
+    fd, tmp = _temp(path)
     try:
         with os.fdopen(fd, mode, **open_kwargs) as f:
             yield f
@@ -41,7 +98,7 @@ def atomic_write(path: str | Path, mode: str = "w", **open_kwargs):
 def atomic_path(path: str | Path):
     """A temp path beside ``path`` for writers that want a file name (pyarrow, numpy)."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
+    fd, tmp = _temp(path)
     os.close(fd)
     try:
         yield Path(tmp)

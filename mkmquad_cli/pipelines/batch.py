@@ -25,6 +25,7 @@ from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
 from ..io.atomic import atomic_path, atomic_write
+from .batch_run import run_dask, run_local
 from .load import InputOptions
 
 TASKS = ("detect", "classify", "analyze", "encode")
@@ -174,12 +175,16 @@ class BatchSummary:
 
 def run_batch(files: list[Path], options: BatchOptions, output: str | Path,
               workers: int = 0, scheduler: str | None = None,
-              progress: Callable[[dict], None] = lambda r: None) -> BatchSummary:
+              progress: Callable[[dict], None] = lambda r: None,
+              file_timeout: float | None = None,
+              warn: Callable[[str], None] = lambda message: None) -> BatchSummary:
     """Process ``files`` and write ``output`` (.parquet or .csv), its ``_bouts`` and
     ``_errors`` tables beside it, and per-file artefacts in the folder ``<output stem>_files``.
 
-    ``workers``: 0 = one per core, 1 = serial in this process; ``scheduler``: the address of a
-    running Dask scheduler (``tcp://host:port``) to use instead of local processes."""
+    ``workers``: local processes at a time (0 = one per core), each file in a process of its own
+    so that a crash or a hang (``file_timeout`` seconds) costs only that file (`batch_run`);
+    ``scheduler``: the address of a running Dask scheduler (``tcp://host:port``) to use instead.
+    ``warn`` receives what the batch is waiting for when a Dask cluster makes no progress."""
     if options.task not in TASKS:
         raise MkmquadError(f"--do must be one of {', '.join(TASKS)}")
     output = Path(output)
@@ -198,12 +203,16 @@ def run_batch(files: list[Path], options: BatchOptions, output: str | Path,
             json.dump(result, fh, default=_json_default, sort_keys=True)
         progress(result)
 
+    if file_timeout is not None and not file_timeout > 0:
+        raise MkmquadError(f"--file-timeout must be positive, got {file_timeout}")
     if todo:
-        if workers == 1 and scheduler is None:
-            for f in todo:
-                keep(process_file(str(f), options, str(outdir)))
+        if scheduler is None:
+            import os
+
+            run_local(todo, process_file, (options, str(outdir)), workers or os.cpu_count() or 1,
+                      file_timeout, keep)
         else:
-            _run_dask(todo, options, outdir, workers, scheduler, keep)
+            _run_dask(todo, options, outdir, scheduler, keep, file_timeout, warn)
     results = [json.loads((parts / names[f]).read_text()) for f in files]
     _write_tables(results, output)
     rows = sum(len(r["rows"]) for r in results)
@@ -216,31 +225,17 @@ def run_batch(files: list[Path], options: BatchOptions, output: str | Path,
                         skipped=skipped, rows=rows, gaits=dict(sorted(gaits.items())))
 
 
-def _run_dask(todo, options, outdir, workers, scheduler, keep) -> None:
-    import os
+def _run_dask(todo, options, outdir, scheduler, keep, file_timeout, warn) -> None:
+    from dask.distributed import Client
 
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        n = workers or os.cpu_count() or 1
-        # One process per core: numerical libraries must not start their own thread pools in
-        # each worker (the workers inherit this environment), or they fight over the cores.
-        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-            os.environ.setdefault(var, "1")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1")
-        client = Client(cluster)
     try:
-        futures = [client.submit(process_file, str(f), options, str(outdir), pure=False,
-                                 key=f"mkmquad-{i}-{Path(f).name}") for i, f in enumerate(todo)]
-        for fut in as_completed(futures):
-            keep(fut.result())
+        client = Client(scheduler, timeout=30)
+    except OSError as e:
+        raise MkmquadError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
+    try:
+        run_dask(client, todo, process_file, (options, str(outdir)), file_timeout, keep, warn)
     finally:
         client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def _json_default(o):
