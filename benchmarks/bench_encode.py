@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_io import make_big_bvh  # noqa: E402
+from common import write_big_bvh as make_big_bvh  # noqa: E402
 
 from mkmquad_cli.core.kinematics import forward_kinematics  # noqa: E402
 from mkmquad_cli.core.source import Source  # noqa: E402
