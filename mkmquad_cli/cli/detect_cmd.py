@@ -10,7 +10,6 @@ import typer
 
 from ..detect.params import SupportParams
 from ..io.support_table import write_support_table
-from ..pipelines.detect import format_support_text, repairs_summary, run_detect
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from ..pipelines.track import REFILL_BELOW
 from .common import handle_errors, print_json
@@ -21,6 +20,27 @@ VideoOpt = Annotated[Path | None, typer.Option("--video", help="The video the 2-
 OverlayOpt = Annotated[Path | None, typer.Option("--overlay", help="Write the video with the "
                                                  "points, support states and footfall strip "
                                                  "drawn: .mp4 or .avi.")]
+
+
+
+# The detection pipeline (and scipy under it) is imported when a command runs, not when the CLI
+# starts: `mkmquad --help` and `mkmquad info` never load it (tests/unit/test_startup.py).
+def run_detect(*args, **kwargs):
+    from ..pipelines.detect import run_detect as run
+
+    return run(*args, **kwargs)
+
+
+def repairs_summary(*args, **kwargs):
+    from ..pipelines.detect import repairs_summary as summary
+
+    return summary(*args, **kwargs)
+
+
+def format_support_text(*args, **kwargs):
+    from ..pipelines.detect import format_support_text as fmt
+
+    return fmt(*args, **kwargs)
 
 
 def draw_overlay(video, overlay, det, bouts=None) -> None:

@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .skeleton import Skeleton
 
@@ -59,4 +58,6 @@ class NormalizedMotion:
         return replace(self, arrays={k: v[frames] for k, v in self.arrays.items()})
 
     def body_matrices(self) -> np.ndarray:
+        from scipy.spatial.transform import Rotation  # here, not at start-up
+
         return Rotation.from_quat(self.arrays["body_rotation"]).as_matrix()
