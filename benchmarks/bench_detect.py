@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import json
 import pstats
 import sys
 import tempfile
@@ -69,6 +70,15 @@ def main() -> None:
         t_d = time.perf_counter()
         parse, fk, detect = min(parse, t_b - t_a), min(fk, t_c - t_b), min(detect, t_d - t_c)
         ratios.append((t_d - t_c) / (t_c - t_a))
+    # Peak RSS of one detection: the kernel's high-water mark, reset just before it.
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+    with open("/proc/self/statm") as f:
+        before = int(f.read().split()[1]) * 4096
+    detect_support(pts, lm)
+    with open("/proc/self/status") as f:
+        hwm = next(int(ln.split()[1]) * 1024 for ln in f if ln.startswith("VmHWM:"))
+    table = pts.positions.nbytes
     print(f"{args.frames} frames, {len(pts.names)} points")
     print(f"  parse            {parse:7.2f} s")
     print(f"  FK               {fk:7.2f} s")
@@ -78,6 +88,11 @@ def main() -> None:
     print(f"  detection / (parse + FK) = {detect / (parse + fk):.1%} of the best times "
           f"(target < 20%); round by round {min(ratios):.1%}-{max(ratios):.1%}, "
           f"median {float(np.median(ratios)):.1%}")
+    print(f"  peak RSS growth of detection: {(hwm - before) / 1e6:.0f} MB for a "
+          f"{table / 1e6:.0f} MB position table -> {(hwm - before) / table:.2f}x (target <= 2)")
+    print("SUMMARY " + json.dumps({"bench": "bench_detect", "frames": args.frames,
+                                   "detect_over_parse_fk": round(detect / (parse + fk), 3),
+                                   "rss_over_table": round((hwm - before) / table, 2)}))
     tmp.cleanup()
 
 

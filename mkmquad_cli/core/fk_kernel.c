@@ -144,13 +144,21 @@ static PyObject *fk(PyObject *self, PyObject *args)
         n_pos += pos_col[i] >= 0;
     }
     size_t per_block = (size_t)P * 12 + 3 * (size_t)n_ang + (size_t)n_pos + 12;
-    work = PyMem_Malloc(sizeof(double) * BLOCK * per_block + (size_t)P);
+    work = PyMem_Malloc(sizeof(double) * BLOCK * per_block + (size_t)P
+                        + sizeof(Py_ssize_t) * (size_t)(n_ang + n_pos + 2));
     if (!work) { PyErr_NoMemory(); goto done; }
     double *Rw = work, *Pw = Rw + (size_t)P * 9 * BLOCK, *ang = Pw + (size_t)P * 3 * BLOCK;
     double *sn = ang + (size_t)n_ang * BLOCK, *cs = sn + (size_t)n_ang * BLOCK;
     double *tr = cs + (size_t)n_ang * BLOCK, *ident = tr + (size_t)n_pos * BLOCK;
     char *is_parent = (char *)(ident + 12 * BLOCK);
     memset(is_parent, 0, (size_t)P);
+    /* the columns read, in the order the angle and translation rows hold them */
+    Py_ssize_t *ang_col = (Py_ssize_t *)(((uintptr_t)(is_parent + P) + 7) & ~(uintptr_t)7);
+    Py_ssize_t *tr_col = ang_col + n_ang;
+    for (Py_ssize_t i = 0, a = 0, t = 0; i < 3 * P; i++) {
+        if (rot_axis[i] >= 0) ang_col[a++] = (Py_ssize_t)rot_col[i];
+        if (pos_col[i] >= 0) tr_col[t++] = (Py_ssize_t)pos_col[i];
+    }
     for (Py_ssize_t i = 1; i < P; i++) is_parent[parents[i]] = 1;
     for (int e = 0; e < 12 * BLOCK; e++) ident[e] = 0.0;
     for (int f = 0; f < BLOCK; f++) ident[0 * BLOCK + f] = ident[4 * BLOCK + f] = ident[8 * BLOCK + f] = 1.0;
@@ -159,13 +167,16 @@ static PyObject *fk(PyObject *self, PyObject *args)
     for (Py_ssize_t f0 = 0; f0 < F; f0 += BLOCK) {
         Py_ssize_t n = F - f0 < BLOCK ? F - f0 : BLOCK;
         /* gather the block's angles and translations, frame-major -> channel rows */
-        for (Py_ssize_t f = 0; f < n; f++) {
-            const double *row = values + (f0 + f) * C;
-            Py_ssize_t a = 0, t = 0;
-            for (Py_ssize_t i = 0; i < 3 * P; i++) {
-                if (rot_axis[i] >= 0) ang[(a++) * BLOCK + f] = row[rot_col[i]];
-                if (pos_col[i] >= 0) tr[(t++) * BLOCK + f] = row[pos_col[i]];
-            }
+        const double *blk = values + f0 * C;
+        for (Py_ssize_t a = 0; a < n_ang; a++) {
+            const double *src = blk + ang_col[a];
+            double *dst = ang + a * BLOCK;
+            for (Py_ssize_t f = 0; f < n; f++) dst[f] = src[f * C];
+        }
+        for (Py_ssize_t a = 0; a < n_pos; a++) {
+            const double *src = blk + tr_col[a];
+            double *dst = tr + a * BLOCK;
+            for (Py_ssize_t f = 0; f < n; f++) dst[f] = src[f * C];
         }
         for (Py_ssize_t a = 0; a < n_ang; a++)
             sincos_deg(ang + a * BLOCK, sn + a * BLOCK, cs + a * BLOCK, n);
@@ -188,11 +199,11 @@ static PyObject *fk(PyObject *self, PyObject *args)
                 rotate(n, R, (axis + 1) % 3, (axis + 2) % 3, sn + a * BLOCK, cs + a * BLOCK);
             }
         }
-        /* scatter back to frame-major outputs */
+        /* scatter back to frame-major outputs: written in order, read across the rows */
         for (Py_ssize_t f = 0; f < n; f++) {
-            double *pf = pos + (f0 + f) * P * 3;
-            for (Py_ssize_t i = 0; i < P; i++)
-                for (int k = 0; k < 3; k++) pf[3 * i + k] = Pw[(3 * i + k) * BLOCK + f];
+            double *dst = pos + (f0 + f) * P * 3;
+            const double *src = Pw + f;
+            for (Py_ssize_t j = 0; j < 3 * P; j++) dst[j] = src[j * BLOCK];
         }
         for (Py_ssize_t i = 0; i < P; i++) {
             if (slot[i] < 0) continue;

@@ -1,0 +1,100 @@
+"""Run every benchmark and write its figures into benchmarks/README.md (one command).
+
+Run:  python benchmarks/run_all.py [--quick] [--only bench_io.py ...]
+
+Each script runs in its own process, one after the other (never two at once: they would measure
+each other); its whole output goes to benchmarks/results/<script>.txt and its figures (the
+``SUMMARY`` line a script prints, else its last lines) into the table between the markers of
+README.md. ``--quick`` runs each on smaller inputs and fewer rounds (a few minutes in all on an
+idle machine); the table says which mode made it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+README = HERE / "README.md"
+BEGIN, END = "<!-- run_all: begin -->", "<!-- run_all: end -->"
+
+#: script -> (what it measures, full-mode arguments, quick-mode arguments)
+BENCHMARKS = {
+    "bench_io.py": ("BVH parse vs pandas (C, na_filter=False), np.loadtxt, pyarrow one thread on "
+                    "clean, CRLF+trailing blank, tabs and the sample file tiled; peak RSS of a "
+                    "parse; FK compiled vs today's numpy path vs pymotion",
+                    [], ["--quick"]),
+    "bench_startup.py": ("`mkmquad --help` and `mkmquad info sample.bvh` vs `python -c 'import "
+                         "numpy, pandas'`, fresh processes", [], ["--quick"]),
+    "bench_detect.py": ("support detection against parse + FK of the same file, alternated; peak "
+                        "RSS of detection", [], ["--frames", "50000", "--rounds", "3"]),
+    "bench_encode.py": ("encode, S4D write/read, reconstruction and a retarget, against parsing "
+                        "the same BVH", [], ["--frames", "50000"]),
+    "bench_batch.py": ("batch files/s on 1, 2, all cores", [], ["--files", "12"]),
+    "bench_track.py": ("video propagation vs decoding the same video (needs the shared data)",
+                       [], []),
+    "bench_engine.py": ("the engine's runtime step for crowds of 1 to 10,000 characters", [], []),
+    "sweep_detect.py": ("not a speed figure: support detection scored on random synthetic "
+                        "motions", [], ["--cases", "40"]),
+}
+
+
+def figures(output: str) -> str:
+    for line in reversed(output.splitlines()):
+        if line.startswith("SUMMARY "):
+            data = json.loads(line[len("SUMMARY "):])
+            data.pop("bench", None)
+            return "`" + json.dumps(data, separators=(", ", ": ")) + "`"
+    tail = [ln.strip() for ln in output.splitlines() if ln.strip()][-3:]
+    return "<br>".join(t.replace("|", "/") for t in tail) or "(no output)"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", nargs="*", help="scripts to run (the others keep their rows)")
+    ap.add_argument("--timeout", type=float, default=1800, help="seconds per script")
+    args = ap.parse_args()
+    results = HERE / "results"
+    results.mkdir(exist_ok=True)
+    rows = _old_rows()
+    for script, (what, full, quick) in BENCHMARKS.items():
+        if args.only and script not in args.only:
+            continue
+        cmd = [sys.executable, str(HERE / script), *(quick if args.quick else full)]
+        print(f"== {' '.join(cmd[1:])}", flush=True)
+        t0 = time.perf_counter()
+        try:
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
+            out = p.stdout + (f"\n[exit {p.returncode}] {p.stderr[-2000:]}" if p.returncode else "")
+        except subprocess.TimeoutExpired:
+            out = f"[timed out after {args.timeout:.0f} s]"
+        (results / f"{script[:-3]}.txt").write_text(out)
+        mode = "quick" if args.quick else "full"
+        took = time.perf_counter() - t0
+        rows[script] = (f"| `{script}` {' '.join(quick if args.quick else full)} | {what} | "
+                        f"{figures(out)} | {mode}, {time.strftime('%Y-%m-%d')}, {took:.0f} s |")
+        print(rows[script], flush=True)
+    table = ["| script | what it measures | figures (see results/*.txt) | made |",
+             "|---|---|---|---|"] + [rows[s] for s in BENCHMARKS if s in rows]
+    text = README.read_text()
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    README.write_text(text[:a] + "\n" + "\n".join(table) + "\n" + text[b:])
+
+
+def _old_rows() -> dict:
+    text = README.read_text()
+    a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+    rows = {}
+    for line in text[a:b].splitlines():
+        if line.startswith("| `"):
+            rows[line.split("`")[1]] = line
+    return rows
+
+
+if __name__ == "__main__":
+    main()
