@@ -11,7 +11,7 @@ import typer
 
 from ..core.errors import MkmquadError
 from ..detect.params import SupportParams
-from ..encode.retarget import PATTERNS
+from ..encode.patterns import PATTERNS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from .common import handle_errors, print_json
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes

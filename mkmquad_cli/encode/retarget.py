@@ -37,9 +37,9 @@ from ..core.limbs import LIMBS
 from ..core.normalized import STANCE, NormalizedMotion
 from .joint_rotations import to_world
 from .leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
+from .patterns import PATTERNS
 from .reconstruct import LegPose, Reconstruction, Target, reconstruct, side_normal
 
-PATTERNS = ("plantigrade", "digitigrade", "unguligrade")
 #: A raised joint of a stance foot stands at least this high (leg lengths) above the ground.
 RAISED_MIN_LEGLEN = 0.08
 #: Margin kept when lowering the body so that a stance leg reaches (fraction of its length).
