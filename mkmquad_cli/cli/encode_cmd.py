@@ -85,6 +85,13 @@ def reconstruct(
                                                     )] = None,
     pattern: Annotated[Literal[PATTERNS] | None, typer.Option(
         "--pattern", help="The target's foot posture (default: its own).")] = None,
+    limb: Annotated[list[str] | None, typer.Option("--limb", help="Name a limb of the TARGET "
+                                                   "skeleton (--skeleton): LF=LeftHand_end. "
+                                                   "Repeat for each limb.")] = None,
+    limbs: Annotated[Path | None, typer.Option("--limbs", help="TOML limb mapping of the "
+                                               "TARGET skeleton ([limbs] LF = \"...\"); "
+                                               "needed when its names and geometry disagree "
+                                               "on sides.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Stick figures of the source and "
                                               "the result, side by side (.png/.svg/.pdf).")]
     = None,
@@ -92,10 +99,14 @@ def reconstruct(
 ):
     """Rebuild a BVH from an S4D file, on the original body or a new one, analytically.
 
-    Without a target the original skeleton is rebuilt (exact to rounding). With --skeleton or
-    --morphology the motion is retargeted: feet planted on their footprints during support, the
-    target's foot posture (its own, or --pattern) deciding which distal segments lie on the
-    ground, the body height adapted so the legs reach. Clamped legs are counted.
+    Without a target the original skeleton is rebuilt (exact to rounding), and so is a
+    --skeleton that is the source's own body. With another --skeleton or --morphology the
+    motion is retargeted: feet planted on their footprints during support, the target's foot
+    posture (its own, or --pattern) deciding which distal segments lie on the ground, the body
+    height adapted so the legs reach. Travel scales by leg length times the target's leg sweep
+    (docs/encode.md); the factor, its basis and the speeds are printed. The target's limbs are
+    the ones `mkmquad info` reports for it; a target whose joint names contradict its geometry
+    on sides is refused unless --limbs/--limb name its four limbs. Clamped legs are counted.
 
     Examples:
 
@@ -120,15 +131,24 @@ def reconstruct(
         target = original_target(nm)
         result = rebuild(nm, target, threads=os.cpu_count() or 1)
     else:
-        body = body_from_bvh(skeleton) if skeleton is not None else read_morphology(morphology)
+        if (limb or limbs) and skeleton is None:
+            raise typer.BadParameter("--limb/--limbs name the limbs of a --skeleton target")
+        if skeleton is not None:
+            explicit, method = _target_limbs(limb, limbs)
+            body = body_from_bvh(skeleton, explicit, method)
+        else:
+            body = read_morphology(morphology)
         target = body.target
-        result = retarget(nm, target, pattern or body.pattern)
+        result = retarget(nm, target, pattern, body.units, body.pattern)
     write_bvh(result.motion, output)
+    target_lm = None if skeleton is None and morphology is None else body.limb_map
     if plot is not None:
         _stick_plot(nm, target, result, plot)
     report = {"file": str(file), "output": str(output), "frames": nm.n_frames,
               "body_size": target.generic.body_size, "pattern": result.pattern,
-              "clamped_frames": result.clamped, "notes": result.notes}
+              "clamped_frames": result.clamped, "travel": result.travel,
+              "target_limbs": None if target_lm is None else target_lm.to_dict(),
+              "notes": result.notes}
     if json_out:
         print_json(report)
     else:
@@ -137,6 +157,19 @@ def reconstruct(
                    + ", ".join(f"{k} {v}" for k, v in result.clamped.items()))
         for note in result.notes:
             typer.echo(f"note: {note}")
+
+
+def _target_limbs(limb, limbs):
+    from ..io.limb_file import parse_limb_options, read_limb_file
+
+    explicit: dict = {}
+    method = "option"
+    if limbs is not None:
+        explicit.update(read_limb_file(limbs))
+        method = "file"
+    if limb:
+        explicit.update(parse_limb_options(limb))
+    return explicit or None, method
 
 
 def _stick_plot(nm, target, result, path: Path) -> None:

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import MkmquadError
+from ..core.limbs import LimbMap
 from ..core.motion import Motion
 from ..core.points import Points
 from ..detect.limb_map import find_limb_map
@@ -46,6 +47,7 @@ class Body:
     pattern: str | None  # the posture of its feet, when known
     units: str
     source: str
+    limb_map: LimbMap | None = None  # the map the target's roles came from (as `info` reports)
 
 
 def read_morphology(path: str | Path) -> Body:
@@ -93,7 +95,7 @@ def read_morphology(path: str | Path) -> Body:
     pts = motion.points(units=units)
     lm = find_limb_map(Points(pts.names, pts.positions, pts.fps, units=units,
                               parents=pts.parents, source=str(path), format="bvh"))
-    return Body(skeleton_target(motion, lm), pattern, units, str(path))
+    return Body(skeleton_target(motion, lm), pattern, units, str(path), lm)
 
 
 def _positive(v, allow_zero: bool = False) -> bool:

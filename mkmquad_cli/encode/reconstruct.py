@@ -131,6 +131,7 @@ class Reconstruction:
     swing_limited: dict[str, np.ndarray] = field(default_factory=dict)
     lowering: np.ndarray | None = None  # retargeting: how far the body came down, per frame
     pattern: str | None = None  # retargeting: the posture the feet were given
+    travel: dict | None = None  # retargeting: the travel factor, its basis and the speeds
 
     @cached_property
     def positions(self) -> np.ndarray:
@@ -406,11 +407,20 @@ class _Rotations(dict):
         return value
 
 
+#: A second bone fixes a joint's twist only if it stands at least this far (sine of the angle)
+#: from the first: nearly collinear bones (a synthetic pelvis's spine and tail, 0.1 degree
+#: apart) would turn the joint about its first bone by whatever tiny sideways bend the second
+#: one's aim has (the hind legs then swung from side to side); such a joint takes its twist
+#: from its hint (the spine's stored roll, a leg's plane) instead.
+SECOND_BONE_MIN_SINE = 0.2
+
+
 @lru_cache(maxsize=4096)
 def _most_perpendicular(rests: tuple[tuple[float, ...], ...]) -> int | None:
-    """Index of the rest offset most perpendicular to the first, None if all are collinear."""
+    """Index of the rest offset most perpendicular to the first, None if all are (nearly)
+    collinear (`SECOND_BONE_MIN_SINE`)."""
     a = np.array(rests[0]) / np.linalg.norm(rests[0])
-    best, where = 1e-6, None
+    best, where = SECOND_BONE_MIN_SINE, None
     for i, r in enumerate(rests[1:], start=1):
         r = np.array(r)
         s = np.linalg.norm(np.cross(a, r / np.linalg.norm(r)))

@@ -3,8 +3,9 @@
 On a body with other proportions the free reconstruction lets stance feet drift (the girdles move
 differently). The support constraints stored in the file fix that, analytically:
 
-0. **Travel.** A body whose legs sweep less (or more) under it than the source's, for the same
-   leg angles, travels proportionally less (or more) per stride (`_travel_scale`).
+0. **Travel** scales by leg length (`travel_rule`): the root's path is stored in body sizes and
+   the timing is kept, so a body twice the size travels twice as far in the same time; the
+   factor and its basis are reported. On the source's own body nothing is changed at all.
 1. **Footprints.** Each support phase of each leg gets one footprint, on the ground (the source's
    fitted plane, scaled), placed so that the stance wrist/ankle stands where the free one stood
    on average over the phase (the upper leg, which must reach it throughout, is asked the least).
@@ -35,24 +36,45 @@ from scipy.spatial.transform import Rotation
 from ..core.intervals import run_list
 from ..core.limbs import LIMBS
 from ..core.normalized import STANCE, NormalizedMotion
+from ..core.units import UNIT_TO_M
 from .joint_rotations import to_world
 from .leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
 from .patterns import PATTERNS
-from .reconstruct import LegPose, Reconstruction, Target, reconstruct, side_normal
+from .reconstruct import (
+    LegPose,
+    Reconstruction,
+    Target,
+    reconstruct,
+    same_body,
+    side_normal,
+)
 
 #: A raised joint of a stance foot stands at least this high (leg lengths) above the ground.
 RAISED_MIN_LEGLEN = 0.08
 #: Margin kept when lowering the body so that a stance leg reaches (fraction of its length).
 REACH_MARGIN = 0.002
-#: Smoothing of the travel factor over time (seconds).
-TRAVEL_SMOOTH_S = 0.25
 #: Smoothing of the body lowering (seconds).
 LOWERING_SMOOTH_S = 0.05
 
 
-def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -> Reconstruction:
-    """``nm`` on ``target`` with planted feet and ``pattern`` (default: the source's)."""
-    pattern = pattern or nm.pattern.get("pattern")
+def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None,
+             units: str | None = None, body_pattern: str | None = None) -> Reconstruction:
+    """``nm`` on ``target`` with planted feet and ``pattern`` (the user's choice; else
+    ``body_pattern``, the posture the target shows in its own motion; else the source's).
+
+    On the source's own body (`own_body`), unless another posture is asked for, this is the
+    plain reconstruction (the identity, to rounding). ``units``: the target's length unit, for
+    the travel report."""
+    source_pattern = nm.pattern.get("pattern")
+    if own_body(nm, target) and pattern in (None, source_pattern):
+        out = reconstruct(nm, target)
+        rule = travel_rule(nm, target.generic.body_size, nm.units, 1.0)
+        rule.update(factor=1.0, basis="the source's own body")
+        out.notes = ["the source's own body: rebuilt as it is (no constraint needed; "
+                     f"travel factor 1, {rule['speed']:.4g} {rule['speed_unit']} kept)"]
+        out.pattern, out.travel = source_pattern, rule
+        return out
+    pattern = pattern or body_pattern or source_pattern
     if pattern not in PATTERNS:
         pattern = "digitigrade"
     gt = target.generic
@@ -61,13 +83,11 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     free = reconstruct(nm, target, channels=False)
     stance = {k: run_list(nm.support[:, j] == STANCE) for j, k in enumerate(LIMBS)}
     nm = replace(nm, arrays=dict(nm.arrays))
-    travel = _travel_scale(free, gt, stance, ground, nm.fps)
-    if np.any(travel != 1.0):
+    rule = travel_rule(nm, scale, units, leg_sweep(free, gt, stance, ground))
+    if rule["sweep"] != 1.0:
         root = nm.root_position
         along = root - _dot(root, ground.up)[:, None] * ground.up
-        step = np.diff(along, axis=0) * (0.5 * (travel[1:] + travel[:-1]))[:, None]
-        moved = np.concatenate([along[:1], along[:1] + np.cumsum(step, axis=0)])
-        nm.arrays["root_position"] = root - along + moved
+        nm.arrays["root_position"] = root + (rule["sweep"] - 1.0) * (along - along[:1])
         free = reconstruct(nm, target, channels=False)
     feet = {k: _stance_feet(free, gt.legs[k], stance[k], ground, pattern) for k in LIMBS}
     raise_fore, raise_hind = _girdle_heights(nm, free, gt, ground, feet)
@@ -87,13 +107,14 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
                          ({j: p[frames] for j, p in pos.items()}, fixed[frames]), signs)
 
     out = reconstruct(nm, target, legs_override=override)
+    out.notes.append(travel_note(rule))
     out.notes.append(f"feet planted on {sum(len(v) for v in stance.values())} support phases, "
-                     f"posture {pattern}; travel scaled by {np.median(travel):.3g} (median); "
+                     f"posture {pattern}; "
                      f"girdles raised by {raise_fore:.3g} (fore) and {raise_hind:.3g} (hind), "
                      "then the body lowered by up to "
                      f"{float(drop.max()):.3g} to reach the footprints (target units)")
     out.lowering = drop
-    out.pattern = pattern
+    out.pattern, out.travel = pattern, rule
     limited = {k: int(np.count_nonzero(v)) for k, v in out.swing_limited.items()}
     if any(limited.values()):
         out.notes.append("swing corrections pulled back within reach on "
@@ -101,36 +122,84 @@ def retarget(nm: NormalizedMotion, target: Target, pattern: str | None = None) -
     return out
 
 
-def _travel_scale(free: Reconstruction, gt, stance, ground, fps: float) -> np.ndarray:
-    """Per frame, the factor on the body's travel that lets the target's legs sweep under it:
-    over each support phase, the sweep of the free wrist/ankle (what the upper leg must reach)
-    relative to its shoulder/hip against the distance the shoulder/hip travelled. A body with
-    the source's proportions gets 1; one whose legs sweep less (no scapula, a shorter upper leg)
-    travels less per stride at the same stride timing, as an animal of that build would. The
-    phases' ratios are placed at their mid-frames, interpolated over time and smoothed, so that
-    a motion that changes gait changes its factor too."""
+def own_body(nm: NormalizedMotion, target: Target) -> bool:
+    """Whether ``target`` is the body the motion was captured on: the same joints in the same
+    roles and the same bone lengths (within 1e-9 body sizes)."""
+    sk = nm.skeleton
+    tk = target.skeleton
+    if sk is None or tuple(sk.names) != tuple(tk.names) or not same_body(nm, target):
+        return False
+    if not np.array_equal(sk.parents, tk.parents):
+        return False
+    lengths = np.linalg.norm(sk.offsets, axis=1), np.linalg.norm(tk.offsets, axis=1)
+    return bool(np.abs(lengths[0] - lengths[1]).max() <= 1e-9 * nm.body_size)
+
+
+def travel_rule(nm: NormalizedMotion, target_size: float, units: str | None,
+                sweep: float) -> dict:
+    """The travel-scaling rule: **by leg length, times the target's leg sweep**.
+
+    The root's path is stored in body sizes (B, the mean shoulder/hip-extremity leg length) and
+    the timing is kept frame for frame, so on a body of size B' the motion first travels B'/B
+    times as far in the same time (the same speed in body sizes per second, stride length in
+    leg lengths, duty factors and phases). That is then multiplied by ``sweep`` (`leg_sweep`,
+    1 for the source's proportions): a body whose legs, at the source's leg angles, sweep less
+    under it than the source's (no moving scapula, a shorter upper leg) covers less ground per
+    stride. Returned with its figures: the factor (target length per source length, unit for
+    unit when both units are known), the source's mean ground speed of the root (units/s), the
+    target's, the speed in body sizes per second and the Froude number's factor (v'^2/L' over
+    v^2/L: factor^2 / (B'/B))."""
+    root = nm.root_position * nm.body_size
+    up = _unit_rows(np.asarray(nm.ground.get("up", [0.0, 1.0, 0.0]), float))
+    step = np.diff(root, axis=0)
+    step = step - _dot(step, up)[:, None] * up
+    duration = (nm.n_frames - 1) / nm.fps if nm.n_frames > 1 else 0.0
+    speed = float(np.linalg.norm(step, axis=1).sum() / duration) if duration > 0 else 0.0
+    ratio = target_size / nm.body_size
+    src_m, tgt_m = UNIT_TO_M.get(nm.units), UNIT_TO_M.get(units or "")
+    to_src = 1.0 if (units == nm.units or src_m is None or tgt_m is None) else tgt_m / src_m
+    factor = ratio * sweep
+    return {"factor": float(factor * to_src),
+            "basis": "leg length (body size ratio) x the target's leg sweep",
+            "leg_length_ratio": float(ratio * to_src), "sweep": float(sweep),
+            "source_body_size": nm.body_size, "source_units": nm.units,
+            "target_body_size": float(target_size), "target_units": units or "unknown",
+            "speed": speed, "speed_unit": f"{nm.units}/s",
+            "target_speed": speed * factor, "target_speed_unit": f"{units or 'units'}/s",
+            "body_sizes_per_s": speed * sweep / nm.body_size,
+            "froude_factor": float(sweep * sweep * ratio * to_src)}
+
+
+def leg_sweep(free: Reconstruction, gt, stance, ground) -> float:
+    """How far the target's wrists/ankles sweep under their shoulders/hips, against how far the
+    shoulders/hips travel, over the support phases of the free reconstruction (the source's leg
+    angles on the target's legs): the median over phases, within [0.25, 4]. The wrist is what
+    the posture rule fixes in support (the whole distal part stands still), so the upper leg
+    must reach it all through the phase: a body whose upper legs sweep less (no moving scapula,
+    a digitigrade source whose wrist rolls forward over its paw) travels less per stride."""
     x = free.positions
-    n = len(x)
-    mids, ratios = [], []
+    ratios = []
     for k in LIMBS:
         leg = gt.legs[k]
-        sh, wrist = x[:, leg.joints[0]], x[:, leg.joints[2]]
+        sh, tip = x[:, leg.joints[0]], x[:, leg.joints[2]]
         for a, b in stance[k]:
             if b - a < 3:
                 continue
             body = _flat(sh[b - 1] - sh[a], ground.up)
-            sweep = _flat((wrist[a] - sh[a]) - (wrist[b - 1] - sh[b - 1]), ground.up)
             if body > 0.05 * leg.full:
-                mids.append(0.5 * (a + b - 1))
-                ratios.append(sweep / body)
-    if len(ratios) < 2:
-        return np.ones(n)
-    order = np.argsort(mids)
-    mids, ratios = np.array(mids)[order], np.clip(np.array(ratios)[order], 0.25, 4.0)
-    # A running median over the four legs' phases around each one tames single odd phases.
-    ratios = np.array([np.median(ratios[max(0, i - 2):i + 3]) for i in range(len(ratios))])
-    factor = np.interp(np.arange(n), mids, ratios)
-    return gaussian_filter1d(factor, max(1.0, TRAVEL_SMOOTH_S * fps), mode="nearest")
+                ratios.append(_flat((tip[a] - sh[a]) - (tip[b - 1] - sh[b - 1]), ground.up)
+                              / body)
+    return float(np.clip(np.median(ratios), 0.25, 4.0)) if len(ratios) >= 2 else 1.0
+
+
+def travel_note(rule: dict) -> str:
+    return (f"travel scaled by {rule['factor']:.4g} ({rule['basis']}: body size "
+            f"{rule['target_body_size']:.4g} {rule['target_units']} / "
+            f"{rule['source_body_size']:.4g} {rule['source_units']}); speed "
+            f"{rule['speed']:.4g} {rule['speed_unit']} -> {rule['target_speed']:.4g} "
+            f"{rule['target_speed_unit']}, {rule['body_sizes_per_s']:.3g} body sizes/s; "
+            f"leg-length ratio {rule['leg_length_ratio']:.4g} x leg sweep {rule['sweep']:.3g}; "
+            f"Froude number x{rule['froude_factor']:.3g})")
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

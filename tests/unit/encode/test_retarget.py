@@ -121,13 +121,13 @@ def test_detect_and_classify_find_the_same_gait_and_the_target_posture(case, tmp
 
 
 def test_same_body_needs_no_constraint():
-    """Retargeting onto the source's own skeleton changes almost nothing."""
+    """Retargeting onto the source's own skeleton is the identity."""
     src = load(SAMPLES / "synth_horse_gallop.bvh")
     nm, _ = encoded(src)
     own = skeleton_target(src.motion, find_limb_map(src.points))
     result = retarget(nm, own, "unguligrade")
     err = np.abs(result.positions - src.points.positions).max() / nm.body_size
-    assert err < 0.05
+    assert err < 1e-6
     assert sum(result.clamped.values()) == 0
 
 
