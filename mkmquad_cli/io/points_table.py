@@ -60,3 +60,20 @@ def write_points(points: Points, path: str | Path) -> None:
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.save(f, rec, allow_pickle=False)
+
+
+def time_column_fps(df: pd.DataFrame, values: np.ndarray, path: Path) -> float | None:
+    """The frame rate a ``time`` column (seconds) says: 1 / the median step (mkmquad writes one
+    into every table, so the rate travels with the data). None without such a column."""
+    from ..core.errors import TrackFormatError
+
+    names = [str(c).strip().lower() for c in df.columns]
+    col = next((i for i, c in enumerate(names) if c in ("time", "time_s", "t")), None)
+    if col is None or len(values) < 2:
+        return None
+    step = np.diff(values[:, col])
+    step = step[np.isfinite(step)]
+    if not len(step) or np.any(step <= 0):
+        raise TrackFormatError(f"the {df.columns[col]!r} column does not grow from row to row",
+                               path)
+    return float(1.0 / np.median(step))

@@ -25,6 +25,7 @@ from ..core.errors import TrackFormatError, UnsupportedFormatError
 from ..core.points import UP_AXES, Points
 from ..core.text import clean_name
 from .hdf5 import DEFAULT_MAX_FRAMES
+from .points_table import time_column_fps
 from .rows import check_row_lengths
 
 #: DeepLabCut's own default p-cutoff for plotting and analysis.
@@ -228,10 +229,14 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
         )
         pos[conf < options.min_likelihood] = np.nan
     pos[~np.isfinite(pos)] = np.nan
-    up = options.up_axis or ("-y" if dims == 2 else "y")
+    up = options.up_axis or ("-y" if dims == 2 else "z")
     if up not in UP_AXES:
         raise TrackFormatError(f"up axis must be one of {UP_AXES}", path)
-    fps, fps_source = _fps(options, path)
+    time_fps = time_column_fps(df, values, path) if has_header else None
+    if time_fps is not None and options.fps is None:
+        fps, fps_source = time_fps, "file"
+    else:
+        fps, fps_source = _fps(options, path)
     return Points(
         names=point_names(names, path),
         positions=pos,
@@ -241,7 +246,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
         confidence=conf,
         source=str(path),
         format="table",
-        meta={"fps_source": fps_source},
+        meta={"fps_source": fps_source, **({"fps_file": time_fps} if time_fps else {})},
     )
 
 

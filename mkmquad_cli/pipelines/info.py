@@ -42,6 +42,9 @@ def describe(source: Source, limb_map: LimbMap | None = None, limb_error: str | 
     }
     if "fps_source" in pts.meta:
         out["fps_source"] = pts.meta["fps_source"]
+    if "assumptions" in pts.meta:  # every value read or assumed, and where it came from
+        out["assumptions"] = pts.meta["assumptions"]
+        out["fps_assumed"] = bool(pts.meta.get("fps_assumed"))
     if source.motion is not None:
         sk = source.motion.skeleton
         out["skeleton"] = [
@@ -69,8 +72,8 @@ def describe(source: Source, limb_map: LimbMap | None = None, limb_error: str | 
 
 def _warnings(source: Source, limb_map: LimbMap | None) -> list[str]:
     pts = source.points
-    warn: list[str] = []
-    if pts.meta.get("fps_source", "").startswith("assumed"):
+    warn: list[str] = list(pts.meta.get("warnings", []))
+    if "warnings" not in pts.meta and pts.meta.get("fps_source", "").startswith("assumed"):
         warn.append(f"the file has no frame rate; {pts.meta['fps_source']}")
     motion = source.motion
     if motion is not None:
@@ -140,6 +143,9 @@ def format_text(info: dict) -> str:
         f"  frames    {info['frames']} at {info['fps']:.5g} fps = {info['duration_s']:.2f} s"
         + (f"  (fps: {info['fps_source']})" if "fps_source" in info else ""),
     ]
+    if info.get("assumptions"):
+        lines.append("  assumed   " + ", ".join(
+            f"{k} {_value(v['value'])} ({v['source']})" for k, v in info["assumptions"].items()))
     if "skeleton" in info:
         lines.append(f"  skeleton  {len(info['skeleton'])} points, {info['channels']} channels")
         depth: dict[str, int] = {}
@@ -162,6 +168,12 @@ def format_text(info: dict) -> str:
     for w in info["warnings"]:
         lines.append(f"  warning   {w}")
     return "\n".join(lines)
+
+
+def _value(v) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.5g}" if isinstance(v, float) else str(v)
 
 
 def describe_s4d(path) -> dict:

@@ -21,6 +21,7 @@ from ..io.tracks import (
     read_marker_table,
     read_sleap,
 )
+from .assumptions import settle
 
 
 @dataclass(frozen=True)
@@ -105,6 +106,10 @@ def limb_map_of(source: Source, inputs: InputOptions = InputOptions()) -> LimbMa
 def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | None = None) -> Source:
     """Read any supported file into a `Source` (`open_input` adds the user-facing checks).
 
+    What the reading had to assume (up axis, frame rate, units, individual) is in
+    ``points.meta["assumptions"]`` (`assumptions.settle`, docs/conventions.md), with a warning in
+    ``points.meta["warnings"]`` for each one the user should know about.
+
     Parameters
     ----------
     path : str or Path
@@ -117,7 +122,11 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
     -------
     Source
     """
-    fmt = fmt or detect_format(path)
+    src = _read(path, options, fmt or detect_format(path))
+    return replace(src, points=settle(src.points, options))
+
+
+def _read(path: str | Path, options: TrackOptions, fmt: str) -> Source:
     if fmt == "bvh":
         if options.calibration is not None:
             raise MkmquadError("a calibration from two image points applies to 2-D tracks, "
@@ -125,6 +134,8 @@ def load(path: str | Path, options: TrackOptions = TrackOptions(), fmt: str | No
         motion = read_bvh(path)
         pts = motion.points(up_axis=options.up_axis or "y")
         units = options.units or guess_units_bvh(pts)
+        pts = replace(pts, meta={**pts.meta, "fps_source": "file",
+                                 "units_source": "option" if options.units else "data"})
         return Source(points=_with_units(pts, units), motion=motion)
     if fmt == "s4d":
         return _load_s4d(path)
@@ -153,7 +164,9 @@ def _load_s4d(path: str | Path) -> Source:
     motion = reconstruct(nm, original_target(nm)).motion
     motion = Motion(motion.skeleton, motion.values, motion.frame_time, source=str(path))
     pts = motion.points(units=nm.units)
-    return Source(points=replace(pts, format="s4d"), motion=motion)
+    return Source(points=replace(pts, format="s4d", meta={**pts.meta, "fps_source": "file",
+                                                          "units_source": "file"}),
+                  motion=motion)
 
 
 def _with_units(pts: Points, units: str) -> Points:
