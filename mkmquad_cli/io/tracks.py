@@ -101,11 +101,15 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
     cols = df.columns
     if not isinstance(cols, pd.MultiIndex) or cols.nlevels not in (3, 4):
         raise TrackFormatError("expected DeepLabCut columns (scorer, [individuals,] bodyparts, coords)", path)
+    animal: dict = {}
     if cols.nlevels == 4:
-        individuals = list(dict.fromkeys(cols.get_level_values(1)))
+        individuals = [str(i) for i in dict.fromkeys(cols.get_level_values(1))]
         who = options.individual or individuals[0]
         if who not in individuals:
-            raise TrackFormatError(f"no individual {who!r}; the file has {individuals}", path)
+            raise TrackFormatError(f"no individual {who!r}; the file has "
+                                   f"{', '.join(individuals)}", path)
+        animal = {"individuals": individuals, "individual": who,
+                  "individual_source": "option" if options.individual else "default"}
         df = df.xs(who, axis=1, level=1)
         cols = df.columns
     parts = list(dict.fromkeys(cols.get_level_values(1)))
@@ -138,7 +142,7 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
         confidence=conf,
         source=str(path),
         format="dlc",
-        meta={"fps_source": fps_source, "min_likelihood": options.min_likelihood},
+        meta={"fps_source": fps_source, "min_likelihood": options.min_likelihood, **animal},
     )
 
 
@@ -366,11 +370,15 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
     if arr.ndim != 4 or arr.shape[1] == 0:
         raise TrackFormatError("the SLEAP file holds no tracked instances", path)
     track = 0
+    names = [str(t.name) for t in labels.tracks]
     if options.individual is not None:
-        names = [t.name for t in labels.tracks]
         if options.individual not in names:
-            raise TrackFormatError(f"no track {options.individual!r}; the file has {names}", path)
+            raise TrackFormatError(f"no track {options.individual!r}; the file has "
+                                   f"{', '.join(names) or 'no named tracks'}", path)
         track = names.index(options.individual)
+    animal = ({"individuals": names, "individual": names[track],
+               "individual_source": "option" if options.individual else "default"}
+              if len(names) > 1 or options.individual else {})
     pos = arr[:, track, :, :2].astype(float)
     conf = arr[:, track, :, 2].astype(float)
     conf[~np.isfinite(conf)] = 0.0
@@ -387,6 +395,8 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
         confidence=conf,
         source=str(path),
         format="sleap",
+        meta={"fps_source": ("option" if options.fps else "file") if fps else "assumed",
+              **animal},
     )
 
 

@@ -43,7 +43,12 @@ def settle(points: Points, options: TrackOptions) -> Points:
         "individual": {"value": individual, "source": meta.get("individual_source", "file")},
     }
     if meta.get("individuals"):
-        assumptions["individual"]["choices"] = list(meta["individuals"])
+        choices = list(meta["individuals"])
+        assumptions["individual"]["choices"] = choices
+        if len(choices) > 1 and assumptions["individual"]["source"] == "default":
+            warnings.append(f"this file holds {len(choices)} animals ({', '.join(choices)}); "
+                            f"read {individual} only: choose one with --individual NAME "
+                            "(batch --individuals all runs each as its own row)")
     meta.update(assumptions=assumptions, warnings=warnings, fps_assumed=fps_source == "default")
     return replace(points, up_axis=up, meta=meta)
 
