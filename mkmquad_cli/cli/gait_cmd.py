@@ -10,10 +10,11 @@ import typer
 
 from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
+from ..io.registry import FORMATS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from .common import handle_errors, print_json
 from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
-from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
+from .options import DETECTION, INPUTS, InputFile, JsonOpt, OptionSet, takes
 
 PLOT_KINDS = ("footfall", "gaitgraph", "strip", "detector")
 
@@ -115,38 +116,70 @@ def plot(
 plot = handle_errors(plot)
 
 
-@takes(INPUTS, DETECTION)
+#: analyze's own ``--format`` picks the report pages; the input format is ``--input-format``.
+ANALYZE_INPUTS = OptionSet(INPUTS.target, tuple(
+    (name, Annotated[Literal[FORMATS] | None, typer.Option(
+        "--input-format", help="Force the input format.")], None) if name == "fmt"
+    else (name, kind, default) for name, kind, default in INPUTS.options), INPUTS.build)
+
+
+@takes(ANALYZE_INPUTS, DETECTION)
 def analyze(
     file: InputFile,
     outdir: Annotated[Path, typer.Option("-o", "--output", help="Folder for the report, figures "
                                          "and tables (created if needed).", show_default=False)],
+    report_formats: Annotated[list[str] | None, typer.Option(
+        "--format", help="Report pages: html, md, pdf (repeat or comma-separate; default html "
+        "and md). An input format name here (bvh, table, ...) forces the input format, as "
+        "--input-format does.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the whole report's numbers "
+                                           "(report.json) as one JSON document.")] = False,
     inputs: InputOptions = InputOptions(),
     detection: SupportParams = SupportParams(),
 ):
     """The main job: read a file, detect supports and posture, classify gaits stride by stride,
-    draw the figures and write a one-page report (report.md and a self-contained
-    report.html) with the tables (supports.csv, strides.csv) and JSON (detect.json,
+    draw the figures and write the report (report.html: self-contained, with an interactive
+    viewer; report.md; report.pdf with --format pdf) with its numbers (report.json), the tables
+    (supports.csv; strides.csv and its units, strides.units.json) and JSON (detect.json,
     classify.json) beside it.
 
-    Example:
+    Examples:
 
       mkmquad analyze sample_data/dog_D1_009_pace_trot.bvh -o out/dog
-    """
-    from ..pipelines.analyze import run_analyze
 
-    steps = ["reading", "detecting supports", "classifying gaits", "writing tables",
-             "drawing figures", "writing the report"]
-    with typer.progressbar(length=len(steps), label="analyzing", file=sys.stderr,
+      mkmquad analyze horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m
+      --up z -o out/horse --format html,pdf --json
+    """
+    from dataclasses import replace
+
+    from ..pipelines.analyze import REPORT_FORMATS, run_analyze
+
+    formats: list[str] = []
+    for value in report_formats or []:
+        for v in (x.strip().lower() for x in value.split(",") if x.strip()):
+            if v in REPORT_FORMATS:
+                formats.append(v)
+            elif v in FORMATS and inputs.fmt in (None, v):
+                inputs = replace(inputs, fmt=v)
+            else:
+                raise typer.BadParameter(f"--format {v}: a report is html, md or pdf")
+    formats = list(dict.fromkeys(formats)) or ["html", "md"]
+    with typer.progressbar(length=12, label="analyzing", file=sys.stderr,
                            show_eta=False) as bar:
         src = open_input(file, inputs)
         lm = limb_map_of(src, inputs)
         bar.update(1)
-        a = run_analyze(src, lm, outdir, detection,
-                        progress=lambda step: bar.update(1))
+        a = run_analyze(src, lm, outdir, detection, progress=lambda step: bar.update(1),
+                        formats=tuple(formats))
+    if json_out:
+        print_json(a.doc)
+        return
     from ..pipelines.classify import format_gait_text
 
+    typer.echo(f"{a.doc['source']}: {a.doc['headline']}")
     typer.echo(format_gait_text(a.gait, str(file)))
-    typer.echo(f"report: {outdir / 'report.html'} (and report.md, figures, tables)")
+    typer.echo(f"report: {', '.join(str(outdir / w) for w in a.written)} (figures and tables "
+               "beside it)")
 
 
 analyze = handle_errors(analyze)

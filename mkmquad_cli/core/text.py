@@ -4,12 +4,13 @@ A body-part name, a joint name or a file name comes from a file nobody vetted. A
 control and format characters (newlines, escape sequences, bidirectional overrides, zero-width
 characters) are removed (`clean_name`), so that it cannot break a line of a table, a terminal or a
 report. On output it is escaped for the language it lands in: Markdown (`md_escape`), HTML
-(``html.escape``), matplotlib text, where ``$`` starts mathematics (`mpl_escape`); CSV and JSON
-writers quote on their own.
+(``html.escape``; `escape` picks either), matplotlib text, where ``$`` starts mathematics
+(`mpl_escape`); CSV and JSON writers quote on their own.
 """
 
 from __future__ import annotations
 
+import html
 import re
 import unicodedata
 
@@ -41,3 +42,15 @@ def mpl_escape(text) -> str:
     """Literal text for a matplotlib label: ``$`` would start mathtext (and a bad formula
     raises while the figure is drawn)."""
     return clean_name(text).replace("$", r"\$")
+
+
+def escape(text, markup: str = "html") -> str:
+    """``text`` (any value; None is empty) as literal text in ``markup``: "html" (element text and
+    quoted attribute values) or "md" (`md_escape`), after `clean_name`'s removal of control
+    and format characters (newlines inside a value become nothing)."""
+    s = "" if text is None else str(text)
+    if markup == "html":
+        return html.escape(clean_name(s), quote=True)
+    if markup == "md":
+        return md_escape(s)
+    raise ValueError(f"unknown markup {markup!r}")

@@ -73,3 +73,38 @@ def curves_frame(curves: list[AngleCurves]):
                     rows.append((c.bout, c.gait, limb, joint, p, m, d))
     return pd.DataFrame(rows, columns=["bout", "gait", "limb", "joint", "percent", "mean_deg",
                                        "sd_deg"])
+
+
+#: Joint-name keywords to anatomical joints, tried in order (first match wins): the angle at a
+#: chain point is the joint at the proximal end of the bone that starts there.
+_FORE_WORDS = (("forearm", "elbow"), ("lowerarm", "elbow"), ("elbow", "elbow"),
+               ("upperarm", "shoulder"), ("humer", "shoulder"), ("arm", "shoulder"),
+               ("shoulder", "shoulder"), ("hand", "carpus"), ("wrist", "carpus"),
+               ("carp", "carpus"), ("finger", "fetlock (MCP)"), ("toe", "fetlock (MCP)"),
+               ("phalan", "fetlock (MCP)"), ("fetlock", "fetlock (MCP)"))
+_HIND_WORDS = (("upleg", "hip"), ("thigh", "hip"), ("femur", "hip"), ("hip", "hip"),
+               ("lowerleg", "stifle"), ("shin", "stifle"), ("knee", "stifle"),
+               ("stifle", "stifle"), ("calf", "stifle"), ("foot", "hock"), ("ankle", "hock"),
+               ("tars", "hock"), ("hock", "hock"), ("toe", "fetlock (MTP)"),
+               ("phalan", "fetlock (MTP)"), ("fetlock", "fetlock (MTP)"), ("leg", "stifle"))
+#: By position from the proximal end when the names say nothing (chain from scapula / hip).
+_FORE_ORDER = ("shoulder", "elbow", "carpus", "fetlock (MCP)", "pastern", "coffin")
+_HIND_ORDER = ("stifle", "hock", "fetlock (MTP)", "pastern", "coffin")
+
+
+def anatomical_names(chain: tuple[str, ...], limb: str) -> dict[str, str]:
+    """Anatomical name of each interior joint of a leg chain (the joints `joint_angles`
+    measures): from the joint's own name where it says (LeftForeArm -> elbow, RightUpLeg -> hip,
+    LeftFoot -> hock), else by its place in the chain; each name unique within the chain."""
+    words, order = (_FORE_WORDS, _FORE_ORDER) if limb.endswith("F") else (_HIND_WORDS,
+                                                                         _HIND_ORDER)
+    out: dict[str, str] = {}
+    for i, joint in enumerate(chain[1:-1]):
+        low = joint.lower().replace("_", "").replace(" ", "")
+        name = next((a for w, a in words if w in low), None)
+        if name is None or name in out.values():
+            name = order[i] if i < len(order) else f"joint {i + 2} of the chain"
+        if name in out.values():
+            name = f"{name} ({joint})"
+        out[joint] = name
+    return out

@@ -20,7 +20,8 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
     for i, s in enumerate(ga.strides):
         row = {
             "stride": i, "bout": bout_of.get(i), "start_frame": s.start, "end_frame": s.end,
-            "start_s": s.start / ga.fps, "period_s": s.period_s, "gait": s.gait,
+            "start_s": s.start / ga.fps, "end_s": s.end / ga.fps, "period_s": s.period_s,
+            "stride_frequency_hz": 1.0 / s.period_s if s.period_s else None, "gait": s.gait,
             "subtype": s.subtype, "speed_class": s.speed_class, "steady": s.steady,
             "unsteady_reason": s.unsteady_reason, "reason": s.reason, "timing": s.timing,
             "start_time_s": s.start_s, "beta": s.duty_hind,
@@ -43,6 +44,41 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def write_stride_table(ga: GaitAnalysis, path: str | Path) -> None:
+def stride_units(columns, length_unit: str | None) -> dict[str, str]:
+    """The unit of every column of `stride_frame` ("" for counts, names and flags; lengths in
+    the data's unit)."""
+    lu = length_unit or "units"
+    fixed = {"start_s": "s", "end_s": "s", "period_s": "s", "stride_frequency_hz": "Hz",
+             "beta": "%", "limb_phase": "%", "fore_phase": "%", "hind_phase": "%",
+             "suspension_fraction": "1", "frame_pct": "%", "speed": f"{lu}/s",
+             "stride_length": lu, "froude": "1", "start_frame": "frame", "end_frame": "frame"}
+    out = {}
+    for c in columns:
+        if c in fixed:
+            out[c] = fixed[c]
+        elif c.startswith("duty_"):
+            out[c] = "1 (fraction of the stride)"
+        elif c.startswith("touchdown_"):
+            out[c] = "frame"
+        elif c.startswith("symmetry_"):
+            out[c] = "% (0 = symmetric)"
+        elif c.startswith(("step_length_", "step_width_", "overreach_")):
+            out[c] = lu
+        else:
+            out[c] = ""
+    return out
+
+
+def write_stride_table(ga: GaitAnalysis, path: str | Path, units: str | None = None) -> None:
+    """The table; with ``units`` (the data's length unit) also ``<name>.units.json`` beside it,
+    the unit of every column."""
+    frame = stride_frame(ga)
     with atomic_write(path, "w", newline="") as f:
-        stride_frame(ga).to_csv(f, index=False)
+        frame.to_csv(f, index=False)
+    if units is not None:
+        from .jsonutil import dumps
+
+        path = Path(path)
+        with atomic_write(path.with_name(path.stem + ".units.json")) as f:
+            f.write(dumps({"table": path.name, "units": stride_units(frame.columns, units)})
+                    + "\n")

@@ -13,49 +13,58 @@ from ..detect.support import Support
 from .common import LIMB_COLOURS, plt, save_figure
 
 
+def _limits(values: np.ndarray, lines: tuple[float, float], floor: float) -> tuple[float, float]:
+    """The whole curve and both thresholds in view: no peak clipped."""
+    finite = values[np.isfinite(values)]
+    lo = min(floor, float(finite.min())) if len(finite) else floor
+    hi = max(max(lines) * 1.5, float(finite.max()) if len(finite) else 1.0)
+    pad = 0.05 * (hi - lo)
+    return lo - pad, hi + pad
+
+
 def detector_view(support: Support, path: str | Path, title: str | None = None) -> None:
     p = support.params
     t = np.arange(support.frames) / support.fps
-    fig, axes = plt.subplots(len(LIMBS), 2, figsize=(14, 2.2 * len(LIMBS)), sharex=True,
+    fig, axes = plt.subplots(len(LIMBS), 2, figsize=(14, 2.1 * len(LIMBS) + 0.8), sharex=True,
                              squeeze=False)
+    fig.subplots_adjust(left=0.06, right=0.99, top=0.87, bottom=0.07, hspace=0.42, wspace=0.12)
     for row, limb in enumerate(LIMBS):
         ls = support.limbs[limb]
         leg = ls.leg_length
         for col, (values, enter, exit_, label) in enumerate([
-            (ls.height / leg, p.height_enter_leglen, p.height_exit_leglen,
-             "height (leg lengths)"),
+            (ls.height / leg, p.height_enter_leglen, p.height_exit_leglen, "height (leg lengths)"),
             (ls.speed / leg, p.speed_enter_leglen_s, p.speed_exit_leglen_s,
              "speed (leg lengths/s)"),
         ]):
             ax = axes[row, col]
-            for a, b in ls.stance:
-                ax.axvspan(a / support.fps, b / support.fps, color=LIMB_COLOURS[limb], alpha=0.18,
-                           lw=0)
-            for a, b in ls.unknown:
-                ax.axvspan(a / support.fps, b / support.fps, color="0.6", alpha=0.4, lw=0,
-                           hatch="//")
-            ax.plot(t, values, color=LIMB_COLOURS[limb], lw=1.0)
-            ax.axhline(enter, color="k", lw=0.8, ls="--", label="enter")
-            ax.axhline(exit_, color="k", lw=0.8, ls=":", label="exit")
-            finite = values[np.isfinite(values)]
-            top = max(exit_ * 3, float(np.percentile(finite, 95)) * 1.2) if len(finite) else 1
-            bottom = min(-0.02, float(np.percentile(finite, 1)) * 1.2) if (col == 0 and len(
-                finite)) else 0
-            ax.set_ylim(bottom, top)
-            ax.set_ylabel(f"{limb}\n{label}", fontsize=8)
+            tr = ax.get_xaxis_transform()
+            ax.broken_barh([(a / support.fps, (b - a) / support.fps) for a, b in ls.stance],
+                           (0, 1), transform=tr, facecolor=LIMB_COLOURS[limb], alpha=0.18, lw=0,
+                           label="support (stance)")
+            if ls.unknown:
+                ax.broken_barh([(a / support.fps, (b - a) / support.fps) for a, b in ls.unknown],
+                               (0, 1), transform=tr, facecolor="0.6", alpha=0.4, lw=0,
+                               hatch="//", label="unknown (not tracked)")
+            ax.plot(t, values, color=LIMB_COLOURS[limb], lw=1.0, label=label.split(" (")[0])
+            ax.axhline(enter, color="k", lw=0.8, ls="--", label="enter threshold")
+            ax.axhline(exit_, color="k", lw=0.8, ls=":", label="exit threshold")
+            ax.set_ylim(*_limits(values, (enter, exit_), 0.0))
+            ax.set_ylabel(label, fontsize=8)
             ax.tick_params(labelsize=8)
-            if row == 0:
-                ax.set_title(("Foot height above its contact level" if col == 0 else
-                              "Foot speed") + f" — point {mpl_escape(ls.point)}" * (col == 0),
-                             fontsize=9)
-            if row == 0 and col == 1:
-                ax.legend(fontsize=7, loc="upper right")
-        axes[row, 0].text(0.005, 0.95, f"{len(ls.stance)} supports", transform=axes[row, 0]
-                          .transAxes, fontsize=7, va="top")
+            what = "foot height above its contact level" if col == 0 else "foot speed"
+            ax.set_title(f"{limb} — point {mpl_escape(ls.point)}: {what} ({len(ls.stance)} supports)",
+                         fontsize=9, loc="left")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)", fontsize=8)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(facecolor="0.5", alpha=0.3, label="support (stance), limb colour"),
+               Patch(facecolor="0.6", alpha=0.4, hatch="//", label="unknown (not tracked)"),
+               plt.Line2D([], [], color="k", lw=0.8, ls="--", label="enter threshold"),
+               plt.Line2D([], [], color="k", lw=0.8, ls=":", label="exit threshold")]
+    fig.legend(handles=handles, loc="upper right", ncol=4, fontsize=7, frameon=False,
+               bbox_to_anchor=(0.99, 0.955))
     name = mpl_escape(title or Path(support.source).name)  # '$' would start mathtext
-    fig.suptitle(f"{name}: supports shaded, unknown hatched; pattern {support.pattern}"
-                 f" ({support.pattern_basis})", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(f"{name}: detected supports shaded; foot posture {support.pattern}"
+                 f" ({support.pattern_basis.replace('_', ' ')})", fontsize=10, x=0.06, y=0.985, ha="left")
     save_figure(fig, path)

@@ -1,5 +1,5 @@
 """Gait diagrams: the footfall diagram, the Hildebrand gait graph and the support-pattern strip
-(GAITS.md "Diagrams")."""
+(GAITS.md "Diagrams"). Joint angles are in `angle_plots`."""
 
 from __future__ import annotations
 
@@ -7,8 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.gait_types import GaitAnalysis, state_name, support_states
-from .common import LIMB_COLOURS, plt, save_figure
+from ..core.gait_types import STATE_BITS, GaitAnalysis, state_name, support_states
+from .angle_plots import joint_angle_plot
+from .common import LIMB_COLOURS, pixel_positions, plt, save_figure
+
+__all__ = ["footfall_diagram", "gait_graph", "support_strip", "joint_angle_plot",
+           "STATE_COLOURS"]
 
 DEFAULT_ORDER = ("LH", "LF", "RF", "RH")
 GAIT_COLOURS = {
@@ -16,39 +20,94 @@ GAIT_COLOURS = {
     "canter": "#c44e52", "transverse_gallop": "#8172b3", "rotary_gallop": "#937860",
     "half_bound": "#da8bc3", "bound": "#8c8c8c", "pronk": "#ccb974", None: "#bbbbbb",
 }
+TRANSITION_COLOUR = "#ffcc00"
+
+
+def _mask(*limbs: str) -> int:
+    return sum(STATE_BITS[k] for k in limbs)
+
+
+#: The 16 support states, grouped by the number of feet down: one hue family per number (one
+#: foot yellows, two feet blue/green/purple by pair — diagonal, lateral, girdle —, three feet
+#: reds, four dark grey), the two members of a pair light and dark so neighbours differ.
+STATE_COLOURS = {
+    0: "#ffffff",
+    _mask("LF"): "#fff3a0", _mask("RF"): "#f7d046", _mask("LH"): "#e8a33d", _mask("RH"): "#b8752a",
+    _mask("LF", "RH"): "#9ecae1", _mask("RF", "LH"): "#2f6fb0",
+    _mask("LF", "LH"): "#a1d99b", _mask("RF", "RH"): "#2e8b3e",
+    _mask("LF", "RF"): "#cbb5e0", _mask("LH", "RH"): "#6a4c9c",
+    _mask("RF", "LH", "RH"): "#f6b0b0", _mask("LF", "LH", "RH"): "#e06060",
+    _mask("LF", "RF", "RH"): "#b22a2a", _mask("LF", "RF", "LH"): "#701818",
+    _mask("LF", "RF", "LH", "RH"): "#404040",
+}
+PAIR_NAMES = {_mask("LF", "RH"): "diagonal", _mask("RF", "LH"): "diagonal",
+              _mask("LF", "LH"): "lateral", _mask("RF", "RH"): "lateral",
+              _mask("LF", "RF"): "fore pair", _mask("LH", "RH"): "hind pair"}
 
 
 def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnalysis | None = None,
-                     order: tuple[str, ...] = DEFAULT_ORDER, title: str = "") -> None:
-    """One bar per limb over time, filled in stance; bouts labelled along the top."""
-    fig, ax = plt.subplots(figsize=(14, 0.6 * len(order) + 1.6))
+                     order: tuple[str, ...] = DEFAULT_ORDER, title: str = "",
+                     unknown: dict | None = None) -> None:
+    """One bar per limb over time, filled in stance; bouts along the top, transitions banded,
+    strides numbered along the bottom (the numbers of the stride table)."""
+    from matplotlib.patches import Patch
+
+    fig, ax = plt.subplots(figsize=(14, 0.55 * len(order) + 2.0))
+    fig.subplots_adjust(left=0.05, right=0.8, top=0.9, bottom=0.2)
     for row, limb in enumerate(order):
         y = len(order) - 1 - row
         bars = [(a / fps, (b - a) / fps) for a, b in intervals.get(limb, [])]
         ax.broken_barh(bars, (y - 0.35, 0.7), facecolors=LIMB_COLOURS[limb], edgecolor="none")
+        gaps = [(a / fps, (b - a) / fps) for a, b in (unknown or {}).get(limb, [])]
+        if gaps:
+            ax.broken_barh(gaps, (y - 0.35, 0.7), facecolors="none", edgecolor="0.4",
+                           hatch="////", lw=0)
     ax.set_yticks(range(len(order)))
     ax.set_yticklabels(list(reversed(order)))
     ax.set_xlabel("time (s)")
+    handles = [Patch(facecolor=LIMB_COLOURS[k], label=f"{k} in support") for k in order]
+    if unknown and any(unknown.values()):
+        handles.append(Patch(facecolor="none", edgecolor="0.4", hatch="////",
+                             label="unknown (not tracked)"))
+    top = len(order) - 0.45
     if ga is not None:
         for b in ga.bouts:
-            ax.axvspan(b.start / fps, b.end / fps, ymin=0.97, ymax=1.0,
-                       color=GAIT_COLOURS.get(b.gait, "#999999"))
-            ax.text((b.start + b.end) / 2 / fps, len(order) - 0.35, b.gait.replace("_", " "),
-                    ha="center", va="bottom", fontsize=8)
+            ax.broken_barh([(b.start / fps, (b.end - b.start) / fps)], (top + 0.05, 0.3),
+                           facecolors=GAIT_COLOURS.get(b.gait, "#999999"))
+            ax.text((b.start + b.end) / 2 / fps, top + 0.2, b.gait.replace("_", " "),
+                    ha="center", va="center", fontsize=8, color="white", weight="bold")
         for t in ga.transitions:
-            ax.axvspan(t["start"] / fps, t["end"] / fps, color="#ffcc00", alpha=0.25, lw=0)
-    ax.set_ylim(-0.6, len(order) + 0.1)
-    ax.set_title(title or f"Footfall diagram (stance filled; order {' '.join(order)} top to bottom)",
-                 fontsize=10)
+            ax.axvspan(t["start"] / fps, t["end"] / fps, color=TRANSITION_COLOUR, alpha=0.3, lw=0)
+        if ga.transitions:
+            handles.append(Patch(facecolor=TRANSITION_COLOUR, alpha=0.3,
+                                 label="transition between bouts"))
+        for g in dict.fromkeys(b.gait for b in ga.bouts):
+            handles.append(Patch(facecolor=GAIT_COLOURS.get(g, "#999999"),
+                                 label=f"bout: {g.replace('_', ' ')}"))
+        starts = [s.start / fps for s in ga.strides]
+        if starts:
+            ax.vlines(starts + [ga.strides[-1].end / fps], -0.6, top, color="0.55", lw=0.5,
+                      ls=(0, (2, 3)))
+            for i, s in enumerate(ga.strides):
+                ax.text((s.start + s.end) / 2 / fps, -0.55, str(i), ha="center", va="bottom",
+                        fontsize=7, color="0.25")
+            handles.append(plt.Line2D([], [], color="0.55", lw=0.5, ls=(0, (2, 3)),
+                                      label="stride bounds, stride numbers"))
+    ax.set_ylim(-0.6, top + 0.4)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+              frameon=False)
+    ax.set_title(title or f"Footfall diagram: stance filled, limbs {' '.join(order)} top to "
+                 "bottom", fontsize=10, loc="left")
     ax.grid(axis="x", alpha=0.3)
-    fig.tight_layout()
     save_figure(fig, path)
 
 
-def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> None:
-    """Hildebrand's gait graph: x = hind duty factor (%), y = limb phase D (%), one point per
-    steady stride; lines at β = 50 and D = 25/50/75 and Cartmill et al.'s optimum lines."""
-    fig, ax = plt.subplots(figsize=(9, 6.5))
+def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tuple[int, float, float]]:
+    """Hildebrand's gait graph: x = hind duty factor β (%), y = limb phase D (%), one point per
+    stride numbered as in the stride table (filled: steady; open: unsteady); lines at β = 50 and
+    D = 25/50/75, Cartmill et al.'s lines. Returns (stride, x, y) of each point in image pixels."""
+    fig = plt.figure(figsize=(11.5, 7))
+    ax = fig.add_axes((0.07, 0.12, 0.56, 0.77))
     beta = np.linspace(0, 100, 201)
     ax.plot(beta, beta, color="0.5", lw=0.8, ls="--", label="Cartmill optimum DSDC: D = β")
     ax.plot(beta, beta - 50, color="0.5", lw=0.8, ls=":", label="LSLC: D = β − 50")
@@ -56,77 +115,113 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> None:
     ax.axvline(50, color="k", lw=0.8)
     for d in (25, 50, 75):
         ax.axhline(d, color="k", lw=0.5, alpha=0.6)
-    seen = set()
-    for s in ga.strides:
-        if not s.steady or s.limb_phase is None or s.duty_hind is None:
-            continue
-        label = s.gait if s.gait not in seen else None
-        seen.add(s.gait)
-        ax.scatter(s.duty_hind, s.limb_phase, s=28, color=GAIT_COLOURS.get(s.gait, "#999"),
-                   edgecolor="k", lw=0.4, label=(label or None) and label.replace("_", " "),
-                   zorder=3)
-    for x, y, text in ((25, 12, "LSLC"), (25, 37, "LSDC"), (25, 62, "DSDC"), (25, 87, "DSLC")):
-        ax.text(x, y, text, color="0.4", fontsize=8, ha="center")
+    for x in (25, 75):
+        for y, text in ((12.5, "LSLC"), (37.5, "LSDC"), (62.5, "DSDC"), (87.5, "DSLC")):
+            ax.text(x, y, text, color="0.55", fontsize=9, ha="center", va="center", zorder=1)
+    ax.text(25, 101, "running (β < 50 %)", ha="center", va="bottom", fontsize=8, color="0.3")
+    ax.text(75, 101, "walking (β > 50 %)", ha="center", va="bottom", fontsize=8, color="0.3")
+    ax.text(50, -9, "LS/DS: lateral/diagonal sequence; LC/DC: lateral/diagonal couplets",
+            ha="center", va="top", fontsize=7, color="0.45")
+    known = [(i, s) for i, s in enumerate(ga.strides)
+             if s.limb_phase is not None and s.duty_hind is not None]
+    cmap = plt.get_cmap("viridis")
+    n = max(len(ga.strides) - 1, 1)
+    markers = dict(zip(GAIT_COLOURS, "osD^vP<X*>h", strict=False))
+    seen, placed = set(), []
+    xy = np.array([(s.duty_hind, s.limb_phase) for _, s in known]).reshape(-1, 2)
+    for j, (i, s) in enumerate(known):
+        colour = cmap(i / n)
+        key = (s.gait, s.steady)
+        label = None
+        if key not in seen:
+            seen.add(key)
+            label = (s.gait or "unclassified").replace("_", " ") + ("" if s.steady else
+                                                                   " (unsteady: open)")
+        ax.scatter(s.duty_hind, s.limb_phase, s=48, marker=markers.get(s.gait, "o"),
+                   color=colour if s.steady else "white", edgecolor="k" if s.steady else colour,
+                   lw=0.5 if s.steady else 1.6, label=label, zorder=3)
+        # Numbers where they can be read: no other point within 2.5 % of the graph.
+        others = np.delete(xy, j, axis=0)
+        if not len(others) or np.min(np.hypot(*(others - xy[j]).T)) > 2.5:
+            ax.annotate(str(i), (s.duty_hind, s.limb_phase), xytext=(4, 4),
+                        textcoords="offset points", fontsize=7, zorder=4)
+        placed.append((i, s.duty_hind, s.limb_phase))
+    if known:
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        cb = fig.colorbar(ScalarMappable(Normalize(0, n), cmap),
+                          cax=fig.add_axes((0.66, 0.12, 0.015, 0.77)))
+        cb.set_label("stride number (time order)", fontsize=8)
+        cb.ax.tick_params(labelsize=7)
     ax.set_xlim(0, 100)
     ax.set_ylim(0, 100)
     ax.set_xlabel("hind duty factor β (% of stride)")
     ax.set_ylabel("limb phase D (% of stride)")
-    ax.set_title(title or "Hildebrand gait graph (one point per steady stride)", fontsize=10)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), framealpha=0.9)
-    fig.tight_layout()
+    ax.set_title(title or "Hildebrand gait graph: one point per stride, numbered as in the table",
+                 fontsize=10, pad=18)
+    leg = ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.73, 0.89), frameon=False,
+                    bbox_transform=fig.transFigure,
+                    title="marker: gait; colour: time", title_fontsize=7)
+    for h in leg.legend_handles:
+        if hasattr(h, "set_facecolor") and h.get_facecolor().any():
+            h.set_facecolor("0.6")
+    pts = []
+    if placed:
+        px, py = pixel_positions(fig, ax, [p[1] for p in placed], [p[2] for p in placed])
+        pts = [(p[0], float(x), float(y)) for p, x, y in zip(placed, px, py, strict=True)]
     save_figure(fig, path)
+    return pts
 
 
 def support_strip(intervals: dict, fps: float, n_frames: int, path: str | Path,
                   title: str = "") -> None:
-    """The sequence of support states, coloured, with the fraction of time in each."""
+    """The sequence of support states over time, in a palette grouped by the number of feet
+    down, the count of feet down above it, and a legend of all 16 states (time in each)."""
+    from matplotlib.patches import Patch
+
     states = support_states(intervals, n_frames)
-    present, counts = np.unique(states, return_counts=True)
-    cmap = plt.get_cmap("tab20")
-    colour = {int(s): cmap(i % 20) for i, s in enumerate(sorted(present.tolist()))}
-    colour[0] = (1, 1, 1, 1)
-    fig, (ax, lax) = plt.subplots(2, 1, figsize=(14, 2.8), gridspec_kw={"height_ratios": [1, 1.2]})
+    counts = np.bincount(states, minlength=16)
+    feet = np.array([bin(m).count("1") for m in range(16)])
+    fig, (cax, ax) = plt.subplots(2, 1, figsize=(14, 4.3), sharex=True,
+                                  gridspec_kw={"height_ratios": [0.8, 1]})
+    fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.39, hspace=0.08)
     change = np.flatnonzero(np.diff(states)) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [n_frames]])
-    for a, b in zip(starts, ends, strict=True):
-        ax.axvspan(a / fps, b / fps, color=colour[int(states[a])], lw=0)
+    starts = np.concatenate([[0], change]).astype(int)
+    ends = np.concatenate([change, [n_frames]]).astype(int)
+    for m in np.unique(states):
+        sel = states[starts] == m
+        ax.broken_barh([(a / fps, (b - a) / fps) for a, b in zip(starts[sel], ends[sel],
+                                                                  strict=True)],
+                       (0, 1), facecolors=STATE_COLOURS[int(m)], lw=0)
     ax.set_xlim(0, n_frames / fps)
+    ax.set_ylim(0, 1)
     ax.set_yticks([])
     ax.set_xlabel("time (s)")
-    lax.axis("off")
-    order = np.argsort(-counts)
-    handles = [plt.Rectangle((0, 0), 1, 1, facecolor=colour[int(present[i])], edgecolor="k",
-                             lw=0.3) for i in order]
-    labels = [f"{state_name(int(present[i]))} {counts[i] / n_frames:.0%}" for i in order]
-    lax.legend(handles, labels, ncol=min(6, len(labels)), fontsize=7, loc="center", frameon=False)
-    ax.set_title(title or "Support-pattern strip (feet down; white = suspension)", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path)
-
-
-def joint_angle_plot(curves, path: str | Path, title: str = "") -> None:
-    """Mean ± SD joint angle against % of stride, one panel per limb, one line per joint, for
-    every bout (line style per bout)."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-    styles = ["-", "--", ":", "-."]
-    cmap = plt.get_cmap("tab10")
-    for ax, limb in zip(axes.ravel(), ("LF", "RF", "LH", "RH"), strict=True):
-        joints = []
-        for c_i, c in enumerate(curves):
-            for j_i, (joint, (mean, sd)) in enumerate(c.curves.get(limb, {}).items()):
-                colour = cmap(j_i % 10)
-                x = np.linspace(0, 100, len(mean))
-                label = f"{joint} ({c.gait})" if len(curves) > 1 else joint
-                ax.plot(x, mean, styles[c_i % 4], color=colour, lw=1.2, label=label)
-                ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.15, lw=0)
-                joints.append(joint)
-        ax.set_title(limb, fontsize=9)
-        ax.set_ylabel("joint angle (°, 180 = straight)", fontsize=8)
-        if joints:
-            ax.legend(fontsize=6, loc="best")
-    for ax in axes[-1]:
-        ax.set_xlabel("% of stride (from reference touchdown)")
-    fig.suptitle(title or "Joint angles per bout: mean ± SD over its strides", fontsize=10)
-    fig.tight_layout()
+    t = np.arange(n_frames + 1) / fps
+    cax.stairs(feet[states], t, color="k", lw=0.9)
+    cax.set_ylim(-0.3, 4.3)
+    cax.set_yticks(range(5))
+    cax.set_ylabel("feet down", fontsize=8)
+    cax.tick_params(labelsize=7)
+    cax.grid(axis="y", alpha=0.3)
+    # Legend: one column per number of feet down, headed, with each state's share of the clip
+    # (column-major fill, padded to 7 rows).
+    handles, labels = [], []
+    blank = Patch(facecolor="none", edgecolor="none")
+    for n in range(5):
+        group = [m for m in range(16) if feet[m] == n]
+        handles.append(blank)
+        labels.append(f"{n} {'foot' if n == 1 else 'feet'} down")
+        for m in group:
+            handles.append(Patch(facecolor=STATE_COLOURS[m], edgecolor="0.3", lw=0.4))
+            name = "suspension (none)" if m == 0 else state_name(m)
+            pair = f", {PAIR_NAMES[m]}" if m in PAIR_NAMES else ""
+            labels.append(f"{name}{pair}: {counts[m] / max(n_frames, 1):.0%}")
+        handles += [blank] * (6 - len(group))
+        labels += [""] * (6 - len(group))
+    fig.legend(handles, labels, ncol=5, fontsize=7, loc="lower center",
+               bbox_to_anchor=(0.5, 0.0), frameon=False, columnspacing=3)
+    cax.set_title(title or "Support-pattern strip: which feet are down, frame by frame",
+                  fontsize=10, loc="left")
     save_figure(fig, path)

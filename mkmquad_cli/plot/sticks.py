@@ -7,15 +7,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.collections import LineCollection
 
 from ..core.limbs import LIMBS
 from ..core.text import mpl_escape
 from .common import LIMB_COLOURS, plt, save_figure
 
 
-def _side_axes(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal direction of travel (else of the first bone spread) and up (y)."""
-    up = np.array([0.0, 1.0, 0.0])
+def _side_axes(pos: np.ndarray, up=None) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal direction of travel (else x) and up (``up``, default y)."""
+    up = np.array([0.0, 1.0, 0.0]) if up is None else np.asarray(up, float)
     travel = pos[-1].mean(0) - pos[0].mean(0)
     travel -= travel.dot(up) * up
     if np.linalg.norm(travel) < 1e-9:
@@ -24,34 +25,58 @@ def _side_axes(pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stick_figures(bodies: list[tuple[str, np.ndarray, np.ndarray, dict]], path: str | Path,
-                  frames: np.ndarray, support: np.ndarray | None = None) -> None:
+                  frames, support: np.ndarray | None = None, units: str = "",
+                  up=None) -> None:
     """``bodies``: (title, positions (F, P, 3), parents (P,), legs {limb: [point indices]}).
-    Draws the given ``frames`` of each body side by side, in its own units."""
-    fig, axes = plt.subplots(len(bodies), 1, figsize=(14, 2.2 * len(bodies)), squeeze=False)
-    for ax, (title, pos, parents, legs) in zip(axes[:, 0], bodies, strict=True):
-        fwd, up = _side_axes(pos)
+    Draws the given ``frames`` of each body side by side, in its own units; ``frames`` is one
+    array for every body or a list of one array per body, ``support`` (F, 4) likewise."""
+    per_body = isinstance(frames, list)
+    fig, axes = plt.subplots(len(bodies), 1, figsize=(14, 2.4 * len(bodies) + 0.9),
+                             squeeze=False)
+    fig.subplots_adjust(left=0.06, right=0.99, top=1 - 0.55 / (2.4 * len(bodies) + 0.9),
+                        bottom=0.75 / (2.4 * len(bodies) + 0.9), hspace=0.5)
+    unit = f" ({units})" if units else ""
+    for b_i, (ax, (title, pos, parents, legs)) in enumerate(zip(axes[:, 0], bodies, strict=True)):
+        frames_b = frames[b_i] if per_body else frames
+        fwd, up_v = _side_axes(pos, up)
         leg_of = {i: k for k, idx in legs.items() for i in idx}
-        extent = np.ptp(pos[frames[0]] @ fwd)
-        for n, f in enumerate(frames):
+        extent = np.ptp(pos[frames_b[0]] @ fwd)
+        segs: dict[str, list] = {}
+        tips: dict[tuple[str, bool], list] = {}
+        sup_b = support[b_i] if isinstance(support, list) else support
+        for n, f in enumerate(frames_b):
             p = pos[f]
             # Frames side by side, each centred on its root (travel removed).
-            xs, ys = p @ fwd - p[0] @ fwd + n * 1.25 * extent, p @ up
+            xs, ys = p @ fwd - p[0] @ fwd + n * 1.25 * extent, p @ up_v
             for i, par in enumerate(parents):
                 if par < 0:
                     continue
                 k = leg_of.get(i) if i in leg_of and par in leg_of else None
-                colour = LIMB_COLOURS[k] if k else "0.35"
-                ax.plot([xs[par], xs[i]], [ys[par], ys[i]], color=colour, lw=1.2,
-                        solid_capstyle="round")
-            if support is not None:
+                segs.setdefault(k or "body", []).append([(xs[par], ys[par]), (xs[i], ys[i])])
+            if sup_b is not None:
                 for j, k in enumerate(LIMBS):
                     tip = legs[k][-1]
-                    filled = support[f, j] == 1
-                    ax.plot(xs[tip], ys[tip], "o", ms=4, color=LIMB_COLOURS[k],
-                            mfc=LIMB_COLOURS[k] if filled else "white")
-        ax.set_aspect("equal")
+                    tips.setdefault((k, bool(sup_b[f, j] == 1)), []).append((xs[tip], ys[tip]))
+        # One collection per colour: a figure of many poses stays one draw call per limb.
+        for k, lines in segs.items():
+            ax.add_collection(LineCollection(lines, colors=LIMB_COLOURS.get(k, "0.35"),
+                                             linewidths=1.2, capstyle="round"))
+        for (k, down), xy in tips.items():
+            xy = np.asarray(xy)
+            ax.plot(xy[:, 0], xy[:, 1], "o", ms=4, ls="", color=LIMB_COLOURS[k],
+                    mfc=LIMB_COLOURS[k] if down else "white")
+        ax.autoscale_view()
+        ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(mpl_escape(title), fontsize=9, loc="left")
+        ax.set_xlabel(f"forward{unit}, each pose moved right of the last", fontsize=7)
+        ax.set_ylabel(f"up{unit}", fontsize=7)
         ax.tick_params(labelsize=7)
-    fig.suptitle("side view, frames left to right (travel removed); filled feet are in support",
+    handles = [plt.Line2D([], [], color=LIMB_COLOURS[k], lw=1.5, label=k) for k in LIMBS]
+    handles += [plt.Line2D([], [], color="0.35", lw=1.2, label="body"),
+                plt.Line2D([], [], ls="", marker="o", ms=5, color="0.3", label="foot in support"),
+                plt.Line2D([], [], ls="", marker="o", ms=5, color="0.3", mfc="white",
+                           label="foot in swing")]
+    fig.legend(handles=handles, loc="lower center", ncol=7, fontsize=8, frameon=False)
+    fig.suptitle("Side view, poses left to right (travel removed); filled feet are in support",
                  fontsize=9)
     save_figure(fig, path)

@@ -17,14 +17,15 @@ def test_analyze_writes_the_report_and_everything_beside_it(tmp_path):
     out = tmp_path / "dog report"  # a folder with a space
     res = runner.invoke(app, ["analyze", str(DOG_SAMPLE), "-o", str(out)])
     assert res.exit_code == 0, res.output
-    for name in ("report.md", "report.html", "supports.csv", "strides.csv", "detect.json",
-                 "classify.json", "detector_view.png", "footfall.png", "gait_graph.png",
-                 "support_strip.png", "joint_angles.png", "joint_angles.csv"):
+    for name in ("report.md", "report.html", "report.json", "supports.csv", "strides.csv",
+                 "strides.units.json", "detect.json", "classify.json", "detector_view.png",
+                 "footfall.png", "gait_graph.png", "support_strip.png", "joint_angles.png",
+                 "joint_angles.csv", "sticks.png"):
         assert (out / name).stat().st_size > 0, name
     md = (out / "report.md").read_text()
-    assert "| 0 | 245–378 | pace |" in md and "pace → trot" in md
+    assert "| 0 | pace | 4 | 4.08–6.30 |" in md and "pace → trot" in md
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 5 and "<table>" in html
+    assert html.count("data:image/png;base64,") == 6 and "<table>" in html
     assert json.loads((out / "classify.json").read_text())["gait"] == "pace"
     assert not list(out.glob("*.part"))  # atomic writes leave nothing behind
 

@@ -1,0 +1,92 @@
+"""Joint angles per bout against % of stride: one panel per limb, a colour per anatomical joint,
+a line style per bout, the stance of each bout shaded (the limb's mean touchdown to its mean
+lift-off, in % of the stride)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..core.gait_types import GaitAnalysis
+from ..core.text import mpl_escape
+from ..gait.stats import circular_mean_sd, mean_sd
+from .common import plt, save_figure
+
+STYLES = ("-", "--", ":", "-.")
+JOINT_COLOURS = {"shoulder": "#1f77b4", "hip": "#1f77b4", "elbow": "#d62728",
+                 "stifle": "#d62728", "carpus": "#2ca02c", "hock": "#2ca02c",
+                 "fetlock (MCP)": "#9467bd", "fetlock (MTP)": "#9467bd"}
+
+
+def bout_stance(ga: GaitAnalysis, bout: int, limb: str) -> tuple[float, float] | None:
+    """Mean stance of ``limb`` in bout ``bout``: (touchdown, lift-off) in % of the stride."""
+    b = ga.bouts[bout]
+    members = ga.strides[b.first_stride:b.first_stride + b.strides]
+    on = [100.0 * ((s.touchdown[limb] - s.start) / (s.end - s.start) % 1.0) for s in members
+          if s.touchdown.get(limb) is not None and s.end > s.start]
+    duty = [s.duty_factor.get(limb) for s in members]
+    m_on, _, n = circular_mean_sd(on)
+    m_duty, _, n_d = mean_sd(duty)
+    if not n or not n_d:
+        return None
+    return m_on, m_on + 100.0 * m_duty
+
+
+def _shade(ax, span, colour, alpha, y0=0.0, y1=1.0, label=None):
+    on, off = span
+    tr = ax.get_xaxis_transform()
+    pieces = [(on, min(off, 100.0))] + ([(0.0, off - 100.0)] if off > 100.0 else [])
+    ax.broken_barh([(a, b - a) for a, b in pieces], (y0, y1 - y0), transform=tr,
+                   facecolor=colour, alpha=alpha, lw=0, label=label)
+
+
+def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
+                     names: dict | None = None, title: str = "") -> bool:
+    """Draw the curves; ``names`` maps limb -> joint -> anatomical name. Returns False (and
+    writes nothing) when there is no curve to draw."""
+    if not any(c.curves.get(k) for c in curves for k in c.curves):
+        return False
+    names = names or {}
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.15)
+    longest = max(range(len(curves)), key=lambda i: curves[i].strides)
+    seen_joints: dict[str, str] = {}
+    for ax, limb in zip(axes.ravel(), ("LF", "RF", "LH", "RH"), strict=True):
+        for c_i, c in enumerate(curves):
+            if ga is not None:
+                span = bout_stance(ga, c.bout, limb)
+                if span is not None:
+                    if c_i == longest:
+                        _shade(ax, span, "0.5", 0.12)
+                    _shade(ax, span, "0.25", 0.55, 0.0 + 0.025 * c_i, 0.02 + 0.025 * c_i)
+            for j_i, (joint, (mean, sd)) in enumerate(c.curves.get(limb, {}).items()):
+                anat = names.get(limb, {}).get(joint, joint)
+                colour = JOINT_COLOURS.get(anat, plt.get_cmap("tab10")(5 + j_i % 5))
+                seen_joints.setdefault(anat, colour)
+                x = np.linspace(0, 100, len(mean))
+                ax.plot(x, mean, STYLES[c_i % 4], color=colour, lw=1.3)
+                ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.12, lw=0)
+        ax.set_title(f"{limb} ({'fore' if limb.endswith('F') else 'hind'} limb)", fontsize=9,
+                     loc="left")
+        ax.set_ylabel("joint angle (°, 180 = straight)", fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.set_xlim(0, 100)
+    for ax in axes[-1]:
+        ax.set_xlabel("% of stride (from the LH touchdown)")
+    handles = [plt.Line2D([], [], color=col, lw=2, label=mpl_escape(j))
+               for j, col in seen_joints.items()]
+    handles += [plt.Line2D([], [], color="k", ls=STYLES[i % 4], lw=1.2,
+                           label=f"bout {c.bout}: {c.gait.replace('_', ' ')} ({c.strides} strides)")
+                for i, c in enumerate(curves)]
+    from matplotlib.patches import Patch
+
+    handles.append(Patch(facecolor="0.5", alpha=0.25, label=f"stance of bout "
+                         f"{curves[longest].bout} (mean); bars at the bottom: each bout's"))
+    handles.append(Patch(facecolor="#1f77b4", alpha=0.15, label="band: ± 1 SD over the strides"))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    fig.suptitle(title or "Joint angles per bout: mean ± SD over its strides, stance shaded",
+                 fontsize=10)
+    save_figure(fig, path)
+    return True

@@ -1,0 +1,29 @@
+"""Names from data are shown as written in the report, never interpreted as markup."""
+
+from __future__ import annotations
+
+import pytest
+
+from mkmquad_cli.core.text import escape
+
+HOSTILE = '<img src=x onerror="alert(1)">|*bold*_[x](javascript:y)`'
+
+
+def test_html_escapes_elements_and_attribute_quotes():
+    out = escape(HOSTILE, "html")
+    assert "<" not in out and ">" not in out and '"' not in out
+    assert "&lt;img" in out and "&quot;" in out
+
+
+def test_markdown_escapes_emphasis_links_pipes_and_raw_html():
+    out = escape(HOSTILE, "md")
+    for ch in "<>|*_[]()`":
+        # every special character is preceded by a backslash
+        assert all(out[i - 1] == "\\" for i, c in enumerate(out) if c == ch), ch
+
+
+def test_control_characters_are_replaced_and_unknown_markup_refused():
+    assert escape("a\x1b[31mb", "html") == "a[31mb"
+    assert escape(None) == ""
+    with pytest.raises(ValueError):
+        escape("x", "rtf")

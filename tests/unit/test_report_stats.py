@@ -1,0 +1,37 @@
+"""Circular and linear summaries of stride parameters, against values computed by hand."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mkmquad_cli.gait.stats import circular_mean_sd, mean_sd
+
+
+def test_linear_mean_sd_skips_unknown_values():
+    m, sd, n = mean_sd([1.0, None, 3.0, float("nan")])
+    assert (m, n) == (2.0, 2) and sd == pytest.approx(math.sqrt(2.0))
+    assert mean_sd([None]) == (None, None, 0)
+    assert mean_sd([4.0]) == (4.0, None, 1)
+
+
+def test_phases_that_wrap_average_across_zero():
+    m, sd, n = circular_mean_sd([95.0, 5.0])
+    assert n == 2 and min(m, 100 - m) < 1e-9  # 0 %, not the linear 50 %
+    # R = cos(2 pi 5/100) for two angles +-18 degrees: SD = sqrt(-2 ln R) in % of the cycle
+    r = math.cos(2 * math.pi * 0.05)
+    assert sd == pytest.approx(math.sqrt(-2 * math.log(r)) / (2 * math.pi) * 100)
+    assert sd == pytest.approx(5.0, rel=0.01)  # small spread: close to the linear SD about 0
+
+
+def test_circular_mean_of_unwrapped_values_is_the_plain_mean():
+    m, sd, _ = circular_mean_sd([40.0, 50.0, 60.0])
+    assert m == pytest.approx(50.0)
+    assert sd == pytest.approx(8.2, abs=0.2)  # linear population SD 8.16
+
+
+def test_circular_single_value_and_none():
+    assert circular_mean_sd([25.0]) == (25.0, None, 1)
+    assert circular_mean_sd([]) == (None, None, 0)
+    assert circular_mean_sd([0.0, 50.0])[1] == math.inf  # opposite phases: no mean direction
