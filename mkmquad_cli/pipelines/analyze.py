@@ -45,6 +45,7 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
     the report pages among html, md and pdf (report.json is always written)."""
     from .report import html_page, markdown, pdf_report
     from .report_numbers import report_document
+    from .viewer import viewer_section
 
     bad = [f for f in formats if f not in REPORT_FORMATS]
     if bad:
@@ -73,7 +74,8 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
         a.written.append("report.md")
     if "html" in formats:
         with atomic_write(out / "report.html") as f:
-            f.write(html_page(a.doc, out, "", maps))
+            f.write(html_page(a.doc, out, viewer_section(source, limb_map, sup, ga, a.doc),
+                              maps))
         a.written.append("report.html")
     if "pdf" in formats:
         pdf_report(a.doc, out, out / "report.pdf")
@@ -109,7 +111,7 @@ def draw_figures(a: Analysis, progress) -> tuple[dict, dict, dict]:
         maps["gait_graph.png"] = gait_graph(ga, out / "gait_graph.png")
         figures["gait_graph.png"] = ("Hildebrand gait graph: hind duty factor against limb phase, "
                                      "one point per stride (filled steady, open unsteady), "
-                                     "numbered as in the table")
+                                     "numbered as in the table; click one to play it")
     else:
         omitted["gait_graph.png"] = "no stride has both a hind duty factor and a limb phase."
     progress("figure: support strip")

@@ -89,7 +89,7 @@ def blocks(doc: dict) -> list[tuple]:
                     f" s (frames {t['start']}–{t['end']})."))
     out.append(("h2", "Strides"))
     out.append(("em", "One row per stride, from one touchdown of the reference hind foot (LH) to "
-                "the next."))
+                "the next. In the HTML page, click a row to play it in the viewer."))
     heads = [c["header"] for c in doc["columns"]]
     rows = [[fmt(r[c["key"]], c["unit"]) for c in doc["columns"]] for r in doc["strides"]]
     out.append(("table", heads, rows, [f"s{r['stride']}" for r in doc["strides"]]))

@@ -47,11 +47,20 @@ PAIR_NAMES = {_mask("LF", "RH"): "diagonal", _mask("RF", "LH"): "diagonal",
 
 def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnalysis | None = None,
                      order: tuple[str, ...] = DEFAULT_ORDER, title: str = "",
-                     unknown: dict | None = None) -> None:
+                     unknown: dict | None = None, window_s: float = 40.0) -> None:
     """One bar per limb over time, filled in stance; bouts along the top, transitions banded,
-    strides numbered along the bottom (the numbers of the stride table)."""
+    strides numbered along the bottom (the numbers of the stride table). A clip longer than 1.5
+    ``window_s`` is shown over ``window_s`` from its first stride (bars would merge), and the
+    title says so."""
     from matplotlib.patches import Patch
 
+    end_s = max((b for ivs in intervals.values() for _, b in ivs), default=0) / fps
+    t0, t1 = 0.0, end_s
+    if end_s > 1.5 * window_s:
+        t0 = ga.strides[0].start / fps if ga is not None and ga.strides else 0.0
+        t1 = t0 + window_s
+    intervals = {k: [(a, b) for a, b in ivs if b / fps >= t0 and a / fps <= t1]
+                 for k, ivs in intervals.items()}
     fig, ax = plt.subplots(figsize=(14, 0.55 * len(order) + 2.0))
     fig.subplots_adjust(left=0.05, right=0.8, top=0.9, bottom=0.2)
     for row, limb in enumerate(order):
@@ -74,7 +83,8 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
         for b in ga.bouts:
             ax.broken_barh([(b.start / fps, (b.end - b.start) / fps)], (top + 0.05, 0.3),
                            facecolors=GAIT_COLOURS.get(b.gait, "#999999"))
-            ax.text((b.start + b.end) / 2 / fps, top + 0.2, b.gait.replace("_", " "),
+            mid = (max(b.start / fps, t0) + min(b.end / fps, t1)) / 2
+            ax.text(mid, top + 0.2, b.gait.replace("_", " "), clip_on=True,
                     ha="center", va="center", fontsize=8, color="white", weight="bold")
         for t in ga.transitions:
             ax.axvspan(t["start"] / fps, t["end"] / fps, color=TRANSITION_COLOUR, alpha=0.3, lw=0)
@@ -84,20 +94,26 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
         for g in dict.fromkeys(b.gait for b in ga.bouts):
             handles.append(Patch(facecolor=GAIT_COLOURS.get(g, "#999999"),
                                  label=f"bout: {g.replace('_', ' ')}"))
-        starts = [s.start / fps for s in ga.strides]
+        shown = [(i, s) for i, s in enumerate(ga.strides) if s.end / fps >= t0 and s.start / fps <= t1]
+        starts = [s.start / fps for _, s in shown]
         if starts:
-            ax.vlines(starts + [ga.strides[-1].end / fps], -0.6, top, color="0.55", lw=0.5,
+            ax.vlines(starts + [shown[-1][1].end / fps], -0.6, top, color="0.55", lw=0.5,
                       ls=(0, (2, 3)))
-            for i, s in enumerate(ga.strides):
-                ax.text((s.start + s.end) / 2 / fps, -0.55, str(i), ha="center", va="bottom",
-                        fontsize=7, color="0.25")
+            every = max(1, -(-len(shown) // 60))  # at most ~60 numbers stay readable
+            for i, s in shown[::every]:
+                ax.text((s.start + s.end) / 2 / fps, -0.55, str(i), ha="center",
+                        va="bottom", fontsize=7, color="0.25", clip_on=True)
             handles.append(plt.Line2D([], [], color="0.55", lw=0.5, ls=(0, (2, 3)),
                                       label="stride bounds, stride numbers"))
     ax.set_ylim(-0.6, top + 0.4)
+    pad = 0.01 * (t1 - t0)
+    ax.set_xlim(t0 - pad, t1 + pad)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
               frameon=False)
+    part = (f"; {t0:.0f}–{t1:.0f} s of {end_s:.0f} s shown (the viewer plays it all)"
+            if t1 < end_s else "")
     ax.set_title(title or f"Footfall diagram: stance filled, limbs {' '.join(order)} top to "
-                 "bottom", fontsize=10, loc="left")
+                 f"bottom{part}", fontsize=10, loc="left")
     ax.grid(axis="x", alpha=0.3)
     save_figure(fig, path)
 

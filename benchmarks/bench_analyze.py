@@ -1,0 +1,80 @@
+"""What `analyze` costs on the bundled sample, in CPU time, step by step, against `detect` on the
+same file in the same run (rounds alternated: detect, analyze, detect, analyze, ...).
+
+Run:  python benchmarks/bench_analyze.py [--rounds 3]
+
+Each command runs in a fresh interpreter (imports included, as a user meets them); CPU time is
+user + system of the child (resource.getrusage). Then one in-process run prints where analyze's
+own time goes (detect, classify, each figure, the report pages), its imports excluded.
+Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="tight").
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / "sample_data" / "dog_D1_009_pace_trot.bvh"
+
+
+def child_cpu(args: list[str]) -> float:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    subprocess.run([sys.executable, "-m", "mkmquad_cli", *args], check=True, env=env,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def steps(out: Path) -> list[tuple[str, float]]:
+    sys.path.insert(0, str(ROOT))
+    import matplotlib.pyplot  # noqa: F401  (imports apart)
+
+    from mkmquad_cli.detect.limb_map import find_limb_map
+    from mkmquad_cli.io.tracks import TrackOptions
+    from mkmquad_cli.pipelines.analyze import run_analyze
+    from mkmquad_cli.pipelines.load import load
+
+    t0 = time.process_time()
+    src = load(SAMPLE, TrackOptions(), None)
+    lm = find_limb_map(src.points)
+    marks = [("reading", t0)]
+    run_analyze(src, lm, out, progress=lambda s: marks.append((s, time.process_time())),
+                formats=("html", "md", "pdf"))
+    marks.append(("end", time.process_time()))
+    return [(a[0], b[1] - a[1]) for a, b in zip(marks, marks[1:], strict=False)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rounds", type=int, default=3)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        det, ana = [], []
+        for r in range(args.rounds):
+            det.append(child_cpu(["detect", str(SAMPLE), "--json"]))
+            ana.append(child_cpu(["analyze", str(SAMPLE), "-o", f"{tmp}/a{r}"]))
+        print(f"CPU time over {args.rounds} alternated rounds (fresh interpreter each):")
+        for name, v in (("detect --json", det), ("analyze (html+md)", ana)):
+            print(f"  {name:20s} min {min(v):6.2f} s  median {statistics.median(v):6.2f} s  "
+                  f"spread {max(v) - min(v):5.2f} s")
+        print(f"  analyze / detect: {min(ana) / min(det):.2f}x (min over min)")
+        print("\nanalyze in process, by step (CPU s; imports excluded; html+md+pdf):")
+        parts = steps(Path(tmp) / "steps")
+        for name, t in parts:
+            print(f"  {name:28s} {t:6.2f}")
+        figs = sum(t for n, t in parts if n.startswith("figure"))
+        total = sum(t for _, t in parts)
+        print(f"  {'total':28s} {total:6.2f}   (figures {figs / total:.0%})")
+
+
+if __name__ == "__main__":
+    main()

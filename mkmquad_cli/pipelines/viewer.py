@@ -1,0 +1,180 @@
+"""The interactive viewer inside report.html: the skeleton (3-D, or the 2-D keypoints) played
+back and scrubbed, the footfall strip under it with a cursor moving in step, the current stride's
+numbers beside it; a click on a stride (table row or gait-graph point) jumps to it; play speed,
+loop a bout or a stride. Plain canvas and JavaScript (``data/viewer.js``), no library, no network.
+
+The page carries the motion decimated for display only (the numbers of the report are computed on
+every frame): positions in a body frame (forward, up, side), quantized to 16 bits per coordinate,
+at most ``MAX_VALUES`` coordinates, so that a 10-minute clip stays near 2 MB.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import warnings
+from importlib import resources
+
+import numpy as np
+
+from ..core.gait_types import support_states
+from ..core.limbs import LIMBS, LimbMap
+from ..core.text import escape
+
+MAX_VALUES = 1_000_000  # coordinates kept for display (x 2 bytes x 4/3 base64: 2.7 MB at most)
+MAX_FPS = 30.0
+
+
+def display_step(n_frames: int, n_points: int, dims: int, fps: float) -> int:
+    """Keep every ``step``-th frame: at most MAX_FPS and MAX_VALUES coordinates."""
+    by_rate = max(1, math.floor(fps / MAX_FPS + 1e-9))
+    by_size = max(1, math.ceil(n_frames * n_points * dims / MAX_VALUES))
+    return max(by_rate, by_size)
+
+
+def _basis(points) -> np.ndarray:
+    """Rows: forward (the main horizontal direction of the body's path, pointing along the
+    travel), up, and for 3-D the side."""
+    up = np.asarray(points.up_vector(), float)[: points.dims]
+    up = up / np.linalg.norm(up)
+    if points.dims == 2:
+        return np.vstack([np.array([up[1], -up[0]]), up])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames with no point known
+        centre = np.nanmean(points.positions, axis=1)
+    c = centre[np.isfinite(centre).all(axis=1)]
+    fwd = np.eye(3)[int(np.argmin(np.abs(up)))]
+    if len(c) > 2:
+        h = c - c.mean(axis=0)
+        h = h - np.outer(h @ up, up)
+        _, sv, vt = np.linalg.svd(h[:: max(1, len(h) // 2000)], full_matrices=False)
+        if sv[0] > 1e-9:
+            fwd = vt[0]
+            if (c[-1] - c[0]).dot(fwd) < 0:
+                fwd = -fwd
+    fwd = fwd - fwd.dot(up) * up
+    fwd /= np.linalg.norm(fwd)
+    return np.vstack([fwd, up, np.cross(fwd, up)])
+
+
+def display_bones(points, limb_map: LimbMap) -> list[tuple[int, int]]:
+    """Bones to draw: the skeleton's where there is one; for markers, each leg chain, the body
+    points joined by their minimum spanning tree (on mean positions), each leg's top joined to
+    the nearest body point — a display aid only."""
+    if points.parents is not None:
+        return [(int(p), i) for i, p in enumerate(points.parents) if p >= 0]
+    bones = []
+    leg_pts = set()
+    for k in LIMBS:
+        idx = [points.index[n] for n in limb_map.limbs[k].chain]
+        leg_pts.update(idx)
+        bones += list(zip(idx[:-1], idx[1:], strict=True))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a point never tracked
+        mean = np.nanmean(points.positions, axis=0)
+    body = [i for i in range(len(points.names)) if i not in leg_pts and np.isfinite(mean[i]).all()]
+    if body:
+        tree, rest = [body[0]], body[1:]
+        while rest:  # Prim's algorithm on a handful of points
+            d = np.linalg.norm(mean[rest][:, None] - mean[tree][None], axis=-1)
+            r, t = np.unravel_index(int(np.argmin(d)), d.shape)
+            bones.append((tree[t], rest[r]))
+            tree.append(rest.pop(r))
+        for k in LIMBS:
+            top = points.index[limb_map.limbs[k].chain[0]]
+            if np.isfinite(mean[top]).all():
+                near = body[int(np.argmin(np.linalg.norm(mean[body] - mean[top], axis=1)))]
+                bones.append((near, top))
+    return bones
+
+
+def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict) -> dict:
+    pts = source.points
+    step = display_step(pts.n_frames, len(pts.names), pts.dims, pts.fps)
+    frames = np.arange(0, pts.n_frames, step)
+    basis = _basis(pts)
+    xyz = pts.positions[frames] @ basis.T  # (F, P, 2 or 3) forward, up[, side]
+    if xyz.shape[-1] == 2:
+        xyz = np.concatenate([xyz, np.zeros(xyz.shape[:-1] + (1,))], axis=-1)
+    ok = np.isfinite(xyz).all(axis=-1)
+    lo = np.nanmin(xyz[ok], axis=0) if ok.any() else np.zeros(3)
+    hi = np.nanmax(xyz[ok], axis=0) if ok.any() else np.ones(3)
+    scale = np.where(hi - lo > 0, (hi - lo) / 65534.0, 1.0)
+    q = np.full(xyz.shape, -32768, np.int32)
+    q[ok] = np.round((xyz[ok] - lo) / scale - 32767).astype(np.int32)
+    states = support_states({k: v.stance for k, v in support.limbs.items()}, pts.n_frames)
+    feet = [pts.index[limb_map.limbs[k].chain[-1]] for k in LIMBS]
+    ground = float(np.nanmedian(xyz[:, feet, 1])) if np.isfinite(xyz[:, feet, 1]).any() else 0.0
+    return {
+        "fps": pts.fps, "frames": int(pts.n_frames), "step": int(step), "units": pts.units,
+        "names": list(pts.names), "bones": display_bones(pts, limb_map), "feet": feet,
+        "chains": {k: [pts.index[n] for n in limb_map.limbs[k].chain] for k in LIMBS},
+        "limbs": list(LIMBS), "lo": lo.tolist(), "scale": scale.tolist(), "ground": ground,
+        "positions": base64.b64encode(q.astype("<i2").tobytes()).decode(),
+        "n_points": len(pts.names), "n_display": int(len(frames)),
+        "stance": {k: [list(map(int, iv)) for iv in v.stance] for k, v in support.limbs.items()},
+        "states": base64.b64encode(states.astype(np.uint8).tobytes()).decode(),
+        "columns": [c for c in doc["columns"] if c["key"] not in ("stride",)],
+        # strides as rows of values (keys once), to 4 significant digits: a long clip's
+        # thousand strides stay small
+        "stride_keys": list(doc["strides"][0]) if doc["strides"] else [],
+        "stride_rows": [[_round4(v) for v in r.values()] for r in doc["strides"]],
+        "bouts": [{"bout": b["bout"], "gait": b["gait"], "start": int(ga.bouts[b["bout"]].start),
+                   "end": int(ga.bouts[b["bout"]].end), "strides": b["strides"]}
+                  for b in doc["bouts"]],
+        "transitions": [{"start": int(t["start"]), "end": int(t["end"])}
+                        for t in doc["transitions"]],
+    }
+
+
+def _round4(v):
+    return float(f"{v:.4g}") if isinstance(v, float) and math.isfinite(v) else v
+
+
+def _script_json(obj) -> str:
+    """JSON that cannot close its <script> element: '<', '>' and '&' as \\u escapes."""
+    text = json.dumps(obj, separators=(",", ":"), allow_nan=False, default=_none)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def _none(v):
+    return None
+
+
+def _clean(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _clean(obj.item())
+    return obj
+
+
+def viewer_section(source, limb_map: LimbMap, support, ga, doc: dict) -> str:
+    """The viewer's HTML: its controls, the data as inline JSON, the script."""
+    payload = _clean(viewer_payload(source, limb_map, support, ga, doc))
+    script = resources.files("mkmquad_cli").joinpath("data/viewer.js").read_text()
+    loops = "".join(f"<option value='b{b['bout']}'>bout {b['bout']}: {escape(b['gait'])}</option>"
+                    for b in payload["bouts"])
+    return f"""<h2 id='viewer'>Viewer</h2>
+<p><i>The motion played back (decimated to one frame in {payload['step']} for display), the
+footfall strip under it with the cursor; drag the skeleton to turn it, click the strip, a stride
+row or a point of the gait graph to jump.</i></p>
+<div id='mkm-viewer' style='display:flex;gap:1em;flex-wrap:wrap'>
+<div><canvas id='mkm-skel' width='720' height='360' style='border:1px solid #ccc;cursor:grab'>
+</canvas><br><canvas id='mkm-strip' width='720' height='96' style='border:1px solid #ccc;
+cursor:pointer'></canvas><br>
+<button id='mkm-play' type='button'>play</button>
+<input id='mkm-scrub' type='range' min='0' max='{payload['frames'] - 1}' value='0'
+style='width:420px'>
+<label>speed <select id='mkm-speed'><option>0.25</option><option>0.5</option>
+<option selected>1</option><option>2</option><option>4</option></select></label>
+<label>loop <select id='mkm-loop'><option value=''>whole clip</option>{loops}</select></label>
+</div>
+<div id='mkm-info' style='min-width:16em;font-size:.9em'></div></div>
+<script type='application/json' id='mkm-data'>{_script_json(payload)}</script>
+<script>{script}</script>"""

@@ -1,0 +1,139 @@
+"""The report's interactive viewer in a real browser (headless Chromium from the system packages,
+driven by selenium): the page loads with no console error, the skeleton is drawn (pixels of the
+limb colours in a screenshot of its canvas), scrubbing and clicking move the cursor, a stride row
+jumps to its stride, playing advances the frame. Skipped where no browser is installed.
+
+MKMQUAD_VIEWER_SCREENSHOT=path keeps the screenshot (docs/viewer.png is made so)."""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import tempfile
+import time
+
+import numpy as np
+import pytest
+from testdata import DOG_SAMPLE
+from typer.testing import CliRunner
+
+from mkmquad_cli.cli.app import app
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+DRIVER = shutil.which("chromedriver")
+webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed")
+pytestmark = [pytest.mark.skipif(not (CHROMIUM and DRIVER), reason="no chromium/chromedriver "
+                                 "installed (apt-get install chromium chromium-driver)"),
+              pytest.mark.slow]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    profile = tempfile.mkdtemp(prefix="mkmquad-chromium-")
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--no-first-run", "--window-size=1400,1000",
+                f"--user-data-dir={profile}"):
+        opts.add_argument(arg)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
+    try:
+        yield drv
+    finally:
+        drv.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory, browser):
+    out = tmp_path_factory.mktemp("viewer")
+    res = CliRunner().invoke(app, ["analyze", str(DOG_SAMPLE), "-o", str(out), "--format", "html"])
+    assert res.exit_code == 0, res.output
+    html = out / "report.html"
+    browser.get(html.as_uri())
+    for _ in range(100):
+        if browser.execute_script("return !!window.mkmViewer"):
+            break
+        time.sleep(0.1)
+    return browser, html
+
+
+def _state(drv):
+    return drv.execute_script("return window.mkmViewer.state()")
+
+
+def _limb_pixels(png: bytes) -> dict[str, int]:
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    out = {}
+    for k, hexc in {"LF": "1f77b4", "RF": "d62728", "LH": "2ca02c", "RH": "ff7f0e"}.items():
+        rgb = np.array([int(hexc[i:i + 2], 16) for i in (0, 2, 4)])
+        out[k] = int((np.abs(img - rgb).sum(axis=-1) < 40).sum())
+    return out
+
+
+def test_the_page_is_self_contained_and_loads_without_console_errors(page):
+    drv, html = page
+    text = html.read_text()
+    assert "<script src" not in text and "http://" not in text.split("<script>")[-1]
+    assert "https://" not in text.split("<script>")[-1]
+    errors = [e for e in drv.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+    assert not errors, errors
+
+
+def test_the_skeleton_is_drawn(page):
+    drv, _ = page
+    drv.execute_script("window.mkmViewer.seek(300)")
+    st = _state(drv)
+    assert st["drawn"] > 20  # bones and feet actually drawn
+    canvas = drv.find_element("id", "mkm-skel")
+    png = canvas.screenshot_as_png
+    pixels = _limb_pixels(png)
+    assert all(n > 30 for n in pixels.values()), pixels  # every leg in its colour
+    keep = os.environ.get("MKMQUAD_VIEWER_SCREENSHOT")
+    if keep:
+        box = drv.find_element("id", "mkm-viewer")
+        drv.execute_script("arguments[0].scrollIntoView()", box)
+        box.screenshot(keep)
+
+
+def test_scrubbing_and_clicking_the_strip_move_the_cursor(page):
+    drv, _ = page
+    drv.execute_script("window.mkmViewer.seek(0)")
+    x0 = float(drv.find_element("id", "mkm-strip").get_attribute("data-cursor-x"))
+    scrub = drv.find_element("id", "mkm-scrub")
+    drv.execute_script("arguments[0].value = 400; arguments[0].dispatchEvent(new Event('input'))",
+                       scrub)
+    st = _state(drv)
+    assert st["frame"] == 400 and st["cursorX"] > x0 + 100
+    strip = drv.find_element("id", "mkm-strip")
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    # The strip maps frames 0..548 to x = 28..716 of its 720 px: a click a quarter of the way
+    # along lands near frame 137.
+    w = strip.size["width"]
+    ActionChains(drv).move_to_element_with_offset(strip, int(-w / 2 + 28 + (w - 32) * 0.25),
+                                                  0).click().perform()
+    assert abs(_state(drv)["frame"] - 548 * 0.25) < 548 * 0.02
+
+
+def test_a_stride_row_jumps_to_its_stride_and_play_advances(page):
+    drv, _ = page
+    row = drv.find_element("css selector", "tr[data-stride='6']")
+    drv.execute_script("arguments[0].click()", row)
+    st = _state(drv)
+    assert st["frame"] == 402 and st["loop"] == [402, 432]  # trot stride 6: frames 402-432
+    assert "current" in row.get_attribute("class")
+    info = drv.find_element("id", "mkm-info").text
+    assert "stride 6" in info and "trot" in info
+    drv.execute_script("window.mkmViewer.play(true)")
+    time.sleep(0.6)
+    drv.execute_script("window.mkmViewer.play(false)")
+    st = _state(drv)
+    assert 402 <= st["frame"] < 432 and st["frame"] != 402  # moved, looping inside the stride
