@@ -1,7 +1,7 @@
 """The `analyze` report laid out from its numbers (`report_numbers.report_document`): one list of
 blocks (headings, paragraphs, tables, figures) written as Markdown, as one self-contained HTML
 page (figures embedded, the interactive viewer inside) or as a PDF (matplotlib's PdfPages).
-Every text that comes from data passes through `io.escape.escape`."""
+Every text that comes from data passes through `core.text.escape`."""
 
 from __future__ import annotations
 

@@ -5,6 +5,7 @@ unescaped."""
 from __future__ import annotations
 
 import base64
+import json
 
 import numpy as np
 import pandas as pd
@@ -52,7 +53,8 @@ def test_a_name_with_markdown_image_syntax_embeds_nothing(tmp_path, kind):
     html = (out / "report.html").read_text()
     md = (out / "report.md").read_text()
     assert base64.b64encode(secret.read_bytes()).decode()[:40] not in html
-    assert html.count("<img ") == 5  # the five figures analyze drew, nothing else
+    drawn = json.loads((out / "report.json").read_text())["figures"]
+    assert html.count("<img ") == len(drawn) >= 4  # the figures analyze drew, nothing else
     assert not [line for line in md.splitlines() if line.startswith("![x]")]
     assert md_escape(clean_name(evil)) in md  # the name is there, as text
     assert "LeftFrontHoof![x](" in html.replace("&#x27;", "'")  # shown literally
