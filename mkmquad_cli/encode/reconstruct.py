@@ -32,11 +32,10 @@ normal (leg joints) or the stored spine roll (spine joints).
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
@@ -54,8 +53,10 @@ from .joint_rotations import (
     triad,
     unwrap_degrees,
 )
-from .leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
+from .leg_geometry import components, inner, unit
+from .leg_placement import LegPose, place_legs, placed
 from .normalize import rest_left, spine_attachments
+from .spine_targets import spine_targets, turn_towards
 
 
 class ReconstructError(EncodeError):
@@ -137,21 +138,6 @@ class Reconstruction:
     def positions(self) -> np.ndarray:
         """(frames, points, 3) realized world positions (the layout of `Points`)."""
         return np.ascontiguousarray(self.points.transpose(2, 0, 1))
-
-
-@dataclass
-class LegPose:
-    """One leg's generic joints (vector arrays (3, frames), world) and the twist hints of its
-    joints."""
-
-    elbow: np.ndarray
-    wrist: np.ndarray
-    phalanx: np.ndarray | None
-    extremity: np.ndarray
-    upper_normal: np.ndarray
-    distal_normal: np.ndarray
-    clamped: np.ndarray
-    limited: np.ndarray | None = None  # retargeting: swing frames pulled back within reach
 
 
 def same_body(nm: NormalizedMotion, target: Target) -> bool:
@@ -243,7 +229,7 @@ class _Plan:
         self.target = target
         self.same = same_body(nm, target)
         self.rest_hint = rest_left(target.rest, gt)
-        self.spine_pts, self.spine_lat = _spine_targets(nm, target, self.same)
+        self.spine_pts, self.spine_lat = spine_targets(nm, target, self.same)
         # The spine's typical shape: a median over an even subsample is as good and 10x cheaper.
         step = max(1, len(self.spine_pts) // 20000)
         self.spine_median = np.median(self.spine_pts[::step], axis=0)
@@ -281,7 +267,11 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
           x: np.ndarray, eager: bool = True):
     """One block: world positions into ``x`` (points, 3, F), world rotations (3, 3, F) of the
     joints (``eager``: every one; otherwise only those the positions need, the others on
-    demand), and the legs' poses; every array component-major."""
+    demand), and the legs' poses; every array component-major.
+
+    Longer than the house rule on purpose: one walk over the joints in topological order whose
+    two inner functions (a child's aim, a joint's rotation) share the block's lazily turned
+    arrays and the positions realized so far; split apart they would pass a dozen arrays."""
     target = plan.target
     sk, gt = target.skeleton, target.generic
     n, npts = nm.n_frames, len(sk)
@@ -331,7 +321,7 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
             sp = plan.spine_pts[frames]
             now = components(sp[:, spine_index[c]] - sp[:, spine_index[j]])
             typical = plan.spine_median[spine_index[c]] - plan.spine_median[spine_index[j]]
-            return to_world(rb, _turn(typical / np.linalg.norm(typical), unit(now)[0], d_ref))
+            return to_world(rb, turn_towards(typical / np.linalg.norm(typical), unit(now)[0], d_ref))
         key = (sk.names[c], sk.names[j])
         if key in plan.seg_index:
             return in_world("segment_offsets")[:, plan.seg_index[key]]
@@ -347,7 +337,7 @@ def _walk(plan: _Plan, nm: NormalizedMotion, frames: slice, legs_override, signs
             if pose is None:
                 if relative is None:
                     relative = place_legs(nm, rb, [gt.legs[m] for m in LIMBS], signs)
-                pose = _placed(relative[k], x[j])
+                pose = placed(relative[k], x[j])
             legs[k] = pose
         aimed, rests, aims = [], [], []
         for c in plan.order[j]:
@@ -429,63 +419,6 @@ def _most_perpendicular(rests: tuple[tuple[float, ...], ...]) -> int | None:
     return where
 
 
-def place_legs(nm: NormalizedMotion, rb: np.ndarray, legs, signs: dict | None = None
-               ) -> dict[str, LegPose]:
-    """The stored posture of the four legs on the target legs ``legs`` (`GenericLeg` in LIMBS
-    order), relative to their shoulders/hips (add the shoulder's position to place them): the
-    leg's shape does not depend on where the body puts it, so all four are computed at once.
-    ``rb``: body rotations (3, 3, F); the poses are (3, F) arrays."""
-    lengths = np.array([leg.lengths for leg in legs])  # (4, 4)
-    col = lengths[:, :, None]  # per leg, broadcast over frames
-    upper, distal = col[:, 0] + col[:, 1], col[:, 2] + col[:, 3]
-    rigid = lengths[:, 3] == 0.0
-    s = components(nm.leg_scalars)  # (3, 4, F): s1, s2, s3
-    s[1, rigid] = 1.0  # a rigid distal segment has s2 = 1
-    # Scalars over 1 would ask a segment to stretch (marker data, rounding): clamp and count.
-    s_clamped = np.any(s > 1.0 + 1e-9, axis=0)
-    np.minimum(s, 1.0, out=s)
-
-    def world(name):  # (F, 4, 3) body frame -> (3, 4, F) world
-        return to_world(rb, components(nm.arrays[name]))
-
-    leg_dir, plane_leg = world("leg_direction"), world("plane_leg")
-    plane_upper, plane_distal = world("plane_upper"), world("plane_distal")
-    origin = np.zeros_like(leg_dir)
-    wrist, ext, c1 = wrist_from_scalars(origin, leg_dir, plane_leg, upper, distal, s)
-    elbow, c2 = two_sphere(origin, wrist, col[:, 0], col[:, 1], plane_upper)
-    has_plane = np.any(plane_distal != 0.0, axis=0)
-    phalanx, c3 = two_sphere(wrist, ext, col[:, 2], col[:, 3],
-                             np.where(has_plane, plane_distal, plane_leg))
-    c3 &= ~rigid[:, None]
-    distal_normal = np.where(rigid[:, None], cross(unit(ext)[0], plane_leg),
-                             cross(unit(ext - wrist)[0], unit(phalanx - wrist)[0]))
-    upper_normal = cross(unit(wrist)[0], unit(elbow)[0])
-    left = -rb[:, 2]
-    signs = {} if signs is None else signs
-    return {k: LegPose(elbow[:, j], wrist[:, j], None if rigid[j] else phalanx[:, j],
-                       ext[:, j], side_normal(upper_normal[:, j], left, signs, (k, "upper")),
-                       side_normal(distal_normal[:, j], left, signs, (k, "distal")),
-                       s_clamped[j] | c1[j] | c2[j] | c3[j])
-            for j, k in enumerate(LIMBS)}
-
-
-def _placed(pose: LegPose, shoulder: np.ndarray) -> LegPose:
-    """A leg pose relative to its shoulder, put at ``shoulder``."""
-    return replace(pose, elbow=pose.elbow + shoulder, wrist=pose.wrist + shoulder,
-                   phalanx=None if pose.phalanx is None else pose.phalanx + shoulder,
-                   extremity=pose.extremity + shoulder)
-
-
-def side_normal(normal: np.ndarray, left: np.ndarray, signs: dict, key) -> np.ndarray:
-    """A leg plane's normal (3, F), turned to the body's left. The sign is decided once, on the
-    first block (``signs`` keeps it), so that the twist it sets never flips between frames."""
-    if key not in signs:
-        signs[key] = 1.0 if np.median(inner(normal, left)) >= 0 else -1.0
-    u, nrm = unit(normal if signs[key] > 0 else -normal)
-    straight = nrm <= 1e-9
-    return np.where(straight, left, u) if straight.any() else u
-
-
 def _hint(j, spine_index, in_world, leg_joint_of, legs, left_w):
     if j in spine_index:
         return in_world("lateral")[:, spine_index[j]]
@@ -515,51 +448,3 @@ def _channels(sk: Skeleton, root_pos: np.ndarray, rot: dict[int, np.ndarray], n:
     return values
 
 
-def _spine_targets(nm: NormalizedMotion, target: Target, same: bool):
-    """Target spine points (frames, S', 3, body frame, /B) and their roll vectors."""
-    gt = target.generic
-    if same:
-        return nm.spine_points, nm.spine_lateral
-    rest_sp = target.rest[list(gt.spine)]
-    step = np.linalg.norm(np.diff(rest_sp, axis=0), axis=-1)
-    ut = np.concatenate([[0.0], np.cumsum(step)])
-    ut = ut / ut[-1] if ut[-1] > 0 else ut
-    us = np.asarray(nm.spine_u, float)
-    # Anchors: tail tip, root, fore attachment, head tip, on both spines.
-    root_t, root_s = ut[list(gt.spine).index(0)], us[nm.spine.index(nm.root)]
-    fa_t = ut[list(gt.spine).index(spine_attachments(gt)["LF"])]
-    fa_s = us[nm.spine.index(nm.spine_attach["LF"])]
-    at, asrc = _anchors([0.0, root_t, fa_t, 1.0], [0.0, root_s, fa_s, 1.0])
-    u_map = np.interp(ut, at, asrc)
-    keep = np.concatenate([[True], np.diff(us) > 1e-12])
-    pts = nm.spine_points[:, keep]
-    spline = CubicSpline(us[keep], np.moveaxis(pts, 1, 0), axis=0, bc_type="natural")
-    sp = np.moveaxis(spline(u_map), 0, 1)
-    # Roll: linear in u between the neighbouring control points, renormalized.
-    uk = us[keep]
-    idx = np.searchsorted(uk, u_map, side="right").clip(1, len(uk) - 1)
-    t = np.clip((u_map - uk[idx - 1]) / np.maximum(uk[idx] - uk[idx - 1], 1e-300), 0.0, 1.0)
-    lk = nm.spine_lateral[:, keep]
-    lat = lk[:, idx - 1] * (1 - t)[None, :, None] + lk[:, idx] * t[None, :, None]
-    return sp, lat / np.linalg.norm(lat, axis=-1, keepdims=True)
-
-
-def _turn(a: np.ndarray, b: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """``d`` (3,) turned by the smallest rotation taking unit ``a`` (3,) onto unit ``b``
-    (3, F) (Rodrigues: c·d + v×d + v(v·d)/(1 + c), v = a×b, c = a·b)."""
-    a = a.reshape(3, 1)
-    d = d.reshape(3, 1)
-    v = cross(a, b)
-    c = inner(a, b)
-    safe = np.maximum(1.0 + c, 1e-12)
-    return c * d + cross(v, d) + v * (inner(v, d) / safe)
-
-
-def _anchors(a: list[float], b: list[float]):
-    """Strictly increasing anchor pairs (drops ones that would fold the map)."""
-    ka, kb = [a[0]], [b[0]]
-    for x, y in zip(a[1:], b[1:], strict=True):
-        if x > ka[-1] and y > kb[-1]:
-            ka.append(x)
-            kb.append(y)
-    return np.array(ka), np.array(kb)

@@ -39,15 +39,9 @@ from ..core.normalized import STANCE, NormalizedMotion
 from ..core.units import UNIT_TO_M
 from .joint_rotations import to_world
 from .leg_geometry import components, cross, inner, two_sphere, unit, wrist_from_scalars
+from .leg_placement import LegPose, side_normal
 from .patterns import PATTERNS
-from .reconstruct import (
-    LegPose,
-    Reconstruction,
-    Target,
-    reconstruct,
-    same_body,
-    side_normal,
-)
+from .reconstruct import Reconstruction, Target, reconstruct, same_body
 
 #: A raised joint of a stance foot stands at least this high (leg lengths) above the ground.
 RAISED_MIN_LEGLEN = 0.08
