@@ -115,12 +115,22 @@ def bench_parse(tmp: Path, frames: int, rounds: int) -> dict:
               f"{r_wall:.2f}x by wall ({fastest_wall[0]})  (target >= 1.0)")
         out[fmt] = {"cpu": round(r_cpu, 2), "wall": round(r_wall, 2),
                     "mb_s": round(mb / ours["cpu_min"], 1)}
+    # Memory at the size of an hour (at least 200,000 frames, ~100 MB of table), where a fixed
+    # cost of the libraries no longer counts: a smaller file would mostly measure that.
+    rss_frames = max(frames, 200_000)
     for fmt in ("clean", "crlf+trailing blank"):
-        g = peak_rss_growth(_warm_setup(files[fmt]))
-        table = frames * read_bvh(files[fmt]).skeleton.n_channels * 8
-        print(f"  peak RSS growth of a parse, {fmt}: {g['growth'] / 1e6:.0f} MB for a "
-              f"{table / 1e6:.0f} MB float64 table -> {g['growth'] / table:.2f}x  (target <= 1.3)")
+        path = files[fmt]
+        if rss_frames != frames:
+            path = tmp / f"rss_{fmt.replace('+', '_').replace(' ', '_')}.bvh"
+            write_big_bvh(path, rss_frames, fmt)
+        g = peak_rss_growth(_warm_setup(path))
+        table = rss_frames * read_bvh(path).skeleton.n_channels * 8
+        print(f"  peak RSS growth of a parse, {fmt}, {rss_frames} frames: {g['growth'] / 1e6:.0f} MB "
+              f"for a {table / 1e6:.0f} MB float64 table -> {g['growth'] / table:.2f}x  "
+              "(target <= 1.3)")
         out[f"rss_{fmt}"] = round(g["growth"] / table, 2)
+        if path != files[fmt]:
+            path.unlink()
     return out
 
 

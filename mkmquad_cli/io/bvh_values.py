@@ -30,7 +30,7 @@ import numpy as np
 from ..core.errors import BVHSyntaxError
 
 #: Bytes of MOTION text per block of the fast path (Arrow's unit of work and of memory).
-_BLOCK_BYTES = 1 << 20
+_BLOCK_BYTES = 1 << 19
 #: Bytes of MOTION text per chunk of the careful path (whole lines).
 _CHUNK_BYTES = 8 << 20
 #: How much of the MOTION text the layout sniffer looks at for the first row.
