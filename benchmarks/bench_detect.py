@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from common import peak_rss_growth  # noqa: E402
 from common import write_big_bvh as make_big_bvh  # noqa: E402
 
 from mkmquad_cli import find_limb_map, forward_kinematics, read_bvh  # noqa: E402
@@ -70,14 +71,18 @@ def main() -> None:
         t_d = time.perf_counter()
         parse, fk, detect = min(parse, t_b - t_a), min(fk, t_c - t_b), min(detect, t_d - t_c)
         ratios.append((t_d - t_c) / (t_c - t_a))
-    # Peak RSS of one detection: the kernel's high-water mark, reset just before it.
-    with open("/proc/self/clear_refs", "w") as f:
-        f.write("5")
-    with open("/proc/self/statm") as f:
-        before = int(f.read().split()[1]) * 4096
-    detect_support(pts, lm)
-    with open("/proc/self/status") as f:
-        hwm = next(int(ln.split()[1]) * 1024 for ln in f if ln.startswith("VmHWM:"))
+    # Peak RSS of one detection in a fresh process: the file read, FK and the limb map first
+    # (their results stay), then the high-water mark is reset and detection runs once.
+    mem = peak_rss_growth(f"""
+from mkmquad_cli import find_limb_map, read_bvh
+from mkmquad_cli.detect.support import detect_support
+def warm():
+    global pts, lm
+    pts = read_bvh({str(big_copy)!r}).points()
+    lm = find_limb_map(pts)
+def run(): return detect_support(pts, lm)
+""")
+    hwm, before = mem["growth"], 0
     table = pts.positions.nbytes
     print(f"{args.frames} frames, {len(pts.names)} points")
     print(f"  parse            {parse:7.2f} s")

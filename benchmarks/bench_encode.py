@@ -31,6 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from common import PeakRSS  # noqa: E402
 from common import write_big_bvh as make_big_bvh  # noqa: E402
 
 from mkmquad_cli.core.kinematics import forward_kinematics  # noqa: E402
@@ -71,6 +72,8 @@ def main() -> None:
         lm = find_limb_map(pts)
         t_det, det = timed(lambda: run_detect(src, lm))
         t_enc, nm = timed(lambda: encode_source(src, det))
+        with PeakRSS() as mem:
+            encode_source(src, det)
         s4d = Path(tmp) / "long.s4d"
         t_write, _ = timed(lambda: write_s4d(nm, s4d))
         t_read, back = timed(lambda: read_s4d(s4d), 3)
@@ -107,6 +110,9 @@ def main() -> None:
     row("reconstruct: posture only", t_pose, "every joint's position, 1 thread")
     row("reconstruct: posture, 2 threads", t_pose2, "blocks of frames in parallel")
     row("reconstruct: + BVH channels", t_rec, f"round trip max error {err:.1e} body sizes")
+    table = pts.positions.nbytes
+    print(f"peak RSS growth of encode: {mem.growth / 1e6:.0f} MB for a {table / 1e6:.0f} MB "
+          f"position table -> {mem.growth / table:.2f}x (target <= 2)")
     print(f"{'retarget onto a horse (feet planted)':34} {t_ret:8.2f} s   on {trot_nm.n_frames} "
           f"frames of a synthetic trot: {t_ret / trot_nm.n_frames * 1e6:.1f} us/frame, clamped "
           f"{sum(ret.clamped.values())} of {stance} stance leg-frames")

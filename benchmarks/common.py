@@ -143,3 +143,20 @@ def tiled_sample(path: Path, frames: int) -> None:
 def summary(name: str, **figures) -> None:
     """The line `run_all.py` reads: ``SUMMARY <json>``."""
     print("SUMMARY " + json.dumps({"bench": name, **figures}))
+
+
+class PeakRSS:
+    """``with PeakRSS() as p: ...`` then ``p.growth``: the peak resident set during the block
+    (the kernel's VmHWM, reset at its start) less the resident set at its start, in bytes."""
+
+    def __enter__(self):
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        self.base = rss_now()
+        return self
+
+    def __exit__(self, *exc):
+        with open("/proc/self/status") as f:
+            hwm = next(int(ln.split()[1]) * 1024 for ln in f if ln.startswith("VmHWM:"))
+        self.growth = hwm - self.base
+        return False
