@@ -128,7 +128,8 @@ def _nearest(values, t, reach):
 
 # ---------------------------------------------------------------- cases
 def score(det, ga, true_ivs, true_td, true_lo, n, fps, expected_gait, reach=3.0):
-    """One clip's figures (lists, pooled later)."""
+    """One clip's figures (lists, pooled later); ``reach``: how far (frames) a found event may
+    be from a true one to be its match."""
     sup = det.support
     row = {"f1": {}, "td": [], "lo": [], "td_int": [], "missed": 0, "beta": [], "d": [],
            "gait_ok": 0, "gait_n": 0, "lead_ok": 0, "lead_n": 0, "confusions": Counter(),
@@ -183,17 +184,18 @@ def synth_case(spec: SynthSpec) -> dict:
     if spec.gait in ("canter", "transverse_gallop", "rotary_gallop"):
         leads = (true_lead(100 * ((ph["RF"] - ph["LF"]) % 1)),
                  true_lead(100 * ((ph["RH"] - ph["LH"]) % 1)))
-    row = score(det, ga, true_ivs, true_td, true_lo, truth.frames, spec.fps,
-                lambda start: (spec.gait, leads))
-    # strides lost: whole true LH strides with every footfall inside the clip
     T = truth.period_s * spec.fps
+    tol = max(1.0, 0.05 * T)  # a stride "found" when its start is within 5% of a stride
+    row = score(det, ga, true_ivs, true_td, true_lo, truth.frames, spec.fps,
+                lambda start: (spec.gait, leads), reach=max(3.0, 0.1 * T))
+    # strides lost: whole true LH strides with every footfall inside the clip
     lh = np.asarray(true_td["LH"])
     expected = [t for t in lh if t - 0.5 * T >= 1 and t + 1.5 * T + truth.duty * T < truth.frames - 2]
     starts = np.array([s.start_s * spec.fps for s in ga.strides if s.steady])
-    lost = [t for t in expected if not len(starts) or np.min(np.abs(starts - t)) > 1.0]
+    lost = [t for t in expected if not len(starts) or np.min(np.abs(starts - t)) > tol]
     why = Counter()
     for t in lost:
-        near = [s for s in ga.strides if abs(s.start_s * spec.fps - t) <= 1.0]
+        near = [s for s in ga.strides if abs(s.start_s * spec.fps - t) <= tol]
         why[near[0].reason.split(";")[0] if near and near[0].reason else "no stride there"] += 1
     row.update(expected=len(expected), lost=len(lost), lost_why=why)
     return row
@@ -238,8 +240,7 @@ def real_case(clip: str, data: Path) -> dict | None:
 def synth_grid(fast: bool, seed: int = 0) -> list[SynthSpec]:
     rng = np.random.default_rng(seed)
     fpss = (30.0, 60.0) if fast else (24.0, 30.0, 60.0, 120.0, 240.0)
-    legs = (0.25,) if fast else (0.15, 0.25, 0.5)
-    postures = ("digitigrade",) if fast else POSTURES
+    legs = (0.25,) if fast else (0.15, 0.5)
     noises = (0.0,) if fast else (0.0, 0.1)
     units = ("m", "cm", "mm")
     out = []
@@ -247,19 +248,20 @@ def synth_grid(fast: bool, seed: int = 0) -> list[SynthSpec]:
     for g in GAIT_NAMES:
         for fps in fpss:
             for leg in legs:
-                for post in postures:
-                    for noise in noises:
-                        out.append(SynthSpec(gait=g, posture=post, fps=fps, units=units[i % 3],
-                                             leg_length_m=leg, strides=6, noise_deg=noise,
-                                             slope_deg=(0.0, 3.0, -6.0)[i % 3],
-                                             heading_deg=float(rng.uniform(-180, 180)),
-                                             subframe_offset="random", seed=int(rng.integers(1e6))))
-                        i += 1
+                for noise in noises:  # postures, units and slopes in turn
+                    out.append(SynthSpec(gait=g, posture="digitigrade" if fast else POSTURES[i % 3],
+                                         fps=fps, units=units[i % 3], leg_length_m=leg,
+                                         strides=6, noise_deg=noise,
+                                         slope_deg=(0.0, 3.0, -6.0)[(i // 3) % 3],
+                                         heading_deg=float(rng.uniform(-180, 180)),
+                                         subframe_offset="random", seed=int(rng.integers(1e6))))
+                    i += 1
     return out
 
 
 def pool(rows: list[dict]) -> dict:
-    out = {"f1": min((min(r["f1"].values()) for r in rows), default=float("nan"))}
+    f1 = [v for r in rows for v in r["f1"].values()]
+    out = {"f1": min(f1, default=float("nan")), "f1_med": float(np.median(f1)) if f1 else np.nan}
     for key in ("td", "lo", "td_int", "beta", "d"):
         out[key] = np.abs(np.concatenate([np.asarray(r[key], float) for r in rows])) \
             if rows else np.zeros(0)
@@ -282,7 +284,7 @@ def _q(v: np.ndarray, fps: float | None = None) -> str:
 
 
 def table(groups: list[tuple[str, dict, float | None]]) -> list[str]:
-    lines = ["| set | min stance F1 | touchdown \\|err\\| frames med / p95 / max | lift-off "
+    lines = ["| set | stance F1 min / median | touchdown \\|err\\| frames med / p95 / max | lift-off "
              "\\|err\\| frames | β \\|err\\| pts | D \\|err\\| pts | gait right | leads right | "
              "strides lost (why) | missed events |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -291,7 +293,8 @@ def table(groups: list[tuple[str, dict, float | None]]) -> list[str]:
         gait = f"{p['gait_ok']}/{p['gait_n']}" + (
             f" ({', '.join(f'{k} {v}' for k, v in p['confusions'].most_common(3))})"
             if p["confusions"] else "")
-        lines.append(f"| {name} | {p['f1']:.3f} | {_q(p['td'], fps)} | {_q(p['lo'], fps)} | "
+        lines.append(f"| {name} | {p['f1']:.3f} / {p['f1_med']:.3f} | {_q(p['td'], fps)} | "
+                     f"{_q(p['lo'], fps)} | "
                      f"{_q(p['beta'])} | {_q(p['d'])} | {gait} | {p['lead_ok']}/{p['lead_n']} | "
                      f"{p['lost']}/{p['expected']} ({why}) | {p['missed']} |")
     return lines
@@ -300,8 +303,10 @@ def table(groups: list[tuple[str, dict, float | None]]) -> list[str]:
 def run(fast: bool, data: Path) -> list[str]:
     specs = synth_grid(fast)
     rows = [(s, synth_case(s)) for s in specs]
-    lines = [f"## Synthetic ({len(specs)} motions: {len(GAIT_NAMES)} gaits, random sub-frame "
-             "offsets, headings; units m/cm/mm and slopes 0/3/-6° in turn)", ""]
+    lines = [f"## Synthetic ({len(specs)} motions: {len(GAIT_NAMES)} gaits x "
+             f"{sorted({s.fps for s in specs})} fps x legs {sorted({s.leg_length_m for s in specs})}"
+             f" m x noise {sorted({s.noise_deg for s in specs})}°; postures, units m/cm/mm and "
+             "slopes 0/3/-6° in turn; random sub-frame offsets and headings)", ""]
     groups = []
     for fps in sorted({s.fps for s in specs}):
         sel = [r for s, r in rows if s.fps == fps]

@@ -25,8 +25,9 @@ import numpy as np
 
 from ..core import intervals as iv
 
-#: How far (frames) the crossing may lie from the detected frame on either side.
-REACH = 1
+#: How far the crossing may lie from the detected frame on either side: one frame, or this
+#: long where frames are shorter (at 240 fps a detected end can be two frames off).
+REACH_S = 0.006
 
 
 def _slope(here: np.ndarray, beyond: np.ndarray) -> np.ndarray:
@@ -38,7 +39,7 @@ def _slope(here: np.ndarray, beyond: np.ndarray) -> np.ndarray:
 
 
 def subframe_events(h: np.ndarray, starts: np.ndarray, ends: np.ndarray, floor: float,
-                    sigmas: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+                    fps: float = 60.0, sigmas: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
     """Continuous touchdown and lift-off times (frames) of the contacts ``[starts, ends)`` of
     one limb, from its height ``h`` above the ground (any unit; ``floor``: the least band in the
     same unit). A contact running from frame 0 has touchdown NaN; one running to the last frame
@@ -59,8 +60,13 @@ def subframe_events(h: np.ndarray, starts: np.ndarray, ends: np.ndarray, floor: 
     v = h[idx]
     low = np.full(len(a), np.inf)
     np.minimum.at(low, gid[np.isfinite(v)], v[np.isfinite(v)])
-    top = np.where(np.isfinite(low), low, np.nan) + max(2 * sigmas * noise, floor)
-    offsets = np.arange(-REACH, REACH + 2)  # k = a-1 .. a+1 (crossing between k-1 and k)
+    low = np.where(np.isfinite(low), low, np.nan)
+    top = low + max(2 * sigmas * noise, floor)
+    # the crossing of the top finds the event; its time is where the descent (rise) meets the
+    # contact's level (the lowest sample, less its own noise), at the speed of that step
+    level = (low + sigmas * noise)[:, None]
+    reach = max(1, int(np.ceil(REACH_S * fps - 1e-9)))
+    offsets = np.arange(-reach, reach + 2)  # k = a-1 .. a+1 (crossing between k-1 and k)
     prev_end = np.concatenate([[0], b[:-1]])
     next_start = np.concatenate([a[1:], [n]])
 
@@ -71,7 +77,7 @@ def subframe_events(h: np.ndarray, starts: np.ndarray, ends: np.ndarray, floor: 
     hp, hk, hpp = h[kc - 1], h[kc], h[np.maximum(kc - 2, 0)]
     with np.errstate(invalid="ignore", divide="ignore"):
         cross = ok & (hp > top[:, None]) & (hk <= top[:, None])
-        frac = (hp - top[:, None]) / _slope(hp - hk, hpp - hp)
+        frac = np.clip((hp - level) / _slope(hp - hk, hpp - hp), 0.0, 1.0)
     first = np.argmax(cross, axis=1)
     rows = np.arange(len(a))
     found = cross[rows, first]
@@ -86,7 +92,7 @@ def subframe_events(h: np.ndarray, starts: np.ndarray, ends: np.ndarray, floor: 
     hk, hn, hnn = h[kc], h[kc + 1], h[np.minimum(kc + 2, n - 1)]
     with np.errstate(invalid="ignore", divide="ignore"):
         cross = ok & (hk <= top[:, None]) & (hn > top[:, None])
-        frac = 1.0 - (hn - top[:, None]) / _slope(hn - hk, hnn - hn)
+        frac = np.clip(1.0 - (hn - level) / _slope(hn - hk, hnn - hn), 0.0, 1.0)
     last = cross.shape[1] - 1 - np.argmax(cross[:, ::-1], axis=1)
     found = cross[rows, last]
     lo[:] = b - 0.5

@@ -50,16 +50,14 @@ def belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params, centr
                                  points.source)
         belt = -abs(params.treadmill_speed) * forward
         return belt, {"mode": "given", "belt_speed": abs(params.treadmill_speed)}
-    # In place: the girdles do not travel while the feet cycle.
-    if np.isfinite(centre.sum()):
-        known = np.array([0, len(centre) - 1])
-    else:
-        known = np.flatnonzero(np.isfinite(centre).all(axis=1))
-    travel = 0.0
-    if len(known) > 1:
-        travel = float(np.linalg.norm(ground.along(centre[known[-1]] - centre[known[0]])))
-    if travel > 0.5 * mean_leg or not np.any(forward):
-        return np.zeros(dims), {"mode": "ground", "travel": travel}
+    # In place: the girdles do not travel while the feet cycle -- judged on the whole path
+    # (how far they ever got from where they started), not on its two ends: a dog that runs a
+    # loop and comes back is not on a treadmill.
+    path = _path(centre, ground)
+    travel = path["net"]
+    if path["extent"] > 0.5 * mean_leg or not np.any(forward):
+        return np.zeros(dims), {"mode": "ground", "travel": travel, **path,
+                                "explanation": _words("ground", path, mean_leg)}
     # Stance feet move backwards at the belt speed: the median forward velocity of low feet.
     samples = []
     for k in LIMBS:
@@ -71,11 +69,40 @@ def belt_velocity(points, limb_map, ground, low_raw, low_vel, leg, params, centr
         low = h[finite] <= np.quantile(h[finite], 0.5)
         samples.append(v[finite][low])
     if not samples:
-        return np.zeros(dims), {"mode": "ground", "travel": travel}
+        return np.zeros(dims), {"mode": "ground", "travel": travel, **path,
+                                "explanation": _words("ground", path, mean_leg)}
     v_belt = float(np.median(np.concatenate(samples)))
     if abs(v_belt) < 0.3 * mean_leg:
-        return np.zeros(dims), {"mode": "in_place_still", "travel": travel}
-    return v_belt * forward, {"mode": "detected", "belt_speed": abs(v_belt), "travel": travel}
+        return np.zeros(dims), {"mode": "in_place_still", "travel": travel, **path,
+                                "explanation": _words("in_place_still", path, mean_leg)}
+    return v_belt * forward, {"mode": "detected", "belt_speed": abs(v_belt), "travel": travel,
+                              **path, "explanation": _words("detected", path, mean_leg, v_belt)}
+
+
+def _path(centre: np.ndarray, ground: PlaneGround) -> dict:
+    """The girdle centre's path over the ground: its net displacement (first to last known
+    sample), the farthest it got from its start (extent) and its length (on samples 0.1 s
+    apart or coarser, so that jitter does not add up)."""
+    known = np.flatnonzero(np.isfinite(centre).all(axis=1))
+    if len(known) < 2:
+        return {"net": 0.0, "extent": 0.0, "path_length": 0.0}
+    g = ground.along(centre[known] - centre[known[0]])
+    g = g.reshape(len(known), -1)
+    dist = np.linalg.norm(g, axis=1)
+    step = max(1, len(g) // 2000)
+    length = float(np.linalg.norm(np.diff(g[::step], axis=0), axis=1).sum())
+    return {"net": float(dist[-1]), "extent": float(dist.max()), "path_length": length}
+
+
+def _words(mode, path, leg, belt=None) -> str:
+    e, n, p = path["extent"] / leg, path["net"] / leg, path["path_length"] / leg
+    if mode == "ground":
+        return (f"moving over the ground: the girdles got {e:.1f} leg lengths from their start "
+                f"(path {p:.1f}, ending {n:.1f} from it)")
+    where = f"the girdles stayed within {e:.2f} leg lengths of their start over the whole clip"
+    if mode == "in_place_still":
+        return where + " and the stance feet do not slide back: stepping on the spot"
+    return where + f" while the stance feet slide back at {abs(belt) / leg:.2f} leg lengths/s: a treadmill"
 
 
 def body_speed(points, centre, ground, belt, params) -> np.ndarray:

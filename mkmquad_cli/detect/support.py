@@ -64,6 +64,33 @@ class LimbSupport:
             mask[s:e] = True
         return float(mask[a:b].mean()) if b > a else None
 
+    @property
+    def locomotion_duty_factor(self) -> float | None:
+        """Duty factor over locomotion only: each locomotion contact's duration over the time
+        to the limb's next touchdown, summed over the contacts followed by one (standing and
+        sitting, whose contacts are not locomotion, count for nothing)."""
+        loco = set(map(tuple, self.locomotion_stance))
+        num = den = 0
+        for (a, b), (a2, _) in zip(self.stance[:-1], self.stance[1:], strict=True):
+            if (a, b) in loco:
+                num, den = num + (b - a), den + (a2 - a)
+        return float(num / den) if den else None
+
+
+def still_spans(limbs: dict, frames: int, fps: float) -> dict:
+    """When the animal stands or sits: frames of no locomotion contact in which at least three
+    feet are down (runs of at least a quarter of a second)."""
+    down = np.zeros(frames, np.int64)
+    loco = np.zeros(frames, bool)
+    for ls in limbs.values():
+        for a, b in ls.stance:
+            down[a:b] += 1
+        for a, b in ls.locomotion_stance:
+            loco[a:b] = True
+    runs = [(a, b) for a, b in iv.run_list((down >= 3) & ~loco) if b - a >= 0.25 * fps]
+    return {"spans": [[int(a), int(b)] for a, b in runs],
+            "seconds": round(sum(b - a for a, b in runs) / fps, 3)}
+
 
 @dataclass
 class Support:
@@ -79,6 +106,10 @@ class Support:
     ground: PlaneGround
     treadmill: dict
     warnings: list[str]
+    #: The kind of point every limb reports (wrist, phalanx or extremity) and why.
+    point_kind: str = "extremity"
+    point_basis: str = ""
+    pattern_reason: str = ""
 
     def to_dict(self) -> dict:
         """The JSON of ``mkmquad detect --json``."""
@@ -91,6 +122,9 @@ class Support:
             "pattern_basis": self.pattern_basis,
             "pattern_fore": self.pattern_fore,
             "pattern_hind": self.pattern_hind,
+            "pattern_reason": self.pattern_reason,
+            "point_kind": self.point_kind,
+            "point_basis": self.point_basis,
             "thresholds": {
                 "height_enter_leglen": p.height_enter_leglen,
                 "height_exit_leglen": p.height_exit_leglen,
@@ -113,6 +147,7 @@ class Support:
                     "supports": len(v.stance),
                     "mean_stance_s": mean_duration_s(v.stance, self.fps),
                     "duty_factor": v.duty_factor,
+                    "locomotion_duty_factor": v.locomotion_duty_factor,
                     "leg_length": v.leg_length,
                     "contact_fraction": v.contact_fraction,
                     "locomotion_stance": [list(iv) for iv in v.locomotion_stance],
@@ -121,6 +156,7 @@ class Support:
                 }
                 for k, v in self.limbs.items()
             },
+            "standing": still_spans(self.limbs, self.frames, self.fps),
             "warnings": self.warnings,
         }
 
@@ -230,19 +266,81 @@ def detect_support(points: Points, limb_map: LimbMap,
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
             if stance.any() else names[-1]
         runs[k] = iv.runs(stance)
-        td_t, lo_t = subframe_events(h, *runs[k], floor=params.refine_floor_leglen * leg[k])
+        td_t, lo_t = subframe_events(h, *runs[k], floor=params.refine_floor_leglen * leg[k],
+                                     fps=fps)
         limbs[k] = LimbSupport(point=point, stance=iv.as_list(*runs[k]), unknown=_runs(~known),
                                height=h, speed=s, leg_length=leg[k], touchdown_t=td_t,
                                lift_off_t=lo_t)
     warnings: list[str] = [f"{k}: no support detected" for k in LIMBS if not limbs[k].stance]
 
     locomotion = mark_locomotion(limbs, runs, points, foot_idx, belt, params)
+    point_kind, point_basis = _same_kind_of_point(limbs, lowest, foot_idx, roles, points,
+                                                  locomotion)
     pattern, basis, fore, hind, w = judge_posture(limbs, locomotion, roles, fp,
                                              dict(zip(LIMBS, per_limb, strict=True)), ground,
                                              params, limb_map)
     warnings += w
+    reason = pattern_reason(pattern, basis, limbs)
+    if pattern == "unknown":
+        warnings.append(f"posture unknown: {reason}")
     return Support(
         source=points.source, fps=fps, frames=points.n_frames, limbs=limbs, pattern=pattern,
         pattern_basis=basis, pattern_fore=fore, pattern_hind=hind, params=params, ground=ground,
-        treadmill=treadmill, warnings=warnings,
+        treadmill=treadmill, warnings=warnings, point_kind=point_kind, point_basis=point_basis,
+        pattern_reason=reason,
     )
+
+
+def pattern_reason(pattern: str, basis: str, limbs) -> str:
+    """The posture's reason in words (JSON ``pattern_reason``), above all where it is unknown."""
+    if basis == "user":
+        return "set by the user (--pattern)"
+    points = ", ".join(ls.point for ls in limbs.values())
+    if "no_joint_above_extremity" in basis:
+        return (f"one point per foot ({points}): a single marker cannot show which foot segments "
+                "bear weight, so the posture is not judged; footfall timing, duty factors and "
+                "gaits do not depend on it. Pass --pattern to set it (a horse: unguligrade)")
+    if "no sustained locomotion" in basis:
+        return ("no sustained locomotion to judge it on (standing, sitting or lying would mislead: "
+                "a sitting dog's hock is on the floor); pass --pattern to set it")
+    if pattern == "unknown":
+        return f"the foot joints could not be judged ({basis}); pass --pattern to set it"
+    return f"judged on the locomotion stance frames ({basis.replace('_', ' ')})"
+
+
+KINDS = ("wrist", "phalanx", "extremity")  # carpus/tarsus, the digits' joint, the tip
+
+
+def _same_kind_of_point(limbs, lowest, foot_idx, roles, points, locomotion):
+    """The point each limb reports: the same kind on every limb (the kind most often lowest in
+    the stance frames of locomotion, over all four limbs; all stance frames when there is no
+    locomotion). A dog that sits has its hock on the floor: counted per limb over every
+    stance, the hind limbs would report the hock while the fore report the paw tips."""
+    total = dict.fromkeys(KINDS, 0)
+    member_kind = {}
+    for k, ls in limbs.items():
+        r = roles[k]
+        kinds = [kind for kind, i in zip(KINDS, (r.wrist, r.phalanx, r.extremity), strict=True)
+                 if i is not None]
+        member_kind[k] = kinds
+        a, b = locomotion.get(k, (np.zeros(0, np.int64),) * 2)
+        if not len(a):
+            arr = np.asarray(ls.stance, np.int64).reshape(-1, 2)
+            a, b = arr[:, 0], arr[:, 1]
+        idx = iv.frames(np.asarray(a, np.int64), np.asarray(b, np.int64))
+        counts = np.bincount(lowest[k][idx], minlength=len(kinds)) if len(idx) else \
+            np.zeros(len(kinds), np.int64)
+        for kind, c in zip(kinds, counts, strict=True):
+            total[kind] += int(c)
+    frames = sum(total.values())
+    kind = max(KINDS, key=lambda x: (total[x], x == "extremity")) if frames else "extremity"
+    share = total[kind] / frames if frames else None
+    for k, ls in limbs.items():
+        use = kind if kind in member_kind[k] else member_kind[k][-1]
+        ls.point = points.names[foot_idx[k][member_kind[k].index(use)]]
+    where = "locomotion stance" if any(len(v[0]) for v in locomotion.values()) else "stance"
+    basis = (f"the {kind} is the lowest foot point in {100 * share:.0f}% of the {where} frames "
+             "of the four limbs; every limb reports its own " + kind
+             + " (detection itself follows the lowest foot point of each frame)"
+             if share is not None else "no stance: the extremity by default")
+    return kind, basis

@@ -94,7 +94,8 @@ def blocks(doc: dict) -> list[tuple]:
     rows = [[fmt(r[c["key"]], c["unit"]) for c in doc["columns"]] for r in doc["strides"]]
     out.append(("table", heads, rows, [f"s{r['stride']}" for r in doc["strides"]]))
     out.append(("h2", "Supports per limb"))
-    out.append(("table", ["limb", "point", "supports", "mean stance (s)", "duty factor (%)"],
+    out.append(("table", ["limb", "point", "supports", "mean stance (s)",
+                          "duty factor in locomotion (%)"],
                 [[k, v["point"], str(v["supports"]), fmt(v["mean_stance_s"], "s"),
                   fmt(None if v["duty_factor"] is None else 100 * v["duty_factor"], "%")]
                  for k, v in doc["limbs"].items()], None))

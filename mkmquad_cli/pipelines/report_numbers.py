@@ -162,7 +162,10 @@ def report_document(source, info: dict, support: Support, ga: GaitAnalysis,
                         for t in ga.transitions],
         "limbs": {k: {"point": ls.point, "supports": len(ls.stance),
                       "mean_stance_s": mean_duration_s(ls.stance, support.fps),
-                      "duty_factor": ls.duty_factor} for k, ls in support.limbs.items()},
+                      # over locomotion strides only (standing is in the time budget)
+                      "duty_factor": ls.locomotion_duty_factor,
+                      "duty_factor_whole_clip": ls.duty_factor}
+                  for k, ls in support.limbs.items()},
         "figures": figures,
         "figures_left_out": omitted,
         "warnings": info["warnings"] + support.warnings + ga.warnings,

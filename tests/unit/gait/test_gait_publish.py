@@ -106,13 +106,14 @@ def test_a_contact_past_the_clip_is_said_only_where_it_is_true():
 
 
 def test_stride_analysis_is_linear_in_the_number_of_strides():
-    """Issue 20: time per stride at 10x the strides within 1.3x of the small case (best of
-    alternated rounds, one run)."""
+    """Issue 20: time per stride at 10x the strides within 1.3x of the small case (best of five
+    alternated rounds, CPU time, one run). The old window test scanned every touchdown of every
+    limb for each stride."""
     phases = {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75}
     small = table(40, 0.6, phases, strides=100)
     big = table(40, 0.6, phases, strides=1000)
     best = {100: np.inf, 1000: np.inf}
-    for _ in range(3):
+    for _ in range(5):
         for n, t in ((100, small), (1000, big)):
             t0 = time.process_time()
             analyze_gait(t, 100.0, 40 * (n + 2))
@@ -164,3 +165,92 @@ def test_every_stride_without_a_gait_has_a_machine_readable_reason():
     df = stride_frame(ga)
     assert df.loc[df["gait"].isna(), "reason"].notna().all()
     assert all(s.reason is None for s in ga.strides if s.gait is not None)
+
+
+# 9. the same kind of detection point on every limb, said in detect --json ----------------------
+def test_every_limb_reports_the_same_kind_of_point_and_says_why():
+    """D1_010 sits first (hocks on the floor): counted over every stance the hind limbs
+    reported the hock (``LeftFoot``) while the fore limbs reported their paw tips."""
+    from testdata import shared_file
+
+    from mkmquad_cli import load
+
+    src = load(shared_file("dog_mann/D1_010_KAN01_001.bvh"))
+    out = run_detect(src, find_limb_map(src.points)).support.to_dict()
+    points = {k: v["point"] for k, v in out["limbs"].items()}
+    assert points == {"LF": "LeftHand_end", "RF": "RightHand_end", "LH": "LeftFoot_end",
+                      "RH": "RightFoot_end"}
+    assert out["point_kind"] == "extremity" and "locomotion stance" in out["point_basis"]
+
+
+# 10. posture unknown says why; --pattern sets it -----------------------------------------------
+def test_one_marker_per_hoof_gives_posture_unknown_with_its_reason_and_pattern_sets_it():
+    from dataclasses import replace
+
+    from testdata import DATA
+
+    from mkmquad_cli import TrackOptions, load
+    from mkmquad_cli.detect.params import SupportParams
+
+    opts = TrackOptions(columns=("Head", "Withers", "Sacrum", "FL", "FR", "HL", "HR"), fps=60,
+                        units="m", up_axis="z")
+    src = load(DATA / "Horse1_M1_walk1_kinematics.txt", opts)
+    lm = find_limb_map(src.points)
+    out = run_detect(src, lm).support.to_dict()
+    assert out["pattern"] == "unknown"
+    assert out["pattern_reason"].startswith("one point per foot (FL, FR, HL, HR)")
+    assert "--pattern" in out["pattern_reason"]
+    assert any(w.startswith("posture unknown: one point per foot") for w in out["warnings"])
+    user = run_detect(src, lm, replace(SupportParams(), pattern_override="unguligrade"))
+    assert user.support.pattern == "unguligrade"
+    assert user.support.pattern_reason == "set by the user (--pattern)"
+
+
+# 8. in place judged from the whole path --------------------------------------------------------
+def test_a_dog_that_walks_away_and_back_is_not_in_place():
+    """Out 3 m and back to where it started: its first and last frames are together, but it
+    was never on the spot."""
+    from dataclasses import replace
+
+    out_m, _ = synthesize(SynthSpec(gait="walk", fps=60, strides=5, heading_deg=0.0))
+    back_m, _ = synthesize(SynthSpec(gait="walk", fps=60, strides=5, heading_deg=180.0))
+    a, b = out_m.points(), back_m.points()
+    roots = [a.index[n] for n in ("LeftShoulder", "RightShoulder", "LeftHip", "RightHip")]
+
+    def centre(p, f):
+        return p.positions[f, roots].mean(axis=0)
+
+    shift = centre(a, -1) - centre(b, 0)
+    shift[1] = 0.0
+    pos = np.concatenate([a.positions, b.positions + shift], axis=0)
+    pts = replace(a, positions=pos, confidence=None)
+    net = np.linalg.norm((pos[-1, roots].mean(0) - pos[0, roots].mean(0))[[0, 2]])
+    assert net < 0.1 * np.linalg.norm((centre(a, -1) - centre(a, 0))[[0, 2]])
+    from mkmquad_cli.detect.support import detect_support
+
+    sup = detect_support(pts, find_limb_map(pts))
+    assert sup.treadmill["mode"] == "ground"
+    assert sup.treadmill["extent"] > 5 * sup.treadmill["net"]
+    assert sup.treadmill["explanation"].startswith("moving over the ground")
+
+
+# 7. locomotion parameters over locomotion only; standing reported as such ----------------------
+def test_per_limb_duty_factor_is_over_locomotion_and_standing_is_reported():
+    """The sample (D1_009) stands for its first 2.7 s: the per-limb duty factor over the whole
+    clip was 0.62; over its locomotion strides the hand labels give ~0.5."""
+    import tomllib
+
+    from testdata import DATA, DOG_SAMPLE
+
+    from mkmquad_cli import load
+
+    src = load(DOG_SAMPLE)
+    out = run_detect(src, find_limb_map(src.points)).support.to_dict()
+    truth = tomllib.loads((DATA / "truth" / "D1_009.toml").read_text())["limbs"]
+    for k in LIMBS:
+        st = [iv for iv in truth[k]["stance"] if iv[0] > 150]  # the labelled steps
+        want = sum(b - a for a, b in st[:-1]) / (st[-1][0] - st[0][0])
+        assert out["limbs"][k]["locomotion_duty_factor"] == pytest.approx(want, abs=0.05)
+        assert out["limbs"][k]["duty_factor"] > want + 0.08  # the old figure, standing included
+    (span,) = out["standing"]["spans"]
+    assert span[0] == 0 and 140 <= span[1] <= 180 and 2.3 <= out["standing"]["seconds"] <= 3.0

@@ -1,0 +1,31 @@
+"""The synthetic targets of issue 16, asserted on the fast subset of benchmarks/accuracy.py
+(the whole grid and the real clips: `python benchmarks/accuracy.py`, docs/accuracy.md)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "benchmarks"))
+
+import accuracy  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def fast_rows():
+    return [(s, accuracy.synth_case(s)) for s in accuracy.synth_grid(fast=True)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fps,points", [(30.0, 4.0), (60.0, 2.0)])
+def test_synthetic_targets(fast_rows, fps, points):
+    p = accuracy.pool([r for s, r in fast_rows if s.fps == fps])
+    assert p["gait_n"] >= 30 and p["gait_ok"] == p["gait_n"], p["confusions"]
+    assert p["lead_n"] >= 9 and p["lead_ok"] == p["lead_n"]
+    assert p["beta"].max() <= points and p["d"].max() <= points
+    assert np.median(p["td"]) <= 0.5 and np.percentile(p["td"], 95) <= 1.0
+    assert p["lost"] == 0, p["lost_why"]
+    assert p["steady_blank"] == 0
