@@ -1,20 +1,24 @@
-"""The engine's runtime step: characters × steps per second, one core, for crowds of 1, 100,
-1,000 and 10,000 quadrupeds on a bumpy height map (mixed bodies: a dog, a horse, a bear).
+"""The engine's runtime step on the FULL path (issue 19): mixed quadrupeds (the dog, horse and
+bear bodies of sample_data/bodies) on a bumpy height map, playing walk, trot and gallop loops,
+each changing gait once during the timed window (through the planned transitions of
+`pipelines.animate`), a quarter of them with a concurrent action, and the foot-contact metrics
+(`engine.quality`) computed on the recorded feet. One core. A gait command is planned between
+steps (per character, as `animate` does); its cost is printed per change, apart from the step.
 
-Run:  python benchmarks/bench_engine.py
+Run:  python benchmarks/bench_engine.py [--rounds 3] [--sizes 1,100,1000,10000]
 
-The target (issue 6): a step for 1,000 characters under 16.7 ms (real time at 60 Hz), scaling
-linearly beyond. The peer in the same run is the real-time budget itself: the table prints the
-real-time factor (budget / step time) and the cost per character, so the scaling shows; and,
-measured after the timing with tracemalloc, the memory a step allocates (its peak: the step
-works in the crowd's reused workspace, shown beside it).
+Rounds are alternated (every size once per round); the table prints the median and the spread
+(min–max) over rounds of the time per step and per character-step, the characters one core
+steps at 60 Hz (N × budget / step time), the metrics' cost per character-step, and the memory per
+character (the step's workspace plus the crowd's state), against the targets: >= 10,000 mixed
+quadrupeds per core (<= 1.6 us per character-step) and one character <= 0.2 ms per step.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -22,49 +26,102 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mkmquad_cli.core.source import Source  # noqa: E402
-from mkmquad_cli.detect.limb_map import find_limb_map  # noqa: E402
-from mkmquad_cli.encode.targets import skeleton_target  # noqa: E402
+from mkmquad_cli.encode.morphology import read_morphology  # noqa: E402
+from mkmquad_cli.engine.quality import foot_figures  # noqa: E402
 from mkmquad_cli.engine.runtime import Crowd, MotionBank  # noqa: E402
+from mkmquad_cli.engine.scenario import Command  # noqa: E402
 from mkmquad_cli.engine.terrain import HeightMap  # noqa: E402
-from mkmquad_cli.gait.synth import SynthSpec, synthesize  # noqa: E402
-from mkmquad_cli.pipelines.cut import source_loop  # noqa: E402
+from mkmquad_cli.io.s4d import read_s4d  # noqa: E402
+from mkmquad_cli.pipelines.animate import _apply, motion_gait  # noqa: E402
 
 FPS = 60.0
+BUDGET = 1.0 / FPS
+SCENES = ROOT / "sample_data" / "scenarios"
+BODIES = ROOT / "sample_data" / "bodies"
+NAMES = ("walk", "trot", "gallop")
+
+
+def setup(count: int, bank, gaits, targets, terrain, seed: int):
+    rng = np.random.default_rng(seed)
+    crowd = Crowd.of(bank, [targets[i % 3] for i in range(count)], terrain,
+                     position=np.stack([rng.uniform(0, 50, count), np.zeros(count),
+                                        rng.uniform(0, 50, count)]))
+    crowd.pattern[:] = [(2, 3, 1)[i % 3] for i in range(count)]
+    started = np.ones(count, bool)
+    first = rng.integers(0, 3, count)
+    for i in range(count):
+        crowd.motion[i], crowd.phase[i] = first[i], rng.uniform(0, 60)
+    # each changes gait once inside the timed window; a quarter play a second motion along
+    switch_at = rng.uniform(0.1, 0.6, count)
+    target = (first + rng.integers(1, 3, count)) % 3
+    for i in range(0, count, 4):
+        crowd.add_action(i, int((first[i] + 1) % 3), 0.0)
+    return crowd, started, switch_at, target
+
+
+def run(count, steps, bank, gaits, targets, terrain, seed):
+    crowd, started, switch_at, target = setup(count, bank, gaits, targets, terrain, seed)
+    order = np.argsort(switch_at)
+    feet = np.empty((steps, 3, 4, count))
+    transitions: list = []
+    k = 0
+    crowd.step(0.0)  # warm-up: the workspace is allocated by the first steps
+    step_s = command_s = 0.0
+    for f in range(1, steps + 1):
+        t = f / FPS
+        t0 = time.perf_counter()
+        while k < count and switch_at[order[k]] <= t:  # the commands, between steps
+            i = int(order[k])
+            _apply(Command(t, str(i), "gait", NAMES[target[i]]), i, t, crowd, bank, NAMES,
+                   gaits, started, transitions)
+            k += 1
+        t1 = time.perf_counter()
+        pose = crowd.step(t)
+        feet[f - 1] = pose.extremity
+        command_s += t1 - t0
+        step_s += time.perf_counter() - t1
+    step_s /= steps
+    legs = (crowd.upper + crowd.distal)
+    t1 = time.perf_counter()
+    for c in range(count):
+        foot_figures(np.ascontiguousarray(feet[:, :, :, c].transpose(0, 2, 1)), legs[:, c],
+                     terrain, 1.0 / FPS)
+    metrics_s = (time.perf_counter() - t1) / steps
+    state = sum(v.nbytes for v in vars(crowd).values() if isinstance(v, np.ndarray))
+    state += sum(v.nbytes for v in vars(crowd.contacts).values() if isinstance(v, np.ndarray))
+    return (step_s, metrics_s, (crowd.workspace_bytes + state) / count, len(transitions),
+            command_s / max(len(transitions), 1))
 
 
 def main() -> None:
-    m, _ = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))
-    bank = MotionBank.of({"trot": source_loop(Source(points=m.points(units="m"), motion=m))})
-    bodies = []
-    for posture, leg in (("digitigrade", 0.5), ("unguligrade", 1.4), ("plantigrade", 0.9)):
-        mm, _ = synthesize(SynthSpec(gait="walk", posture=posture, leg_length_m=leg, strides=1))
-        bodies.append(skeleton_target(mm, find_limb_map(mm.points())))
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--sizes", default="1,100,1000,10000")
+    a = ap.parse_args()
+    sizes = [int(s) for s in a.sizes.split(",")]
+    bank = MotionBank.of({n: read_s4d(SCENES / f) for n, f in zip(NAMES, (
+        "walk_loop.s4d", "trot_loop.s4d", "rotary_gallop_loop.s4d"), strict=True)})
+    gaits = {n: motion_gait(bank, i) for i, n in enumerate(NAMES)}
+    targets = [read_morphology(BODIES / f"{b}.toml").target for b in ("dog", "horse", "bear")]
     terrain = HeightMap(np.random.default_rng(0).normal(0, 0.03, (200, 200)), cell=0.5)
-    budget = 1.0 / FPS
-    print(f"{'characters':>10} {'ms/step':>9} {'us/char':>8} {'char-steps/s':>13} "
-          f"{'real-time x':>11} {'kB alloc/step':>13} {'workspace MB':>12}")
-    for count in (1, 100, 1000, 10000):
-        rng = np.random.default_rng(count)
-        crowd = Crowd.of(bank, [bodies[i % 3] for i in range(count)], terrain,
-                         start_s=rng.uniform(0, 1, count),
-                         position=np.stack([rng.uniform(0, 50, count), np.zeros(count),
-                                            rng.uniform(0, 50, count)]))
-        steps = max(20, min(600, 200_000 // count))
-        crowd.step(0.0)  # warm-up
-        t0 = time.perf_counter()
-        for k in range(1, steps + 1):
-            crowd.step(k / FPS)
-        per_step = (time.perf_counter() - t0) / steps
-        tracemalloc.start()
-        before, _ = tracemalloc.get_traced_memory()
-        tracemalloc.reset_peak()
-        crowd.step((steps + 1) / FPS)
-        peak = tracemalloc.get_traced_memory()[1] - before
-        tracemalloc.stop()
-        print(f"{count:10d} {per_step * 1e3:9.3f} {per_step / count * 1e6:8.2f} "
-              f"{count / per_step:13.0f} {budget / per_step:11.1f} {peak / 1e3:13.1f} "
-              f"{crowd.workspace_bytes / 1e6:12.1f}")
+    res = {n: [] for n in sizes}
+    for r in range(a.rounds):
+        for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated
+            steps = max(40, min(60, 400_000 // n))
+            res[n].append(run(n, steps, bank, gaits, targets, terrain, seed=r))
+    print(f"{'chars':>6} {'ms/step med (min-max)':>24} {'us/char-step med (min-max)':>28} "
+          f"{'chars/core@60Hz':>15} {'metrics us/char-step':>20} {'kB/char':>8} {'changes':>7} "
+          f"{'ms/change':>9}")
+    for n in sizes:
+        st = np.array([x[0] for x in res[n]])
+        me = np.median([x[1] for x in res[n]]) / n * 1e6
+        per = st / n * 1e6
+        print(f"{n:6d} {np.median(st) * 1e3:9.3f} ({st.min() * 1e3:.3f}-{st.max() * 1e3:.3f})"
+              f" {np.median(per):11.2f} ({per.min():.2f}-{per.max():.2f})"
+              f" {n * BUDGET / np.median(st):15.0f} {me:20.2f} {res[n][0][2] / 1e3:8.1f}"
+              f" {res[n][0][3]:7d} {np.median([x[4] for x in res[n]]) * 1e3:9.3f}")
+    print("targets: >= 10,000 characters per core at 60 Hz (<= 1.6 us per character-step); "
+          "1 character <= 0.2 ms per step")
 
 
 if __name__ == "__main__":

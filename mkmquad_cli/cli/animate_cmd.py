@@ -13,18 +13,25 @@ from .options import JsonOpt
 
 
 def animate(
-    scenario: Annotated[Path, typer.Argument(help="The scenario (TOML; docs/engine.md).",
-                                             show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="BVH to write (one per "
-                                         "character: NAME added to the stem when there are "
-                                         "several).", show_default=False)],
+    scenario: Annotated[Path | None, typer.Argument(
+        help="The scenario (TOML; docs/engine.md); with --list, a folder of scenarios.",
+        show_default=False)] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="BVH to write (one per "
+                                                "character: NAME added to the stem when there "
+                                                "are several).", show_default=False)] = None,
     video: Annotated[Path | None, typer.Option("--video", help="Also render the scene: .mp4 "
-                                               "or .avi (side view, feet coloured in support)."
+                                               "or .avi (whole skeletons, terrain, labels)."
                                                )] = None,
     metrics_out: Annotated[Path | None, typer.Option("--metrics", help="Write the run's "
                                                      "figures (step timing, real-time factor, "
                                                      "foot slide, clamped legs, transitions) "
                                                      "as JSON.")] = None,
+    camera: Annotated[str, typer.Option("--camera", help="The video's camera: follow (a side "
+                                        "view following the crowd), fixed (a side view "
+                                        "framing the whole run) or top.")] = "follow",
+    list_: Annotated[bool, typer.Option("--list", help="List the scenarios (the bundled "
+                                        "sample_data/scenarios, or the folder given) with "
+                                        "what each shows, and exit.")] = False,
     json_out: JsonOpt = False,
 ):
     """Play a scenario through the real-time engine, offline, and record it.
@@ -40,6 +47,8 @@ def animate(
       mkmquad animate sample_data/scenarios/dog_slope.toml -o dog.bvh --video dog.mp4
 
       mkmquad animate sample_data/scenarios/herd.toml -o herd.bvh --metrics herd.json
+
+      mkmquad animate --list
     """
     import json
 
@@ -48,6 +57,13 @@ def animate(
     from ..pipelines.animate import animate as run
     from ..pipelines.animate import metrics, write_outputs
 
+    if list_:
+        _list(scenario, json_out)
+        return
+    if camera not in ("follow", "fixed", "top"):
+        raise typer.BadParameter("--camera must be follow, fixed or top")
+    if scenario is None or output is None:
+        raise typer.BadParameter("give a scenario and -o OUTPUT.bvh (or --list)")
     if output.suffix.lower() != ".bvh":
         raise typer.BadParameter("-o must end in .bvh")
     if not scenario.exists():
@@ -60,7 +76,7 @@ def animate(
     if video is not None:
         from ..plot.render import render
 
-        render(an, video)
+        render(an, video, camera=camera)
     report = metrics(an)
     report["outputs"] = [str(p) for p in paths]
     if metrics_out is not None:
@@ -74,6 +90,32 @@ def animate(
                    f"({report['real_time_factor']:.1f}x real time), foot slide "
                    f"{report['foot_slide_leglen_max']:.3g} leg lengths, "
                    f"{len(report['transitions'])} gait change(s)")
+
+
+def _list(folder: Path | None, json_out: bool) -> None:
+    """Each scenario of ``folder`` (default: the checkout's sample_data/scenarios) with the
+    head comment that says what it shows."""
+    if folder is None:
+        folder = Path(__file__).resolve().parents[2] / "sample_data" / "scenarios"
+    if not folder.is_dir():
+        raise MkmquadError("not a folder of scenarios", folder)
+    rows = []
+    for p in sorted(folder.glob("*.toml")):
+        lines = p.read_text(errors="replace").splitlines()
+        head = []
+        for ln in lines:
+            if not ln.startswith("#"):
+                break
+            text = ln.lstrip("#").strip()
+            if text.startswith("mkmquad "):
+                continue
+            head.append(text)
+        rows.append({"scenario": str(p), "shows": " ".join(head)})
+    if json_out:
+        print_json({"scenarios": rows})
+        return
+    for r in rows:
+        typer.echo(f"{Path(r['scenario']).name}: {r['shows']}")
 
 
 animate = handle_errors(animate)

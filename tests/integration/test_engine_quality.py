@@ -107,3 +107,12 @@ def test_every_scenario_says_what_it_shows():
         text = (SCENES / name).read_text()
         assert text.startswith("# "), name
         tomllib.loads(text)
+
+
+def test_animate_list_names_every_scenario_and_what_it_shows():
+    res = runner.invoke(app, ["animate", "--list", "--json"])
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.stdout)["scenarios"]
+    assert sorted(r["scenario"].rsplit("/", 1)[-1] for r in rows) == SCENARIOS
+    assert all(len(r["shows"]) > 20 for r in rows)
+    assert "dog_ramp.toml" in SCENARIOS and "horse_slowdown.toml" in SCENARIOS
