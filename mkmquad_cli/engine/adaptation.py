@@ -1,0 +1,237 @@
+"""Morphological and ground adaptation: the body placed over the terrain, the legs by the
+MKM-quad formula, the contacts, girdle lowering and the analytic joints (docs/engine.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.workspace import Workspace, apply, count
+from ..encode.joint_rotations import to_world
+from ..encode.leg_geometry import cross, inner, two_sphere, unit, wrist_from_scalars
+
+#: A raised joint of a planted foot stands at least this high (leg lengths) over the tip.
+RAISED_MIN_LEGLEN = 0.08
+
+
+def _turn(v: np.ndarray, axis: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+          ws: Workspace) -> np.ndarray:
+    """Vectors ``v`` (3, C) turned in place about unit ``axis`` (3, C) by the angles whose
+    cosines and sines are given (C,): Rodrigues' formula v·c + (k × v)·s + k (k·v)(1 − c),
+    written out because scipy's `Rotation` builds new objects and arrays at every call, and
+    the engine's step allocates nothing."""
+    c = v.shape[1]
+    along = inner(axis, v, ws=ws.sub("along"))
+    along *= np.subtract(1.0, cos, out=ws("1-cos", (c,)))
+    side = cross(axis, v, out=ws("side", (3, c)), ws=ws)
+    apply(np.multiply, side, sin, side)
+    apply(np.multiply, v, cos, v)
+    v += side
+    v += apply(np.multiply, axis, along, side)
+    return v
+
+
+@dataclass
+class CrowdPose:
+    """One step's result (component-major). Its arrays are the crowd's own: the next step
+    overwrites them; `copy` what must be kept."""
+
+    root: np.ndarray  # (3, C)
+    body: np.ndarray  # (3, 3, C) body frames (columns forward, up, right)
+    shoulder: np.ndarray  # (3, 4, C) shoulders/hips
+    elbow: np.ndarray
+    wrist: np.ndarray
+    phalanx: np.ndarray  # (phalanx joint; the extremity where a leg has none)
+    extremity: np.ndarray
+    stance: np.ndarray  # (4, C)
+    clamped: np.ndarray  # (4, C) legs that could not reach
+
+    def copy(self) -> CrowdPose:
+        return CrowdPose(**{k: v.copy() for k, v in self.__dict__.items()})
+
+
+class Adaptation:
+    """Adaptation for `runtime.Crowd` (its bodies: lengths, girdles, size, heading, position,
+    pattern, terrain, contacts and workspace)."""
+
+    def _place(self, velocity, height, body):
+        """Root, body frame and girdles in the world: the root integrated from the velocity,
+        at the motion's height over the terrain under it; the blended frame made orthonormal."""
+        ws = self._ws.sub("place")
+        c = velocity.shape[1]
+        f = unit(body[:, 0], ws.sub("forward"))[0]
+        # up = unit(body[:, 1] - inner(body[:, 1], f) * f)
+        up = apply(np.multiply, inner(body[:, 1], f, ws=ws.sub("along")), f, ws("up", (3, c)))
+        apply(np.subtract, body[:, 1], up, up)
+        up = unit(up, ws.sub("up"))[0]
+        frame = ws("frame", (3, 3, c))
+        frame[:, 0] = f
+        frame[:, 1] = up
+        cross(f, up, out=frame[:, 2], ws=ws)
+        moved = to_world(self.heading, apply(np.multiply, velocity, self.size, ws("scaled", (3, c))),
+                         out=ws("moved", (3, c)), ws=ws)
+        moved[1] = 0.0
+        self.position += moved
+        root = ws("root", (3, c))
+        root[...] = self.position
+        ground = self.terrain(root[0], root[2], ws=ws.sub("terrain"))
+        np.add(ground, np.multiply(height, self.size, out=ws("lift", (c,))), out=root[1])
+        body = to_world(self.heading, frame, out=ws("body", (3, 3, c)), ws=ws)
+        girdles = to_world(body, self.girdles, out=ws("girdles", (3, 4, c)), ws=ws)
+        apply(np.add, girdles, root[:, None], girdles)
+        return root, body, girdles
+
+    def _stance_foot(self, foot: np.ndarray) -> np.ndarray:
+        """The wrist-to-extremity vector (3, 4, C) a planted foot keeps: the motion's, except
+        that a plantigrade character lays its metapodial flat and a digitigrade or unguligrade
+        one raises it at least RAISED_MIN_LEGLEN leg lengths (the posture rule of retarget)."""
+        if not count(self.pattern):
+            return foot
+        ws = self._ws.sub("foot")
+        shape = foot.shape[1:]
+        length = np.sqrt(inner(foot, foot, ws=ws.sub("length")), out=ws("length", shape))
+        flat = ws("flat", foot.shape)
+        flat[...] = foot
+        flat[1] = 0.0
+        horizontal = np.sqrt(inner(flat, flat, ws=ws.sub("horizontal")),
+                             out=ws("horizontal", shape))
+        # direction = flat / where(horizontal > 0, horizontal, 1)
+        upright = np.greater(horizontal, 0.0, out=ws("upright", shape, bool))
+        np.logical_not(upright, out=upright)  # no horizontal extent
+        np.copyto(horizontal, 1.0, where=upright)
+        direction = apply(np.divide, flat, horizontal, flat)
+        least = np.minimum(self._raised_min, np.multiply(length, 0.95, out=ws("least", shape)),
+                           out=ws("least", shape))
+        rise = np.maximum(np.negative(foot[1], out=ws("rise", shape)), least,
+                          out=ws("rise", shape))  # the wrist above the tip
+        # reach = sqrt(max(length² − rise², 0))
+        reach = np.multiply(length, length, out=ws("reach", shape))
+        reach -= np.multiply(rise, rise, out=least)
+        np.sqrt(np.maximum(reach, 0.0, out=reach), out=reach)
+        out = ws("stance_foot", foot.shape)
+        out[...] = foot
+        raised = np.greater_equal(self.pattern, 2, out=ws("raised", self.pattern.shape, bool))
+        np.copyto(out[0], np.multiply(direction[0], reach, out=ws("row", shape)), where=raised)
+        np.copyto(out[1], np.negative(rise, out=rise), where=raised)
+        np.copyto(out[2], np.multiply(direction[2], reach, out=ws("row", shape)), where=raised)
+        laid = np.equal(self.pattern, 1, out=raised)
+        np.copyto(out, apply(np.multiply, direction, length, direction), where=laid)
+        return out
+
+    def _legs(self, root, body, shoulder, legs, stance) -> CrowdPose:
+        """The legs by the MKM-quad formula, then on the ground: footprints, girdle lowering,
+        swing feet above the terrain, the elbow and phalanx joints in their half-planes."""
+        ws = self._ws.sub("legs")
+        shape = stance.shape  # (4, C)
+        vec = (3,) + shape
+
+        def world(name, v):
+            return to_world(body, v, out=ws(name, vec), ws=ws)
+
+        s = np.minimum(legs["leg_scalars"], 1.0, out=ws("scalars", vec))
+        np.copyto(s[1], 1.0, where=self._rigid)
+        leg_dir = unit(world("leg_direction", legs["leg_direction"]), ws.sub("leg_direction"))[0]
+        plane_leg = world("plane_leg", legs["plane_leg"])
+        wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper, self.distal,
+                                           s, ws.sub("leg"))
+        foot = self._stance_foot(np.subtract(ext, wrist, out=ws("foot", vec)))
+        # Contacts (engine.contacts): planted feet stay on their footprints until the motion
+        # lifts them; swings are planned from the footprint to the motion's footfall. The whole
+        # distal part follows its tip: wrist += (tip − the motion's tip).
+        moved = ws("moved_tip", vec)
+        moved[...] = ext
+        fps = np.take(self.bank.fps, self.motion, out=ws("fps", (shape[1],)), mode="clip")
+        fps *= self.rate
+        np.maximum(fps, 1e-9, out=fps)
+        swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
+        base = self.terrain(root[0], root[2], ws=ws.sub("base"))
+        # the posture is changing: a gait change blending (from its switch on) or actions
+        changing = np.isfinite(self.blend_from, out=ws("changing", (shape[1],), bool))
+        changing &= np.less_equal(self.blend_from, self.t, out=ws("begun", (shape[1],), bool))
+        for k in range(self.extra_motion.shape[0]):
+            changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
+                                                                         bool))
+        planted = self.contacts.update(ws.sub("contacts"), self._dt, ext, stance, swing_s,
+                                       self.terrain, base, changing)
+        np.subtract(ext, moved, out=moved)
+        wrist += moved
+        stance = planted
+        np.copyto(wrist, np.subtract(ext, foot, out=foot), where=stance)
+        self._lower_girdles(ws.sub("girdles"), root, body, shoulder, wrist, ext, stance)
+        # Swing feet stay above the terrain: lift = where(stance, 0, -min(ext_y − ground, 0)).
+        ground = self.terrain(ext[0], ext[2], ws=ws.sub("terrain"))
+        lift = np.subtract(ground, ext[1], out=ground)
+        np.maximum(lift, 0.0, out=lift)
+        np.copyto(lift, 0.0, where=stance)
+        ext[1] += lift
+        wrist[1] += lift
+        v, d = unit(np.subtract(wrist, shoulder, out=ws("reach", vec)), ws.sub("reach"))
+        clamped = np.greater(d, self._reach_max, out=ws("clamped", shape, bool))
+        apply(np.multiply, v, self.upper, v)
+        np.copyto(wrist, np.add(shoulder, v, out=v), where=clamped)
+        elbow, c1 = two_sphere(shoulder, wrist, self.lengths[0], self.lengths[1],
+                               world("plane_upper", legs["plane_upper"]), ws.sub("elbow"))
+        plane_d = world("plane_distal", legs["plane_distal"])
+        given = np.not_equal(plane_d, 0.0, out=ws("given", vec, bool))
+        has = np.logical_or(given[0], given[1], out=ws("has", shape, bool))
+        has |= given[2]
+        np.copyto(plane_d, plane_leg, where=np.logical_not(has, out=has))
+        phalanx, _ = two_sphere(wrist, ext, self.lengths[2], self.lengths[3], plane_d,
+                                ws.sub("phalanx"))
+        np.copyto(phalanx, ext, where=self._rigid)
+        clamped |= c1
+        clamped &= stance
+        return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance, clamped)
+
+    def _lower_girdles(self, ws, root, body, shoulder, wrist, ext, stance) -> None:
+        """h_bust / h_root (in place): lower each girdle until its stance legs reach their
+        wrists. The body stays rigid: the hind girdle (and the root) come down by translating
+        the body, the fore girdle by pitching it about the hind girdle; swinging tips stay
+        where their swing puts them (engine.contacts)."""
+        shape = stance.shape
+        c = shape[1]
+        v = np.subtract(shoulder, wrist, out=ws("v", (3,) + shape))
+        vu = v[1]
+        # need = max(where(stance & (horiz² ≤ reach²), vu − √max(reach² − horiz², 0), 0), 0)
+        horiz2 = inner(v, v, out=ws("horiz2", shape), ws=ws)
+        horiz2 -= np.multiply(vu, vu, out=ws("need", shape))
+        np.maximum(horiz2, 0.0, out=horiz2)
+        near = np.less_equal(horiz2, self._reach2, out=ws("near", shape, bool))
+        near &= stance
+        need = np.subtract(self._reach2, horiz2, out=ws("need", shape))
+        np.sqrt(np.maximum(need, 0.0, out=need), out=need)
+        np.subtract(vu, need, out=need)
+        np.copyto(need, 0.0, where=np.logical_not(near, out=near))
+        np.maximum(need, 0.0, out=need)
+        drop = ws("drop", (2, c))
+        np.max(need[:2], axis=0, out=drop[0])  # fore
+        np.max(need[2:], axis=0, out=drop[1])  # hind
+        if not count(np.greater(drop, 0.0, out=ws("dropping", (2, c), bool))):
+            return
+        hind = apply(np.add, shoulder[:, 2], shoulder[:, 3], ws("hind", (3, c)))
+        hind *= 0.5
+        hind[1] -= drop[1]
+        fore = apply(np.add, shoulder[:, 0], shoulder[:, 1], ws("fore", (3, c)))
+        fore *= 0.5
+        trunk = np.subtract(fore, hind, out=fore)
+        length = np.sqrt(inner(trunk, trunk, ws=ws.sub("trunk")), out=ws("trunk", (c,)))
+        # angle = −arcsin(clip((drop_fore − drop_hind) / max(trunk, 1e-12), −0.5, 0.5))
+        sin = np.subtract(drop[0], drop[1], out=ws("sin", (c,)))
+        sin /= np.maximum(length, 1e-12, out=length)
+        np.clip(sin, -0.5, 0.5, out=sin)
+        np.negative(sin, out=sin)
+        cos = np.sqrt(np.subtract(1.0, np.multiply(sin, sin, out=ws("cos", (c,))),
+                                  out=ws("cos", (c,))), out=ws("cos", (c,)))
+        axis = ws("axis", (3, c))
+        axis[...] = body[:, 2]  # the body's right axis: a positive turn lifts the nose
+        root[1] -= drop[1]
+        offset = np.subtract(root, hind, out=ws("offset", (3, c)))
+        np.add(hind, _turn(offset, axis, cos, sin, ws.sub("turn")), out=root)
+        for i in range(3):
+            column = ws("column", (3, c))
+            column[...] = body[:, i]
+            body[:, i] = _turn(column, axis, cos, sin, ws.sub("turn"))
+        moved = to_world(body, self.girdles, out=ws("moved", (3,) + shape), ws=ws)
+        apply(np.add, moved, root[:, None], moved)
+        shoulder[...] = moved  # swinging tips keep the place their swing plan gives them

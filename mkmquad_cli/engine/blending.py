@@ -1,0 +1,164 @@
+"""Blending by priorities (MKM's Φ) and the blends a step makes: a gait change's incoming
+motion, concurrent actions (docs/engine.md, "Blending by priorities")."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.limbs import LIMBS
+from ..core.workspace import Workspace, apply, broadcast, count, scratch
+from .bank import _LEG_CHANNELS
+
+#: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.
+PARTS = ("root",) + LIMBS
+#: MKM's blending parameters: an action more than DELTA_P below another is negligible; at
+#: DELTA_P below it, its weight has fallen to EPSILON.
+DELTA_P = 1.0
+EPSILON = 0.01
+
+
+def phi(p1: np.ndarray, p2: np.ndarray, delta_p: float = DELTA_P, epsilon: float = EPSILON,
+        ws: Workspace | None = None) -> np.ndarray:
+    """MKM's Φ(P¹, P²): 1 if P¹ ≥ P², 0 if P¹ < P² − ΔP, else exp(ln ε · ((P² − P¹)/ΔP)²)
+    (equal priorities weigh alike)."""
+    ws = scratch(ws)
+    shape = broadcast(np.shape(p1), np.shape(p2))
+    gap = np.subtract(p2, p1, out=ws("gap", shape))
+    out = np.divide(gap, delta_p, out=ws("phi", shape))
+    np.multiply(out, out, out=out)
+    out *= np.log(epsilon)
+    np.exp(out, out=out)
+    mask = ws("mask", shape, bool)
+    np.copyto(out, 0.0, where=np.greater(gap, delta_p, out=mask))
+    np.copyto(out, 1.0, where=np.less_equal(gap, 0, out=mask))
+    return out if shape else out[()]
+
+
+def blend_weights(priorities: np.ndarray, active: np.ndarray, ws: Workspace | None = None
+                  ) -> np.ndarray:
+    """Normalized weights (actions, ...) of active actions from their priorities (actions,
+    ...): each action's weight is the product of Φ against every other active action, so an
+    action is weighed down by those above it and ignored when far below; the weights of a part
+    sum to 1."""
+    ws = scratch(ws)
+    priorities, active = np.asarray(priorities, float), np.asarray(active, bool)
+    k = len(priorities)
+    shape = broadcast(priorities.shape, active.shape)
+    w = ws("w", shape)
+    np.copyto(w, active)  # 1 active, 0 not
+    inactive = apply(np.not_equal, active, True, ws("inactive", shape, bool))
+    for j in range(k):
+        for q in range(k):
+            if q != j:
+                f = phi(priorities[j], priorities[q], ws=ws.sub("phi"))
+                np.copyto(f, 1.0, where=inactive[q])
+                w[j] *= f
+    total = np.sum(w, axis=0, out=ws("total", shape[1:]))
+    positive = np.greater(total, 0, out=ws("positive", shape[1:], bool))
+    np.copyto(total, 1.0, where=np.logical_not(positive, out=positive))
+    return apply(np.divide, w, total, w)
+
+
+class Blending:
+    """The step's blends, for `runtime.Crowd` (its state: motion, phase, next_motion, blend_from,
+    blend_to, extra_motion, extra_phase, priority, extra_priority; its `_sample`, `_root` and
+    `_advance`)."""
+
+    def _blend_gait_change(self, ws, t, dt, blending, velocity, height, body, legs, stance):
+        """During a gait change, the incoming motion takes over the posture (in place) with a
+        smoothstep weight; its supports take over at once."""
+        b = self.bank
+        c = len(blending)
+        incoming = ws("motion", (c,), np.int64)  # where(blending, next_motion, motion)
+        incoming[...] = self.motion
+        np.copyto(incoming, self.next_motion, where=blending)
+        before_b = self._root(ws.sub("before"), incoming, self.next_phase)
+        self._advance(ws, self.next_phase, incoming, dt, where=blending)
+        root_b, body_b, legs_b, stance_b = self._sample(ws.sub("b"), incoming, self.next_phase)
+        idle = np.logical_not(blending, out=ws("idle", (c,), bool))
+        span = ws("span", (c,))
+        with np.errstate(invalid="ignore"):  # inf - inf where no change is pending
+            np.subtract(self.blend_to, self.blend_from, out=span)
+        np.copyto(span, 1.0, where=idle)
+        # w = clip((t - where(blending, blend_from, t)) / span, 0, 1), then smoothstep
+        w = ws("weight", (c,))
+        w.fill(t)
+        np.copyto(w, self.blend_from, where=blending)
+        np.subtract(t, w, out=w)
+        w /= span
+        np.clip(w, 0.0, 1.0, out=w)
+        rise = np.multiply(w, 2.0, out=ws("rise", (c,)))
+        np.subtract(3.0, rise, out=rise)
+        smooth = np.multiply(w, w, out=ws("smooth", (c,)))
+        smooth *= rise
+        np.copyto(w, smooth)
+        np.copyto(w, 0.0, where=idle)
+        keep = np.subtract(1.0, w, out=ws("keep", (c,)))
+        apply(np.multiply, velocity, keep, velocity)  # velocity (1 - w) + (root_b - before_b) w
+        velocity += apply(np.multiply, np.subtract(root_b, before_b, out=before_b), w, before_b)
+        height *= keep
+        h_b = np.take(b.ground, incoming, out=ws("height", (c,)), mode="clip")
+        np.subtract(root_b[1], h_b, out=h_b)
+        height += np.multiply(h_b, w, out=h_b)
+        apply(np.multiply, body, keep, body)
+        body += apply(np.multiply, body_b, w, body_b)
+        for k in _LEG_CHANNELS:
+            apply(np.multiply, legs[k], keep, legs[k])
+            legs[k] += apply(np.multiply, legs_b[k], w, legs_b[k])
+        np.copyto(stance, stance_b, where=blending)
+        np.copyto(legs["to_touchdown"], legs_b["to_touchdown"], where=blending)
+        done = np.greater_equal(t, self.blend_to, out=ws("done", (c,), bool))
+        done &= blending
+        if count(done):  # the new motion is now the only one
+            np.copyto(self.motion, self.next_motion, where=done)
+            np.copyto(self.phase, self.next_phase, where=done)
+            np.copyto(self.next_motion, -1, where=done)
+            np.copyto(self.blend_from, np.inf, where=done)
+            np.copyto(self.blend_to, np.inf, where=done)
+
+    def _blend_actions(self, ws, dt, on, velocity, height, body, legs, stance):
+        """The locomotion and the concurrent actions blended part by part with Φ weights (in
+        place): the root part weighs the trajectory, height and trunk, each leg part its leg's
+        channels; a leg's support comes from the action that weighs most on it (returned)."""
+        b = self.bank
+        k_max, c = self.extra_motion.shape
+        active = ws("active", (k_max + 1, c), bool)
+        active[0] = True
+        active[1:] = on
+        pri = ws("priorities", (k_max + 1, len(PARTS), c))
+        pri[0] = self.priority
+        pri[1:] = self.extra_priority
+        w = blend_weights(pri, np.broadcast_to(active[:, None], pri.shape), ws.sub("weights"))
+        wr = w[0, 0]
+        apply(np.multiply, velocity, wr, velocity)
+        height *= wr
+        apply(np.multiply, body, wr, body)
+        for ch in _LEG_CHANNELS:
+            apply(np.multiply, legs[ch], w[0, 1:], legs[ch])
+        best = ws("best", (4, c))
+        best[...] = w[0, 1:]
+        more = ws("more", (4, c), bool)
+        for k in range(k_max):
+            if not count(on[k]):
+                continue
+            sw = ws.sub(f"action{k}")
+            m = sw("motion", (c,), np.int64)  # where(on, extra_motion, 0)
+            m.fill(0)
+            np.copyto(m, self.extra_motion[k], where=on[k])
+            before = self._root(sw.sub("before"), m, self.extra_phase[k])
+            self._advance(sw, self.extra_phase[k], m, dt, where=on[k])
+            root_k, body_k, legs_k, stance_k = self._sample(sw.sub("sample"), m,
+                                                            self.extra_phase[k])
+            wk = w[k + 1]
+            velocity += apply(np.multiply, np.subtract(root_k, before, out=before), wk[0], before)
+            h_k = np.take(b.ground, m, out=sw("height", (c,)), mode="clip")
+            np.subtract(root_k[1], h_k, out=h_k)
+            height += np.multiply(h_k, wk[0], out=h_k)
+            body += apply(np.multiply, body_k, wk[0], body_k)
+            for ch in _LEG_CHANNELS:
+                legs[ch] += apply(np.multiply, legs_k[ch], wk[1:], legs_k[ch])
+            apply(np.greater, wk[1:], best, more)
+            np.copyto(stance, stance_k, where=more)
+            np.copyto(legs["to_touchdown"], legs_k["to_touchdown"], where=more)
+            apply(np.maximum, best, wk[1:], best)
+        return stance
