@@ -6,7 +6,8 @@ layer decides where the tip really is, for a crowd at once (arrays (…, 4, C)):
 - **Planted.** A foot that touches down gets a footprint on the terrain where it is and stays
   there until it lifts, whatever state the automaton (or a blend of two) is in: the motion no
   longer supports it *and* its support lasted MIN_STANCE_S or its tip has left the ground
-  (above the contact height, or LEAVE_LEGLEN from the footprint).
+  (above the contact height, or LEAVE_LEGLEN from the footprint); or, whatever the flag, when
+  its leg is stretched to STRETCH of its length (it steps rather than slide).
 - **Swing, planned.** At lift-off the foot's swing is planned: it starts from the footprint, its
   duration is the time the motion gives to its next touchdown (at the character's rate, at
   least MIN_SWING_S). Along the swing, with s its progress (0…1), m the minimum-jerk profile
@@ -43,6 +44,9 @@ CONTACT_LEGLEN = 0.02
 LEAVE_LEGLEN = 0.35
 #: A planned swing's acceleration stays under this (leg lengths per second²).
 ACCEL_LEGLEN = 100.0
+#: A planted foot farther than this share of its leg's length from its shoulder or hip lifts
+#: (a step), whatever the support flag: the leg would otherwise be stretched past its length.
+STRETCH = 0.98
 #: A support that ends after lasting this long lifts the foot at once (seconds).
 MIN_STANCE_S = 0.1
 #: A swing lasts at least this long (seconds).
@@ -71,6 +75,7 @@ class FootContacts:
         self.contact = CONTACT_LEGLEN * np.asarray(legs, float)
         self.clear_planned = PLANNED_CLEARANCE_LEGLEN * np.asarray(legs, float)
         self.leave2 = (LEAVE_LEGLEN * np.asarray(legs, float)) ** 2
+        self.stretch2 = (STRETCH * np.asarray(legs, float)) ** 2
         self.landing = np.zeros(shape, bool)  # a planned landing is under way
         self.land_from = np.zeros((3,) + shape)  # its start: x, height over the terrain, z
         self.land_v = np.zeros((3,) + shape)  # its start velocity (height rate in [1])
@@ -87,8 +92,8 @@ class FootContacts:
         self.started = False
 
     def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
-               swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray
-               ) -> np.ndarray:
+               swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray,
+               shoulder: np.ndarray | None = None) -> np.ndarray:
         """Move the tips ``ext`` (3, 4, C, the motion's, in place) to where the contacts put
         them; ``stance`` (4, C) the motion's support flags, ``swing_s`` (4, C) the time the
         motion gives each foot to its next touchdown, ``base`` (C,) the terrain's height under
@@ -119,6 +124,13 @@ class FootContacts:
         lifting |= settled
         lifting &= planted
         lifting &= np.logical_not(stance, out=ws("up", shape, bool))
+        if shoulder is not None:  # a leg stretched to its length steps, whatever the flag
+            reach = np.subtract(self.footprint, shoulder, out=ws("reach", ext.shape))
+            np.multiply(reach, reach, out=reach)
+            d2 = np.sum(reach, axis=0, out=ws("reach2", shape))
+            stretched = np.greater(d2, self.stretch2, out=ws("stretched", shape, bool))
+            stretched &= planted
+            lifting |= stretched
         if count(lifting):
             np.copyto(s, 0.0, where=lifting)
             r = np.maximum(swing_s, MIN_SWING_S, out=ws("swing_s", shape))

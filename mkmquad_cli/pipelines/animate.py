@@ -49,6 +49,7 @@ class Animation:
     step_ms: np.ndarray  # (F,)
     transitions: list[dict] = field(default_factory=list)
     motion_gaits: dict[str, str | None] = field(default_factory=dict)
+    written: list = field(default_factory=list)  # the BVH motions write_outputs wrote
 
 
 def motion_gait(bank: MotionBank, m: int) -> str | None:
@@ -217,7 +218,9 @@ def write_outputs(an: Animation, output: Path) -> list[Path]:
     for c, name in enumerate(an.names):
         path = output if len(an.names) == 1 else output.with_name(
             f"{output.stem}_{_safe(name)}{output.suffix}")
-        write_bvh(character_motion(an, c), path)
+        motion = character_motion(an, c)
+        write_bvh(motion, path)
+        an.written.append(motion)
         paths.append(path)
     return paths
 
@@ -227,12 +230,22 @@ def _safe(name: str) -> str:
 
 
 def metrics(an: Animation) -> dict:
-    """Timing and quality figures of a run; the foot figures are measured from the output
-    postures (the BVH's feet), not from the runtime's support states (`engine.quality`)."""
+    """Timing and quality figures of a run; the foot figures are measured from the output:
+    the feet of the BVH files `write_outputs` wrote (their forward kinematics), else the
+    runtime's posture; never from the runtime's support states (`engine.quality`)."""
     from ..engine.quality import quality
 
     legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T  # (4, C)
-    q = quality(an.joints["extremity"], legs, terrain_from(an.scenario.terrain),
+    tips = an.joints["extremity"]
+    if len(an.written) == len(an.names):  # the feet of the BVH files written, by their FK
+        from ..core.kinematics import forward_kinematics
+
+        tips = np.empty_like(tips)
+        for c, (motion, target) in enumerate(zip(an.written, an.targets, strict=True)):
+            pos = forward_kinematics(motion.skeleton, motion.values)
+            ends = [target.generic.legs[k].joints[4] for k in LIMBS]
+            tips[:, :, :, c] = pos[:, ends].transpose(0, 2, 1)
+    q = quality(tips, legs, terrain_from(an.scenario.terrain),
                 1.0 / an.scenario.fps, an.clamped, an.names, an.transitions)
     budget_ms = 1e3 / an.scenario.fps
     return {"frames": an.frames, "characters": len(an.names),
