@@ -103,6 +103,9 @@ class FootContacts:
         mask."""
         shape = stance.shape
         planted, s = self.planted, self.progress
+        # the first call runs every branch once, so that each allocates its workspace arrays
+        # then and no later step allocates (with masks that change nothing)
+        warm = not self.started
         clear_m = np.subtract(ext[1], base, out=ws("clear_m", shape))
         tip_v = np.subtract(ext, self.prev_tip, out=ws("tip_v", ext.shape))  # × dt
         self.prev_tip[...] = ext
@@ -127,15 +130,16 @@ class FootContacts:
         if shoulder is not None:  # a leg stretched to its length steps, whatever the flag
             reach = np.subtract(self.footprint, shoulder, out=ws("reach", ext.shape))
             np.multiply(reach, reach, out=reach)
-            d2 = np.sum(reach, axis=0, out=ws("reach2", shape))
+            d2 = np.add(reach[0], reach[1], out=ws("reach2", shape))
+            d2 += reach[2]
             stretched = np.greater(d2, self.stretch2, out=ws("stretched", shape, bool))
             stretched &= planted
             lifting |= stretched
-        if count(lifting):
+        if warm or count(lifting):
             np.copyto(s, 0.0, where=lifting)
             r = np.maximum(swing_s, MIN_SWING_S, out=ws("swing_s", shape))
             np.copyto(self.planned, np.broadcast_to(changing, shape), where=lifting)
-            if count(self.planned) and self.started:
+            if warm or count(self.planned):
                 self._stretch(ws.sub("stretch"), dt, ext, tip_v, r)
             np.divide(1.0, r, out=r)
             np.copyto(self.rate, r, where=lifting)
@@ -155,9 +159,9 @@ class FootContacts:
         np.minimum(s, 1.0, out=s)
         height = ws("h", shape)  # each tip's height over the terrain
         height.fill(0.0)
-        if count(swinging):
+        if warm or count(swinging):
             out = self._swing(ws, ext, s, terrain, base, height)
-            if count(self.landing):
+            if warm or count(self.landing):
                 self._land(ws.sub("land"), dt, out, height, terrain)
             np.copyto(ext, out, where=swinging)
         low = np.less_equal(height, self.contact, out=ws("low", shape, bool))
@@ -178,7 +182,11 @@ class FootContacts:
         late &= free
         ask |= late
         ask &= np.logical_not(touch, out=ws("not_touch", shape, bool))
-        if count(ask) and self.started:
+        if warm:  # nothing to land yet: the branch runs on an empty mask
+            none = ws("none", shape, bool)
+            none.fill(False)
+            self._begin_landing(ws.sub("begin"), dt, none, ext, height)
+        elif count(ask):
             self._begin_landing(ws.sub("begin"), dt, ask, ext, height)
         # Landings that are over touch down too.
         over = np.greater_equal(self.land_u, 1.0 - 1e-9, out=ws("over", shape, bool))
@@ -186,7 +194,7 @@ class FootContacts:
         touch |= over
         if not self.started:  # the first frame: the motion's supports are down
             touch |= np.logical_and(swinging, stance, out=ws("first", shape, bool))
-        if count(touch):
+        if warm or count(touch):
             ground = terrain(ext[0], ext[2], ws=ws.sub("terrain"))
             np.copyto(self.footprint[0], ext[0], where=touch)
             np.copyto(self.footprint[1], ground, where=touch)
@@ -221,7 +229,7 @@ class FootContacts:
             out[i] += ext[i]
         h = np.subtract(ext[1], base, out=height)  # the motion's own clearance
         h += np.multiply(self.offset[1], keep, out=ws("term", shape))
-        if count(self.planned):
+        if not self.started or count(self.planned):
             u = np.subtract(s, RISE, out=ws("u", shape))
             u /= LAND_AT - RISE
             np.clip(u, 0.0, 1.0, out=u)
