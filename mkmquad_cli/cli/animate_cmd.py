@@ -9,6 +9,7 @@ import typer
 
 from ..core.errors import MkmquadError
 from .common import handle_errors, print_json
+from .habits import progress
 from .options import JsonOpt
 
 
@@ -69,8 +70,7 @@ def animate(
     if not scenario.exists():
         raise MkmquadError("no such file", scenario)
     sc = read_scenario(scenario)
-    with typer.progressbar(length=sc.n_frames, label="animate", file=__import__("sys").stderr
-                           ) as bar:
+    with progress(sc.n_frames, "animate") as bar:
         an = run(sc, progress=lambda f: bar.update(1))
     paths = write_outputs(an, output)
     if video is not None:

@@ -6,6 +6,9 @@ ones a notebook user imports.
 
 from __future__ import annotations
 
+import os
+import sys
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -16,6 +19,7 @@ from ..io.points_table import write_points
 from ..pipelines.info import describe, format_text
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from .common import OneLineErrors, handle_errors, print_json
+from .habits import CLOSED_PIPE_EXIT, is_stream, note, silence_stdout, with_verbosity
 from .options import INPUTS, InputFile, JsonOpt, takes
 
 app = typer.Typer(
@@ -27,7 +31,7 @@ app = typer.Typer(
     "OUTDIR.",
     cls=OneLineErrors,
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
@@ -41,7 +45,7 @@ def _version(value: bool):
 
 @app.callback()
 def _main(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+    version: Annotated[bool, typer.Option("-V", "--version", callback=_version, is_eager=True,
                                           help="Print the version and exit.")] = False,
 ):
     pass
@@ -103,7 +107,8 @@ def info(
 def points(
     file: InputFile,
     output: Annotated[Path, typer.Option("-o", "--output", help="Output table: .csv, .parquet "
-                                         "or .npy (structured array).", show_default=False)],
+                                         "or .npy (structured array); - for CSV on standard "
+                                         "output.", show_default=False)],
     inputs: InputOptions = InputOptions(),
 ):
     """Write the world position of every point, one row per frame: frame, time, then
@@ -117,9 +122,13 @@ def points(
       mkmquad points sample_data/dog_D1_009_pace_trot.bvh -o dog_points.parquet
     """
     src = open_input(file, inputs)
+    if is_stream(output):  # CSV on standard output
+        from ..io.points_table import points_frame
+
+        points_frame(src.points).to_csv(sys.stdout, index=False, na_rep="")
+        return
     write_points(src.points, output)
-    typer.echo(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}",
-               err=True)
+    note(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}")
 
 
 from .batch_cmd import batch  # noqa: E402
@@ -146,8 +155,28 @@ from .animate_cmd import animate  # noqa: E402
 app.command()(animate)
 
 
+for _command in app.registered_commands:  # -q/--quiet and -v/--verbose on every command
+    _command.callback = with_verbosity(_command.callback)
+
+
+def _run() -> None:
+    """The command with the shell's habits: numpy's RuntimeWarnings (an empty slice, a NaN
+    compared) stay off the terminal (MKMQUAD_DEBUG=1 shows them); a reader that closed our
+    output (``| head``) ends the command quietly with status 141."""
+    if not os.environ.get("MKMQUAD_DEBUG"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+    try:
+        try:
+            app()
+        finally:
+            sys.stdout.flush()  # inside the guard: a closed pipe here is quiet too
+    except BrokenPipeError:
+        silence_stdout()
+        sys.exit(CLOSED_PIPE_EXIT)
+
+
 def main() -> None:
     """The ``mkmquad`` command: in a forked child, so that a native crash is one line."""
     from .guard import run_guarded
 
-    run_guarded(app)
+    run_guarded(_run)

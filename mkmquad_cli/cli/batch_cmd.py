@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -12,6 +11,7 @@ from ..detect.params import SupportParams
 from ..pipelines.batch import TASKS
 from ..pipelines.load import InputOptions
 from .common import handle_errors, print_json
+from .habits import progress
 from .options import DETECTION, INPUTS, JsonOpt, takes
 
 
@@ -63,7 +63,7 @@ def batch(
     if not files:
         raise typer.BadParameter(f"no file matches {' '.join(patterns)}")
     options = BatchOptions(task=do, inputs=inputs, detection=detection)
-    with typer.progressbar(length=len(files), label=f"{do}", file=sys.stderr) as bar:
+    with progress(len(files), do) as bar:
         summary = run_batch(files, options, output, workers=workers, scheduler=scheduler,
                             progress=lambda r: bar.update(1), file_timeout=file_timeout,
                             warn=lambda m: typer.echo(f"\nmkmquad: warning: {m}", err=True))

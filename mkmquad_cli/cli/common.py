@@ -72,6 +72,11 @@ def handle_errors(fn: Callable) -> Callable:
             return fn(*args, **kwargs)
         except (typer.Exit, typer.Abort, KeyboardInterrupt):
             raise
+        except BrokenPipeError:  # `| head` closed our output: end quietly, as a shell expects
+            from .habits import CLOSED_PIPE_EXIT, silence_stdout
+
+            silence_stdout()
+            raise typer.Exit(CLOSED_PIPE_EXIT) from None
         except MkmquadError as e:
             fail(str(e))
         except UsageError as e:  # a bad value found in the command

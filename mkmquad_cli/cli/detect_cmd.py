@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -13,6 +12,7 @@ from ..io.support_table import write_support_table
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from ..pipelines.track import REFILL_BELOW
 from .common import handle_errors, print_json
+from .habits import note, progress
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
 
 VideoOpt = Annotated[Path | None, typer.Option("--video", help="The video the 2-D tracks "
@@ -51,7 +51,7 @@ def draw_overlay(video, overlay, det, bouts=None) -> None:
     from ..plot.overlay import write_overlay
 
     n = write_overlay(video, det.points, det.limb_map, det.support, overlay, bouts)
-    typer.echo(f"wrote {overlay} ({n} frames)", err=True)
+    note(f"wrote {overlay} ({n} frames)")
 
 
 
@@ -167,7 +167,7 @@ def track(
     if repair and init_from is None:
         raise typer.BadParameter("--repair works on a pose file: give --init-from")
     n = video_info(video)[0]
-    with typer.progressbar(length=n, label="tracking", file=sys.stderr) as bar:
+    with progress(n, "tracking") as bar:
         result = refill_tracks(video, inputs, init_from, keyframes, refill_below, max_gap, repair,
                                progress=lambda i: bar.update(1))
     filled, report, repairs = result.points, result.report, result.repairs

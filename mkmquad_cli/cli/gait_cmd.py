@@ -14,6 +14,7 @@ from ..io.registry import FORMATS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from .common import handle_errors, print_json
 from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
+from .habits import detail, is_stream, note, progress
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, OptionSet, takes
 
 PLOT_KINDS = ("footfall", "gaitgraph", "strip", "detector")
@@ -23,7 +24,8 @@ PLOT_KINDS = ("footfall", "gaitgraph", "strip", "detector")
 def classify(
     file: InputFile,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the stride table "
-                                                "(one row per stride) to this CSV.")] = None,
+                                                "(one row per stride) to this CSV; - for "
+                                                "standard output.")] = None,
     json_out: JsonOpt = False,
     reference: Annotated[Literal[LIMBS], typer.Option(
         "--reference", help="Reference limb whose touchdowns start the strides.")] = "LH",
@@ -57,6 +59,11 @@ def classify(
         draw_overlay(video, overlay, found.detection,
                  {(b.start, b.end): b.gait.replace("_", " ") for b in ga.bouts})
 
+    if is_stream(output):  # the stride table on standard output, and nothing else there
+        from ..io.stride_table import stride_frame
+
+        stride_frame(ga).to_csv(sys.stdout, index=False)
+        return
     if output is not None:
         from ..io.stride_table import write_stride_table
 
@@ -100,7 +107,9 @@ def plot(
         raise typer.BadParameter("--order must list LF, RF, LH and RH once each")
     from ..pipelines.classify import footfalls
 
+    detail(f"reading {file} and finding its footfalls")
     f = footfalls(file, inputs, detection, need_motion=(kind == "detector"))
+    detail(f"drawing the {kind} figure")
     intervals, rate, n, ga, det = f.intervals, f.fps, f.frames, f.gait, f.detection
     if kind == "footfall":
         footfall_diagram(intervals, rate, output, ga, order=limb_order)
@@ -110,7 +119,7 @@ def plot(
         support_strip(intervals, rate, n, output)
     else:
         detector_view(det.support, output)
-    typer.echo(f"wrote {output}", err=True)
+    note(f"wrote {output}")
 
 
 plot = handle_errors(plot)
@@ -164,13 +173,12 @@ def analyze(
             else:
                 raise typer.BadParameter(f"--format {v}: a report is html, md or pdf")
     formats = list(dict.fromkeys(formats)) or ["html", "md"]
-    with typer.progressbar(length=12, label="analyzing", file=sys.stderr,
-                           show_eta=False) as bar:
+    with progress(12, "analyzing") as bar:
         src = open_input(file, inputs)
         lm = limb_map_of(src, inputs)
         bar.update(1)
-        a = run_analyze(src, lm, outdir, detection, progress=lambda step: bar.update(1),
-                        formats=tuple(formats))
+        a = run_analyze(src, lm, outdir, detection, formats=tuple(formats),
+                        progress=lambda step: (bar.update(1), detail(step)))
     if json_out:
         print_json(a.doc)
         return
@@ -178,8 +186,8 @@ def analyze(
 
     typer.echo(f"{a.doc['source']}: {a.doc['headline']}")
     typer.echo(format_gait_text(a.gait, str(file)))
-    typer.echo(f"report: {', '.join(str(outdir / w) for w in a.written)} (figures and tables "
-               "beside it)")
+    note(f"report: {', '.join(str(outdir / w) for w in a.written)} (figures and tables beside "
+         "it)")
 
 
 analyze = handle_errors(analyze)

@@ -25,9 +25,11 @@ from ..detect.params import PATTERNS, SupportParams
 from ..io.registry import FORMATS
 from ..io.tracks import DEFAULT_MIN_LIKELIHOOD
 from ..pipelines.load import InputOptions
+from .habits import is_stream, stdin_file
 
 InputFile = Annotated[Path, typer.Argument(help="BVH, S4D, DeepLabCut .csv/.h5, SLEAP .slp, .c3d, "
-                                           "or a marker table (.csv/.tsv/.txt).",
+                                           "or a marker table (.csv/.tsv/.txt); - reads "
+                                           "standard input (give --format).",
                                            show_default=False)]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON instead of text.")]
 
@@ -135,6 +137,11 @@ def takes(*sets: OptionSet) -> Callable:
             for s in sets:
                 values = {name: kwargs.pop(name) for name, _, _ in s.options}
                 kwargs[s.target] = s.build(**values)
+            inputs = kwargs.get("inputs")
+            if isinstance(inputs, InputOptions) and is_stream(kwargs.get("file")):
+                with stdin_file(inputs.fmt) as path:  # `-`: the input on standard input
+                    kwargs["file"] = path
+                    return fn(*args, **kwargs)
             return fn(*args, **kwargs)
 
         command.__signature__ = sig.replace(parameters=params + added)

@@ -14,6 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..core.errors import MkmquadError
+
 #: A temp file of the old naming (no pid in it) is stale after this long.
 STALE_AFTER_S = 3600.0
 
@@ -60,9 +62,18 @@ def _glob_escape(name: str) -> str:
 
 
 def _temp(path: Path) -> tuple[int, str]:
-    remove_stale(path)
-    return tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".part",
-                            dir=path.parent or ".")
+    """A temp file beside ``path``; a folder that is missing or not writable is reported with
+    the name the user gave, never the temp file's."""
+    try:
+        remove_stale(path)
+        return tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".part",
+                                dir=path.parent or ".")
+    except FileNotFoundError:
+        raise MkmquadError(f"cannot write {path}: no such folder") from None
+    except NotADirectoryError:
+        raise MkmquadError(f"cannot write {path}: {path.parent} is not a folder") from None
+    except PermissionError:
+        raise MkmquadError(f"cannot write {path}: permission denied") from None
 
 
 def _umask() -> int:
