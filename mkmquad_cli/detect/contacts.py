@@ -44,6 +44,7 @@ def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.n
     if p.refine and stance.any():
         stance = _refine(stance if bridge is None else bridge(stance), h, s, s_exit, known, p,
                          measured)
+        stance = settle(stance, h, s, s_enter, known, fps, p)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
@@ -113,6 +114,37 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
     lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p,
                  measured)
     return iv.cover(lo, hi, n)
+
+
+def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray,
+           known: np.ndarray, fps: float, p: SupportParams) -> np.ndarray:
+    """Touchdown is the first frame of contact, not the frame the paw stops moving: a paw that
+    settles slowly (down within ``settle_height_leglen`` of the ground, slower than
+    ``settle_speed`` of the enter speed threshold, no longer sinking faster than
+    ``settle_sink_leglen_s``) is in contact although the refinement, measuring the contact's
+    level on its resting frames, put those frames above its band. Each contact's start moves
+    back over such frames (at most ``settle_max_s``, never into the contact before)."""
+    a, b = iv.runs(stance)
+    if not len(a):
+        return stance
+    n = len(stance)
+    with np.errstate(invalid="ignore"):
+        sink = np.concatenate([[0.0], h[:-1] - h[1:]]) * fps  # > 0 while descending into f
+        sinking_next = np.concatenate([sink[1:], [0.0]])  # descent from f to f + 1
+        ok = known & (h <= p.settle_height_leglen) & (s < p.settle_speed * s_enter) & \
+            (sinking_next <= p.settle_sink_leglen_s)
+    prev_end = np.concatenate([[0], b[:-1]])
+    limit = np.maximum(prev_end, a - int(round(p.settle_max_s * fps)))
+    lo = a.copy()
+    moving = lo > limit
+    rid = np.arange(len(a))
+    while moving.any():  # backwards, all contacts one frame per step
+        r = rid[moving]
+        grow = ok[lo[r] - 1]
+        lo[r[grow]] -= 1
+        moving[r[~grow]] = False
+        moving &= lo > limit
+    return iv.cover(lo, b, n)
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,

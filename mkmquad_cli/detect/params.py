@@ -40,6 +40,13 @@ class SupportParams:
     #: Touchdown moves to the impact (where the fall stops) when that kink in the height
     #: exceeds this (leg lengths per frame²).
     impact_min_leglen: float = 0.004
+    #: A settling paw is in contact: within this height of the ground (leg lengths), slower
+    #: than this fraction of the enter speed threshold, sinking no faster than this (leg
+    #: lengths/s), for at most this long before the refined start (`contacts.settle`).
+    settle_height_leglen: float = 0.025
+    settle_speed: float = 0.5
+    settle_sink_leglen_s: float = 0.12
+    settle_max_s: float = 0.25
     #: Belt speed in the data's units per second, or None to detect an in-place motion.
     treadmill_speed: float | None = None
     #: A joint counts as down when under the enter height for this fraction of stance frames.

@@ -180,7 +180,8 @@ def _stride(i, a_ref, t_ref, contacts, picks, states, doubtful, fps, n_frames, p
     phi_h = _phase(rel.get("LH"), rel.get("RH"))
     seg = states[a:b]
     rle, durations = rle_durations(seg)
-    frac = Counter(seg.tolist())
+    counts = np.bincount(seg, minlength=16)
+    frac = {int(x): int(counts[x]) for x in np.flatnonzero(counts)}
     n_seg = max(b - a, 1)
     times = sorted((100 * x) % 100 for x in rel.values())
     s = Stride(
@@ -244,16 +245,19 @@ def _lead(phi: float | None, params: GaitParams) -> str | None:
 
 
 def _mark_period_outliers(strides: list[Stride], params: GaitParams) -> None:
+    """A stride whose period is far from the median of its two neighbours either side."""
     periods = np.array([s.period_s for s in strides])
-    for i, s in enumerate(strides):
-        neigh = np.concatenate([periods[max(0, i - 2):i], periods[i + 1:i + 3]])
-        if len(neigh) == 0:
-            continue
-        med = float(np.median(neigh))
-        if abs(s.period_s - med) > params.steady_period_tol * med:
-            s.steady = False
-            s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason,
-                                                        "period far from its neighbours'"]))
+    if len(periods) < 2:
+        return
+    pad = np.concatenate([[np.nan] * 2, periods, [np.nan] * 2])
+    neigh = np.stack([pad[j:j + len(periods)] for j in (0, 1, 3, 4)], axis=1)
+    med = np.nanmedian(neigh, axis=1)
+    far = np.abs(periods - med) > params.steady_period_tol * med
+    for i in np.flatnonzero(far):
+        s = strides[i]
+        s.steady = False
+        s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason,
+                                                    "period far from its neighbours'"]))
 
 
 def _symmetry(rel: dict[str, float], duty) -> dict[str, float | None]:

@@ -254,3 +254,27 @@ def test_per_limb_duty_factor_is_over_locomotion_and_standing_is_reported():
         assert out["limbs"][k]["duty_factor"] > want + 0.08  # the old figure, standing included
     (span,) = out["standing"]["spans"]
     assert span[0] == 0 and 140 <= span[1] <= 180 and 2.3 <= out["standing"]["seconds"] <= 3.0
+
+
+# 3. settling paws: touchdown at the first frame of contact -------------------------------------
+def test_a_settling_paw_is_down_from_its_first_contact():
+    """D1_001's shuffles: the paws come down slowly and settle by ~1 cm, under 15 cm/s; the
+    contact used to open only when the paw stopped (LF 10 frames, RF 8 frames after the hand
+    labels' touchdowns). Every labelled touchdown now has a detected start within 5 frames."""
+    import tomllib
+
+    from testdata import DATA, shared_file
+
+    from mkmquad_cli import load
+
+    src = load(shared_file("dog_mann/D1_001_KAN01_001.bvh"))
+    sup = run_detect(src, find_limb_map(src.points)).support
+    truth = tomllib.loads((DATA / "truth" / "D1_001.toml").read_text())["limbs"]
+    worst = 0.0
+    for k in LIMBS:
+        starts = np.array([a for a, _ in sup.limbs[k].stance])
+        for t in truth[k]["touchdown_subframe"]:
+            worst = max(worst, float(np.min(np.abs(starts - t))))
+    assert worst <= 5.0
+    lf = np.array([a for a, _ in sup.limbs["LF"].stance])
+    assert np.min(np.abs(lf - 731.9)) <= 2
