@@ -22,6 +22,7 @@ from typing import Annotated, Any, Literal
 import typer
 
 from ..detect.params import PATTERNS, SupportParams
+from ..io.hdf5 import DEFAULT_MAX_FRAMES
 from ..io.registry import FORMATS
 from ..io.tracks import DEFAULT_MIN_LIKELIHOOD
 from ..pipelines.load import InputOptions
@@ -45,8 +46,8 @@ class OptionSet:
     build: Callable[..., Any]
 
 
-def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb, limbs
-            ) -> InputOptions:
+def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb, limbs,
+            max_frames) -> InputOptions:
     cols = tuple(c.strip() for c in columns.split(",") if c.strip()) if columns else None
     cal = None
     if calibrate:
@@ -58,7 +59,8 @@ def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb,
             raise typer.BadParameter("--calibrate expects X1,Y1,X2,Y2,METRES")
     return InputOptions(fps=fps, units=units, up_axis=up, columns=cols, dims=dims,
                         min_likelihood=min_likelihood, calibration=cal, fmt=fmt,
-                        limb=tuple(limb or ()), limb_file=None if limbs is None else str(limbs))
+                        limb=tuple(limb or ()), limb_file=None if limbs is None else str(limbs),
+                        max_frames=max_frames)
 
 
 INPUTS = OptionSet("inputs", (
@@ -90,6 +92,10 @@ INPUTS = OptionSet("inputs", (
         "LF=LeftHand_end. Repeat for each limb.")], None),
     ("limbs", Annotated[Path | None, typer.Option(
         "--limbs", help="TOML limb mapping file ([limbs] LF = \"LeftHand_end\" ...).")], None),
+    ("max_frames", Annotated[int, typer.Option(
+        "--max-frames", help="The most frames an H5 track file may declare: checked before "
+        "anything is allocated (a few MB of compressed zeros can declare gigabytes).", min=1)],
+     DEFAULT_MAX_FRAMES),
 ), _inputs)
 
 

@@ -11,6 +11,7 @@ from ..core.motion import Motion
 from ..core.points import Points
 from ..core.source import Source
 from ..io.bvh import read_bvh
+from ..io.hdf5 import DEFAULT_MAX_FRAMES
 from ..io.registry import FORMATS, detect_format, guess_units_bvh
 from ..io.tracks import (
     DEFAULT_MIN_LIKELIHOOD,
@@ -42,12 +43,14 @@ class InputOptions:
     fmt: str | None = None  # force the format (one of io.registry.FORMATS)
     limb: tuple[str, ...] = ()  # explicit limbs, "LF=LeftHand_end", ...
     limb_file: str | None = None  # a TOML/JSON limb mapping file
+    #: the most frames a track file may declare, checked before allocating (io/hdf5.py)
+    max_frames: int = DEFAULT_MAX_FRAMES
 
     def track_options(self) -> TrackOptions:
         return TrackOptions(fps=self.fps, units=self.units, up_axis=self.up_axis,
                             columns=self.columns, dims=self.dims,
                             min_likelihood=self.min_likelihood, individual=self.individual,
-                            calibration=self.calibration)
+                            calibration=self.calibration, max_frames=self.max_frames)
 
 
 def open_input(path: str | Path, inputs: InputOptions = InputOptions()) -> Source:

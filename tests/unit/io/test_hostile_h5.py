@@ -111,3 +111,15 @@ def test_decompression_bomb_refused_before_allocating(tmp_path):
     assert small.n_frames == 5
     with pytest.raises(MkmquadError, match="declares 5 frames, over the limit of 4"):
         load(tmp_path / "ok.h5", TrackOptions(fps=30, max_frames=4))
+
+
+def test_max_frames_is_a_command_option(tmp_path):
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    path = write_table_h5(tmp_path / "ok.h5", LABELS, VALUES)
+    res = CliRunner().invoke(app, ["info", str(path), "--fps", "30", "--max-frames", "4"])
+    assert res.exit_code == 1
+    assert "declares 5 frames, over the limit of 4 (raise it with --max-frames)" in res.output
+    assert CliRunner().invoke(app, ["info", str(path), "--fps", "30"]).exit_code == 0
