@@ -17,7 +17,9 @@ except ImportError:  # pragma: no cover - older typer on the real click
     from click import ClickException, UsageError
 
 from ..core.errors import MkmquadError
+from ..io.atomic import set_writer
 from ..io.jsonutil import dumps
+from .outputs import check_outputs, with_force
 
 
 class OneLineErrors(TyperGroup):
@@ -69,6 +71,10 @@ def handle_errors(fn: Callable) -> Callable:
     @wraps(fn)
     def wrapper(*args, **kwargs):
         try:
+            if writes:
+                force = kwargs.pop("force", False)
+                check_outputs(fn.__name__, kwargs, force)
+                set_writer(fn.__name__)
             return fn(*args, **kwargs)
         except (typer.Exit, typer.Abort, KeyboardInterrupt):
             raise
@@ -90,4 +96,5 @@ def handle_errors(fn: Callable) -> Callable:
             fail(f"internal error ({type(e).__name__}: {e}); rerun with MKMQUAD_DEBUG=1 and "
                  "report it", code=3)
 
+    writes = with_force(fn, wrapper)  # a command that writes files takes --force
     return wrapper

@@ -82,9 +82,35 @@ def _umask() -> int:
     return mask
 
 
+#: The extended attribute naming the command that wrote a file (``--force`` is needed to
+#: replace a file another command, or no mkmquad command, wrote: cli/outputs.py).
+WRITER_ATTRIBUTE = "user.mkmquad.writer"
+_writer: str | None = None
+
+
+def set_writer(command: str | None) -> None:
+    """Tag every file written from now on as written by ``command``."""
+    global _writer
+    _writer = command
+
+
+def written_by(path: str | Path, command: str) -> bool:
+    """Whether ``path`` carries the tag of ``command`` (False where the file system keeps no
+    extended attributes)."""
+    try:
+        return os.getxattr(path, WRITER_ATTRIBUTE) == command.encode()
+    except (OSError, AttributeError):
+        return False
+
+
 def _publish(tmp: str | Path, path: Path) -> None:
-    """Give the temp file the permissions a plain open() would have, then rename it."""
+    """Give the temp file the permissions a plain open() would have, tag it, then rename it."""
     os.chmod(tmp, 0o666 & ~_umask())
+    if _writer is not None:
+        try:
+            os.setxattr(tmp, WRITER_ATTRIBUTE, _writer.encode())
+        except (OSError, AttributeError):  # no extended attributes here: --force will be needed
+            pass
     os.replace(tmp, path)
 
 

@@ -77,3 +77,53 @@ def test_stale_temp_files_of_dead_writers_are_removed_by_the_next_write(tmp_path
     assert not stale.exists() and not old.exists()
     assert live.exists() and other.exists()
     assert remove_stale(tmp_path / "out.csv") == []
+
+
+def cli(*args):
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def test_an_output_that_is_an_input_or_of_the_wrong_kind_is_refused(tmp_path):
+    from testdata import DOG_SAMPLE
+
+    dog = tmp_path / "dog.bvh"
+    dog.write_bytes(DOG_SAMPLE.read_bytes())
+    before = dog.read_bytes()
+    pts = tmp_path / "pts.csv"
+    pts.write_text("a_x,a_y\n1,2\n3,4\n")
+    for args, message in [
+        (("points", pts, "-o", pts, "--fps", 30), "-o is also an input of this command"),
+        (("encode", dog, "-o", dog), "-o must end in .s4d (what encode writes there)"),
+        (("points", dog, "-o", tmp_path / "p.bvh"), "output must end in .csv, .parquet, .npy"),
+        (("synth", "-o", tmp_path / "s.csv"), "-o must end in .bvh"),
+        (("batch", tmp_path, "-o", tmp_path / "r.csv"), "inside the folder it reads"),
+    ]:
+        res = cli(*args)
+        assert res.exit_code == 1 and message in res.output, (args, res.output)
+    assert dog.read_bytes() == before and pts.read_text() == "a_x,a_y\n1,2\n3,4\n"
+    s4d = tmp_path / "m.s4d"
+    assert cli("encode", dog, "-o", s4d).exit_code == 0
+    res = cli("reconstruct", s4d, "--skeleton", dog, "-o", dog)
+    assert res.exit_code == 1 and "is also an input" in res.output
+    assert dog.read_bytes() == before
+
+
+def test_replacing_a_file_the_command_did_not_write_needs_force(tmp_path):
+    out = tmp_path / "walk.bvh"
+    out.write_text("my own notes\n")
+    res = cli("synth", "-o", out)
+    assert res.exit_code == 1 and "exists and was not written by mkmquad synth: pass --force" \
+        in res.output
+    assert out.read_text() == "my own notes\n"
+    assert cli("synth", "-o", out, "--force").exit_code == 0
+    assert out.read_text().startswith("HIERARCHY")
+    assert cli("synth", "-o", out, "--strides", "3").exit_code == 0  # its own file: replaced
+    res = cli("encode", out, "-o", tmp_path / "walk.s4d")
+    assert res.exit_code == 0
+    (tmp_path / "walk.s4d").rename(tmp_path / "moved.bvh")  # another command's file
+    res = cli("synth", "-o", tmp_path / "moved.bvh")
+    assert res.exit_code == 1 and "--force" in res.output
