@@ -12,6 +12,7 @@ Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import statistics
@@ -74,6 +75,10 @@ def main() -> None:
         figs = sum(t for n, t in parts if n.startswith("figure"))
         total = sum(t for _, t in parts)
         print(f"  {'total':28s} {total:6.2f}   (figures {figs / total:.0%})")
+        print("SUMMARY " + json.dumps({
+            "bench": "analyze", "analyze_cpu_s": round(min(ana), 2),
+            "detect_cpu_s": round(min(det), 2), "analyze_over_detect": round(min(ana) / min(det), 2),
+            "figures_share": round(figs / total, 2), "target_cpu_s": 3.0}))
 
 
 if __name__ == "__main__":

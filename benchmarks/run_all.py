@@ -38,6 +38,8 @@ BENCHMARKS = {
     "bench_track.py": ("video propagation vs decoding the same video (needs the shared data)",
                        [], []),
     "bench_engine.py": ("the engine's runtime step for crowds of 1 to 10,000 characters", [], []),
+    "bench_analyze.py": ("analyze on the sample (CPU, fresh processes) against detect on the "
+                         "same file, alternated; analyze's steps in process", [], ["--rounds", "2"]),
     "sweep_detect.py": ("not a speed figure: support detection scored on random synthetic "
                         "motions", [], ["--cases", "40"]),
 }
