@@ -10,26 +10,40 @@ UNIT_TO_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
 
 def add_kinematics(strides, kin, fps, params) -> None:
+    """Stride length, speed, Froude number and turns, for all strides at once: the girdle
+    centre is projected on the ground and its heading unwrapped once for the whole clip (a
+    stride's turn is the change of that heading between its first and last moving frames)."""
     centre = np.asarray(kin["centre"], float)
     axes = np.asarray(kin["horizontal"], float)
     scale = UNIT_TO_M.get(kin.get("units", ""), None)
     hip = kin.get("hip_height")
-    for s in strides:
-        seg = centre[s.start:s.end + 1] @ axes.T
-        if len(seg) < 2 or not np.isfinite(seg[[0, -1]]).all():
+    if not strides:
+        return
+    ground = centre @ axes.T  # (F, k)
+    a = np.array([s.start for s in strides])
+    b = np.minimum(np.array([s.end for s in strides]), len(ground) - 1)
+    disp = ground[b] - ground[a]
+    length = np.linalg.norm(disp, axis=1)
+    fine = (b > a) & np.isfinite(disp).all(axis=1)
+    turn = np.zeros(len(strides))
+    if ground.shape[1] == 2:
+        v = np.diff(ground, axis=0)
+        with np.errstate(invalid="ignore"):
+            moving = np.flatnonzero(np.linalg.norm(v, axis=1) > 0)
+        if len(moving) >= 2:
+            ang = np.unwrap(np.arctan2(v[moving, 1], v[moving, 0]))
+            first = np.searchsorted(moving, a, side="left")
+            last = np.searchsorted(moving, b, side="left") - 1  # v rows a .. b-1
+            has = last - first >= 1
+            turn[has] = np.degrees(np.abs(ang[last[has]] - ang[first[has]]))
+    for i, s in enumerate(strides):
+        if not fine[i]:
             continue
-        disp = seg[-1] - seg[0]
-        s.stride_length = float(np.linalg.norm(disp))
+        s.stride_length = float(length[i])
         s.speed = s.stride_length / s.period_s
-        if seg.shape[1] == 2:
-            v = np.diff(seg, axis=0)
-            ok = np.linalg.norm(v, axis=1) > 0
-            if ok.sum() >= 2:
-                ang = np.unwrap(np.arctan2(v[ok, 1], v[ok, 0]))
-                turn = np.degrees(abs(ang[-1] - ang[0]))
-                if turn > params.max_turn_deg:
-                    s.steady = False
-                    s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason, "a turn"]))
+        if turn[i] > params.max_turn_deg:
+            s.steady = False
+            s.unsteady_reason = "; ".join(filter(None, [s.unsteady_reason, "a turn"]))
         if scale is not None and hip:
             s.froude = (s.speed * scale) ** 2 / (G * hip * scale)
     if "prints" in kin:
