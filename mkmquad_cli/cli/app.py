@@ -18,7 +18,7 @@ from .. import __version__
 from ..io.points_table import write_points
 from ..pipelines.info import describe, format_text
 from ..pipelines.load import InputOptions, limb_map_of, open_input
-from .common import OneLineErrors, handle_errors, print_json
+from .common import OneLineErrors, announce, handle_errors, print_json
 from .habits import CLOSED_PIPE_EXIT, is_stream, note, silence_stdout, with_verbosity
 from .options import INPUTS, InputFile, JsonOpt, takes
 
@@ -106,9 +106,10 @@ def info(
 @takes(INPUTS)
 def points(
     file: InputFile,
-    output: Annotated[Path, typer.Option("-o", "--output", help="Output table: .csv, .parquet "
-                                         "or .npy (structured array); - for CSV on standard "
-                                         "output.", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output table: .csv, .parquet, "
+                                         ".npy (structured array) or .nc (movement's poses "
+                                         "dataset; pip install '.[movement]'); - for CSV on "
+                                         "standard output.", show_default=False)],
     inputs: InputOptions = InputOptions(),
 ):
     """Write the world position of every point, one row per frame: frame, time, then
@@ -122,6 +123,7 @@ def points(
       mkmquad points sample_data/dog_D1_009_pace_trot.bvh -o dog_points.parquet
     """
     src = open_input(file, inputs)
+    announce(src.points)
     if is_stream(output):  # CSV on standard output
         from ..io.points_table import points_frame
 

@@ -38,6 +38,10 @@ def batch(
                                                        "process crashes) is tried once more, "
                                                        "then recorded in the errors table.",
                                                        min=0.001)] = None,
+    each_individual: Annotated[bool, typer.Option("--each-individual", help="A multi-animal "
+                                                  "file (DeepLabCut, SLEAP, movement) gives the "
+                                                  "rows of each of its animals, column "
+                                                  "'individual'.")] = False,
     json_out: JsonOpt = False,
     inputs: InputOptions = InputOptions(),
     detection: SupportParams = SupportParams(),
@@ -62,7 +66,8 @@ def batch(
     files = expand(patterns)
     if not files:
         raise typer.BadParameter(f"no file matches {' '.join(patterns)}")
-    options = BatchOptions(task=do, inputs=inputs, detection=detection)
+    options = BatchOptions(task=do, inputs=inputs, detection=detection,
+                           each_individual=each_individual)
     with progress(len(files), do) as bar:
         summary = run_batch(files, options, output, workers=workers, scheduler=scheduler,
                             progress=lambda r: bar.update(1), file_timeout=file_timeout,

@@ -54,6 +54,19 @@ class OneLineErrors(TyperGroup):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
+def announce(points) -> dict:
+    """Each warning a reading left (a default taken, an option the data contradict:
+    docs/conventions.md) on stderr, loudly; returns what a JSON report carries of it."""
+    if points is None:
+        return {}
+    from pathlib import Path
+
+    for w in points.meta.get("warnings", []):
+        typer.echo(f"mkmquad: warning: {Path(points.source).name}: {w}", err=True)
+    return {"fps_assumed": bool(points.meta.get("fps_assumed")),
+            "assumptions": points.meta.get("assumptions")}
+
+
 def print_json(obj) -> None:
     sys.stdout.write(dumps(obj))
     sys.stdout.write("\n")

@@ -11,7 +11,7 @@ from ..detect.params import SupportParams
 from ..io.support_table import write_support_table
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from ..pipelines.track import REFILL_BELOW
-from .common import handle_errors, print_json
+from .common import announce, handle_errors, print_json
 from .habits import note, progress
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
 
@@ -93,6 +93,7 @@ def detect(
       --up z --auto
     """
     src = open_input(file, inputs)
+    said = announce(src.points)
     det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair)
     if output is not None:
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
@@ -108,7 +109,7 @@ def detect(
             out["auto"] = det.auto
         if det.repairs is not None:
             out["repairs"] = repairs_summary(det.repairs)
-        print_json(out)
+        print_json({**out, **said})
     else:
         typer.echo(format_support_text(det))
 
@@ -122,7 +123,8 @@ def track(
                                           show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="Tracks out: .csv, .parquet or "
                                          ".npy (columns frame, time, <point>_x, <point>_y, "
-                                         "<point>_conf).", show_default=False)],
+                                         "<point>_conf), or .nc (movement's poses dataset).",
+                                         show_default=False)],
     init_from: Annotated[Path | None, typer.Option("--init-from", help="A pose file "
                                                    "(DeepLabCut .h5/.csv, SLEAP, table) whose "
                                                    "confident samples are kept and whose others "

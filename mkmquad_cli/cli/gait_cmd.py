@@ -12,7 +12,7 @@ from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
 from ..io.registry import FORMATS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
-from .common import handle_errors, print_json
+from .common import announce, handle_errors, print_json
 from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
 from .habits import detail, is_stream, note, progress
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, OptionSet, takes
@@ -52,6 +52,7 @@ def classify(
     from ..pipelines.classify import footfalls, format_gait_text
 
     found = footfalls(file, inputs, detection, GaitParams(reference=reference))
+    said = announce(None if found.detection is None else found.detection.points)
     ga = found.gait
     if overlay is not None:
         if found.detection is None:
@@ -69,7 +70,7 @@ def classify(
 
         write_stride_table(ga, output)
     if json_out:
-        print_json(ga.to_dict(str(file)))
+        print_json({**ga.to_dict(str(file)), **said})
     else:
         typer.echo(format_gait_text(ga, str(file)))
 
@@ -175,6 +176,7 @@ def analyze(
     formats = list(dict.fromkeys(formats)) or ["html", "md"]
     with progress(12, "analyzing") as bar:
         src = open_input(file, inputs)
+        announce(src.points)
         lm = limb_map_of(src, inputs)
         bar.update(1)
         a = run_analyze(src, lm, outdir, detection, formats=tuple(formats),

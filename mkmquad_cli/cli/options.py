@@ -1,7 +1,7 @@
 """The option sets every command shares, defined once.
 
 * **Input options** (how to read a file: ``--fps --units --up --columns --dims --min-likelihood
-  --calibrate --format --limb --limbs``) become one `InputOptions`;
+  --calibrate --format --limb --limbs --individual``) become one `InputOptions`;
 * **detection options** (the support thresholds: ``--height --speed --treadmill --pattern``)
   become one `SupportParams`.
 
@@ -21,6 +21,7 @@ from typing import Annotated, Any, Literal
 
 import typer
 
+from ..core.units import UNITS
 from ..detect.params import PATTERNS, SupportParams
 from ..io.hdf5 import DEFAULT_MAX_FRAMES
 from ..io.registry import FORMATS
@@ -47,7 +48,7 @@ class OptionSet:
 
 
 def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb, limbs,
-            max_frames) -> InputOptions:
+            max_frames, individual) -> InputOptions:
     cols = tuple(c.strip() for c in columns.split(",") if c.strip()) if columns else None
     cal = None
     if calibrate:
@@ -58,6 +59,7 @@ def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb,
         if len(cal) != 5:
             raise typer.BadParameter("--calibrate expects X1,Y1,X2,Y2,METRES")
     return InputOptions(fps=fps, units=units, up_axis=up, columns=cols, dims=dims,
+                        individual=individual,
                         min_likelihood=min_likelihood, calibration=cal, fmt=fmt,
                         limb=tuple(limb or ()), limb_file=None if limbs is None else str(limbs),
                         max_frames=max_frames)
@@ -67,12 +69,13 @@ INPUTS = OptionSet("inputs", (
     ("fps", Annotated[float | None, typer.Option(
         "--fps", help="Frame rate, for tables that do not carry one (DLC files take it from the "
         "video beside them when there is one).", min=0.001)], None),
-    ("units", Annotated[str | None, typer.Option(
-        "--units", help="Length unit of a table: m, cm, mm, px. BVH units are guessed from the "
-        "body size.")], None),
+    ("units", Annotated[Literal[UNITS] | None, typer.Option(
+        "--units", help="Length unit of a table (docs/conventions.md). BVH units are guessed "
+        "from the body size.")], None),
     ("up", Annotated[Literal[UP_AXES] | None, typer.Option(
-        "--up", help="Up axis (-y: image rows grow downwards). "
-        "Default: y for BVH, z for 3-D tables, -y for 2-D tracks.")], None),
+        "--up", help="Up axis (-y: image rows grow downwards). Default: y for BVH, -y for 2-D "
+        "tracks; a 3-D table stands on the axis its data show (gravity; z when they do not "
+        "show it), docs/conventions.md.")], None),
     ("columns", Annotated[str | None, typer.Option(
         "--columns", help="Point names of a table without a header, comma-separated, in column "
         "order (e.g. Head,Withers,Sacrum,FL,FR,HL,HR).")], None),
@@ -96,6 +99,9 @@ INPUTS = OptionSet("inputs", (
         "--max-frames", help="The most frames an H5 track file may declare: checked before "
         "anything is allocated (a few MB of compressed zeros can declare gigabytes).", min=1)],
      DEFAULT_MAX_FRAMES),
+    ("individual", Annotated[str | None, typer.Option(
+        "--individual", help="Which animal of a multi-animal file (DeepLabCut, SLEAP, movement); "
+        "`mkmquad info` lists them. Default: the first, with a warning.")], None),
 ), _inputs)
 
 

@@ -1,7 +1,8 @@
 """`Points` as a table: one row per frame, ``frame, time, <point>_x, _y[, _z][, <point>_conf]``.
 
 CSV for people and spreadsheets, Parquet for pipelines, ``.npy`` (a structured array with the
-same field names) for numpy users. Floats are written in their shortest exact form.
+same field names) for numpy users, ``.nc`` for movement (its poses dataset, `io.movement`).
+Floats are written in their shortest exact form.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from ..core.errors import MkmquadError
 from ..core.points import Points
 from .atomic import atomic_path, atomic_write
 
-TABLE_SUFFIXES = (".csv", ".parquet", ".npy")
+TABLE_SUFFIXES = (".csv", ".parquet", ".npy", ".nc")
 
 
 def points_frame(points: Points) -> pd.DataFrame:
@@ -39,6 +40,11 @@ def write_points(points: Points, path: str | Path) -> None:
     suffix = path.suffix.lower()
     if suffix not in TABLE_SUFFIXES:
         raise MkmquadError(f"output must end in {', '.join(TABLE_SUFFIXES)}", path)
+    if suffix == ".nc":  # movement's poses dataset (netCDF)
+        from .movement import write_movement
+
+        write_movement(points, path)
+        return
     df = points_frame(points)
     if suffix == ".csv":
         with atomic_write(path, "w", newline="") as f:

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..core.errors import MkmquadError, UnsupportedFormatError
 from ..core.points import Points
 
-FORMATS = ("bvh", "s4d", "dlc-csv", "dlc-h5", "sleap", "c3d", "table")
+FORMATS = ("bvh", "s4d", "dlc-csv", "dlc-h5", "sleap", "c3d", "movement", "table")
 
 
 def detect_format(path: str | Path) -> str:
@@ -21,6 +21,8 @@ def detect_format(path: str | Path) -> str:
         return "c3d"
     if ext == ".s4d":
         return "s4d"
+    if ext == ".nc":
+        return "movement"
     if ext in (".h5", ".hdf5", ".hdf"):
         return "sleap" if _is_sleap_h5(path) else "dlc-h5"
     try:
@@ -38,7 +40,7 @@ def detect_format(path: str | Path) -> str:
         return "table"
     raise UnsupportedFormatError(
         f"unknown file type {ext!r}: mkmquad reads .bvh, DeepLabCut .csv/.h5, SLEAP .slp/.h5, "
-        ".c3d and marker tables (.csv/.tsv/.txt)",
+        ".c3d, movement .nc and marker tables (.csv/.tsv/.txt)",
         path,
     )
 

@@ -108,8 +108,8 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
         if who not in individuals:
             raise TrackFormatError(f"no individual {who!r}; the file has "
                                    f"{', '.join(individuals)}", path)
-        animal = {"individuals": individuals, "individual": who,
-                  "individual_source": "option" if options.individual else "default"}
+        animal = {"individuals": individuals, "individual": who, "individual_source": (
+            "option" if options.individual else "file" if len(individuals) == 1 else "default")}
         df = df.xs(who, axis=1, level=1)
         cols = df.columns
     parts = list(dict.fromkeys(cols.get_level_values(1)))

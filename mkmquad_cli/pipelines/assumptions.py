@@ -48,7 +48,7 @@ def settle(points: Points, options: TrackOptions) -> Points:
         if len(choices) > 1 and assumptions["individual"]["source"] == "default":
             warnings.append(f"this file holds {len(choices)} animals ({', '.join(choices)}); "
                             f"read {individual} only: choose one with --individual NAME "
-                            "(batch --individuals all runs each as its own row)")
+                            "(batch --each-individual runs each as its own rows)")
     meta.update(assumptions=assumptions, warnings=warnings, fps_assumed=fps_source == "default")
     return replace(points, up_axis=up, meta=meta)
 

@@ -16,7 +16,7 @@ import json
 import time
 import traceback
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -40,6 +40,8 @@ class BatchOptions:
     task: str = "classify"
     inputs: InputOptions = InputOptions()
     detection: SupportParams = SupportParams()
+    #: A multi-animal file gives one set of rows per individual (column ``individual``).
+    each_individual: bool = False
 
     def key(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -74,59 +76,28 @@ def part_name(path: Path, options: BatchOptions) -> str:
 
 
 def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
-    """Run the pipeline on one file; return its rows or its error (never raises)."""
-    from .classify import classify_detection
-    from .detect import run_detect
-    from .load import limb_map_of, load
+    """Run the pipeline on one file (each of its animals with ``each_individual``); return its
+    rows or its error (never raises)."""
+    from .load import load
 
     t0 = time.perf_counter()
     out: dict = {"file": path, "rows": [], "bouts": [], "error": None}
     try:
         src = load(path, options.inputs.track_options(), options.inputs.fmt)
-        lm = limb_map_of(src, options.inputs)
-        params = options.detection
-        artefacts = Path(outdir) / _safe_name(path)
-        if options.task == "analyze":
-            from .analyze import run_analyze
-
-            a = run_analyze(src, lm, artefacts, params)
-            det, ga = a.detection, a.gait
-        elif options.task == "encode":
-            out["rows"].append(_encode_row(path, src, run_detect(src, lm, params), artefacts))
-            det = ga = None
-        else:
-            det = run_detect(src, lm, params)
-            ga = classify_detection(det) if options.task == "classify" else None
-            artefacts.mkdir(parents=True, exist_ok=True)
-            from ..io.support_table import write_support_table
-
-            write_support_table({k: v.stance for k, v in det.support.limbs.items()},
-                                det.support.fps, artefacts / "supports.csv")
-            if ga is not None:
-                from ..io.stride_table import write_stride_table
-
-                write_stride_table(ga, artefacts / "strides.csv")
-        if options.task == "encode":
-            pass
-        elif options.task == "detect":
-            sup = det.support
-            for k in LIMBS:
-                for a_, b_ in sup.limbs[k].stance:
-                    out["rows"].append({"file": path, "limb": k, "start_frame": a_,
-                                        "end_frame": b_, "start_s": a_ / sup.fps,
-                                        "end_s": b_ / sup.fps, "pattern": sup.pattern})
-        else:
-            from ..io.stride_table import stride_frame
-
-            table = stride_frame(ga)
-            table.insert(0, "file", path)
-            out["rows"] = table.to_dict("records")
-            for i, b in enumerate(ga.bouts):
-                out["bouts"].append({"file": path, "bout": i, "start_frame": b.start,
-                                     "end_frame": b.end, "gait": b.gait, "strides": b.strides,
-                                     "mean_beta": b.mean_beta,
-                                     "mean_limb_phase": b.mean_limb_phase,
-                                     "mean_speed": b.mean_speed})
+        who = [None]
+        if options.each_individual and options.inputs.individual is None:
+            who = src.points.meta.get("individuals") or [None]
+        for individual in who:
+            if individual is not None and individual != src.points.meta.get("individual"):
+                src = load(path, replace(options.inputs, individual=individual).track_options(),
+                           options.inputs.fmt)
+            first = len(out["rows"]), len(out["bouts"])
+            _process_source(path, src, options, outdir, out, individual)
+            said = src.points.meta
+            for table, start in (("rows", first[0]), ("bouts", first[1])):
+                for row in out[table][start:]:
+                    row["individual"] = said.get("individual")
+                    row["fps_assumed"] = bool(said.get("fps_assumed"))
     except MkmquadError as e:
         out["error"] = {"file": path, "error": type(e).__name__, "message": str(e)}
     except Exception as e:  # a bug must not stop the batch either; it is recorded as such
@@ -134,6 +105,60 @@ def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
                         "message": f"{e} | {traceback.format_exc(limit=3).splitlines()[-1]}"}
     out["seconds"] = time.perf_counter() - t0
     return out
+
+
+def _process_source(path: str, src, options: BatchOptions, outdir: str, out: dict,
+                    individual: str | None) -> None:
+    """One source (one individual of a file) through the task; its rows into ``out``."""
+    from .classify import classify_detection
+    from .detect import run_detect
+    from .load import limb_map_of
+
+    lm = limb_map_of(src, options.inputs)
+    params = options.detection
+    artefacts = Path(outdir) / (_safe_name(path) + (f"_{_safe_name(individual)}"
+                                                    if individual else ""))
+    if options.task == "analyze":
+        from .analyze import run_analyze
+
+        a = run_analyze(src, lm, artefacts, params)
+        det, ga = a.detection, a.gait
+    elif options.task == "encode":
+        out["rows"].append(_encode_row(path, src, run_detect(src, lm, params), artefacts))
+        det = ga = None
+    else:
+        det = run_detect(src, lm, params)
+        ga = classify_detection(det) if options.task == "classify" else None
+        artefacts.mkdir(parents=True, exist_ok=True)
+        from ..io.support_table import write_support_table
+
+        write_support_table({k: v.stance for k, v in det.support.limbs.items()},
+                            det.support.fps, artefacts / "supports.csv")
+        if ga is not None:
+            from ..io.stride_table import write_stride_table
+
+            write_stride_table(ga, artefacts / "strides.csv")
+    if options.task == "encode":
+        pass
+    elif options.task == "detect":
+        sup = det.support
+        for k in LIMBS:
+            for a_, b_ in sup.limbs[k].stance:
+                out["rows"].append({"file": path, "limb": k, "start_frame": a_,
+                                    "end_frame": b_, "start_s": a_ / sup.fps,
+                                    "end_s": b_ / sup.fps, "pattern": sup.pattern})
+    else:
+        from ..io.stride_table import stride_frame
+
+        table = stride_frame(ga)
+        table.insert(0, "file", path)
+        out["rows"].extend(table.to_dict("records"))
+        for i, b in enumerate(ga.bouts):
+            out["bouts"].append({"file": path, "bout": i, "start_frame": b.start,
+                                 "end_frame": b.end, "gait": b.gait, "strides": b.strides,
+                                 "mean_beta": b.mean_beta,
+                                 "mean_limb_phase": b.mean_limb_phase,
+                                 "mean_speed": b.mean_speed})
 
 
 def _encode_row(path: str, src, det, artefacts: Path) -> dict:

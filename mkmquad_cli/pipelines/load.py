@@ -142,6 +142,11 @@ def _read(path: str | Path, options: TrackOptions, fmt: str) -> Source:
         return Source(points=_with_units(pts, units), motion=motion)
     if fmt == "s4d":
         return _load_s4d(path)
+    if fmt == "movement":
+        from ..io.movement import read_movement
+
+        return Source(points=read_movement(path, options.individual, options.fps, options.units,
+                                           options.up_axis))
     readers = {
         "dlc-csv": read_dlc_csv,
         "dlc-h5": read_dlc_h5,

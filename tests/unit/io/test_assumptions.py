@@ -128,3 +128,24 @@ def test_units_come_from_the_documented_list():
     with pytest.raises(MkmquadError, match="unknown unit 'furlong'; one of mm, cm, m, in, ft, px"):
         load(VHDC, TrackOptions(columns=VHDC_COLUMNS, fps=60.0, units="furlong"))
     assert load(VHDC, TrackOptions(columns=VHDC_COLUMNS, fps=60.0, units="ft")).points.units == "ft"
+
+
+def test_commands_warn_on_stderr_and_say_fps_assumed_in_json():
+    res = CliRunner().invoke(app, ["detect", str(VHDC), "--columns", ",".join(VHDC_COLUMNS),
+                                   "--units", "m", "--json"])
+    assert res.exit_code == 0, res.output
+    assert "mkmquad: warning: Horse1_M1_walk1_kinematics.txt: nothing gives this file's frame " \
+        "rate; assumed 30 fps" in res.stderr
+    got = json.loads(res.stdout)
+    assert got["fps_assumed"] is True and got["assumptions"]["up"]["source"] == "data"
+    res = CliRunner().invoke(app, ["classify", str(VHDC), "--columns", ",".join(VHDC_COLUMNS),
+                                   "--units", "m", "--fps", "60", "--json"])
+    assert res.exit_code == 0 and json.loads(res.stdout)["fps_assumed"] is False
+    assert "warning" not in res.stderr
+
+
+def test_unit_and_axis_options_are_choices_with_the_list_shown():
+    res = CliRunner().invoke(app, ["info", str(VHDC), "--units", "furlong"])
+    assert res.exit_code != 0
+    assert "'furlong' is not one of 'mm', 'cm', 'm', 'in', 'ft', 'px'" in res.output
+    assert "Traceback" not in res.output

@@ -50,3 +50,38 @@ def test_without_individual_the_file_says_it_holds_several(tmp_path):
                for w in src.points.meta["warnings"])
     with pytest.raises(MkmquadError, match="no individual 'c'; the file has a, b"):
         load(path, TrackOptions(individual="c", fps=30.0))
+
+
+def test_batch_runs_each_individual_as_its_own_rows(tmp_path):
+    """The DLC horse walk twice in one multi-animal file (``b`` 300 px to the right of ``a``):
+    batch --each-individual gives both animals' supports, the same ones."""
+    import pandas as pd
+    from testdata import shared_file
+
+    from mkmquad_cli.pipelines.batch import BatchOptions, process_file
+    from mkmquad_cli.pipelines.load import InputOptions
+
+    one = pd.read_csv(shared_file("horse_dlc/20210201 JONES WALK_12_1612185743461DLC_resnet101_"
+                                  "Main_Model_FullResNov1shuffle1_1030000.csv"),
+                      header=[0, 1, 2], index_col=0)
+    parts = []
+    for who, dx in (("a", 0.0), ("b", 300.0)):
+        df = one.copy()
+        xs = [c for c in df.columns if c[2] == "x"]
+        df[xs] = df[xs] + dx
+        df.columns = pd.MultiIndex.from_tuples([(c[0], who, c[1], c[2]) for c in df.columns],
+                                               names=["scorer", "individuals", "bodyparts",
+                                                      "coords"])
+        parts.append(df)
+    path = tmp_path / "two_horsesDLC_resnet.csv"
+    pd.concat(parts, axis=1).to_csv(path)
+    got = process_file(str(path), BatchOptions(task="detect", inputs=InputOptions(fps=15.0),
+                                               each_individual=True), str(tmp_path / "out"))
+    assert got["error"] is None
+    rows = pd.DataFrame(got["rows"])
+    assert set(rows["individual"]) == {"a", "b"} and not rows["fps_assumed"].any()
+    key = ["limb", "start_frame", "end_frame"]
+    a = rows[rows.individual == "a"][key].reset_index(drop=True)
+    b = rows[rows.individual == "b"][key].reset_index(drop=True)
+    assert len(a) >= 8
+    pd.testing.assert_frame_equal(a, b)
