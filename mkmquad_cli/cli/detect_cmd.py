@@ -97,7 +97,7 @@ def detect(
     det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair)
     if output is not None:
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
-                            det.support.fps, output)
+                            det.support.fps, output, src.points.meta.get("individual"))
     if plot is not None:
         from ..plot import detector_view
 

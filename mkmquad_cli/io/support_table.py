@@ -21,8 +21,12 @@ def support_frame(intervals: dict[str, list[tuple[int, int]]], fps: float) -> pd
 
 
 def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
-                        path: str | Path) -> None:
+                        path: str | Path, individual: str | None = None) -> None:
+    """The table; with ``individual`` (one animal of a multi-animal file) a first column names
+    it, the key a movement dataset's ``individuals`` joins on (with the times)."""
     df = support_frame(intervals, fps)
+    if individual is not None:
+        df.insert(0, "individual", individual)
     with atomic_write(path, "w", newline="") as f:
         df.to_csv(f, index=False)
 

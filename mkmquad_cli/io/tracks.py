@@ -147,14 +147,15 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
 
 
 def _video_beside(path: Path) -> Path | None:
-    """DeepLabCut names its output ``<video stem>DLC_<model>...``: find that video."""
+    """The video a track file was made from: DeepLabCut names its output ``<video stem>DLC_
+    <model>...``; any other track file may have its video under its own stem."""
     m = re.match(r"(.*?)DLC_", path.name)
-    if not m:
-        return None
-    for ext in (".mp4", ".avi", ".mov", ".mkv", ".MP4", ".AVI", ".MOV"):
-        cand = path.with_name(m.group(1) + ext)
-        if cand.exists():
-            return cand
+    stems = ([m.group(1)] if m else []) + [path.stem]
+    for stem in stems:
+        for ext in (".mp4", ".avi", ".mov", ".mkv", ".MP4", ".AVI", ".MOV"):
+            cand = path.with_name(stem + ext)
+            if cand.exists():
+                return cand
     return None
 
 

@@ -149,3 +149,15 @@ def test_unit_and_axis_options_are_choices_with_the_list_shown():
     assert res.exit_code != 0
     assert "'furlong' is not one of 'mm', 'cm', 'm', 'in', 'ft', 'px'" in res.output
     assert "Traceback" not in res.output
+
+
+def test_a_dlc_file_takes_the_rate_of_the_video_beside_it():
+    from testdata import shared_file
+
+    h5 = shared_file("horse_dlc/20210201 Bob walk_28_1612213393134DLC_resnet101_Main_Model_"
+                     "FullResNov1shuffle1_1030000.h5")
+    src = load(h5)
+    assert src.points.fps == pytest.approx(15.0, rel=1e-3)
+    assert src.points.meta["assumptions"]["fps"]["source"] == "file"
+    assert src.points.meta["fps_source"].startswith("video ")
+    assert not src.points.meta["fps_assumed"]

@@ -52,14 +52,10 @@ def test_without_individual_the_file_says_it_holds_several(tmp_path):
         load(path, TrackOptions(individual="c", fps=30.0))
 
 
-def test_batch_runs_each_individual_as_its_own_rows(tmp_path):
-    """The DLC horse walk twice in one multi-animal file (``b`` 300 px to the right of ``a``):
-    batch --each-individual gives both animals' supports, the same ones."""
+def _two_horses(tmp_path):
+    """The DLC horse walk twice in one multi-animal file (``b`` 300 px to the right of ``a``)."""
     import pandas as pd
     from testdata import shared_file
-
-    from mkmquad_cli.pipelines.batch import BatchOptions, process_file
-    from mkmquad_cli.pipelines.load import InputOptions
 
     one = pd.read_csv(shared_file("horse_dlc/20210201 JONES WALK_12_1612185743461DLC_resnet101_"
                                   "Main_Model_FullResNov1shuffle1_1030000.csv"),
@@ -75,6 +71,17 @@ def test_batch_runs_each_individual_as_its_own_rows(tmp_path):
         parts.append(df)
     path = tmp_path / "two_horsesDLC_resnet.csv"
     pd.concat(parts, axis=1).to_csv(path)
+    return path
+
+
+def test_batch_runs_each_individual_as_its_own_rows(tmp_path):
+    """batch --each-individual gives both animals' supports, the same ones."""
+    import pandas as pd
+
+    from mkmquad_cli.pipelines.batch import BatchOptions, process_file
+    from mkmquad_cli.pipelines.load import InputOptions
+
+    path = _two_horses(tmp_path)
     got = process_file(str(path), BatchOptions(task="detect", inputs=InputOptions(fps=15.0),
                                                each_individual=True), str(tmp_path / "out"))
     assert got["error"] is None
@@ -85,3 +92,23 @@ def test_batch_runs_each_individual_as_its_own_rows(tmp_path):
     b = rows[rows.individual == "b"][key].reset_index(drop=True)
     assert len(a) >= 8
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_detect_names_the_individual_in_its_support_table(tmp_path):
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    path = _two_horses(tmp_path)
+    out = tmp_path / "supports.csv"
+    res = CliRunner().invoke(app, ["detect", str(path), "--fps", "15", "--individual", "b",
+                                   "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "animals" not in res.stderr  # chosen: nothing to warn about
+    table = pd.read_csv(out)
+    assert list(table.columns[:2]) == ["individual", "limb"] and set(table.individual) == {"b"}
+    res = CliRunner().invoke(app, ["detect", str(path), "--fps", "15"])
+    assert res.exit_code == 0 and "holds 2 animals (a, b)" in res.stderr
+    res = CliRunner().invoke(app, ["classify", str(out)])  # the table reads back
+    assert res.exit_code == 0, res.output
