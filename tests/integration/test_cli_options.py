@@ -50,6 +50,8 @@ def test_classify_passes_its_thresholds_to_detection():
                               "--speed", "0.1"])
     assert res.exit_code == 0, res.output
     strict = json.loads(res.stdout)
+    assert strict.pop("fps_assumed") is False  # what the reading assumed (docs/conventions.md)
+    assert strict.pop("assumptions")["fps"]["source"] == "file"
     assert strict["strides"] != default["strides"]
     expected = footfalls(DOG_SAMPLE, detection=SupportParams().with_heights(0.01).with_speeds(0.1))
     assert strict == json.loads(dumps(expected.gait.to_dict(str(DOG_SAMPLE))))
