@@ -237,6 +237,7 @@ def metrics(an: Animation) -> dict:
 
     legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T  # (4, C)
     tips = an.joints["extremity"]
+    joint_jump = {}
     if len(an.written) == len(an.names):  # the feet of the BVH files written, by their FK
         from ..core.kinematics import forward_kinematics
 
@@ -245,6 +246,13 @@ def metrics(an: Animation) -> dict:
             pos = forward_kinematics(motion.skeleton, motion.values)
             ends = [target.generic.legs[k].joints[4] for k in LIMBS]
             tips[:, :, :, c] = pos[:, ends].transpose(0, 2, 1)
+            # every joint's largest change of velocity between frames (leg lengths/s)
+            if len(pos) > 2:
+                acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=-1)
+                acc *= an.scenario.fps / float(legs[:, c].mean())
+                j = int(np.argmax(acc.max(axis=0)))
+                joint_jump[an.names[c]] = {"leglen_s": float(acc[:, j].max()),
+                                           "joint": motion.skeleton.names[j]}
     q = quality(tips, legs, terrain_from(an.scenario.terrain),
                 1.0 / an.scenario.fps, an.clamped, an.names, an.transitions)
     budget_ms = 1e3 / an.scenario.fps
@@ -255,4 +263,5 @@ def metrics(an: Animation) -> dict:
             "foot_slide_leglen_max": q["worst"].get("slide_leglen", 0.0),
             "pop_leglen_s_max": q["worst"].get("pop_leglen_s", 0.0),
             "clamped_leg_frames": int(an.clamped.sum()), "quality": q,
+            "joint_jump_max": joint_jump,
             "transitions": an.transitions, "motion_gaits": an.motion_gaits}

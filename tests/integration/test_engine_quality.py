@@ -89,6 +89,15 @@ def test_no_skating_no_pop_measured_from_the_bvh(name, tmp_path, steady_pop):
         assert mine["pop_leglen_s"] == pytest.approx(whole["pop"], rel=1e-3, abs=1e-3)
         assert mine["penetration_leglen"] == pytest.approx(whole["penetration"], abs=1e-4)
         assert abs(mine["skating_frames"] - whole["skating_frames"]) <= 2
+        # every joint's largest velocity change is reported as the BVH shows it (not bounded
+        # yet: the girdle lowering pitches the trunk by steps, docs/engine.md)
+        from bvh_measure import forward, read_bvh
+
+        nm, par, off, ch, _, dt2, vals = read_bvh(path)
+        pos = forward(nm, par, off, ch, vals)
+        acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=-1) / dt2 / legs.mean()
+        assert report["joint_jump_max"][char.name]["leglen_s"] == pytest.approx(
+            float(acc.max()), rel=1e-3, abs=1e-3)
         assert whole["slide"] <= 0.01, (char.name, whole)
         assert whole["pop"] <= limit, (char.name, whole, limit)
         assert whole["penetration"] <= 0.005, (char.name, whole)
