@@ -258,7 +258,7 @@ def pdf_report(doc: dict, outdir: Path, path) -> None:
             h, w = img.shape[:2]
             fig = Figure(figsize=page)
             ax = fig.add_axes((0.02, 0.08, 0.96, 0.88))
-            ax.imshow(img, interpolation="antialiased")
+            ax.imshow(img, interpolation="none")
             ax.set_aspect("equal")
             ax.axis("off")
             fig.text(0.5, 0.04, _wrap(caption, 150), ha="center", fontsize=9, style="italic")

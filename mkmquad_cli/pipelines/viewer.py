@@ -38,8 +38,9 @@ def _basis(points) -> np.ndarray:
     travel), up, and for 3-D the side."""
     up = np.asarray(points.up_vector(), float)[: points.dims]
     up = up / np.linalg.norm(up)
-    if points.dims == 2:
-        return np.vstack([np.array([up[1], -up[0]]), up])
+    if points.dims == 2:  # image x stays left to right, as in the video
+        side = np.array([-up[1], up[0]])
+        return np.vstack([side if side[0] >= 0 else -side, up])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # frames with no point known
         centre = np.nanmean(points.positions, axis=1)

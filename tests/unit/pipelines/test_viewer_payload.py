@@ -18,3 +18,20 @@ def test_a_ten_minute_clip_is_decimated_to_a_few_megabytes():
 def test_a_short_clip_keeps_up_to_thirty_frames_a_second():
     assert display_step(548, 40, 3, 60.0) == 2
     assert display_step(548, 40, 3, 25.0) == 1
+
+
+def test_image_tracks_keep_x_left_to_right_and_y_up():
+    import numpy as np
+
+    from mkmquad_cli.pipelines.viewer import _basis
+
+    class Tracks:  # 2-D image coordinates, rows growing downwards
+        dims = 2
+        positions = np.zeros((3, 2, 2))
+
+        @staticmethod
+        def up_vector():
+            return np.array([0.0, -1.0])
+
+    basis = _basis(Tracks)
+    assert basis.tolist() == [[1.0, 0.0], [0.0, -1.0]]  # forward = image x; up = minus row
