@@ -367,7 +367,13 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
         labels = sleap_io.load_file(str(path))
     except Exception as e:  # sleap-io raises many types; all mean "not readable"
         raise TrackFormatError(f"unreadable SLEAP file: {_first_line(e)}", path) from None
-    arr = labels.numpy(return_confidence=True)  # (frames, tracks, nodes, 3): x, y, score
+    try:  # (frames, tracks, nodes, 3): x, y, score; a damaged file can declare absurd sizes
+        arr = labels.numpy(return_confidence=True)
+    except MemoryError:
+        raise TrackFormatError("the SLEAP file declares more frames or tracks than fit in "
+                               "memory (damaged?)", path) from None
+    except Exception as e:  # sleap-io raises many types for inconsistent labels
+        raise TrackFormatError(f"unreadable SLEAP labels: {_first_line(e)}", path) from None
     if arr.ndim != 4 or arr.shape[1] == 0:
         raise TrackFormatError("the SLEAP file holds no tracked instances", path)
     track = 0
@@ -405,30 +411,26 @@ def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points
     """A C3D marker file, through the optional ``ezc3d``."""
     path = Path(path)
     try:
-        import ezc3d
+        import ezc3d  # noqa: F401
     except ImportError:
         raise UnsupportedFormatError(
             "reading C3D files needs the optional extra: pip install 'mkmquad[c3d]'", path
         ) from None
-    try:
-        c = ezc3d.c3d(str(path))
-    except Exception as e:  # ezc3d raises RuntimeError/IOError for any malformed file
-        raise TrackFormatError(f"unreadable C3D file: {_first_line(e)}", path) from None
-    pts = np.asarray(c["data"]["points"], dtype=float)  # (4, markers, frames)
-    names = tuple(c["parameters"]["POINT"]["LABELS"]["value"])
+    from .c3d_check import check_c3d_layout, read_c3d_isolated
+
+    check_c3d_layout(path)  # ezc3d never returns on some truncated files
+    c = read_c3d_isolated(path)  # nor on some damaged ones, in a child with a deadline
+    pts, names = c["points"], c["labels"]  # points (4, markers, frames)
     if pts.ndim != 3 or pts.shape[1] != len(names):
         raise TrackFormatError("C3D point block and labels disagree", path)
     pos = pts[:3].transpose(2, 1, 0).copy()
-    residual = c["data"]["meta_points"]["residuals"][0].T if "meta_points" in c["data"] else None
-    if residual is not None:
-        pos[residual < 0] = np.nan  # C3D marks invalid samples with a negative residual
-    rate = float(c["parameters"]["POINT"]["RATE"]["value"][0])
-    units = options.units
-    if units is None:
-        try:
-            units = str(c["parameters"]["POINT"]["UNITS"]["value"][0])
-        except (KeyError, IndexError):
-            units = "unknown"
+    if c["residuals"] is not None and c["residuals"].T.shape == pos.shape[:2]:
+        pos[c["residuals"].T < 0] = np.nan  # C3D marks invalid samples with a negative residual
+    rate = c["rate"]
+    if not (math.isfinite(rate) and rate > 0) and options.fps is None:
+        raise TrackFormatError(f"C3D frame rate {rate} is not a positive number (pass --fps)",
+                               path)
+    units = options.units or c["units"]
     return Points(
         names=point_names(names, path),
         positions=pos,

@@ -135,6 +135,9 @@ def _read(path: str | Path, options: TrackOptions, fmt: str) -> Source:
             raise MkmquadError("a calibration from two image points applies to 2-D tracks, "
                                "not to a BVH", path)
         motion = read_bvh(path)
+        bad = next((n for n in motion.skeleton.names if not n.isprintable()), None)
+        if bad is not None:  # names from data are data: no control or format characters
+            raise MkmquadError(f"joint name {bad!r} holds control or format characters", path)
         pts = motion.points(up_axis=options.up_axis or "y")
         units = options.units or guess_units_bvh(pts)
         pts = replace(pts, meta={**pts.meta, "fps_source": "file",

@@ -1,0 +1,53 @@
+"""The fuzz harness of issue 18, fast tier: a few hundred hostile files over every reader (BVH,
+S4D, DeepLabCut CSV and both H5 layouts, marker tables with and without a header, SLEAP, C3D) and
+every class of attack (`tests/fuzzcases.py`); `benchmarks/fuzz.py` runs the same for >= 10,000.
+Each must end in a correct read or a one-line error, within 10 s, with no payload run."""
+
+from __future__ import annotations
+
+import pytest
+from fuzzcases import CLASSES, run, seeds, summary
+
+
+def test_hostile_files_for_every_reader(tmp_path):
+    seed_files = seeds(tmp_path)
+    results = run(seed_files, 240, 18, tmp_path)
+    fails = [r for r in results if r[2] == "FAIL"]
+    assert not fails, summary(results) + "\n" + "\n".join(map(str, fails[:12]))
+    assert {r[0] for r in results} == set(seed_files)
+    assert {r[1] for r in results} == set(CLASSES)
+    # size bombs are refused, not read
+    assert all(r[2] == "error" for r in results if r[1] == "bomb")
+
+
+def test_truncated_c3d_files_end_cleanly(tmp_path):
+    """ezc3d never returned on a C3D cut inside its parameter section (byte 518 of the seed:
+    found by this harness); every cut now ends in a read or a clean error, in its own process
+    so that a hang is a failure, not a stuck test run."""
+    import subprocess
+    import sys
+
+    from fuzzcases import HERE
+
+    pytest.importorskip("ezc3d", reason="the c3d extra is not installed")
+
+    code = ("import sys\n"
+            f"sys.path[:0] = [{str(HERE.parent)!r}, {str(HERE)!r}]\n"
+            "from pathlib import Path\n"
+            "from fuzzcases import _c3d\n"
+            "from mkmquad_cli.core.errors import MkmquadError\n"
+            "from mkmquad_cli.io.tracks import read_c3d\n"
+            f"tmp = Path({str(tmp_path)!r})\n"
+            "data = _c3d(tmp)\n"
+            "n = 0\n"
+            "for cut in list(range(0, 2000, 7)) + [518]:\n"
+            "    (tmp / 't.c3d').write_bytes(data[:cut])\n"
+            "    try:\n"
+            "        read_c3d(tmp / 't.c3d')\n"
+            "    except MkmquadError:\n"
+            "        n += 1\n"
+            "print(n)\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=240)
+    assert res.returncode == 0, res.stderr[-500:]
+    assert int(res.stdout) > 200  # most cuts are errors; none hangs
