@@ -72,7 +72,7 @@ def check_outputs(command: str, kwargs: dict, force: bool) -> None:
         inputs.append(Path(opts.limb_file))
     for param, suffixes in spec.items():
         out = kwargs.get(param)
-        if out is None:
+        if out is None or str(out) == "-":  # standard output: no file to check or replace
             continue
         out = Path(out)
         flag = "-o" if param in ("output", "outdir") else "--" + param.removesuffix("_out")

@@ -27,9 +27,8 @@ def run(code: str, *args, cwd):
 def test_native_crash_in_a_command_is_one_line(tmp_path):
     (tmp_path / "t.csv").write_text("a_x,a_y\n1,2\n")
     res = run("import os, signal, sys\n"
-              "import mkmquad_cli.cli.common as c\n"
-              "c.load_input = lambda *a, **k: os.kill(os.getpid(), signal.SIGSEGV)\n"
               "import mkmquad_cli.cli.app as app\n"
+              "app.open_input = lambda *a, **k: os.kill(os.getpid(), signal.SIGSEGV)\n"
               "sys.argv = ['mkmquad', 'info', 't.csv']\n"
               "app.main()\n", cwd=tmp_path)
     assert res.returncode == 3
