@@ -13,6 +13,7 @@ from mkmquad_cli.cli.app import app
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_analyze_writes_the_report_and_everything_beside_it(tmp_path):
     out = tmp_path / "dog report"  # a folder with a space
     res = runner.invoke(app, ["analyze", str(DOG_SAMPLE), "-o", str(out)])
@@ -30,6 +31,7 @@ def test_analyze_writes_the_report_and_everything_beside_it(tmp_path):
     assert not list(out.glob("*.part"))  # atomic writes leave nothing behind
 
 
+@pytest.mark.slow
 def test_analyze_the_bundled_synthetic_gallop(tmp_path):
     res = runner.invoke(app, ["analyze", str(SAMPLES / "synth_horse_gallop.bvh"), "-o",
                               str(tmp_path)])

@@ -23,6 +23,8 @@ from mkmquad_cli.pipelines.classify import classify_detection
 from mkmquad_cli.pipelines.detect import run_detect
 from mkmquad_cli.pipelines.load import load
 
+pytestmark = pytest.mark.slow  # real video, the engine's scenes: minutes, not seconds
+
 SCENES = SAMPLES / "scenarios"
 runner = CliRunner()
 

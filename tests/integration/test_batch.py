@@ -54,6 +54,7 @@ def test_serial_batch_records_errors_and_rows(folder, tmp_path):
     assert (tmp_path / "r_files").is_dir()
 
 
+@pytest.mark.slow
 def test_local_dask_cluster_matches_serial(folder, tmp_path):
     files = expand([str(folder)])
     run_batch(files, BatchOptions(task="classify"), tmp_path / "serial.parquet", workers=1)
@@ -63,6 +64,7 @@ def test_local_dask_cluster_matches_serial(folder, tmp_path):
         table_bytes(tmp_path / "dask_bouts.parquet")
 
 
+@pytest.mark.slow
 def test_against_a_running_dask_scheduler(folder, tmp_path):
     from dask.distributed import LocalCluster
 
@@ -77,6 +79,7 @@ def test_against_a_running_dask_scheduler(folder, tmp_path):
     assert (tmp_path / "serial.csv").read_bytes() == (tmp_path / "remote.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_killed_batch_restarts_to_the_same_table(folder, tmp_path):
     full = tmp_path / "full.parquet"
     run_batch(expand([str(folder)]), BatchOptions(task="classify"), full, workers=1)
@@ -112,6 +115,7 @@ def test_batch_errors_are_clean(tmp_path):
     assert res.exit_code == 2 and "'bogus' is not one of 'detect', 'classify'" in res.stderr
 
 
+@pytest.mark.slow
 def test_encode_batch_writes_one_s4d_per_file_and_a_row_each(folder, tmp_path):
     from mkmquad_cli.io.s4d import read_s4d
 

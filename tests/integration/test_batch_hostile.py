@@ -83,6 +83,7 @@ def test_crash_and_hang_cost_only_their_file(hostile, tmp_path, workers):
     assert again.skipped == 3 and attempts(tries, "crash.bvh") == 2
 
 
+@pytest.mark.slow
 def test_corrupted_jones_h5_no_longer_kills_the_process(tmp_path):
     """Byte 81616 of the JONES walk .h5 XOR 0xA6 made PyTables segfault (rc 139): read with
     h5py now, it is read, in a process of its own so that a crash would show as a signal."""

@@ -85,6 +85,7 @@ def test_overlay_refuses_mismatched_or_unreadable_video(side_view, tmp_path):
     assert res.exit_code != 0 and "go together" in res.output
 
 
+@pytest.mark.slow
 def test_overlay_on_the_real_horse_video(tmp_path):
     h5 = shared_file("horse_dlc/20210201 Bob walk_28_1612213393134DLC_resnet101_Main_Model_"
                      "FullResNov1shuffle1_1030000.h5")

@@ -18,6 +18,8 @@ from mkmquad_cli.cli.app import app
 from mkmquad_cli.core.errors import TrackFormatError
 from mkmquad_cli.detect.track import fill_from_video, keyframe_points
 
+pytestmark = pytest.mark.slow  # real video, the engine's scenes: minutes, not seconds
+
 cv2 = pytest.importorskip("cv2")
 runner = CliRunner()
 BOB = "horse_dlc/20210201 Bob walk_28_1612213393134"

@@ -14,6 +14,8 @@ from mkmquad_cli.detect.support import detect_support
 from mkmquad_cli.detect.track import fill_from_video
 from mkmquad_cli.gait.synth import SynthSpec, leg_names, synthesize
 
+pytestmark = pytest.mark.slow  # real video, the engine's scenes: minutes, not seconds
+
 cv2 = pytest.importorskip("cv2")
 W, H = 640, 360
 COLOURS = {"LF": (200, 80, 40), "RF": (40, 40, 200), "LH": (40, 160, 40), "RH": (20, 140, 240)}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -11,6 +12,7 @@ import mkmquad_cli.core.intervals as iv
 masks = st.lists(st.booleans(), min_size=1, max_size=60).map(np.array)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(m=masks, seed=st.integers(0, 10_000))
 def test_helpers_match_loops(m, seed):

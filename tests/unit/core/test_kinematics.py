@@ -99,6 +99,7 @@ def skeletons(draw):
     return sk, np.array(vals, dtype=float).reshape(frames, sk.n_channels)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(case=skeletons(), block=st.integers(1, 5))
 def test_fk_matches_scipy_on_random_skeletons(case, block):

@@ -106,6 +106,7 @@ def test_phi_and_the_weights_are_the_formula():
     assert blend_weights(np.array([[1.0], [9.0]]), np.array([[True], [False]]))[0, 0] == 1.0
 
 
+@pytest.mark.slow
 def test_concurrent_actions_blend_by_priority(bodies):
     walk, _ = synthesize(SynthSpec(gait="walk", posture="digitigrade", strides=4, fps=FPS))
     trot, _ = synthesize(SynthSpec(gait="trot", posture="digitigrade", strides=4, fps=FPS))

@@ -83,6 +83,7 @@ def test_truncations_at_every_byte(tmp_path):
 
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.function_scoped_fixture])
+@pytest.mark.slow
 @given(st.data())
 def test_corrupted_bytes(tmp_path, data):
     raw = bytearray(HERD.encode())
@@ -100,6 +101,7 @@ VALUES = st.one_of(st.integers(-2**70, 2**70), st.floats(allow_nan=True, allow_i
 
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                    HealthCheck.function_scoped_fixture])
+@pytest.mark.slow
 @given(st.data())
 def test_every_field_given_junk(tmp_path, data):
     lines = HERD.splitlines()
