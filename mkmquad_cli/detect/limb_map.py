@@ -135,6 +135,9 @@ def _nanmedian(a, axis=None):
 
 
 def _auto_topology(geo: _Geometry, explicit: dict) -> tuple[dict[str, tuple[str, ...]], list[str]]:
+    """The four legs from the tree: the ground-reaching leaf chains, split where they join the
+    spine, fore/hind along the body axis, left/right by up × forward; a few lines over the house
+    rule, the candidates' scoring kept in one place."""
     pts = geo.points
     n = len(pts.names)
     parents = pts.parents if pts.parents is not None else np.full(n, -1)

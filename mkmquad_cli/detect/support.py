@@ -171,7 +171,13 @@ def mean_duration_s(intervals, fps) -> float | None:
 
 def detect_support(points: Points, limb_map: LimbMap,
                    params: SupportParams = SupportParams()) -> Support:
-    """Support phases of every limb, the posture pattern and the evidence for both."""
+    """Support phases of every limb, the posture pattern and the evidence for both.
+
+    Longer than the house rule (~80 lines) on purpose: the detector's one pass, in the order its
+    steps need each other (foot points, lowest point and its velocity, belt, ground, coarse
+    supports, ground again, contacts, events, posture); each step is a function of its own
+    (`contacts`, `velocity`, `locomotion`, `posture`, `ground`), and what is left here is the
+    per-limb arrays they share, built once."""
     if points.n_frames < 3:
         raise DetectionError("too few frames to detect supports (need at least 3)", points.source)
     fps = points.fps

@@ -100,7 +100,11 @@ class FootContacts:
         each character's root (the level the motion's own heights are measured from),
         ``changing`` (C,) the characters whose motion is changing (a gait change or a blend of
         actions: their swings are planned, the others follow the motion). Returns the planted
-        mask."""
+        mask.
+
+        Longer than the house rule (~80 lines) on purpose: one step of every foot of the crowd
+        as masks over (4, C) arrays in a fixed order (plant, hold, lift, plan, land), each
+        branch a few array lines reusing the workspace; split, they would pass a dozen arrays."""
         shape = stance.shape
         planted, s = self.planted, self.progress
         # the first call runs every branch once, so that each allocates its workspace arrays

@@ -129,7 +129,12 @@ def leg_names(limb: str) -> tuple[str, ...]:
 
 
 def synthesize(spec: SynthSpec) -> tuple[Motion, SynthTruth]:
-    """The motion and its ground truth."""
+    """The motion and its ground truth.
+
+    Longer than the house rule (~80 lines) on purpose: the recipe in the order a reader checks
+    it (the girdle heights, the body frame, each foot's footfall timing, footprints, stance and
+    swing, the legs by two-bone solving, the ground truth), every step a few vectorized lines
+    over all frames."""
     g = gaits()[spec.gait].example
     rng = np.random.default_rng(spec.seed)
     scale = UNIT_SCALE[spec.units]

@@ -191,6 +191,9 @@ class _Tokens:
 
 
 def _read_hierarchy(f, path: Path) -> tuple[Skeleton, list[int], int]:
+    """The HIERARCHY section, one token at a time with an explicit stack (no recursion: the
+    depth limit is ours, not Python's). Longer than the house rule (~80 lines) on purpose: a
+    grammar's one loop, each keyword a branch that reads the very next tokens."""
     tk = _Tokens(f, path)
     first = tk.peek()
     if first is None or first.upper() != "HIERARCHY":
