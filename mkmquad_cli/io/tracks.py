@@ -390,6 +390,7 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
     conf = arr[:, track, :, 2].astype(float)
     conf[~np.isfinite(conf)] = 0.0
     pos[conf < options.min_likelihood] = np.nan
+    pos[~np.isfinite(pos)] = np.nan  # a damaged file's infinities are missing samples
     fps = options.fps
     if fps is None and labels.videos:
         fps = getattr(labels.videos[0], "fps", None)
