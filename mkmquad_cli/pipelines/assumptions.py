@@ -17,7 +17,7 @@ from dataclasses import replace
 
 from ..core.axes import infer_up
 from ..core.errors import MkmquadError
-from ..core.points import Points
+from ..core.points import UP_AXES, Points
 from ..core.units import UNITS
 from ..io.tracks import TrackOptions
 
@@ -69,6 +69,11 @@ def _up(points: Points, options: TrackOptions, warnings: list[str]) -> tuple[str
             warnings.append(f"the data stand on the {data_up} axis, not on BVH's {points.up_axis};"
                             f" pass --up {data_up} if that is the file's up")
         return points.up_axis, "default" if points.format == "bvh" else "file"
+    if data_up is not None and data_up not in UP_AXES:  # e.g. -z: not an up Points can hold
+        warnings.append(f"the data stand on the {data_up} axis, which is not one of "
+                        f"{', '.join(UP_AXES)}; assumed {points.up_axis} (pass --up, or turn "
+                        "the file)")
+        return points.up_axis, "default"
     if data_up is not None:
         return data_up, "data"
     warnings.append(f"the data do not show which axis is up; assumed {points.up_axis} "

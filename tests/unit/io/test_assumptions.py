@@ -161,3 +161,18 @@ def test_a_dlc_file_takes_the_rate_of_the_video_beside_it():
     assert src.points.meta["assumptions"]["fps"]["source"] == "file"
     assert src.points.meta["fps_source"].startswith("video ")
     assert not src.points.meta["fps_assumed"]
+
+
+def test_an_up_the_points_cannot_hold_is_a_warning_not_an_internal_error(tmp_path):
+    """Found by benchmarks/fuzz.py: a damaged C3D whose body hangs below its feet along z was
+    read as up -z, which Points refuses (an internal error). Now: the default axis, said."""
+    pts = read_bvh(HORSE).points(units="m")
+    down_z = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # y -> -z
+    path = tmp_path / "horse_minus_z.csv"
+    write_points(Points(pts.names, pts.positions @ down_z.T, 60.0, up_axis="y", units="m"), path)
+    assert infer_up(load(path).points.positions)["up"] == "-z"
+    res = CliRunner().invoke(app, ["info", str(path), "--json"])
+    assert res.exit_code == 0, res.output
+    report = json.loads(res.stdout)
+    assert report["assumptions"]["up"] == {"value": "z", "source": "default"}
+    assert any("the data stand on the -z axis" in w for w in report["warnings"])
