@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import os
+import shutil
 import subprocess
 import sys
 
@@ -37,8 +38,13 @@ def test_dash_v_beside_version_and_typer_completion():
     assert runner.invoke(app, ["--version"]).output.strip() == f"mkmquad {__version__}"
     helptext = runner.invoke(app, ["--help"]).output
     assert "--install-completion" in helptext and "--show-completion" in helptext
-    res = runner.invoke(app, ["--show-completion", "bash"])
-    assert res.exit_code == 0 and "_MKMQUAD_COMPLETE=complete_bash" in res.output
+    # typer finds the shell from the process tree (shellingham), so ask from a bash, as a user
+    # does: under a runner with no shell above it the answer depends on who started the tests
+    if shutil.which("mkmquad") is None:
+        pytest.skip("the mkmquad command is not installed")
+    res = subprocess.run(["bash", "-c", "mkmquad --show-completion"], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0 and "_MKMQUAD_COMPLETE=complete_bash" in res.stdout, res.stderr
 
 
 def test_every_command_has_quiet_verbose_and_an_example():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tiers import cases
 
 import mkmquad_cli.core.intervals as iv
 
@@ -13,7 +14,7 @@ masks = st.lists(st.booleans(), min_size=1, max_size=60).map(np.array)
 
 
 @pytest.mark.slow
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=cases(300, fast=60), deadline=None)
 @given(m=masks, seed=st.integers(0, 10_000))
 def test_helpers_match_loops(m, seed):
     rng = np.random.default_rng(seed)
@@ -54,7 +55,7 @@ def test_hysteresis_starts_at_the_first_enter_of_each_run():
 intervals = st.lists(st.tuples(st.integers(-3, 45), st.integers(0, 12)), max_size=8)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=cases(300, fast=60), deadline=None)
 @given(spans=intervals, n=st.integers(0, 40), seed=st.integers(0, 10_000))
 def test_cover_and_first_last_on_any_intervals(spans, n, seed):
     """Overlapping, unsorted, empty and out-of-range intervals as well as the sorted disjoint
@@ -75,7 +76,7 @@ def test_cover_and_first_last_on_any_intervals(spans, n, seed):
             assert (f[i], last[i]) == ((hits[0], hits[-1] + 1) if hits else (b, b))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=cases(200, fast=60), deadline=None)
 @given(m=masks, seed=st.integers(0, 10_000))
 def test_clipped_mean_std_matches_a_loop(m, seed):
     rng = np.random.default_rng(seed)

@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from tiers import spread
 
 from mkmquad_cli import Motion, find_limb_map
 from mkmquad_cli.core.limbs import LIMBS
@@ -63,9 +64,10 @@ CASES = [(g, p, fps, UNITS[(i + j + k) % 3]) for i, g in enumerate(GAIT_NAMES)
 
 @pytest.fixture(scope="module")
 def grid():
-    """Every gait × posture × frame rate, units rotating, mild noise: detected once."""
+    """Every gait × posture × frame rate, units rotating, mild noise: detected once (the fast
+    tier: 18 of the 108 cases, spread over the grid)."""
     out = []
-    for gait, posture, fps, units in CASES:
+    for gait, posture, fps, units in spread(CASES, fast=18):
         motion, truth = synthesize(SynthSpec(gait=gait, posture=posture, fps=fps, units=units,
                                              noise_deg=MILD_NOISE_DEG, seed=len(out)))
         out.append(((gait, posture, fps, units), truth, detect(motion)))
@@ -75,7 +77,7 @@ def grid():
 def test_touchdown_and_liftoff_within_one_frame_median_two_p95(grid):
     td = np.concatenate([boundary_errors(t, s)[0] for _, t, s in grid])
     lo = np.concatenate([boundary_errors(t, s)[1] for _, t, s in grid])
-    assert len(td) > 1000
+    assert len(td) > 1000 * len(grid) / len(CASES)
     for name, err in (("touchdown", td), ("lift-off", lo)):
         assert np.median(np.abs(err)) <= 1, name
         assert np.percentile(np.abs(err), 95) <= 2, name

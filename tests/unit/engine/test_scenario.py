@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testdata import DATA, bounded
+from tiers import cases, spread
 
 from mkmquad_cli.engine import scenario as sc
 from mkmquad_cli.engine.scenario import ScenarioError, read_scenario
@@ -77,13 +78,12 @@ def test_toml_errors_carry_the_line(tmp_path):
 
 def test_truncations_at_every_byte(tmp_path):
     raw = HERD.encode()
-    results = [read_or_clean_error(tmp_path, raw[:n]) for n in range(len(raw))]
+    results = [read_or_clean_error(tmp_path, raw[:n]) for n in spread(range(len(raw)), fast=150)]
     assert results[-1] is None or results[-1].characters  # cut inside the last field
 
 
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                   HealthCheck.function_scoped_fixture])
-@pytest.mark.slow
+@settings(max_examples=cases(1500), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.data())
 def test_corrupted_bytes(tmp_path, data):
     raw = bytearray(HERD.encode())
@@ -99,9 +99,8 @@ VALUES = st.one_of(st.integers(-2**70, 2**70), st.floats(allow_nan=True, allow_i
                    st.just("1979-05-27T07:32:00Z"))
 
 
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                   HealthCheck.function_scoped_fixture])
-@pytest.mark.slow
+@settings(max_examples=cases(1500), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.data())
 def test_every_field_given_junk(tmp_path, data):
     lines = HERD.splitlines()

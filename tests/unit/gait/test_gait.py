@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tiers import grid
 
 from mkmquad_cli import find_limb_map
 from mkmquad_cli.core.gait_types import state_name, support_states
@@ -13,7 +14,7 @@ from mkmquad_cli.detect.support import detect_support
 from mkmquad_cli.gait.automata import canonical_automaton
 from mkmquad_cli.gait.params import GaitParams
 from mkmquad_cli.gait.strides import analyze_gait
-from mkmquad_cli.gait.synth import SynthSpec, synthesize
+from mkmquad_cli.gait.synth import POSTURES, SynthSpec, synthesize
 
 ASYMMETRIC = {"canter", "transverse_gallop", "rotary_gallop", "half_bound", "bound"}
 LEADS = {"canter": ("L", "L"), "transverse_gallop": ("L", "L"), "rotary_gallop": ("R", "L")}
@@ -115,8 +116,7 @@ def synth_case(gait, fps, posture="digitigrade", detect=False, units="m"):
     return analyze_gait(intervals, fps, truth.frames), truth
 
 
-@pytest.mark.parametrize("gait", GAIT_NAMES)
-@pytest.mark.parametrize("fps", [60, 120, 240])
+@pytest.mark.parametrize("gait,fps", grid(GAIT_NAMES, [60, 120, 240], fast=9))
 def test_synth_truth_every_steady_stride_right(gait, fps):
     ga, _ = synth_case(gait, fps)
     steady = [s for s in ga.strides if s.steady]
@@ -126,8 +126,7 @@ def test_synth_truth_every_steady_stride_right(gait, fps):
         assert all((s.fore_lead, s.hind_lead) == LEADS[gait] for s in steady)
 
 
-@pytest.mark.parametrize("gait", GAIT_NAMES)
-@pytest.mark.parametrize("posture", ["plantigrade", "digitigrade", "unguligrade"])
+@pytest.mark.parametrize("gait,posture", grid(GAIT_NAMES, POSTURES, fast=9))
 def test_detected_supports_every_steady_stride_right(gait, posture):
     ga, _ = synth_case(gait, 120, posture, detect=True, units="cm")
     steady = [s for s in ga.strides if s.steady]
@@ -143,8 +142,7 @@ def test_detected_supports_every_steady_stride_right(gait, posture):
         assert d == pytest.approx(100 * (ex.touchdown["LF"] % 1), abs=2.0)
 
 
-@pytest.mark.parametrize("gait", GAIT_NAMES)
-@pytest.mark.parametrize("posture", ["plantigrade", "digitigrade", "unguligrade"])
+@pytest.mark.parametrize("gait,posture", grid(GAIT_NAMES, POSTURES, fast=9))
 def test_low_frame_rate_every_steady_stride_right(gait, posture):
     """At 30 fps one frame is 3-6% of a stride: a gallop's 12% hind lag and a half-bound's 2%
     both sample as one frame in some strides. Pooling the lags over neighbouring strides keeps

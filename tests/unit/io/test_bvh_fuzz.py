@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testdata import DATA, DOG_SAMPLE, bounded
+from tiers import cases, spread
 
 from mkmquad_cli import BVHSyntaxError, read_bvh
 
@@ -29,7 +30,7 @@ def read_or_clean_error(tmp_path, data: bytes, name="f.bvh"):
 def test_truncations_of_the_mixamo_file(tmp_path):
     """600 cuts of a real Mixamo export (names with colons)."""
     data = (DATA / "human_mixamo_freebvh.bvh").read_bytes()
-    for cut in np.linspace(0, len(data) - 1, 600).astype(int):
+    for cut in np.linspace(0, len(data) - 1, cases(600)).astype(int):
         read_or_clean_error(tmp_path, data[:cut])
 
 
@@ -40,7 +41,7 @@ def test_truncations_of_a_real_file(tmp_path):
     cuts = sorted(set(np.linspace(0, header_end + 200, 250).astype(int).tolist()
                       + np.linspace(header_end, len(data) - 1, 150).astype(int).tolist()))
     read_ok = 0
-    for cut in cuts:
+    for cut in spread(cuts, fast=80):
         if read_or_clean_error(tmp_path, data[:cut]) is not None:
             read_ok += 1
     assert read_ok <= 2  # only a cut that lands exactly on a line end after the last row
@@ -48,21 +49,21 @@ def test_truncations_of_a_real_file(tmp_path):
 
 def test_corrupted_bytes(tmp_path):
     rng = np.random.default_rng(7)
-    for _ in range(2000):
+    for _ in range(cases(2000)):
         buf = bytearray(GOOD)
         for pos in rng.integers(0, len(buf), size=rng.integers(1, 4)):
             buf[pos] = int(rng.integers(0, 256))
         read_or_clean_error(tmp_path, bytes(buf))
 
 
-@settings(max_examples=2000, deadline=None,
+@settings(max_examples=cases(2000), deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(junk=st.binary(max_size=400))
 def test_binary_junk(tmp_path, junk):
     read_or_clean_error(tmp_path, junk)
 
 
-@settings(max_examples=2000, deadline=None,
+@settings(max_examples=cases(2000), deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(frames=st.text(alphabet="0123456789-e.", max_size=12),
        frame_time=st.text(alphabet="0123456789-e.naif", max_size=10),

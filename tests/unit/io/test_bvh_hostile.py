@@ -140,6 +140,7 @@ def flat(n_joints: int, one_line: bool) -> bytes:
     return (head + "\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n").encode()
 
 
+@pytest.mark.slow  # a timing ratio over several hierarchy sizes
 def test_hierarchy_parsing_is_linear(tmp_path):
     """Ten times the joints (all on one line, the worst case for a token queue) costs about ten
     times as much: the ratio of the per-joint costs, in one run, best of three."""

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import pytest
 from fuzzcases import CLASSES, run, seeds, summary
+from tiers import cases, spread
 
 
 def test_hostile_files_for_every_reader(tmp_path):
     seed_files = seeds(tmp_path)
-    results = run(seed_files, 240, 18, tmp_path)
+    results = run(seed_files, cases(240, fast=120), 18, tmp_path)
     fails = [r for r in results if r[2] == "FAIL"]
     assert not fails, summary(results) + "\n" + "\n".join(map(str, fails[:12]))
     assert {r[0] for r in results} == set(seed_files)
@@ -40,7 +41,7 @@ def test_truncated_c3d_files_end_cleanly(tmp_path):
             f"tmp = Path({str(tmp_path)!r})\n"
             "data = _c3d(tmp)\n"
             "n = 0\n"
-            "for cut in list(range(0, 2000, 7)) + [518]:\n"
+            f"for cut in {spread(range(0, 2000, 7), fast=60) + [518]!r}:\n"
             "    (tmp / 't.c3d').write_bytes(data[:cut])\n"
             "    try:\n"
             "        read_c3d(tmp / 't.c3d')\n"
@@ -50,4 +51,5 @@ def test_truncated_c3d_files_end_cleanly(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=240)
     assert res.returncode == 0, res.stderr[-500:]
-    assert int(res.stdout) > 200  # most cuts are errors; none hangs
+    assert int(res.stdout) > 0.7 * len(spread(range(0, 2000, 7), fast=60))  # most cuts are
+    # errors; none hangs

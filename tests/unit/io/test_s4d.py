@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testdata import DATA, DOG_SAMPLE, bounded
+from tiers import cases, spread
 
 from mkmquad_cli.detect.limb_map import find_limb_map
 from mkmquad_cli.io.s4d import S4DFormatError, read_s4d, read_s4d_header, write_s4d
@@ -122,13 +123,13 @@ def test_truncation_anywhere_fails_cleanly(tmp_path):
     cuts = list(range(0, 16 + hlen + 8)) + list(np.linspace(16 + hlen + 8, len(raw) - 1, 300,
                                                             dtype=int))
     bad = tmp_path / "cut.s4d"
-    for n in cuts:
+    for n in spread(cuts, fast=150):
         bad.write_bytes(raw[:n])
         with pytest.raises(S4DFormatError):
             bounded(lambda: read_s4d(bad))
 
 
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=cases(1500), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_corrupted_bytes_end_in_a_clean_error_or_a_valid_motion(tmp_path_factory, data):
     """Random byte changes (header and data): never an exception other than S4DFormatError."""
@@ -146,7 +147,7 @@ def test_corrupted_bytes_end_in_a_clean_error_or_a_valid_motion(tmp_path_factory
         assert all(np.all(np.isfinite(a)) for a in nm.arrays.values())
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=cases(500), deadline=None)
 @given(st.data())
 def test_hostile_headers_fail_cleanly(tmp_path_factory, data):
     """Header fields replaced by junk of every JSON type."""

@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testdata import DATA, bounded
+from tiers import cases
 
 from mkmquad_cli import MkmquadError, TrackOptions, load
 
@@ -25,7 +26,7 @@ def load_or_clean_error(tmp_path, data: bytes, name="t.csv", options=TrackOption
 
 
 def test_truncated_marker_table(tmp_path):
-    for cut in np.linspace(0, len(VHDC) - 1, 500).astype(int):
+    for cut in np.linspace(0, len(VHDC) - 1, cases(500)).astype(int):
         load_or_clean_error(tmp_path, VHDC[:cut], "h.txt", OPTS)
 
 
@@ -37,14 +38,14 @@ def test_dlc_csv_header_damage(tmp_path):
     load_or_clean_error(tmp_path, head.replace(b"0.8", b"oops"))
 
 
-@settings(max_examples=1500, deadline=None,
+@settings(max_examples=cases(1500), deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(junk=st.binary(max_size=300))
 def test_binary_junk_tables(tmp_path, junk):
     load_or_clean_error(tmp_path, junk)
 
 
-@settings(max_examples=1000, deadline=None,
+@settings(max_examples=cases(1000), deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(cells=st.lists(st.text(alphabet="0123456789.,-eaxnN \\t", max_size=8), min_size=1,
                       max_size=12))

@@ -1,0 +1,44 @@
+"""How much of each grid or fuzz test a run does: every case in the whole suite, a sample of them
+in the fast tier (``-m "not slow"``), so that the edit-test loop keeps a few hundred hostile inputs
+and a spread of every grid without the thousands (``tests/conftest.py`` sets ``FULL`` from the
+``-m`` expression). The cases come from the same generators and seeds."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+FULL = True
+
+FAST_SHARE = 20  # the fast tier runs 1/20 of the cases
+
+
+def cases(full: int, fast: int | None = None) -> int:
+    """How many cases to run: ``full`` in the whole suite, ``fast`` (default 1/20, at least 25)
+    in the fast tier."""
+    if FULL:
+        return full
+    return min(full, fast if fast is not None else max(full // FAST_SHARE, 25))
+
+
+def spread(seq: Sequence, fast: int | None = None) -> list:
+    """All of ``seq`` in the whole suite; in the fast tier, ``cases(len(seq), fast)`` of its items
+    spread evenly over it (so a sample of cuts still spans the whole file)."""
+    seq = list(seq)
+    n = cases(len(seq), fast)
+    if n >= len(seq):
+        return seq
+    return [seq[round(i * (len(seq) - 1) / max(n - 1, 1))] for i in range(n)]
+
+
+def grid(*axes: Sequence, fast: int) -> list:
+    """The product of ``axes`` as ``pytest.param``s for ``parametrize``: ``fast`` of them, spread
+    over the grid, in the fast tier, the others marked ``slow`` (``-m slow`` runs just those)."""
+    import itertools
+
+    import pytest
+
+    combos = [c if len(axes) > 1 else c[0] for c in itertools.product(*axes)]
+    chosen = {round(i * (len(combos) - 1) / max(fast - 1, 1)) for i in range(fast)}
+    return [pytest.param(*(c if len(axes) > 1 else (c,)),
+                         marks=() if k in chosen else pytest.mark.slow)
+            for k, c in enumerate(combos)]
