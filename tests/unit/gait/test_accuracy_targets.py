@@ -29,3 +29,17 @@ def test_synthetic_targets(fast_rows, fps, points):
     assert np.median(p["td"]) <= 0.5 and np.percentile(p["td"], 95) <= 1.0
     assert p["lost"] == 0, p["lost_why"]
     assert p["steady_blank"] == 0
+
+
+@pytest.mark.slow
+def test_touchdown_at_240_fps_is_where_the_foot_meets_the_ground():
+    # At 240 fps a large animal's landing falls less than the contact band in a frame: the
+    # events were placed where the fall entered the band, ~1.1 frames early (p95 1.04 frames
+    # over the grid), now where it meets the contact's level.
+    rows = [(s, accuracy.synth_case(s)) for s in accuracy.synth_grid(fast=False)
+            if s.fps == 240.0]
+    clean = accuracy.pool([r for s, r in rows if s.noise_deg == 0.0 and s.leg_length_m == 0.5])
+    assert np.median(clean["td"]) <= 0.1 and np.median(clean["lo"]) <= 0.1
+    assert np.percentile(clean["td"], 90) <= 0.3, np.percentile(clean["td"], 90)
+    every = accuracy.pool([r for _, r in rows])  # the target: p95 within a frame at every rate
+    assert np.percentile(every["td"], 95) <= 1.0 and np.median(every["td"]) <= 0.5
