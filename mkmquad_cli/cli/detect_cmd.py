@@ -97,7 +97,8 @@ def detect(
     det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair)
     if output is not None:
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
-                            det.support.fps, output, src.points.meta.get("individual"))
+                            det.support.fps, output, src.points.meta.get("individual"),
+                            events=det.support.events())
     if plot is not None:
         from ..plot import detector_view
 

@@ -111,6 +111,11 @@ class Support:
     point_basis: str = ""
     pattern_reason: str = ""
 
+    def events(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per limb, each stance's continuous touchdown and lift-off (frames; NaN at a clip
+        edge): the event columns of the support table (`io.support_table`)."""
+        return {k: (v.touchdown_t, v.lift_off_t) for k, v in self.limbs.items()}
+
     def to_dict(self) -> dict:
         """The JSON of ``mkmquad detect --json``."""
         p = self.params

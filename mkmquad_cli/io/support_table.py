@@ -1,11 +1,16 @@
 """Support phases as a table: one row per support, ``limb, start_frame, end_frame, start_s,
-end_s`` (half-open frame intervals). `detect -o` writes it; `classify` reads it, so a footfall
-table from another tool (hand-labelled, a pressure walkway) can be classified directly."""
+end_s`` (half-open frame intervals; ``start_s``/``end_s`` are those frames in seconds) and, where
+the detector gave them, ``touchdown_s, lift_off_s``: the support's touchdown and lift-off in
+continuous time (sub-frame, the same values as `detect --json`; blank where the support runs
+into the clip's edge, which is no event). `detect -o` writes it; `classify` reads it (the
+frames; the event columns are optional), so a footfall table from another tool
+(hand-labelled, a pressure walkway) can be classified directly."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..core.errors import TrackFormatError
@@ -13,18 +18,34 @@ from ..core.limbs import LIMBS
 from .atomic import atomic_write
 
 COLUMNS = ("limb", "start_frame", "end_frame", "start_s", "end_s")
+EVENT_COLUMNS = ("touchdown_s", "lift_off_s")
+
+#: Per limb, each support's continuous touchdown and lift-off in frames (NaN: none).
+Events = dict[str, tuple[np.ndarray, np.ndarray]]
 
 
-def support_frame(intervals: dict[str, list[tuple[int, int]]], fps: float) -> pd.DataFrame:
+def support_frame(intervals: dict[str, list[tuple[int, int]]], fps: float,
+                  events: Events | None = None) -> pd.DataFrame:
     rows = [(k, a, b, a / fps, b / fps) for k in LIMBS for a, b in intervals.get(k, [])]
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+    df = pd.DataFrame(rows, columns=list(COLUMNS))
+    if events is not None:
+        for j, col in enumerate(EVENT_COLUMNS):
+            t = [np.asarray(events[k][j], float) if k in events else
+                 np.full(len(intervals.get(k, [])), np.nan) for k in LIMBS]
+            vals = np.concatenate(t) if t else np.zeros(0)
+            if len(vals) != len(df):
+                raise ValueError("one touchdown and one lift-off per support are needed")
+            df[col] = np.round(vals / fps, 6)
+    return df
 
 
 def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
-                        path: str | Path, individual: str | None = None) -> None:
+                        path: str | Path, individual: str | None = None,
+                        events: Events | None = None) -> None:
     """The table; with ``individual`` (one animal of a multi-animal file) a first column names
-    it, the key a movement dataset's ``individuals`` joins on (with the times)."""
-    df = support_frame(intervals, fps)
+    it, the key a movement dataset's ``individuals`` joins on (with the times); with
+    ``events`` the continuous touchdown and lift-off columns (seconds; blank where NaN)."""
+    df = support_frame(intervals, fps, events)
     if individual is not None:
         df.insert(0, "individual", individual)
     with atomic_write(path, "w", newline="") as f:

@@ -58,7 +58,8 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
     ga = classify_detection(det, gait_params)
     sup = det.support
     progress("writing tables")
-    write_support_table({k: v.stance for k, v in sup.limbs.items()}, sup.fps, out / "supports.csv")
+    write_support_table({k: v.stance for k, v in sup.limbs.items()}, sup.fps, out / "supports.csv",
+                        events=sup.events())
     write_stride_table(ga, out / "strides.csv", units=source.points.units)
     _write_json(out / "detect.json", sup.to_dict())
     _write_json(out / "classify.json", ga.to_dict(source.points.source))

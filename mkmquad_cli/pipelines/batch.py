@@ -133,7 +133,7 @@ def _process_source(path: str, src, options: BatchOptions, outdir: str, out: dic
         from ..io.support_table import write_support_table
 
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
-                            det.support.fps, artefacts / "supports.csv")
+                            det.support.fps, artefacts / "supports.csv", events=det.support.events())
         if ga is not None:
             from ..io.stride_table import write_stride_table
 
