@@ -22,9 +22,6 @@ class GaitParams:
     max_turn_deg: float = 30.0  # heading change over a stride that makes it a turn
     min_bout_strides: int = 2
     beat_tol: float = 5.0  # touchdowns closer than this (% of stride) are one beat
-    #: Unused since footfalls are assigned to strides by circular phase (`gait.strides`); kept
-    #: so that code setting it still runs.
-    window_shift: float = 0.18
     max_unknown_s: float = 0.15  # an unknown gap longer than this makes its stride unsteady
     #: When a frame is longer than tau, asymmetric strides are judged on their features
     #: averaged over this many steady neighbours on each side.

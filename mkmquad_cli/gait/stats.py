@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from ..core.circular import circular_mean_pct, circular_spread_pct
+
 
 def _finite(values) -> np.ndarray:
     arr = np.array([np.nan if v is None else v for v in values], float)
@@ -23,19 +25,15 @@ def mean_sd(values) -> tuple[float | None, float | None, int]:
     return float(np.mean(arr)), sd, len(arr)
 
 
-def circular_mean_sd(values, period: float = 100.0) -> tuple[float | None, float | None, int]:
-    """Circular mean in [0, period) and circular SD, sqrt(-2 ln R) (Mardia), in the units of
-    ``period``, of the known values; SD None below two values."""
+def circular_mean_sd(values) -> tuple[float | None, float | None, int]:
+    """Circular mean in [0, 100) and circular SD, sqrt(-2 ln R) (Mardia), in % of the stride, of
+    the known values (`core.circular`, the one implementation); SD None below two values. Phases
+    that cancel out (R = 0, e.g. 0 and 50) have no mean direction: mean None, SD infinite."""
     arr = _finite(values)
     if not len(arr):
         return None, None, 0
-    ang = 2 * np.pi * arr / period
-    c, s = float(np.mean(np.cos(ang))), float(np.mean(np.sin(ang)))
-    mean = (math.atan2(s, c) / (2 * np.pi) * period) % period
-    if mean >= period - 1e-9 * period:  # -0.0 % period rounds up to period
-        mean = 0.0
-    r = min(1.0, math.hypot(c, s))
+    mean = circular_mean_pct(arr)
     if len(arr) < 2:
         return mean, None, 1
-    sd = math.sqrt(max(0.0, -2.0 * math.log(r))) / (2 * np.pi) * period if r > 1e-12 else math.inf
-    return mean, sd, len(arr)
+    sd = circular_spread_pct(arr)
+    return mean, (math.inf if sd is None or mean is None else sd), len(arr)

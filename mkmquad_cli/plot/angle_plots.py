@@ -28,7 +28,7 @@ def bout_stance(ga: GaitAnalysis, bout: int, limb: str) -> tuple[float, float] |
     duty = [s.duty_factor.get(limb) for s in members]
     m_on, _, n = circular_mean_sd(on)
     m_duty, _, n_d = mean_sd(duty)
-    if not n or not n_d:
+    if not n or not n_d or m_on is None:  # (touchdowns that cancel out: no mean phase)
         return None
     return m_on, m_on + 100.0 * m_duty
 

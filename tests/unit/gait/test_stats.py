@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from mkmquad_cli.gait.stats import circular_mean_sd, mean_sd
@@ -35,3 +36,34 @@ def test_circular_single_value_and_none():
     assert circular_mean_sd([25.0]) == (25.0, None, 1)
     assert circular_mean_sd([]) == (None, None, 0)
     assert circular_mean_sd([0.0, 50.0])[1] == math.inf  # opposite phases: no mean direction
+
+
+def test_one_circular_implementation_for_report_and_bouts():
+    # gait.stats (the report, the figures) and core.circular (bouts, batch) were two codes; the
+    # report's gave a mean direction to phases that cancel out (0 and 50: R = 0).
+    from mkmquad_cli.core.circular import circular_mean_pct, circular_spread_pct
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        v = list(rng.uniform(0, 100, int(rng.integers(2, 9))))
+        m, sd, n = circular_mean_sd(v)
+        assert n == len(v)
+        assert m == pytest.approx(circular_mean_pct(v))
+        assert sd == pytest.approx(circular_spread_pct(v))
+    assert circular_mean_sd([0.0, 50.0])[0] is None  # no mean direction, not an arbitrary one
+
+
+def test_every_gait_setting_is_used():
+    # GaitParams.window_shift was kept after the stride windows went circular, and did nothing.
+    import ast
+    import dataclasses
+    from pathlib import Path
+
+    import mkmquad_cli
+    from mkmquad_cli.gait.params import GaitParams
+
+    root = Path(mkmquad_cli.__file__).parent
+    used = {node.attr for f in root.rglob("*.py") if f.name != "params.py"
+            for node in ast.walk(ast.parse(f.read_text())) if isinstance(node, ast.Attribute)}
+    unused = [f.name for f in dataclasses.fields(GaitParams) if f.name not in used]
+    assert not unused, unused
