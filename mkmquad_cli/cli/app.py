@@ -15,12 +15,35 @@ from typing import Annotated
 import typer
 
 from .. import __version__
-from ..io.points_table import write_points
-from ..pipelines.info import describe, format_text
 from ..pipelines.load import InputOptions, limb_map_of, open_input
+from .coerce import PlainCommand, use_plain_conversion
 from .common import OneLineErrors, announce, handle_errors, print_json
 from .habits import CLOSED_PIPE_EXIT, is_stream, note, silence_stdout, with_verbosity
+from .lazy import LazyCommands
 from .options import INPUTS, InputFile, JsonOpt, takes
+
+#: The commands defined in other modules (name -> module), in the order `--help` lists them
+#: after info and points: a module is imported when its command runs, or when `--help` or a
+#: shell completion lists the commands, so that `mkmquad info x.bvh` loads none of them.
+ELSEWHERE = {
+    "analyze": ".gait_cmd", "batch": ".batch_cmd", "detect": ".detect_cmd",
+    "classify": ".gait_cmd", "plot": ".gait_cmd", "synth": ".synth_cmd", "track": ".detect_cmd",
+    "encode": ".encode_cmd", "reconstruct": ".encode_cmd", "cut": ".encode_cmd",
+    "animate": ".animate_cmd",
+}
+
+
+class Mkmquad(OneLineErrors):
+    """The ``mkmquad`` group: typer builds info and points; the other commands are built on
+    first use (`LazyCommands`), each the way typer would build it."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.commands = LazyCommands(self.commands, ELSEWHERE, __package__, wrap=with_verbosity)
+
+    def parse_args(self, ctx, args):
+        use_plain_conversion(self.get_params(ctx))  # --version, --install-completion, --help
+        return super().parse_args(ctx, args)
 
 app = typer.Typer(
     name="mkmquad",
@@ -29,7 +52,7 @@ app = typer.Typer(
     "after Howell stride by stride, draw gait diagrams, and encode motions on a normalized "
     "skeleton (S4D) to rebuild them on any other animal. Start with: mkmquad analyze FILE -o "
     "OUTDIR.",
-    cls=OneLineErrors,
+    cls=Mkmquad,
     no_args_is_help=True,
     add_completion=True,
     pretty_exceptions_enable=False,
@@ -51,7 +74,7 @@ def _main(
     pass
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 @handle_errors
 @takes(INPUTS)
 def info(
@@ -94,6 +117,8 @@ def info(
         if inputs.limb or inputs.limb_file:
             raise
         limb_error = e.message
+    from ..pipelines.info import describe, format_text
+
     report = describe(src, limb_map, limb_error)
     if json_out:
         print_json(report)
@@ -101,7 +126,7 @@ def info(
         typer.echo(format_text(report))
 
 
-@app.command()
+@app.command(cls=PlainCommand)
 @handle_errors
 @takes(INPUTS)
 def points(
@@ -129,32 +154,10 @@ def points(
 
         points_frame(src.points).to_csv(sys.stdout, index=False, na_rep="")
         return
+    from ..io.points_table import write_points
+
     write_points(src.points, output)
     note(f"wrote {src.points.n_frames} frames × {len(src.points.names)} points to {output}")
-
-
-from .batch_cmd import batch  # noqa: E402
-from .detect_cmd import detect, track  # noqa: E402
-from .gait_cmd import analyze, classify, plot  # noqa: E402
-from .synth_cmd import synth  # noqa: E402
-
-app.command()(analyze)
-app.command()(batch)
-app.command()(detect)
-app.command()(classify)
-app.command()(plot)
-app.command()(synth)
-app.command()(track)
-
-from .encode_cmd import cut, encode, reconstruct  # noqa: E402
-
-app.command()(encode)
-app.command()(reconstruct)
-app.command()(cut)
-
-from .animate_cmd import animate  # noqa: E402
-
-app.command()(animate)
 
 
 for _command in app.registered_commands:  # -q/--quiet and -v/--verbose on every command

@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 
 from ..detect.params import SupportParams
-from ..io.support_table import write_support_table
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from ..pipelines.track import REFILL_BELOW
 from .common import announce, handle_errors, print_json
@@ -96,6 +95,8 @@ def detect(
     said = announce(src.points)
     det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair)
     if output is not None:
+        from ..io.support_table import write_support_table  # pandas: only when writing
+
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
                             det.support.fps, output, src.points.meta.get("individual"),
                             events=det.support.events())

@@ -111,8 +111,10 @@ def _fast(path: Path, start: int, out: np.ndarray) -> bool:
                 if any(c.null_count for c in cols):
                     return False
                 block = out[filled : filled + m]
-                for k, col in enumerate(cols):
-                    block[:, k] = col.to_numpy()
+                for k, col in enumerate(cols):  # the float64 buffer as it is: Arrow's
+                    # to_numpy would import pandas (its converter's set-up), ~0.8 s of start-up
+                    block[:, k] = np.frombuffer(col.buffers()[1], np.float64, len(col),
+                                                col.offset * 8)
                 if not np.isfinite(block).all():
                     return False
                 filled += m

@@ -8,19 +8,24 @@ Floats are written in their shortest exact form.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..core.errors import MkmquadError
 from ..core.points import Points
 from .atomic import atomic_path, atomic_write
+
+if TYPE_CHECKING:  # imported by the writers: reading a BVH needs no pandas
+    import pandas as pd
 
 TABLE_SUFFIXES = (".csv", ".parquet", ".npy", ".nc")
 
 
 def points_frame(points: Points) -> pd.DataFrame:
     """The table as a DataFrame (the same columns every writer uses)."""
+    import pandas as pd
+
     n, _, dims = points.positions.shape
     data: dict[str, np.ndarray] = {
         "frame": np.arange(n, dtype=np.int64),

@@ -17,9 +17,9 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..core.errors import TrackFormatError, UnsupportedFormatError
 from ..core.points import UP_AXES, Points
@@ -27,6 +27,9 @@ from ..core.text import clean_name
 from .hdf5 import DEFAULT_MAX_FRAMES
 from .points_table import time_column_fps
 from .rows import check_row_lengths
+
+if TYPE_CHECKING:  # pandas is imported by the readers that use it: `info x.bvh` needs none
+    import pandas as pd
 
 #: DeepLabCut's own default p-cutoff for plotting and analysis.
 DEFAULT_MIN_LIKELIHOOD = 0.6
@@ -75,6 +78,8 @@ def calibrate(points: Points, calibration, path) -> Points:
 
 
 def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
+    import pandas as pd
+
     path = Path(path)
     head = _head_lines(path, 4)
     if len(head) < 4 or not head[0].lower().startswith("scorer"):
@@ -98,6 +103,8 @@ def read_dlc_h5(path: str | Path, options: TrackOptions = TrackOptions()) -> Poi
 
 
 def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Points:
+    import pandas as pd
+
     cols = df.columns
     if not isinstance(cols, pd.MultiIndex) or cols.nlevels not in (3, 4):
         raise TrackFormatError("expected DeepLabCut columns (scorer, [individuals,] bodyparts, coords)", path)
@@ -194,6 +201,8 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
     and ``frame``/``time`` columns skipped. Without one, ``options.columns`` names the points and
     ``options.dims`` (default 3) says how many coordinates each takes.
     """
+    import pandas as pd
+
     path = Path(path)
     head = _head_lines(path, 2)
     if not head:
@@ -338,6 +347,8 @@ def _is_number(tok: str) -> bool:
 
 
 def _first_non_numeric(df: pd.DataFrame) -> tuple[int, int]:
+    import pandas as pd
+
     num = df.apply(pd.to_numeric, errors="coerce")
     bad = num.isna().to_numpy() & df.notna().to_numpy()
     r, c = np.argwhere(bad)[0]

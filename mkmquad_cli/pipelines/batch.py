@@ -19,8 +19,6 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-import pandas as pd
-
 from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
@@ -276,6 +274,8 @@ def _json_default(o):
 
 
 def _write_tables(results: list[dict], output: Path) -> None:
+    import pandas as pd  # here: `mkmquad --help` imports this module for TASKS
+
     rows = [row for r in results for row in r["rows"]]
     bouts = [b for r in results for b in r["bouts"]]
     errors = [r["error"] for r in results if r["error"]]

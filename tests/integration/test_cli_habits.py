@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+import typer.main
 from testdata import DATA, DOG_SAMPLE, REPO
 from typer.testing import CliRunner
 
@@ -48,7 +49,7 @@ def test_dash_v_beside_version_and_typer_completion():
 
 
 def test_every_command_has_quiet_verbose_and_an_example():
-    names = [c.name or c.callback.__name__ for c in app.registered_commands]
+    names = list(typer.main.get_command(app).commands)  # the lazily built ones too
     assert len(names) >= 13  # info points analyze batch detect classify plot synth track encode …
     for name in names:
         out = runner.invoke(app, [name, "--help"]).output
