@@ -66,49 +66,105 @@ def spine_attachments(gs: GenericSkeleton) -> dict[str, int]:
     return out
 
 
-def encode(pos: np.ndarray, gs: GenericSkeleton, *, fps: float, frame_time: float, source: str,
+#: Frames encoded at a time: every temporary is a few MB, the output arrays are filled in place
+#: (an hour of frames costs its output and a few blocks, not a dozen frame-long temporaries).
+BLOCK_FRAMES = 2048
+
+#: The arrays of a `NormalizedMotion` and their shape per frame (S spine points, G segments).
+_LAYOUT = {"root_position": ("", 3), "body_rotation": ("", 4), "spine_points": ("S", 3),
+           "spine_lateral": ("S", 3), "girdle_offsets": (4, 3), "segment_offsets": ("G", 3),
+           "leg_direction": (4, 3), "leg_scalars": (4, 3), "plane_leg": (4, 3),
+           "plane_upper": (4, 3), "plane_distal": (4, 3)}
+
+
+def encode(pos, gs: GenericSkeleton, *, fps: float, frame_time: float, source: str,
            units: str, support: np.ndarray, pattern: dict, ground: dict,
            skeleton: Skeleton | None = None, spine_rotations: dict[int, np.ndarray] | None = None,
-           rest_positions: np.ndarray | None = None) -> NormalizedMotion:
+           rest_positions: np.ndarray | None = None, n_frames: int | None = None,
+           block_frames: int = BLOCK_FRAMES) -> NormalizedMotion:
     """Encode world positions (frames, points, 3; y up) on the generic skeleton ``gs``.
 
     ``spine_rotations`` (point -> (frames, 3, 3) world rotation) gives each spine joint's roll;
     without it (marker data) the roll is the body's own. ``rest_positions`` is the rest pose the
-    rotations are measured from (the BVH rest pose)."""
-    n = len(pos)
+    rotations are measured from (the BVH rest pose).
+
+    ``pos`` may instead be a function ``(f0, f1) -> (positions, spine rotations or None)`` of
+    frames ``f0:f1`` (``n_frames`` then says how many): a BVH's forward kinematics run block by
+    block, so that no frame-long copy of the positions and rotations is ever held. Frames are
+    encoded ``block_frames`` at a time (each frame on its own: the result does not depend on
+    the block size, bit for bit; a test checks it)."""
+    if callable(pos):
+        fetch = pos
+    else:
+        n_frames = len(pos)
+
+        def fetch(f0, f1):
+            rots = (None if spine_rotations is None
+                    else {i: r[f0:f1] for i, r in spine_rotations.items()})
+            return pos[f0:f1], rots
+
+    n = int(n_frames)
+    sp = list(gs.spine)
+    attach = spine_attachments(gs)
+    shoulders = [gs.legs[k].joints[0] for k in LIMBS]
+    segs = [i for i in gs.segments if i not in shoulders]
+    par = [int(gs.parents[i]) for i in segs]
+    sizes = {"": (), "S": (len(sp),), "G": (len(segs),)}
+    arrays = {name: np.empty((n, *((k,) if isinstance(k, int) else sizes[k]), d))
+              for name, (k, d) in _LAYOUT.items()}
+    lateral = rest_left(rest_positions, gs) if rest_positions is not None else None
+    steps = np.empty((n, max(len(sp) - 1, 0)))  # the spine's segment lengths per frame
+    for f0 in range(0, n, max(1, block_frames)):
+        f1 = min(n, f0 + max(1, block_frames))
+        p_block, r_block = fetch(f0, f1)
+        out = {name: a[f0:f1] for name, a in arrays.items()}
+        _encode_block(p_block, gs, source, f0, sp, attach, shoulders, segs, par,
+                      r_block if lateral is not None else None, lateral, out)
+        if len(sp) >= 2:
+            steps[f0:f1] = np.linalg.norm(np.diff(p_block[:, sp], axis=1), axis=-1)
+    arrays["support"] = np.asarray(support, np.uint8)
+    u = spine_parameter(steps, len(sp))
+    return NormalizedMotion(
+        fps=fps, frame_time=frame_time, source=source, units=units, root=gs.names[gs.root],
+        body_size=gs.body_size,
+        morphology=gs.morphology(), spine=tuple(gs.names[i] for i in sp), spine_u=u,
+        spine_attach={k: gs.names[attach[k]] for k in LIMBS},
+        segments=tuple(gs.names[i] for i in segs), segment_parents=tuple(gs.names[i] for i in par),
+        pattern=pattern, ground=ground, skeleton=skeleton, arrays=arrays)
+
+
+def _encode_block(pos, gs, source, f0, sp, attach, shoulders, segs, par, spine_rotations,
+                  lateral, out) -> None:
+    """Frames ``f0 …`` of the encoding, written into the views ``out`` (name -> array)."""
     if not np.all(np.isfinite(pos)):
         bad = np.argwhere(~np.isfinite(pos))[0]
-        raise EncodeError(f"point {gs.names[bad[1]]} is missing at frame {bad[0]}; encoding "
-                          "needs every point on every frame", source)
+        raise EncodeError(f"point {gs.names[bad[1]]} is missing at frame {f0 + bad[0]}; "
+                          "encoding needs every point on every frame", source)
     b = gs.body_size
     rb = body_frame(pos, gs)
     rbt = np.ascontiguousarray(rb.transpose(2, 1, 0))  # (3, 3, F): the inverse, component-major
     p = components(pos)  # (3, points, F)
 
-    def to_body(v):  # world vectors (3, k, F) -> stored body-frame vectors (F, k, 3)
-        return stored(to_world(rbt, v))
+    def to_body(v, name, scale=None):  # world vectors (3, k, F) -> out[name] (F, k, 3)
+        v = stored(to_world(rbt, v))
+        if scale is not None:
+            v /= scale
+        out[name][...] = v
 
     root = p[:, gs.root][:, None]
-    arrays: dict[str, np.ndarray] = {}
-    arrays["root_position"] = pos[:, gs.root] / b
-    arrays["body_rotation"] = Rotation.from_matrix(rb).as_quat(canonical=False)
-    sp = list(gs.spine)
-    arrays["spine_points"] = to_body(p[:, sp] - root) / b
-    if spine_rotations is not None and rest_positions is not None:
-        a = rest_left(rest_positions, gs)
+    np.divide(pos[:, gs.root], b, out=out["root_position"])
+    out["body_rotation"][...] = Rotation.from_matrix(rb).as_quat(canonical=False)
+    to_body(p[:, sp] - root, "spine_points", b)
+    if spine_rotations is not None:
         # An end site has no rotation of its own: it rolls with its parent.
         lat = np.stack([(spine_rotations[i] if i in spine_rotations
-                         else spine_rotations[int(gs.parents[i])]) @ a for i in sp], axis=1)
-        arrays["spine_lateral"] = to_body(components(lat))
+                         else spine_rotations[int(gs.parents[i])]) @ lateral for i in sp], axis=1)
+        to_body(components(lat), "spine_lateral")
     else:
-        arrays["spine_lateral"] = np.broadcast_to([0.0, 0.0, -1.0], (n, len(sp), 3)).copy()
-    attach = spine_attachments(gs)
-    shoulders = [gs.legs[k].joints[0] for k in LIMBS]
-    arrays["girdle_offsets"] = to_body(p[:, shoulders] - p[:, [attach[k] for k in LIMBS]]) / b
-    segs = [i for i in gs.segments if i not in shoulders]
-    par = [int(gs.parents[i]) for i in segs]
-    arrays["segment_offsets"] = (to_body(p[:, segs] - p[:, par]) / b if segs
-                                 else np.zeros((n, 0, 3)))
+        out["spine_lateral"][...] = (0.0, 0.0, -1.0)
+    to_body(p[:, shoulders] - p[:, [attach[k] for k in LIMBS]], "girdle_offsets", b)
+    if segs:
+        to_body(p[:, segs] - p[:, par], "segment_offsets", b)
 
     legs = [gs.legs[k] for k in LIMBS]
     S, E, W, X = (p[:, [leg.joints[r] for leg in legs]] for r in (0, 1, 2, 4))  # (3, 4, F)
@@ -118,31 +174,23 @@ def encode(pos: np.ndarray, gs: GenericSkeleton, *, fps: float, frame_time: floa
     axis, d3 = unit(X - S)
     sw_axis, d1 = unit(W - S)
     we_axis, d2 = unit(X - W)
-    arrays["leg_direction"] = to_body(axis)
-    arrays["leg_scalars"] = stored(np.stack([d1 / upper, d2 / distal, d3 / full]))
-    arrays["plane_leg"] = to_body(half_plane(axis, W - S, fwd))
-    arrays["plane_upper"] = to_body(half_plane(sw_axis, E - S, fwd))
+    to_body(axis, "leg_direction")
+    out["leg_scalars"][...] = stored(np.stack([d1 / upper, d2 / distal, d3 / full]))
+    to_body(half_plane(axis, W - S, fwd), "plane_leg")
+    to_body(half_plane(sw_axis, E - S, fwd), "plane_upper")
     distal_plane = np.zeros_like(S)
     for j, leg in enumerate(legs):
         if leg.joints[3] is not None:
             distal_plane[:, j] = half_plane(we_axis[:, j], p[:, leg.joints[3]] - W[:, j],
                                             fwd[:, j])
-    arrays["plane_distal"] = to_body(distal_plane)
-    arrays["support"] = np.asarray(support, np.uint8)
-    u = spine_parameter(pos[:, sp])
-    return NormalizedMotion(
-        fps=fps, frame_time=frame_time, source=source, units=units, root=gs.names[gs.root],
-        body_size=b,
-        morphology=gs.morphology(), spine=tuple(gs.names[i] for i in sp), spine_u=u,
-        spine_attach={k: gs.names[attach[k]] for k in LIMBS},
-        segments=tuple(gs.names[i] for i in segs), segment_parents=tuple(gs.names[i] for i in par),
-        pattern=pattern, ground=ground, skeleton=skeleton, arrays=arrays)
+    to_body(distal_plane, "plane_distal")
 
 
-def spine_parameter(spine_pos: np.ndarray) -> np.ndarray:
-    """Chord-length parameter (0 … 1) of the spine points, from median segment lengths."""
-    if spine_pos.shape[1] < 2:
-        return np.zeros(spine_pos.shape[1])
-    step = np.median(np.linalg.norm(np.diff(spine_pos, axis=1), axis=-1), axis=0)
+def spine_parameter(lengths: np.ndarray | None, n_points: int) -> np.ndarray:
+    """Chord-length parameter (0 … 1) of the ``n_points`` spine points, from the median of
+    their segment lengths (frames, n_points - 1; reordered in place)."""
+    if n_points < 2:
+        return np.zeros(n_points)
+    step = np.median(lengths, axis=0, overwrite_input=True)
     u = np.concatenate([[0.0], np.cumsum(step)])
     return u / u[-1] if u[-1] > 0 else u

@@ -13,7 +13,7 @@ from ..encode.generic_skeleton import (
     EncodeError,
     generic_skeleton,
 )
-from ..encode.normalize import encode
+from ..encode.normalize import BLOCK_FRAMES, encode
 from ..encode.reconstruct import Target
 from ..encode.targets import source_generic
 from .detect import Detection
@@ -59,7 +59,7 @@ def encode_source(source: Source, det: Detection, pattern: str | None = None
     rotate = _TO_Y_UP.get(pts.up_axis)
     if rotate is None:
         raise EncodeError(f"unsupported up axis {pts.up_axis!r} for encoding", pts.source)
-    pos = pts.positions if pts.up_axis == "y" else pts.positions @ rotate.T
+    n = pts.n_frames
     motion = source.motion
     if motion is not None:
         if pts.up_axis != "y":
@@ -68,21 +68,32 @@ def encode_source(source: Source, det: Detection, pattern: str | None = None
         gs = source_generic(motion, det.limb_map)
         sk = motion.skeleton
         joints = [i for i in gs.spine if sk.children[i]]
-        pos, rots = forward_kinematics_frames(sk, motion.values, joints)
-        spine_rot = {i: rots[:, k] for k, i in enumerate(joints)}
+
+        def pos(f0, f1):  # the spine's rotations are the FK's: it runs block by block
+            block, rots = forward_kinematics_frames(sk, motion.values[f0:f1], joints)
+            return block, {i: rots[:, k] for k, i in enumerate(joints)}
+
         rest = Target.rest_of(sk)
         fps, frame_time = motion.fps, motion.frame_time
     else:
         if pts.parents is None:
             raise EncodeError("encoding needs a skeleton (a BVH, or points with a hierarchy)",
                               pts.source)
-        lengths = np.nanmedian(np.linalg.norm(pos - pos[:, np.maximum(pts.parents, 0)], axis=-1),
+
+        def pos(f0, f1):  # the positions turned y-up, a block at a time (no frame-long copy)
+            block = pts.positions[f0:f1]
+            return (block if pts.up_axis == "y" else block @ rotate.T), None
+
+        parents = np.maximum(pts.parents, 0)
+        bones = [np.linalg.norm(b - b[:, parents], axis=-1)
+                 for b in (pos(f0, f0 + BLOCK_FRAMES)[0] for f0 in range(0, n, BLOCK_FRAMES))]
+        lengths = np.nanmedian(np.concatenate(bones) if bones else np.empty((0, len(parents))),
                                axis=0)
         gs = generic_skeleton(pts.names, pts.parents, lengths, det.limb_map, pts.source)
-        sk, spine_rot, rest = None, None, None
+        sk, rest = None, None
         fps, frame_time = pts.fps, 1.0 / pts.fps
     body = gs.body_size
     return encode(pos, gs, fps=fps, frame_time=frame_time, source=pts.source, units=pts.units,
                   support=support_codes(det, pts.n_frames), pattern=pattern_of(det, pattern),
-                  ground=ground_of(det, body, rotate), skeleton=sk, spine_rotations=spine_rot,
-                  rest_positions=rest)
+                  ground=ground_of(det, body, rotate), skeleton=sk, rest_positions=rest,
+                  n_frames=n)
