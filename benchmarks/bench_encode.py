@@ -1,28 +1,30 @@
-"""Encode, S4D write/read and reconstruction speed, against parsing the source BVH.
+"""Encode, S4D write/read and reconstruction speed, against parsing the source BVH, in
+alternated rounds; the peak memory of encode.
 
-Run:  python benchmarks/bench_encode.py [--frames 200000]
+Run:  python benchmarks/bench_encode.py [--frames 200000] [--rounds 3]
 
 Builds the same hour-long dog file as bench_io.py (the MANN dog skeleton, real frames tiled with
-a little noise; 200,000 frames ≈ 55 min at 60 fps), then times, in this one run:
+a little noise; 200,000 frames ≈ 55 min at 60 fps), then times, round after round (A B C … A B
+C …, min / median / spread of CPU and wall, `common.alternate`):
   * parse (read_bvh) and FK of the BVH — the peer every figure is divided by;
-  * encode (detect + normalized encoding), S4D write, S4D read;
+  * encode (after detect: the normalized encoding), S4D write, S4D read;
   * reconstruction on the original skeleton: the posture alone (every joint's position, with
-    the rotations that positions need: what a runtime or a retarget uses) and with the BVH
-    Euler channels (every joint's rotation turned into angles by scipy);
+    the rotations that positions need: what a runtime or a retarget uses), the same on two
+    threads, and with the BVH Euler channels (every joint's rotation turned into angles);
   * a retarget onto a horse-proportioned synth body (feet planted), on a long synthetic trot
     (the tiled dog jumps back every 548 frames, so its feet are not planted across the seams);
-and checks the round trip on the long file (max joint error / body size).
-The issue's bars: reading an S4D is much faster than parsing the BVH; reconstructing costs less
-than parsing.
+checks the round trip on the long file (max joint error / body size), and measures encode's
+memory against the position table: the peak RSS growth in a fresh process (VmHWM, with glibc's
+mmap threshold fixed so that memory freed before is not silently reused) and the tracemalloc
+peak; the output arrays alone are printed beside them (the target is <= 2x the table).
 """
 
 from __future__ import annotations
 
 import argparse
-import gc
 import sys
 import tempfile
-import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from common import PeakRSS  # noqa: E402
+from common import SAMPLE, alternate, peak_rss_growth, stat_line, summary  # noqa: E402
 from common import write_big_bvh as make_big_bvh  # noqa: E402
 
 from mkmquad_cli.core.kinematics import forward_kinematics  # noqa: E402
@@ -46,42 +48,60 @@ from mkmquad_cli.io.s4d import read_s4d, write_s4d  # noqa: E402
 from mkmquad_cli.pipelines.detect import run_detect  # noqa: E402
 from mkmquad_cli.pipelines.encode import encode_source  # noqa: E402
 
+_MEMORY = """
+from pathlib import Path
+from mkmquad_cli import find_limb_map, read_bvh
+from mkmquad_cli.core.source import Source
+from mkmquad_cli.pipelines.detect import run_detect
+from mkmquad_cli.pipelines.encode import encode_source
+def warm():
+    global src, det
+    motion = read_bvh({path!r})
+    src = Source(points=motion.points(units="cm"), motion=motion)
+    det = run_detect(src, find_limb_map(src.points))
+    small = read_bvh({sample!r})
+    small = Source(points=small.points(units="cm"), motion=small)
+    encode_source(small, run_detect(small, find_limb_map(small.points)))
+def run(): return encode_source(src, det)
+"""
 
-def timed(fn, repeat: int = 1):
-    """Best of ``repeat`` runs (the machine is noisy; the fast steps are run three times)."""
-    best, out = float("inf"), None
-    for _ in range(repeat):
-        gc.collect()
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+
+def memory(bvh: Path, src: Source, det) -> dict:
+    """Encode's peak memory: RSS growth in a fresh process and the tracemalloc peak here."""
+    import os
+
+    os.environ["MALLOC_MMAP_THRESHOLD_"] = str(1 << 17)  # large arrays mmap'd, freed to the OS
+    try:
+        rss = peak_rss_growth(_MEMORY.format(path=str(bvh), sample=str(SAMPLE)))
+    finally:
+        del os.environ["MALLOC_MMAP_THRESHOLD_"]
+    tracemalloc.start()
+    try:
+        nm = encode_source(src, det)
+        traced = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    return {"rss": rss["growth"], "traced": traced,
+            "output": sum(a.nbytes for a in nm.arrays.values())}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=200_000)
+    ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         bvh = Path(tmp) / "long.bvh"
         make_big_bvh(bvh, args.frames)
-        t_parse, motion = timed(lambda: read_bvh(bvh), 3)
-        t_fk, pos = timed(lambda: forward_kinematics(motion.skeleton, motion.values))
+        motion = read_bvh(bvh)
         pts = motion.points(units="cm")
         src = Source(points=pts, motion=motion)
-        lm = find_limb_map(pts)
-        t_det, det = timed(lambda: run_detect(src, lm))
-        t_enc, nm = timed(lambda: encode_source(src, det))
-        with PeakRSS() as mem:
-            encode_source(src, det)
+        det = run_detect(src, find_limb_map(pts))
+        nm = encode_source(src, det)
         s4d = Path(tmp) / "long.s4d"
-        t_write, _ = timed(lambda: write_s4d(nm, s4d))
-        t_read, back = timed(lambda: read_s4d(s4d), 3)
+        write_s4d(nm, s4d)
+        back = read_s4d(s4d)
         target = original_target(back)
-        t_pose, pose = timed(lambda: reconstruct(back, target, channels=False), 3)
-        t_pose2, _ = timed(lambda: reconstruct(back, target, channels=False, threads=2), 3)
-        t_rec, rec = timed(lambda: reconstruct(back, target), 3)
-        err = float(np.abs(rec.positions - pos).max() / nm.body_size)
         # Retargeting needs a motion whose feet are really planted (the tiled file jumps back
         # every 548 frames): a long synthetic dog trot, onto a horse-proportioned body.
         trot, _ = synthesize(SynthSpec(gait="trot", posture="digitigrade", fps=60.0,
@@ -92,30 +112,50 @@ def main() -> None:
         horse, _ = synthesize(SynthSpec(gait="walk", posture="unguligrade", leg_length_m=1.5,
                                         strides=1))
         horse_target = skeleton_target(horse, find_limb_map(horse.points()))
-        t_ret, ret = timed(lambda: retarget(trot_nm, horse_target, "unguligrade"))
+        last = {}
+        contenders = {
+            "parse BVH (peer)": lambda: read_bvh(bvh),
+            "FK": lambda: forward_kinematics(motion.skeleton, motion.values),
+            "encode (after detect)": lambda: encode_source(src, det),
+            "write S4D": lambda: write_s4d(nm, s4d),
+            "read S4D": lambda: read_s4d(s4d),
+            "reconstruct: posture only": lambda: reconstruct(back, target, channels=False),
+            "reconstruct: posture, 2 threads": lambda: reconstruct(back, target, channels=False,
+                                                                   threads=2),
+            "reconstruct: + BVH channels": lambda: last.update(rec=reconstruct(back, target)),
+            "retarget onto a horse": lambda: last.update(
+                ret=retarget(trot_nm, horse_target, "unguligrade")),
+        }
+        t = alternate(contenders, args.rounds)
+        rec, ret = last["rec"], last["ret"]
+        err = float(np.abs(rec.positions - pts.positions).max() / nm.body_size)
+        mem = memory(bvh, src, det)
         stance = int((trot_nm.support == 1).sum())
         size_bvh, size_s4d = bvh.stat().st_size, s4d.stat().st_size
 
-    def row(name, t, note=""):
-        print(f"{name:34} {t:8.2f} s   {t / t_parse:6.2f}x parse   {note}")
-
-    print(f"{args.frames} frames, {len(motion.skeleton)} points "
-          f"(BVH {size_bvh / 1e6:.0f} MB, S4D {size_s4d / 1e6:.0f} MB)")
-    row("parse BVH (peer)", t_parse)
-    row("FK", t_fk)
-    row("detect", t_det)
-    row("encode (after detect)", t_enc)
-    row("write S4D", t_write)
-    row("read S4D", t_read, f"parse is {t_parse / t_read:.0f}x slower")
-    row("reconstruct: posture only", t_pose, "every joint's position, 1 thread")
-    row("reconstruct: posture, 2 threads", t_pose2, "blocks of frames in parallel")
-    row("reconstruct: + BVH channels", t_rec, f"round trip max error {err:.1e} body sizes")
+    base = t["parse BVH (peer)"]["cpu_min"]
+    print(f"{args.frames} frames, {len(motion.skeleton)} points (BVH {size_bvh / 1e6:.0f} MB, "
+          f"S4D {size_s4d / 1e6:.0f} MB); {args.rounds} alternated rounds, min / median s")
+    for name, v in t.items():
+        print(stat_line(name, v) + f"   {v['cpu_min'] / base:5.2f}x parse")
+    read = t["read S4D"]["cpu_min"]
+    print(f"  parsing the BVH is {base / read:.0f}x slower than reading the S4D; round trip max "
+          f"error {err:.1e} body sizes")
     table = pts.positions.nbytes
-    print(f"peak RSS growth of encode: {mem.growth / 1e6:.0f} MB for a {table / 1e6:.0f} MB "
-          f"position table -> {mem.growth / table:.2f}x (target <= 2)")
-    print(f"{'retarget onto a horse (feet planted)':34} {t_ret:8.2f} s   on {trot_nm.n_frames} "
-          f"frames of a synthetic trot: {t_ret / trot_nm.n_frames * 1e6:.1f} us/frame, clamped "
-          f"{sum(ret.clamped.values())} of {stance} stance leg-frames")
+    print(f"  encode's memory for a {table / 1e6:.0f} MB position table: peak RSS growth "
+          f"{mem['rss'] / 1e6:.0f} MB = {mem['rss'] / table:.2f}x (target <= 2), tracemalloc "
+          f"peak {mem['traced'] / table:.2f}x, its output arrays alone "
+          f"{mem['output'] / table:.2f}x")
+    t_ret = t["retarget onto a horse"]["cpu_min"]
+    print(f"  retarget: {trot_nm.n_frames} frames of a synthetic trot, "
+          f"{t_ret / trot_nm.n_frames * 1e6:.1f} us/frame, clamped {sum(ret.clamped.values())} "
+          f"of {stance} stance leg-frames")
+    summary("bench_encode", frames=args.frames, rounds=args.rounds,
+            over_parse={k: round(v["cpu_min"] / base, 2) for k, v in t.items()
+                        if k != "parse BVH (peer)"},
+            encode_rss_over_table=round(mem["rss"] / table, 2),
+            encode_traced_over_table=round(mem["traced"] / table, 2),
+            output_over_table=round(mem["output"] / table, 2), round_trip_error=float(f"{err:.1e}"))
 
 
 if __name__ == "__main__":

@@ -33,10 +33,12 @@ BENCHMARKS = {
     "bench_detect.py": ("support detection against parse + FK of the same file, alternated; peak "
                         "RSS of detection", [], ["--frames", "50000", "--rounds", "3"]),
     "bench_encode.py": ("encode, S4D write/read, reconstruction and a retarget, against parsing "
-                        "the same BVH", [], ["--frames", "50000"]),
-    "bench_batch.py": ("batch files/s on 1, 2, all cores", [], ["--files", "12"]),
-    "bench_track.py": ("video propagation vs decoding the same video (needs the shared data)",
-                       [], []),
+                        "the same BVH, alternated; encode's peak RSS and tracemalloc peak",
+                        [], ["--frames", "50000"]),
+    "bench_batch.py": ("batch files/s on 1, 2, all cores, alternated", [],
+                       ["--files", "12", "--rounds", "2"]),
+    "bench_track.py": ("video propagation vs decoding the same video, alternated (needs the "
+                       "shared data)", [], []),
     "bench_engine.py": ("the engine's runtime step for crowds of 1 to 10,000 characters", [], []),
     "bench_analyze.py": ("analyze on the sample (CPU, fresh processes) against detect on the "
                          "same file, alternated; analyze's steps in process", [], ["--rounds", "2"]),
