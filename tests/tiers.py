@@ -30,15 +30,21 @@ def spread(seq: Sequence, fast: int | None = None) -> list:
     return [seq[round(i * (len(seq) - 1) / max(n - 1, 1))] for i in range(n)]
 
 
-def grid(*axes: Sequence, fast: int) -> list:
-    """The product of ``axes`` as ``pytest.param``s for ``parametrize``: ``fast`` of them, spread
-    over the grid, in the fast tier, the others marked ``slow`` (``-m slow`` runs just those)."""
-    import itertools
 
+def tiered(values: Sequence, fast: int) -> list:
+    """``values`` as ``pytest.param``s for ``parametrize``: ``fast`` of them, spread over the list,
+    in the fast tier, the others marked ``slow`` (``-m slow`` runs just those). A tuple is one
+    case of several arguments."""
     import pytest
 
-    combos = [c if len(axes) > 1 else c[0] for c in itertools.product(*axes)]
-    chosen = {round(i * (len(combos) - 1) / max(fast - 1, 1)) for i in range(fast)}
-    return [pytest.param(*(c if len(axes) > 1 else (c,)),
+    chosen = {round(i * (len(values) - 1) / max(fast - 1, 1)) for i in range(fast)}
+    return [pytest.param(*(v if isinstance(v, tuple) else (v,)),
                          marks=() if k in chosen else pytest.mark.slow)
-            for k, c in enumerate(combos)]
+            for k, v in enumerate(values)]
+
+
+def grid(*axes: Sequence, fast: int) -> list:
+    """The product of ``axes``, tiered as ``tiered`` does (``fast`` cases spread over it)."""
+    import itertools
+
+    return tiered(list(itertools.product(*axes)), fast)

@@ -6,6 +6,7 @@ import json
 
 import pytest
 from testdata import DOG_SAMPLE, SAMPLES
+from tiers import tiered
 from typer.testing import CliRunner
 
 from mkmquad_cli.cli.app import app
@@ -42,8 +43,8 @@ def test_analyze_the_bundled_synthetic_gallop(tmp_path):
     assert json.loads((tmp_path / "detect.json").read_text())["pattern"] == "unguligrade"
 
 
-@pytest.mark.parametrize("kind,suffix", [("footfall", ".png"), ("gaitgraph", ".svg"),
-                                         ("strip", ".pdf"), ("detector", ".png")])
+@pytest.mark.parametrize("kind,suffix", tiered([("footfall", ".png"), ("gaitgraph", ".svg"),
+                                                ("strip", ".pdf"), ("detector", ".png")], fast=2))
 def test_plot_kinds_and_formats(tmp_path, kind, suffix):
     out = tmp_path / f"fig{suffix}"
     res = runner.invoke(app, ["plot", str(DOG_SAMPLE), "--kind", kind, "-o", str(out)])

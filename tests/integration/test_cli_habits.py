@@ -43,8 +43,9 @@ def test_dash_v_beside_version_and_typer_completion():
     # does: under a runner with no shell above it the answer depends on who started the tests
     if shutil.which("mkmquad") is None:
         pytest.skip("the mkmquad command is not installed")
-    res = subprocess.run(["bash", "-c", "mkmquad --show-completion"], capture_output=True,
-                         text=True, timeout=60)
+    # (a second command keeps bash from exec'ing mkmquad in its place)
+    res = subprocess.run(["bash", "-c", "mkmquad --show-completion; exit $?"],
+                         capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and "_MKMQUAD_COMPLETE=complete_bash" in res.stdout, res.stderr
 
 
@@ -57,6 +58,7 @@ def test_every_command_has_quiet_verbose_and_an_example():
         assert "Example" in out, name
 
 
+@pytest.mark.slow  # three whole commands in fresh processes
 def test_quiet_silences_the_wrote_line_and_verbose_says_the_steps(tmp_path):
     fig = tmp_path / "f.png"
     res = runner.invoke(app, ["plot", str(DOG_SAMPLE), "--kind", "strip", "-o", str(fig)])

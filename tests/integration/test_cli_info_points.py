@@ -137,6 +137,7 @@ def test_limb_option_with_a_missing_joint_is_an_error():
     assert res.exit_code == 1 and "'Nope', which is not a point" in res.stderr
 
 
+@pytest.mark.slow  # a fresh interpreter
 def test_python_dash_m_works():
     res = subprocess.run([sys.executable, "-m", "mkmquad_cli", "info", str(DOG_SAMPLE), "--json"],
                          capture_output=True, text=True, timeout=120)

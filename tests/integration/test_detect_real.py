@@ -141,6 +141,7 @@ def test_detect_json_shape_and_support_table(tmp_path):
         k: d["limbs"][k]["stance"] for k in LIMBS}
 
 
+@pytest.mark.slow  # detection three times over, and a figure
 def test_detect_text_plot_and_auto(tmp_path):
     png = tmp_path / "view.png"
     res = runner.invoke(app, ["detect", str(DOG_SAMPLE), "--plot", str(png), "--auto"])
