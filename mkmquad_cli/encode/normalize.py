@@ -68,7 +68,7 @@ def spine_attachments(gs: GenericSkeleton) -> dict[str, int]:
 
 #: Frames encoded at a time: every temporary is a few MB, the output arrays are filled in place
 #: (an hour of frames costs its output and a few blocks, not a dozen frame-long temporaries).
-BLOCK_FRAMES = 2048
+BLOCK_FRAMES = 1024
 
 #: The arrays of a `NormalizedMotion` and their shape per frame (S spine points, G segments).
 _LAYOUT = {"root_position": ("", 3), "body_rotation": ("", 4), "spine_points": ("S", 3),
