@@ -13,6 +13,10 @@ from ..encode.leg_geometry import cross, inner, two_sphere, unit, wrist_from_sca
 
 #: A raised joint of a planted foot stands at least this high (leg lengths) over the tip.
 RAISED_MIN_LEGLEN = 0.08
+#: The girdles' drop returns to what the stance legs need as a critically damped follower of
+#: this angular frequency (rad/s): settled in ~5/ω, a velocity change per frame of at most
+#: ~(ω² x + 2ω v)·dt.
+GIRDLE_OMEGA = 20.0
 
 
 def _turn(v: np.ndarray, axis: np.ndarray, cos: np.ndarray, sin: np.ndarray,
@@ -184,6 +188,40 @@ class Adaptation:
         clamped &= stance
         return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance, clamped)
 
+    def _follow_drop(self, ws, need: np.ndarray) -> np.ndarray:
+        """The girdles' drop (2, C: fore, hind) follows the stance legs' ``need`` without a
+        jump of velocity: never less than the need (a stance leg always reaches its
+        footprint), and where the need falls (a stretched leg lifts) it returns to it as a
+        critically damped follower, x'' = ω²(need − x) − 2ω x' (ω = GIRDLE_OMEGA), from the
+        position and velocity it had; while the need binds, it moves with it. In place on
+        the crowd's state (``_drop``, ``_drop_v``); returns the drop."""
+        x, v, dt = self._drop, self._drop_v, self._dt
+        if dt <= 0.0:
+            np.copyto(x, need)
+            v.fill(0.0)
+            return x
+        w = GIRDLE_OMEGA
+        prev = ws("prev", x.shape)
+        prev[...] = x
+        # a = ω² (need − x) − 2ω v; semi-implicit Euler: v += a dt, x += v dt
+        a = np.subtract(need, x, out=ws("a", x.shape))
+        a *= w * w
+        a -= np.multiply(v, 2.0 * w, out=ws("damp", x.shape))
+        a *= dt
+        v += a
+        x += np.multiply(v, dt, out=a)
+        # the floor: a stance leg's need binds (the drop moves with it)
+        binds = np.less(x, need, out=ws("binds", x.shape, bool))
+        np.copyto(x, need, where=binds)
+        rate = np.subtract(need, prev, out=ws("rate", x.shape))
+        rate /= dt
+        np.copyto(v, rate, where=binds)
+        # and never above the body's rest height: no negative drop
+        low = np.less(x, 0.0, out=ws("low", x.shape, bool))
+        np.copyto(x, 0.0, where=low)
+        np.copyto(v, 0.0, where=low)
+        return x
+
     def _lower_girdles(self, ws, root, body, shoulder, wrist, ext, stance) -> None:
         """h_bust / h_root (in place): lower each girdle until its stance legs reach their
         wrists. The body stays rigid: the hind girdle (and the root) come down by translating
@@ -207,6 +245,7 @@ class Adaptation:
         drop = ws("drop", (2, c))
         np.max(need[:2], axis=0, out=drop[0])  # fore
         np.max(need[2:], axis=0, out=drop[1])  # hind
+        drop = self._follow_drop(ws.sub("follow"), drop)
         if not count(np.greater(drop, 0.0, out=ws("dropping", (2, c), bool))):
             return
         hind = apply(np.add, shoulder[:, 2], shoulder[:, 3], ws("hind", (3, c)))

@@ -89,6 +89,8 @@ class Crowd(Sampling, Blending, Adaptation):
         self._ws = Workspace()
         self.contacts = FootContacts(c, self.upper + self.distal)
         self._dt = 0.0
+        self._drop = np.zeros((2, c))  # the girdles' drop (fore, hind) and its rate
+        self._drop_v = np.zeros((2, c))
 
     @classmethod
     def of(cls, bank: MotionBank, targets, terrain, **kw) -> Crowd:

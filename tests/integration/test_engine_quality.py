@@ -3,16 +3,20 @@ and forward kinematics of the test's own (`bvh_measure`), the terrain, and a foo
 within the contact height of the ground. No foot slides more than 1% of its leg while down, in
 or out of transitions; no pop (no foot's velocity changes between two frames by more than twice
 the most any of the scene's motions changes it when played alone); no foot under the terrain;
-and `--metrics` reports the same figures."""
+and `--metrics` reports the same figures. Every point of the trunk (root, spine, head, tail and
+the girdles) changes its velocity between two frames by no more than twice the most any
+joint of the scene's motions does when each is played alone (the girdle lowering follows the
+stance legs' need without a jump; the leg joints are measured, not bounded yet: docs/engine.md)."""
 
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 
 import numpy as np
 import pytest
-from bvh_measure import feet, measure
+from bvh_measure import feet, forward, measure, read_bvh
 from testdata import SAMPLES
 from typer.testing import CliRunner
 
@@ -41,8 +45,9 @@ def _outputs(report):
 
 @pytest.fixture(scope="module")
 def steady_pop(tmp_path_factory):
-    """Per motion file, the largest foot velocity change of the motion played alone on flat
-    ground by the dog for 3 s (measured from its BVH as below)."""
+    """Per motion file, the largest foot velocity change and the largest change of any joint's
+    velocity of the motion played alone on flat ground by the dog for 3 s (measured from its
+    BVH as below)."""
     cache = {}
 
     def of(motion_file):
@@ -64,10 +69,24 @@ motion = "m"
 """)
             rep = _run(scene, d / "s.bvh")
             tips, legs, dt = feet(_outputs(rep)[0])
-            cache[motion_file] = measure(tips, legs, dt, lambda x, z: np.zeros_like(x))["pop"]
+            pop = measure(tips, legs, dt, lambda x, z: np.zeros_like(x))["pop"]
+            _, acc = _joint_jumps(_outputs(rep)[0], legs)
+            cache[motion_file] = pop, float(acc.max())
         return cache[motion_file]
 
     return of
+
+
+def _joint_jumps(path, legs):
+    """The joint names and every joint's velocity change between frames (F − 2, J), in leg
+    lengths per second, by the test's own FK."""
+    nm, par, off, ch, _, dt, vals = read_bvh(path)
+    pos = forward(nm, par, off, ch, vals)
+    return nm, np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=-1) / dt / legs.mean()
+
+
+#: The trunk's points: all but the leg joints below the shoulders and hips.
+TRUNK = re.compile(r"(?!(Left|Right)(?!Shoulder|Hip))")
 
 
 @pytest.mark.slow
@@ -78,7 +97,9 @@ def test_no_skating_no_pop_measured_from_the_bvh(name, tmp_path, steady_pop):
     ground = terrain_from(sc.terrain)
     report = _run(scene, tmp_path / "out.bvh")
     q = report["quality"]
-    limit = 2.0 * max(steady_pop(str(p)) for p in sc.motions.values())
+    alone = [steady_pop(str(p)) for p in sc.motions.values()]
+    limit = 2.0 * max(a[0] for a in alone)
+    trunk_limit = 2.0 * max(a[1] for a in alone)
     for path, char in zip(_outputs(report), sc.characters, strict=True):
         tips, legs, dt = feet(path)
         t = np.arange(len(tips)) * dt
@@ -89,15 +110,15 @@ def test_no_skating_no_pop_measured_from_the_bvh(name, tmp_path, steady_pop):
         assert mine["pop_leglen_s"] == pytest.approx(whole["pop"], rel=1e-3, abs=1e-3)
         assert mine["penetration_leglen"] == pytest.approx(whole["penetration"], abs=1e-4)
         assert abs(mine["skating_frames"] - whole["skating_frames"]) <= 2
-        # every joint's largest velocity change is reported as the BVH shows it (not bounded
-        # yet: the girdle lowering pitches the trunk by steps, docs/engine.md)
-        from bvh_measure import forward, read_bvh
-
-        nm, par, off, ch, _, dt2, vals = read_bvh(path)
-        pos = forward(nm, par, off, ch, vals)
-        acc = np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=-1) / dt2 / legs.mean()
+        # every joint's largest velocity change is reported as the BVH shows it; the trunk's
+        # is bounded by what the motions played alone contain
+        nm, acc = _joint_jumps(path, legs)
         assert report["joint_jump_max"][char.name]["leglen_s"] == pytest.approx(
             float(acc.max()), rel=1e-3, abs=1e-3)
+        trunk = [j for j, n in enumerate(nm) if TRUNK.match(n)]
+        assert {"Pelvis", "Head", "Tail", "LeftShoulder", "RightHip"} <= {nm[j] for j in trunk}
+        assert not {"LeftElbow", "RightKnee"} & {nm[j] for j in trunk}
+        assert acc[:, trunk].max() <= trunk_limit, (char.name, acc[:, trunk].max(), trunk_limit)
         assert whole["slide"] <= 0.01, (char.name, whole)
         assert whole["pop"] <= limit, (char.name, whole, limit)
         assert whole["penetration"] <= 0.005, (char.name, whole)

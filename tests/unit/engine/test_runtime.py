@@ -189,3 +189,32 @@ def test_the_girdle_turn_is_scipys_rotation():
     want = Rotation.from_rotvec((axis * angle).T).apply(v.T).T
     got = _turn(v.copy(), axis, np.cos(angle), np.sin(angle), Workspace())
     np.testing.assert_allclose(got, want, atol=1e-14)
+
+
+def test_the_girdle_drop_follows_the_need_without_a_jump():
+    """A stance leg's need to lower its girdle rises for 10 frames, then vanishes at once (the
+    stretched leg lifts): the drop never falls below the need, returns to zero within half a
+    second, and its velocity changes between frames by the follower's bound (ω² x + 2ω v)·dt,
+    a third of what following the need at once would (the trunk jumped so, issue 19)."""
+    from types import SimpleNamespace
+
+    from mkmquad_cli.core.workspace import Workspace
+    from mkmquad_cli.engine.adaptation import GIRDLE_OMEGA, Adaptation
+
+    dt = 1.0 / FPS
+    state = SimpleNamespace(_drop=np.zeros((2, 1)), _drop_v=np.zeros((2, 1)), _dt=dt)
+    rate = 3.0  # units per second, as a dragged leg makes it
+    need = [min(k, 10) * rate * dt if k <= 10 else 0.0 for k in range(60)]
+    ws, out = Workspace(), []
+    for n in need:
+        x = Adaptation._follow_drop(state, ws, np.array([[n], [0.0]]))
+        out.append(float(x[0, 0]))
+        assert x[0, 0] >= n - 1e-12 and x[1, 0] == 0.0
+    out = np.array(out)
+    assert out[40:].max() < 0.02 * out.max()  # settled within 0.5 s of the release
+    dv = np.abs(np.diff(out, 2)) / dt  # velocity change per frame
+    w = GIRDLE_OMEGA
+    bound = (w * w * out[10] + 2 * w * rate) * dt
+    assert dv.max() <= bound * 1.01
+    at_once = np.abs(np.diff(need, 2)).max() / dt
+    assert dv.max() < at_once / 3
