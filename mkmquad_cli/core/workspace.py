@@ -74,7 +74,7 @@ def apply(ufunc, a, b, out: np.ndarray) -> np.ndarray:
     inside each call whose operands are broadcast or not contiguous. Such an operand is first
     copied, broadcast, into a contiguous scratch array of this thread (a copy takes none); a
     non-contiguous ``out`` is walked along its first axis. Same values."""
-    if out.ndim <= 1 or out.shape[-1] >= np.getbufsize():  # these take no buffer
+    if out.ndim <= 1 or out.shape[-1] >= _BUFSIZE:  # these take no buffer
         return ufunc(a, b, out=out)
     if not out.flags.c_contiguous:
         for i in range(out.shape[0]):
@@ -84,6 +84,9 @@ def apply(ufunc, a, b, out: np.ndarray) -> np.ndarray:
 
 
 _scratch = threading.local()
+#: numpy's ufunc buffer size (read once: `np.getbufsize` costs a context lookup per call, and
+#: `apply` runs hundreds of times a step).
+_BUFSIZE = np.getbufsize()
 
 
 def _plain(x, out: np.ndarray, slot: int):

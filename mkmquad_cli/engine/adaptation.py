@@ -80,6 +80,7 @@ class Adaptation:
         root = ws("root", (3, c))
         root[...] = self.position
         ground = self.terrain(root[0], root[2], ws=ws.sub("terrain"))
+        self._base = ground  # the terrain under each root (the legs' step reads it again)
         np.add(ground, np.multiply(height, self.size, out=ws("lift", (c,))), out=root[1])
         body = to_world(self.heading, frame, out=ws("body", (3, 3, c)), ws=ws)
         girdles = to_world(body, self.girdles, out=ws("girdles", (3, 4, c)), ws=ws)
@@ -149,7 +150,7 @@ class Adaptation:
         fps *= self.rate
         np.maximum(fps, 1e-9, out=fps)
         swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
-        base = self.terrain(root[0], root[2], ws=ws.sub("base"))
+        base = self._base  # the terrain under the root (its x, z have not moved since)
         # the posture is changing: a gait change blending (from its switch on) or actions
         changing = np.isfinite(self.blend_from, out=ws("changing", (shape[1],), bool))
         changing &= np.less_equal(self.blend_from, self.t, out=ws("begun", (shape[1],), bool))
@@ -164,8 +165,8 @@ class Adaptation:
         np.copyto(wrist, np.subtract(ext, foot, out=foot), where=stance)
         self._lower_girdles(ws.sub("girdles"), root, body, shoulder, wrist, ext, stance)
         # Swing feet stay above the terrain: lift = where(stance, 0, -min(ext_y − ground, 0)).
-        ground = self.terrain(ext[0], ext[2], ws=ws.sub("terrain"))
-        lift = np.subtract(ground, ext[1], out=ground)
+        # (the contacts know the terrain under every tip: the girdles moved none)
+        lift = np.subtract(self.contacts.tip_ground, ext[1], out=ws("lift", shape))
         np.maximum(lift, 0.0, out=lift)
         np.copyto(lift, 0.0, where=stance)
         ext[1] += lift

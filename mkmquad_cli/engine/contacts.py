@@ -163,10 +163,11 @@ class FootContacts:
         np.minimum(s, 1.0, out=s)
         height = ws("h", shape)  # each tip's height over the terrain
         height.fill(0.0)
+        ground = ws("tip_ground", shape)  # and the terrain under it
         if warm or count(swinging):
-            out = self._swing(ws, ext, s, terrain, base, height)
+            out = self._swing(ws, ext, s, terrain, base, height, ground)
             if warm or count(self.landing):
-                self._land(ws.sub("land"), dt, out, height, terrain)
+                self._land(ws.sub("land"), dt, out, height, terrain, ground)
             np.copyto(ext, out, where=swinging)
         low = np.less_equal(height, self.contact, out=ws("low", shape, bool))
         done = np.greater_equal(s, 1.0 - 1e-9, out=ws("done", shape, bool))
@@ -198,8 +199,7 @@ class FootContacts:
         touch |= over
         if not self.started:  # the first frame: the motion's supports are down
             touch |= np.logical_and(swinging, stance, out=ws("first", shape, bool))
-        if warm or count(touch):
-            ground = terrain(ext[0], ext[2], ws=ws.sub("terrain"))
+        if warm or count(touch):  # (touching feet are swinging: their ground is known)
             np.copyto(self.footprint[0], ext[0], where=touch)
             np.copyto(self.footprint[1], ground, where=touch)
             np.copyto(self.footprint[2], ext[2], where=touch)
@@ -211,12 +211,14 @@ class FootContacts:
         np.copyto(self.down_s, 0.0, where=touch)
         np.copyto(ext, self.footprint, where=planted)
         np.copyto(height, 0.0, where=planted)
+        np.copyto(ground, self.footprint[1], where=planted)
+        self.tip_ground = ground  # the terrain under every tip, for the caller
         self.prev[...] = ext
         self.prev_h[...] = height
         self.started = True
         return planted
 
-    def _swing(self, ws, ext, s, terrain, base, height) -> np.ndarray:
+    def _swing(self, ws, ext, s, terrain, base, height, ground) -> np.ndarray:
         """The swing tips (3, 4, C), their heights over the terrain into ``height``. A
         *following* swing (the motion is not changing) is the motion's own tip plus the gap
         it had at lift-off (footprint − tip), fading out by the minimum-jerk m(s): exactly
@@ -255,8 +257,8 @@ class FootContacts:
         np.copyto(floor, self.clear_planned, where=self.planned)
         arc *= floor
         np.maximum(h, arc, out=h)
-        out[1] = terrain(out[0], out[2], ws=ws.sub("terrain"))
-        out[1] += h
+        ground[...] = terrain(out[0], out[2], ws=ws.sub("terrain"))
+        np.add(ground, h, out=out[1])
         return out
 
     def _stretch(self, ws, dt, ext, tip_v, duration) -> None:
@@ -297,7 +299,7 @@ class FootContacts:
         np.copyto(self.land_u, 0.0, where=ask)
         self.landing |= ask
 
-    def _land(self, ws, dt, out, height, terrain) -> None:
+    def _land(self, ws, dt, out, height, terrain, ground) -> None:
         """The landing tips (in ``out`` and ``height``, where landing): with T its duration
         and u its progress, ground plane p0 + v0·T·(1 − (1 − u)⁴)/4 (velocity v0 (1 − u)³),
         height h0·(2u³ − 3u² + 1) + w0·T·(u³ − 2u² + u) (a cubic Hermite to the ground
@@ -340,6 +342,7 @@ class FootContacts:
         floor *= 1.2
         np.maximum(h, floor, out=h)
         x[1] = terrain(x[0], x[2], ws=ws.sub("terrain"))
+        np.copyto(ground, x[1], where=self.landing)
         x[1] += h
         np.copyto(out, x, where=self.landing)
         np.copyto(height, h, where=self.landing)
