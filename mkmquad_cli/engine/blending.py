@@ -122,13 +122,18 @@ class Blending:
         channels; a leg's support comes from the action that weighs most on it (returned)."""
         b = self.bank
         k_max, c = self.extra_motion.shape
-        active = ws("active", (k_max + 1, c), bool)
-        active[0] = True
-        active[1:] = on
-        pri = ws("priorities", (k_max + 1, len(PARTS), c))
-        pri[0] = self.priority
-        pri[1:] = self.extra_priority
-        w = blend_weights(pri, np.broadcast_to(active[:, None], pri.shape), ws.sub("weights"))
+        shape = (k_max + 1, len(PARTS), c)
+        w = ws("weights", shape)
+        if self._weights_stale:  # the priorities or the actions changed since the last step
+            active = ws("active", (k_max + 1, c), bool)
+            active[0] = True
+            active[1:] = on
+            pri = ws("priorities", shape)
+            pri[0] = self.priority
+            pri[1:] = self.extra_priority
+            w[...] = blend_weights(pri, np.broadcast_to(active[:, None], shape),
+                                   ws.sub("weights"))
+            self._weights_stale = False
         wr = w[0, 0]
         apply(np.multiply, velocity, wr, velocity)
         height *= wr

@@ -78,6 +78,9 @@ class Crowd(Sampling, Blending, Adaptation):
         self.extra_motion = np.full((EXTRA_ACTIONS, c), -1)
         self.extra_phase = np.zeros((EXTRA_ACTIONS, c))
         self.extra_priority = np.zeros((EXTRA_ACTIONS, len(PARTS), c))
+        # the blend weights depend on these only: recomputed by the first step after a change
+        # (`set_priority`, `add_action`, `remove_action`; write them through these methods)
+        self._weights_stale = True
         l4 = self.lengths
         self.upper, self.distal = l4[0] + l4[1], l4[2] + l4[3]
         # Constants of the step, and the arrays it works in (reused: a step allocates nothing).
@@ -121,6 +124,7 @@ class Crowd(Sampling, Blending, Adaptation):
         or of its concurrent action playing ``motion``."""
         p = np.broadcast_to(np.asarray(priorities, float), (len(PARTS),))
         slot = self._slot(who, motion) if motion is not None else None
+        self._weights_stale = True
         if slot is None:
             self.priority[:, who] = p
         else:
@@ -132,6 +136,7 @@ class Crowd(Sampling, Blending, Adaptation):
         if not len(free):
             raise ValueError(f"at most {EXTRA_ACTIONS} concurrent actions per character")
         k = int(free[0])
+        self._weights_stale = True
         self.extra_motion[k, who] = motion
         self.extra_phase[k, who] = 0.0
         self.extra_priority[k, :, who] = np.broadcast_to(np.asarray(priorities, float),
@@ -140,6 +145,7 @@ class Crowd(Sampling, Blending, Adaptation):
     def remove_action(self, who: int, motion: int) -> bool:
         slot = self._slot(who, motion)
         if slot is not None:
+            self._weights_stale = True
             self.extra_motion[slot, who] = -1
         return slot is not None
 
