@@ -1,5 +1,5 @@
 """Every sample scenario, judged from the written BVH as an animator would (issue 19): a reader
-and forward kinematics of the test's own (`bvh_measure`), the terrain, and a foot "down" when
+and forward kinematics of the tests' own (`own_fk`, `bvh_measure`), the terrain, and a foot "down" when
 within the contact height of the ground. No foot slides more than 1% of its leg while down, in
 or out of transitions; no pop (no foot's velocity changes between two frames by more than twice
 the most any of the scene's motions changes it when played alone); no foot under the terrain;
@@ -16,7 +16,8 @@ import tomllib
 
 import numpy as np
 import pytest
-from bvh_measure import feet, forward, measure, read_bvh
+from bvh_measure import feet, measure
+from own_fk import forward, read
 from testdata import SAMPLES
 from typer.testing import CliRunner
 
@@ -80,7 +81,7 @@ motion = "m"
 def _joint_jumps(path, legs):
     """The joint names and every joint's velocity change between frames (F − 2, J), in leg
     lengths per second, by the test's own FK."""
-    nm, par, off, ch, _, dt, vals = read_bvh(path)
+    nm, par, off, ch, vals, dt, _ = read(path)
     pos = forward(nm, par, off, ch, vals)
     return nm, np.linalg.norm(pos[2:] - 2 * pos[1:-1] + pos[:-2], axis=-1) / dt / legs.mean()
 
