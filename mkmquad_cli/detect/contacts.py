@@ -92,9 +92,16 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
     with np.errstate(invalid="ignore"):
         fast_ok = known & (s < s_exit)
 
+    # Growing takes a sample into the contact only within the contact's band by median and MAD
+    # as well: a short contact's SD (a gallop's 6-8 samples) is widened by its own lifting
+    # sample, which clipping cannot set aside, and would take in the end of the fall before it.
+    med, mad = iv.median_mad(h, lo, hi)
+    grow_top = np.fmin(top, med + np.fmax(p.refine_sigma * mad, p.refine_floor_leglen))
+    grow_top = np.where(np.isfinite(grow_top), grow_top, top)
+
     def grows(f, r):
         with np.errstate(invalid="ignore"):
-            return fast_ok[f] & (h[f] <= top[r])
+            return fast_ok[f] & (h[f] <= grow_top[r])
 
     rid = np.arange(len(a))
     moving = settled & (lo > prev_end)
@@ -112,7 +119,7 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
         moving[r[~ok]] = False
         moving &= hi < next_start
     lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p,
-                 measured)
+                 measured, top)
     return iv.cover(lo, hi, n)
 
 
@@ -148,7 +155,8 @@ def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
-            p: SupportParams, measured: np.ndarray | None) -> np.ndarray:
+            p: SupportParams, measured: np.ndarray | None,
+            top: np.ndarray | None = None) -> np.ndarray:
     """Touchdown at the impact: the frame near each contact's start where the foot's descent
     stops most sharply (largest upward second difference of its height).
 
@@ -190,7 +198,24 @@ def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
     rest = rest[np.isfinite(rest)]
     noise = 1.4826 * np.median(np.abs(rest - np.median(rest))) if len(rest) else 0.0
     strong = np.isfinite(gain) & (gain > max(p.impact_min_leglen, 4 * noise))
-    out[strong] = cand[np.arange(len(lo)), best][strong]
+    c = cand[np.arange(len(lo)), best]
+    # The kink's sample is the last of the fall; the foot met the ground at or before it only if
+    # the fall's line (c-1 -> c) meets the settling's line (c+1 -> c+2) no later than c. When
+    # they meet after c and the foot is above its contact's band (``top``) at c, it was still in
+    # the air there (a dog's gallop paw 1-1.6 cm above its level, falling 4 cm a frame) and the
+    # first frame of contact is c + 1.
+    cc = np.clip(c, 1, n - 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v_fall = h[cc - 1] - h[cc]
+        v_settle = h[cc + 1] - h[cc + 2]
+        # fall: h[c] - v_fall x; settle: h[c+1] - v_settle (x - 1); they meet at x
+        x = (h[cc] - h[cc + 1] - v_settle) / (v_fall - v_settle)
+        above = np.ones(len(c), bool) if top is None else h[cc] > top  # not yet in its band
+    late = strong & above & (v_fall > v_settle) & (x > 0) & (c + 1 <= last) & np.isfinite(x)
+    if measured is not None:
+        late &= measured[np.clip(c + 1, 0, n - 1)]
+    out[strong] = c[strong]
+    out[late] = c[late] + 1
     return out
 
 

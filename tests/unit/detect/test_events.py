@@ -76,3 +76,68 @@ def test_support_table_carries_the_continuous_events(tmp_path):
         assert np.median(err) < 0.5 / 30
     r = runner.invoke(app, ["classify", str(tmp_path / "s.csv"), "--json"])
     assert r.exit_code == 0, r.output
+
+
+def _contact_trace(settle_last: float):
+    """A foot falling 0.1 leg lengths a frame, meeting the ground (0) at frame 20.4 (hand
+    placed: the fall's line from 0.04 at frame 20 reaches 0 at 20.4), then settling slowly
+    (``settle_last``: its height at frame 21), still for 12 frames, then lifting."""
+    n = 50
+    h = np.full(n, 0.3)
+    h[17:21] = [0.34, 0.24, 0.14, 0.04]
+    h[21] = settle_last
+    h[22:34] = 0.0
+    h[34:38] = [0.03, 0.12, 0.22, 0.32]
+    s = np.where(h > 0.045, 5.0, 0.2)  # leg lengths/s: fast while falling, slow on the ground
+    s[20] = 3.0  # the last sample of the fall: slower, but still under the enter threshold
+    return h, s
+
+
+def test_contact_starts_after_the_last_sample_of_the_fall():
+    # At 60 fps a galloping dog's paw is sampled 1-1.6 cm above its level, still falling ~4 cm a
+    # frame (D1_010: RF 415, LF 492): the impact's kink is on that sample, but the foot met the
+    # ground after it. The contact starts at the next frame (the truth's 416 and 493).
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    h, s = _contact_trace(settle_last=0.0004)  # (a settling under a tenth of the band: noise)
+    n = len(h)
+    thresholds = (np.full(n, 4.0), np.full(n, 6.0))
+    stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
+    assert np.flatnonzero(stance)[0] == 21  # first frame after the fall meets the ground (20.4)
+    td, _ = subframe_events(h, np.array([21]), np.array([34]), floor=0.005, fps=60.0)
+    assert td[0] == pytest.approx(20.4, abs=0.05)
+
+
+def test_a_foot_already_on_its_level_at_the_kink_keeps_its_frame():
+    # The same fall ending on the ground at frame 20 (0.0 there, within its band): frame 20.
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    h, s = _contact_trace(settle_last=0.0)
+    h[20] = 0.002
+    n = len(h)
+    thresholds = (np.full(n, 4.0), np.full(n, 6.0))
+    stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
+    assert np.flatnonzero(stance)[0] == 20
+
+
+def test_a_short_contact_does_not_grow_into_the_end_of_the_fall():
+    # A 60 fps rotary gallop (synth, leg 0.15 m, 0.1° noise): a six-sample contact whose last
+    # sample is already lifting. Its clipped SD cannot set that sample aside (one outlier in six
+    # is at most 2.04 SDs out), so its band reached 0.04 leg lengths and the contact grew back
+    # over two falling samples (touchdown 2 frames early; that stride's D read 13 points off).
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    n = 40
+    h = np.full(n, 0.3)
+    h[14:28] = [0.12, 0.090, 0.063, 0.0352, 0.0087, 0.00075, 0.00034, 0.00009, -0.0011,
+                0.0022, 0.0319, 0.066, 0.09, 0.12]
+    s = np.full(n, 8.0)
+    s[15:19] = [6.5, 6.5, 3.0, 2.9]  # falling: slower than the exit threshold, not the enter
+    s[19:26] = [0.25, 0.04, 0.06, 0.07, 0.1, 2.9, 2.9]
+    thresholds = (np.full(n, 2.5), np.full(n, 6.0))
+    stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
+    # 0.0352 (frame 17) is the fall; the ground is reached between 18 (0.0087) and 19
+    assert np.flatnonzero(stance)[0] >= 18
