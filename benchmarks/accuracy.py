@@ -341,14 +341,17 @@ Horses: every steady stride right; posture unguligrade or a reason."""
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true", help="the small grid the tests run")
-    ap.add_argument("--out", type=Path, help="also write the table (markdown) here")
+    ap.add_argument("--out", type=Path, help="also write the tables (markdown) here, replacing "
+                    "those of the file from its '## Synthetic' heading on")
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data")
     args = ap.parse_args()
     lines = run(args.fast, args.data)
     text = "\n".join(lines)
     print(TARGETS + "\n\n" + text)
-    if args.out:
-        args.out.write_text(text + "\n")
+    if args.out:  # the tables replace those of the file; its text above them is kept
+        old = args.out.read_text() if args.out.exists() else ""
+        head = old[:old.index("## Synthetic")] if "## Synthetic" in old else ""
+        args.out.write_text(head + text + "\n")
 
 
 if __name__ == "__main__":
