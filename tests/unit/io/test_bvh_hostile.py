@@ -10,30 +10,15 @@ import time
 
 import numpy as np
 import pytest
+from testdata import DATA
 
 from mkmquad_cli import BVHSyntaxError, read_bvh
 from mkmquad_cli.io import bvh_values
 from mkmquad_cli.io.bvh import MAX_DEPTH
 
-HEADER = """HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT Leg
-  {
-    OFFSET 0 -10 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 -10 0
-    }
-  }
-}
-MOTION
-Frames: {n}
-Frame Time: 0.0333333
-"""
+# the small valid file the malformed fixtures are made from (tests/data/make_bad_bvh.py)
+HEADER = ((DATA / "bad" / "good.bvh").read_text().split("Frames:")[0]
+          + "Frames: {n}\nFrame Time: 0.0333333\n")
 ROWS = np.random.default_rng(5).normal(0, 40, (50, 9)).round(4)
 
 
