@@ -24,6 +24,9 @@ from .detect import Detection, run_detect
 from .info import describe
 
 REPORT_FORMATS = ("html", "md", "pdf")
+#: The most ``progress`` calls `run_analyze` makes (a bar's length): detection's, classifying,
+#: the tables, six figures, the report.
+STEPS = 2 + 1 + 1 + 6 + 1
 
 
 @dataclass
@@ -42,7 +45,8 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
                 progress: Callable[[str], None] = lambda step: None,
                 formats: tuple[str, ...] = ("html", "md")) -> Analysis:
     """Detect, classify, draw and report into ``outdir`` (created if needed); ``formats`` picks
-    the report pages among html, md and pdf (report.json is always written)."""
+    the report pages among html, md and pdf (report.json is always written). ``progress`` is
+    called with the name of each step as it starts (at most `STEPS` calls)."""
     from .report import html_page, markdown, pdf_report
     from .report_numbers import report_document
     from .viewer import viewer_section
@@ -52,8 +56,7 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
         raise ValueError(f"report format must be one of {', '.join(REPORT_FORMATS)}: {bad[0]}")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    progress("detecting supports")
-    det = run_detect(source, limb_map, support_params)
+    det = run_detect(source, limb_map, support_params, progress=progress)
     progress("classifying gaits")
     ga = classify_detection(det, gait_params)
     sup = det.support

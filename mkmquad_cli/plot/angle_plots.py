@@ -11,7 +11,7 @@ import numpy as np
 from ..core.gait_types import GaitAnalysis
 from ..core.text import mpl_escape
 from ..gait.stats import circular_mean_sd, mean_sd
-from .common import plt, save_figure
+from .common import plt, save_figure, styled
 
 STYLES = ("-", "--", ":", "-.")
 JOINT_COLOURS = {"shoulder": "#1f77b4", "hip": "#1f77b4", "elbow": "#d62728",
@@ -41,6 +41,7 @@ def _shade(ax, span, colour, alpha, y0=0.0, y1=1.0, label=None):
                    facecolor=colour, alpha=alpha, lw=0, label=label)
 
 
+@styled
 def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
                      names: dict | None = None, title: str = "") -> bool:
     """Draw the curves; ``names`` maps limb -> joint -> anatomical name. Returns False (and
@@ -48,6 +49,10 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
     if not any(c.curves.get(k) for c in curves for k in c.curves):
         return False
     names = names or {}
+    total = len(curves)
+    # A line style per bout: four at most (the longest, in time order), else the lines merge.
+    keep = sorted(sorted(range(total), key=lambda i: -curves[i].strides)[:len(STYLES)])
+    curves = [curves[i] for i in keep]
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
     fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.15)
     longest = max(range(len(curves)), key=lambda i: curves[i].strides)
@@ -86,7 +91,8 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
     handles.append(Patch(facecolor="#1f77b4", alpha=0.15, label="band: ± 1 SD over the strides"))
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 0.0))
-    fig.suptitle(title or "Joint angles per bout: mean ± SD over its strides, stance shaded",
-                 fontsize=10)
+    part = f" (the {len(curves)} longest of {total} bouts)" if len(curves) < total else ""
+    fig.suptitle(title or "Joint angles per bout: mean ± SD over its strides, stance shaded"
+                 + part, fontsize=10)
     save_figure(fig, path)
     return True

@@ -4,6 +4,13 @@ Every figure is laid out once, by the margins its function sets (``fig.subplots_
 ``tight_layout`` and no ``bbox_inches="tight"`` (each of which measures every text again), so a
 figure costs one draw, and a point's position in the image is known (the report's clickable
 Hildebrand graph uses it).
+
+What a figure costs (docs/report.md, "What analyze costs"): with matplotlib 3.11's text shaping
+each text costs milliseconds, growing with its length, so the figures keep their text to what a
+reader needs (units in titles rather than one label per panel, a few ticks). A PNG is drawn once
+by Agg, unhinted (``text.hinting: no_hinting``: a quarter less time on every glyph, no visible
+loss at the report's 110 dpi) and written as a 256-colour palette PNG (a plot has few colours:
+the file is ~3x smaller than RGBA and quicker to compress).
 """
 
 from __future__ import annotations
@@ -21,6 +28,22 @@ from ..io.atomic import atomic_path
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 LIMB_COLOURS = {"LF": "#1f77b4", "RF": "#d62728", "LH": "#2ca02c", "RH": "#ff7f0e"}
 DPI = 110
+#: rcParams in force while a figure is made and drawn (`styled`; not set globally: a notebook
+#: keeps its own). A title at a fixed height spares matplotlib measuring every tick label of
+#: its axes to place it (nothing sits above the axes' top edge in these figures).
+DRAW_RC = {"text.hinting": "no_hinting", "axes.titley": 1.0}
+
+
+def styled(fn):
+    """Make and draw the figure of ``fn`` under `DRAW_RC`."""
+    import functools
+
+    @functools.wraps(fn)
+    def run(*args, **kwargs):
+        with matplotlib.rc_context(DRAW_RC):
+            return fn(*args, **kwargs)
+
+    return run
 
 
 def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
@@ -31,10 +54,33 @@ def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
         raise MkmquadError(f"figure must end in {', '.join(FIGURE_SUFFIXES)}", path)
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=suffix[1:], dpi=dpi,
-                        metadata={"Software": "mkmquad"} if suffix == ".png" else None)
+            if suffix == ".png":
+                _write_png(fig, tmp, dpi)
+            else:
+                fig.savefig(tmp, format=suffix[1:], dpi=dpi)
     finally:
         plt.close(fig)
+
+
+def _write_png(fig, path, dpi: int) -> None:
+    """One Agg draw at ``dpi``, then a palette PNG (256 colours, fast octree)."""
+    import numpy as np
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
+    pal = img.quantize(256, method=Image.Quantize.FASTOCTREE)
+    # The octree averages each bucket: the background's entry gets its exact colour back.
+    colours = pal.getpalette()
+    at = 3 * pal.getpixel((0, 0))
+    colours[at:at + 3] = [int(v) for v in rgba[0, 0, :3]]
+    pal.putpalette(colours)
+    info = PngInfo()
+    info.add_text("Software", "mkmquad")
+    pal.save(path, format="png", pnginfo=info)
 
 
 def pixel_positions(fig, ax, xs, ys, dpi: int = DPI):

@@ -6,11 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from ..core.limbs import LIMBS
 from ..core.text import mpl_escape
 from ..detect.support import Support
-from .common import LIMB_COLOURS, plt, save_figure
+from .common import LIMB_COLOURS, plt, save_figure, styled
 
 
 def _limits(values: np.ndarray, lines: tuple[float, float], floor: float) -> tuple[float, float]:
@@ -22,12 +23,13 @@ def _limits(values: np.ndarray, lines: tuple[float, float], floor: float) -> tup
     return lo - pad, hi + pad
 
 
+@styled
 def detector_view(support: Support, path: str | Path, title: str | None = None) -> None:
     p = support.params
     t = np.arange(support.frames) / support.fps
     fig, axes = plt.subplots(len(LIMBS), 2, figsize=(14, 2.1 * len(LIMBS) + 0.8), sharex=True,
                              squeeze=False)
-    fig.subplots_adjust(left=0.06, right=0.99, top=0.87, bottom=0.07, hspace=0.42, wspace=0.12)
+    fig.subplots_adjust(left=0.04, right=0.99, top=0.87, bottom=0.07, hspace=0.42, wspace=0.12)
     for row, limb in enumerate(LIMBS):
         ls = support.limbs[limb]
         leg = ls.leg_length
@@ -49,10 +51,12 @@ def detector_view(support: Support, path: str | Path, title: str | None = None) 
             ax.axhline(enter, color="k", lw=0.8, ls="--", label="enter threshold")
             ax.axhline(exit_, color="k", lw=0.8, ls=":", label="exit threshold")
             ax.set_ylim(*_limits(values, (enter, exit_), 0.0))
-            ax.set_ylabel(label, fontsize=8)
+            ax.yaxis.set_major_locator(MaxNLocator(4))
             ax.tick_params(labelsize=8)
-            what = "foot height above its contact level" if col == 0 else "foot speed"
-            ax.set_title(f"{limb} — point {mpl_escape(ls.point)}: {what} ({len(ls.stance)} supports)",
+            # The unit in the title, not a label per panel (each text costs: common.py).
+            ax.set_title(f"{limb} — point {mpl_escape(ls.point)} ({len(ls.stance)} supports): "
+                         f"foot height above its contact level, {label.split('(')[1][:-1]}"
+                         if col == 0 else f"{limb}: foot speed, {label.split('(')[1][:-1]}",
                          fontsize=9, loc="left")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)", fontsize=8)
@@ -66,5 +70,5 @@ def detector_view(support: Support, path: str | Path, title: str | None = None) 
                bbox_to_anchor=(0.99, 0.955))
     name = mpl_escape(title or Path(support.source).name)  # '$' would start mathtext
     fig.suptitle(f"{name}: detected supports shaded; foot posture {support.pattern}"
-                 f" ({support.pattern_basis.replace('_', ' ')})", fontsize=10, x=0.06, y=0.985, ha="left")
+                 f" ({support.pattern_basis.replace('_', ' ')})", fontsize=10, x=0.04, y=0.985, ha="left")
     save_figure(fig, path)

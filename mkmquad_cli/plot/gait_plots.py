@@ -9,7 +9,7 @@ import numpy as np
 
 from ..core.gait_types import STATE_BITS, GaitAnalysis, state_name, support_states
 from .angle_plots import joint_angle_plot
-from .common import LIMB_COLOURS, pixel_positions, plt, save_figure
+from .common import LIMB_COLOURS, pixel_positions, plt, save_figure, styled
 
 __all__ = ["footfall_diagram", "gait_graph", "support_strip", "joint_angle_plot",
            "STATE_COLOURS"]
@@ -45,6 +45,7 @@ PAIR_NAMES = {_mask("LF", "RH"): "diagonal", _mask("RF", "LH"): "diagonal",
               _mask("LF", "RF"): "fore pair", _mask("LH", "RH"): "hind pair"}
 
 
+@styled
 def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnalysis | None = None,
                      order: tuple[str, ...] = DEFAULT_ORDER, title: str = "",
                      unknown: dict | None = None, window_s: float = 40.0) -> None:
@@ -80,18 +81,20 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
                              label="unknown (not tracked)"))
     top = len(order) - 0.45
     if ga is not None:
-        for b in ga.bouts:
+        bouts = [b for b in ga.bouts if b.end / fps >= t0 and b.start / fps <= t1]
+        transitions = [t for t in ga.transitions if t["end"] / fps >= t0 and t["start"] / fps <= t1]
+        for b in bouts:
             ax.broken_barh([(b.start / fps, (b.end - b.start) / fps)], (top + 0.05, 0.3),
                            facecolors=GAIT_COLOURS.get(b.gait, "#999999"))
             mid = (max(b.start / fps, t0) + min(b.end / fps, t1)) / 2
             ax.text(mid, top + 0.2, b.gait.replace("_", " "), clip_on=True,
                     ha="center", va="center", fontsize=8, color="white", weight="bold")
-        for t in ga.transitions:
+        for t in transitions:
             ax.axvspan(t["start"] / fps, t["end"] / fps, color=TRANSITION_COLOUR, alpha=0.3, lw=0)
-        if ga.transitions:
+        if transitions:
             handles.append(Patch(facecolor=TRANSITION_COLOUR, alpha=0.3,
                                  label="transition between bouts"))
-        for g in dict.fromkeys(b.gait for b in ga.bouts):
+        for g in dict.fromkeys(b.gait for b in bouts):
             handles.append(Patch(facecolor=GAIT_COLOURS.get(g, "#999999"),
                                  label=f"bout: {g.replace('_', ' ')}"))
         shown = [(i, s) for i, s in enumerate(ga.strides) if s.end / fps >= t0 and s.start / fps <= t1]
@@ -118,6 +121,7 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
     save_figure(fig, path)
 
 
+@styled
 def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tuple[int, float, float]]:
     """Hildebrand's gait graph: x = hind duty factor β (%), y = limb phase D (%), one point per
     stride numbered as in the stride table (filled: steady; open: unsteady); lines at β = 50 and
@@ -143,25 +147,24 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
     cmap = plt.get_cmap("viridis")
     n = max(len(ga.strides) - 1, 1)
     markers = dict(zip(GAIT_COLOURS, "osD^vP<X*>h", strict=False))
-    seen, placed = set(), []
-    xy = np.array([(s.duty_hind, s.limb_phase) for _, s in known]).reshape(-1, 2)
-    for j, (i, s) in enumerate(known):
-        colour = cmap(i / n)
-        key = (s.gait, s.steady)
-        label = None
-        if key not in seen:
-            seen.add(key)
-            label = (s.gait or "unclassified").replace("_", " ") + ("" if s.steady else
-                                                                   " (unsteady: open)")
-        ax.scatter(s.duty_hind, s.limb_phase, s=48, marker=markers.get(s.gait, "o"),
-                   color=colour if s.steady else "white", edgecolor="k" if s.steady else colour,
-                   lw=0.5 if s.steady else 1.6, label=label, zorder=3)
-        # Numbers where they can be read: no other point within 2.5 % of the graph.
-        others = np.delete(xy, j, axis=0)
-        if not len(others) or np.min(np.hypot(*(others - xy[j]).T)) > 2.5:
-            ax.annotate(str(i), (s.duty_hind, s.limb_phase), xytext=(4, 4),
-                        textcoords="offset points", fontsize=7, zorder=4)
-        placed.append((i, s.duty_hind, s.limb_phase))
+    idx = np.array([i for i, _ in known], int)
+    xy = np.array([(s.duty_hind, s.limb_phase) for _, s in known], float).reshape(-1, 2)
+    # One scatter per (gait, steady): a thousand strides stay a handful of artists.
+    groups: dict[tuple, list[int]] = {}
+    for j, (_, s) in enumerate(known):
+        groups.setdefault((s.gait, s.steady), []).append(j)
+    for (gait, steady), js in groups.items():
+        colours = cmap(idx[js] / n)
+        label = (gait or "unclassified").replace("_", " ") + ("" if steady else
+                                                               " (unsteady: open)")
+        ax.scatter(xy[js, 0], xy[js, 1], s=48, marker=markers.get(gait, "o"),
+                   c=colours if steady else "white", edgecolors="k" if steady else colours,
+                   linewidths=0.5 if steady else 1.6, label=label, zorder=3)
+    # Numbers where they can be read: no other point within 2.5 % of the graph (at most 80).
+    for j in isolated_points(xy, 2.5)[:80]:
+        ax.annotate(str(idx[j]), tuple(xy[j]), xytext=(4, 4), textcoords="offset points",
+                    fontsize=7, zorder=4)
+    placed = [(int(i), float(x), float(y)) for i, (x, y) in zip(idx, xy, strict=True)]
     if known:
         from matplotlib.cm import ScalarMappable
         from matplotlib.colors import Normalize
@@ -179,8 +182,8 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
     leg = ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.73, 0.89), frameon=False,
                     bbox_transform=fig.transFigure,
                     title="marker: gait; colour: time", title_fontsize=7)
-    for h in leg.legend_handles:
-        if hasattr(h, "set_facecolor") and h.get_facecolor().any():
+    for h, (_, steady) in zip(leg.legend_handles, groups, strict=False):
+        if steady and hasattr(h, "set_facecolor"):
             h.set_facecolor("0.6")
     pts = []
     if placed:
@@ -190,6 +193,31 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
     return pts
 
 
+def isolated_points(xy: np.ndarray, radius: float) -> np.ndarray:
+    """Indices of the points of ``xy`` (n, 2) with no other point within ``radius``, in order.
+    Linear in n: points are hashed to cells of side radius/√2, so two points in one cell are
+    neighbours; a point alone in its cell is compared with the points of the 5 x 5 cells
+    around it only (each crowded cell is met by at most 24 such points)."""
+    n = len(xy)
+    if n < 2:
+        return np.arange(n)
+    cell = np.floor(xy / (radius / np.sqrt(2.0))).astype(np.int64)
+    keys, inverse, counts = np.unique(cell, axis=0, return_inverse=True, return_counts=True)
+    order = np.argsort(inverse.ravel(), kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    lookup = {(int(k[0]), int(k[1])): c for c, k in enumerate(keys)}
+    alone = []
+    for c in np.flatnonzero(counts == 1):
+        i = order[starts[c]]
+        kx, ky = int(keys[c][0]), int(keys[c][1])
+        near = [order[starts[d]:starts[d + 1]] for d in (lookup.get((kx + a, ky + b))
+                for a in range(-2, 3) for b in range(-2, 3) if a or b) if d is not None]
+        if not near or np.hypot(*(xy[np.concatenate(near)] - xy[i]).T).min() > radius:
+            alone.append(i)
+    return np.sort(np.array(alone, int))
+
+
+@styled
 def support_strip(intervals: dict, fps: float, n_frames: int, path: str | Path,
                   title: str = "") -> None:
     """The sequence of support states over time, in a palette grouped by the number of feet
@@ -214,8 +242,9 @@ def support_strip(intervals: dict, fps: float, n_frames: int, path: str | Path,
     ax.set_ylim(0, 1)
     ax.set_yticks([])
     ax.set_xlabel("time (s)")
-    t = np.arange(n_frames + 1) / fps
-    cax.stairs(feet[states], t, color="k", lw=0.9)
+    runs = feet[states[starts]] if n_frames else np.zeros(1, int)  # a step per run of a state
+    cax.plot(np.append(starts, n_frames) / fps, np.append(runs, runs[-1]), color="k", lw=0.9,
+             drawstyle="steps-post")
     cax.set_ylim(-0.3, 4.3)
     cax.set_yticks(range(5))
     cax.set_ylabel("feet down", fontsize=8)

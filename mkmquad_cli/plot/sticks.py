@@ -11,7 +11,7 @@ from matplotlib.collections import LineCollection
 
 from ..core.limbs import LIMBS
 from ..core.text import mpl_escape
-from .common import LIMB_COLOURS, plt, save_figure
+from .common import LIMB_COLOURS, plt, save_figure, styled
 
 
 def _side_axes(pos: np.ndarray, up=None) -> tuple[np.ndarray, np.ndarray]:
@@ -24,6 +24,7 @@ def _side_axes(pos: np.ndarray, up=None) -> tuple[np.ndarray, np.ndarray]:
     return travel / np.linalg.norm(travel), up
 
 
+@styled
 def stick_figures(bodies: list[tuple[str, np.ndarray, np.ndarray, dict]], path: str | Path,
                   frames, support: np.ndarray | None = None, units: str = "",
                   up=None) -> None:
