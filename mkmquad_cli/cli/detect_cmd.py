@@ -11,7 +11,7 @@ from ..detect.params import SupportParams
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from ..pipelines.track import REFILL_BELOW
 from .common import announce, handle_errors, print_json
-from .habits import note, progress
+from .habits import note, progress, steps
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
 
 VideoOpt = Annotated[Path | None, typer.Option("--video", help="The video the 2-D tracks "
@@ -91,9 +91,14 @@ def detect(
       mkmquad detect horse.txt --columns Head,Withers,Sacrum,FL,FR,HL,HR --fps 60 --units m
       --up z --auto
     """
-    src = open_input(file, inputs)
-    said = announce(src.points)
-    det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair)
+    from ..pipelines.detect import STEPS
+
+    with steps(1 + STEPS, "detecting") as hook:
+        hook("reading")
+        src = open_input(file, inputs)
+        said = announce(src.points)
+        det = run_detect(src, limb_map_of(src, inputs), detection, auto=auto, repair=repair,
+                         progress=hook)
     if output is not None:
         from ..io.support_table import write_support_table  # pandas: only when writing
 

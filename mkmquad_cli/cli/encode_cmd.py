@@ -18,12 +18,16 @@ from .options import DETECTION, INPUTS, InputFile, JsonOpt, takes
 
 
 def _encode(file: Path, inputs: InputOptions, detection: SupportParams):
+    from ..pipelines.detect import STEPS as DETECT_STEPS
     from ..pipelines.detect import run_detect
-    from ..pipelines.encode import encode_source
+    from ..pipelines.encode import STEPS, encode_source
+    from .habits import steps
 
-    src = open_input(file, inputs)
-    det = run_detect(src, limb_map_of(src, inputs), detection)
-    return src, det, encode_source(src, det, detection.pattern_override)
+    with steps(1 + DETECT_STEPS + STEPS, "encoding") as hook:
+        hook("reading")
+        src = open_input(file, inputs)
+        det = run_detect(src, limb_map_of(src, inputs), detection, progress=hook)
+        return src, det, encode_source(src, det, detection.pattern_override, progress=hook)
 
 
 def _summary(nm, path: Path) -> dict:

@@ -14,7 +14,7 @@ from ..io.registry import FORMATS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
 from .common import announce, handle_errors, print_json
 from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
-from .habits import detail, is_stream, note, progress
+from .habits import detail, is_stream, note, steps
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, OptionSet, takes
 
 PLOT_KINDS = ("footfall", "gaitgraph", "strip", "detector")
@@ -49,9 +49,11 @@ def classify(
       mkmquad classify supports.csv --json
     """
     from ..gait.params import GaitParams
-    from ..pipelines.classify import footfalls, format_gait_text
+    from ..pipelines.classify import STEPS, footfalls, format_gait_text
 
-    found = footfalls(file, inputs, detection, GaitParams(reference=reference))
+    with steps(STEPS, "classifying") as hook:
+        found = footfalls(file, inputs, detection, GaitParams(reference=reference),
+                          progress=hook)
     said = announce(None if found.detection is None else found.detection.points)
     ga = found.gait
     if overlay is not None:
@@ -162,7 +164,7 @@ def analyze(
     """
     from dataclasses import replace
 
-    from ..pipelines.analyze import REPORT_FORMATS, run_analyze
+    from ..pipelines.analyze import REPORT_FORMATS, STEPS, run_analyze
 
     formats: list[str] = []
     for value in report_formats or []:
@@ -174,13 +176,12 @@ def analyze(
             else:
                 raise typer.BadParameter(f"--format {v}: a report is html, md or pdf")
     formats = list(dict.fromkeys(formats)) or ["html", "md"]
-    with progress(12, "analyzing") as bar:
+    with steps(1 + STEPS, "analyzing") as hook:
+        hook("reading")
         src = open_input(file, inputs)
         announce(src.points)
         lm = limb_map_of(src, inputs)
-        bar.update(1)
-        a = run_analyze(src, lm, outdir, detection, formats=tuple(formats),
-                        progress=lambda step: (bar.update(1), detail(step)))
+        a = run_analyze(src, lm, outdir, detection, formats=tuple(formats), progress=hook)
     if json_out:
         print_json(a.doc)
         return

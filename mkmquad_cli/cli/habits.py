@@ -44,6 +44,8 @@ def detail(message: str) -> None:
 
 
 class _NoBar:
+    current_item = None
+
     def update(self, n: int = 1) -> None:
         pass
 
@@ -51,12 +53,34 @@ class _NoBar:
 @contextlib.contextmanager
 def progress(length: int, label: str):
     """A progress bar on stderr while both standard output and standard error are terminals
-    and --quiet is not given; otherwise nothing (no stray label in a pipe or a log)."""
+    and --quiet is not given; otherwise nothing (no stray label in a pipe or a log). The bar
+    names its ``current_item`` (a step's name) when one is set before `update`."""
     if LEVEL["value"] >= 0 and sys.stderr.isatty() and sys.stdout.isatty():
-        with typer.progressbar(length=length, label=label, file=sys.stderr, show_eta=False) as bar:
+        with typer.progressbar(length=length, label=label, file=sys.stderr, show_eta=False,
+                               item_show_func=lambda item: item or "") as bar:
             yield bar
     else:
         yield _NoBar()
+
+
+@contextlib.contextmanager
+def steps(length: int, label: str):
+    """A bar over a pipeline's steps: yields the ``progress`` hook to hand the pipeline (called
+    with each step's name as it starts: the bar counts the steps finished and names the one
+    under way; --verbose also says it on stderr). At the end the bar is full, whatever steps
+    were skipped."""
+    with progress(length, label) as bar:
+        started = [0]  # steps started; the bar counts those finished
+
+        def hook(step: str) -> None:
+            bar.current_item = step
+            bar.update(1 if 0 < started[0] <= length else 0)
+            started[0] += 1
+            detail(step)
+
+        yield hook
+        bar.current_item = "done"
+        bar.update(length - min(max(started[0] - 1, 0), length))
 
 
 def with_verbosity(fn: Callable) -> Callable:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,9 @@ from ..gait.params import GaitParams
 from ..gait.strides import analyze_gait
 from .detect import Detection, run_detect
 from .load import InputOptions, limb_map_of, open_input
+
+#: The most ``progress`` calls `footfalls` makes (a bar's length).
+STEPS = 1 + 3 + 1
 
 
 def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> GaitAnalysis:
@@ -108,7 +112,8 @@ class Footfalls:
 
 def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
               detection: SupportParams = SupportParams(), params: GaitParams = GaitParams(),
-              need_motion: bool = False) -> Footfalls:
+              need_motion: bool = False,
+              progress: Callable[[str], None] = lambda step: None) -> Footfalls:
     """Supports and gaits of a motion or track file, or of a support table (`detect -o`).
 
     Parameters
@@ -123,6 +128,9 @@ def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
         The stride analysis and classifier settings.
     need_motion : bool
         Refuse a support table (the caller needs the motion, e.g. for the detector view).
+    progress : callable
+        Called with the name of each step as it starts (reading, detection's steps,
+        classifying: at most `STEPS` calls).
 
     Returns
     -------
@@ -142,8 +150,10 @@ def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
             raise MkmquadError("the support table has no times: pass --fps", path)
         n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
         return Footfalls(intervals, rate, n, classify_table(intervals, rate, params))
+    progress("reading")
     src = open_input(path, inputs)
-    det = run_detect(src, limb_map_of(src, inputs), detection)
+    det = run_detect(src, limb_map_of(src, inputs), detection, progress=progress)
     sup = det.support
+    progress("classifying gaits")
     return Footfalls({k: v.stance for k, v in sup.limbs.items()}, sup.fps, sup.frames,
                      classify_detection(det, params), det)

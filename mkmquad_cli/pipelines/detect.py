@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..core.limbs import LimbMap
@@ -11,6 +12,9 @@ from ..detect.params import SupportParams
 from ..detect.support import Support, detect_support, mean_duration_s
 from ..detect.swaps import Repair, repair_swaps
 from ..detect.thresholds import propose_thresholds
+
+#: The most ``progress`` calls `run_detect` makes (a bar's length).
+STEPS = 3
 
 
 @dataclass
@@ -22,8 +26,13 @@ class Detection:
     repairs: list[Repair] | None = None  # pose tracks: left/right swaps undone, labels dropped
 
 
+def _quiet(step: str) -> None:
+    pass
+
+
 def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = SupportParams(),
-               auto: bool = False, repair: bool = True) -> Detection:
+               auto: bool = False, repair: bool = True,
+               progress: Callable[[str], None] = _quiet) -> Detection:
     """Detect supports; with ``auto``, propose thresholds from the data and detect again.
 
     Pose-estimation tracks (points with a confidence) first have their left/right identity
@@ -41,6 +50,9 @@ def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = Suppor
         Propose thresholds from the height and speed distributions and use them.
     repair : bool
         Undo left/right swaps of pose tracks first.
+    progress : callable
+        Called with the name of each step as it starts (`STEPS`: a bar's ticks; the CLI draws
+        one on a terminal, a notebook passes nothing).
 
     Returns
     -------
@@ -50,10 +62,13 @@ def run_detect(source: Source, limb_map: LimbMap, params: SupportParams = Suppor
     """
     points, repairs = source.points, None
     if repair and points.confidence is not None:
+        progress("repairing left/right swaps")
         points, repairs = repair_swaps(points, limb_map)
+    progress("detecting supports")
     support = detect_support(points, limb_map, params)
     report = None
     if auto:
+        progress("proposing thresholds")
         proposed, report = propose_thresholds(support)
         if report.get("chosen"):
             support = detect_support(points, limb_map, proposed)

@@ -3,6 +3,8 @@ support constraints and the posture pattern found by `detect` (what the CLI and 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ..core.kinematics import forward_kinematics_frames
@@ -49,9 +51,18 @@ def ground_of(det: Detection, body_size: float, rotate: np.ndarray) -> dict:
             "level": float(np.median(levels)) / body_size if levels else 0.0}
 
 
-def encode_source(source: Source, det: Detection, pattern: str | None = None
-                  ) -> NormalizedMotion:
-    """Encode a loaded file with its detection (`detect.run_detect`)."""
+#: The ``progress`` calls `encode_source` makes (a bar's length).
+STEPS = 2
+
+
+def _quiet(step: str) -> None:
+    pass
+
+
+def encode_source(source: Source, det: Detection, pattern: str | None = None,
+                  progress: Callable[[str], None] = _quiet) -> NormalizedMotion:
+    """Encode a loaded file with its detection (`detect.run_detect`); ``progress`` is called
+    with the name of each step as it starts (`STEPS` calls)."""
     pts = source.points
     if pts.dims != 3:
         raise EncodeError("encoding needs 3-D positions (a 2-D side view cannot be normalized)",
@@ -61,6 +72,7 @@ def encode_source(source: Source, det: Detection, pattern: str | None = None
         raise EncodeError(f"unsupported up axis {pts.up_axis!r} for encoding", pts.source)
     n = pts.n_frames
     motion = source.motion
+    progress("the skeleton's joints")
     if motion is not None:
         if pts.up_axis != "y":
             raise EncodeError("encoding reads a BVH as Y-up (the BVH convention); --up is not "
@@ -93,6 +105,7 @@ def encode_source(source: Source, det: Detection, pattern: str | None = None
         sk, rest = None, None
         fps, frame_time = pts.fps, 1.0 / pts.fps
     body = gs.body_size
+    progress("encoding")
     return encode(pos, gs, fps=fps, frame_time=frame_time, source=pts.source, units=pts.units,
                   support=support_codes(det, pts.n_frames), pattern=pattern_of(det, pattern),
                   ground=ground_of(det, body, rotate), skeleton=sk, rest_positions=rest,
