@@ -146,6 +146,12 @@ def analyze(
         "--input-format does.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the whole report's numbers "
                                            "(report.json) as one JSON document.")] = False,
+    video: Annotated[Path | None, typer.Option(
+        "--video", exists=True, dir_okay=False, help="The video a 2-D track (in its pixels) was "
+        "made from: the viewer draws the keypoints over its frames (default: the video beside "
+        "the track file, DeepLabCut's naming or the file's own stem).")] = None,
+    no_video: Annotated[bool, typer.Option("--no-video", help="The viewer draws no video "
+                                           "frame, even with a video beside the track.")] = False,
     inputs: InputOptions = InputOptions(),
     detection: SupportParams = SupportParams(),
 ):
@@ -181,7 +187,8 @@ def analyze(
         src = open_input(file, inputs)
         announce(src.points)
         lm = limb_map_of(src, inputs)
-        a = run_analyze(src, lm, outdir, detection, formats=tuple(formats), progress=hook)
+        a = run_analyze(src, lm, outdir, detection, formats=tuple(formats), progress=hook,
+                        video=False if no_video else video)
     if json_out:
         print_json(a.doc)
         return

@@ -39,6 +39,29 @@
   const V = { frame: 0, playing: false, speed: 1, loop: null, yaw: 0.35, pitch: 0.25, drawn: 0,
     cursorX: 0 };
 
+  // A 2-D track over its video: the kept frame nearest the current time under the keypoints,
+  // the display coordinates mapped back to the video's pixels (to_image), then letterboxed.
+  const VID = D.video, imgs = VID ? VID.frames.map(() => null) : [];
+  function videoImage(i) {
+    if (!imgs[i]) { const im = new Image();
+      im.onload = () => { if (V.want === i) drawSkeleton(); };
+      im.src = "data:image/jpeg;base64," + VID.frames[i]; imgs[i] = im; }
+    return imgs[i];
+  }
+  function nearestFrame(t) { let lo = 0, hi = VID.t.length - 1;
+    while (lo < hi) { const mid = (lo + hi) >> 1; if (VID.t[mid] < t) lo = mid + 1; else hi = mid; }
+    return lo > 0 && t - VID.t[lo - 1] < VID.t[lo] - t ? lo - 1 : lo; }
+  function videoProjection(g, W, H) {
+    const i = nearestFrame(V.frame / D.fps), im = videoImage(i); V.want = i;
+    const s = Math.min(W / VID.width, H / VID.height);
+    const ox = (W - VID.width * s) / 2, oy = (H - VID.height * s) / 2, M = VID.to_image;
+    g.fillStyle = "#000"; g.fillRect(0, 0, W, H);
+    if (im.complete && im.naturalWidth) {
+      g.drawImage(im, ox, oy, VID.width * s, VID.height * s); skel.dataset.video = String(i);
+    } else skel.dataset.video = "";
+    return (x, y) => [ox + (M[0][0] * x + M[0][1] * y) * s, oy + (M[1][0] * x + M[1][1] * y) * s];
+  }
+
   function drawSkeleton() {
     const g = skel.getContext("2d"), W = skel.width, H = skel.height;
     g.clearRect(0, 0, W, H); g.fillStyle = "#fafafa"; g.fillRect(0, 0, W, H);
@@ -49,12 +72,12 @@
     if (n) { cx /= n; cz /= n; }
     const s = 0.55 * W / body, cy = Math.cos(V.yaw), sy = Math.sin(V.yaw);
     const cp = Math.cos(V.pitch), sp = Math.sin(V.pitch);
-    const proj = (x, y, z) => { x -= cx; z -= cz; y -= D.ground;
+    const proj = VID ? videoProjection(g, W, H) : (x, y, z) => { x -= cx; z -= cz; y -= D.ground;
       const xr = x * cy + z * sy, zr = -x * sy + z * cy;
       return [W / 2 + xr * s, H * 0.78 - (y * cp - zr * sp) * s]; };
     g.strokeStyle = "#ddd"; g.lineWidth = 1;  // the ground grid, one body size a side
     const stepG = body / 4;
-    for (let i = -6; i <= 6; i++) {
+    for (let i = -6; i <= 6 && !VID; i++) {
       const gx = Math.round(cx / stepG) * stepG + i * stepG;
       let a = proj(gx, D.ground, cz - 1.5 * body), b = proj(gx, D.ground, cz + 1.5 * body);
       g.beginPath(); g.moveTo(a[0], a[1]); g.lineTo(b[0], b[1]); g.stroke();
@@ -78,9 +101,12 @@
       if (mask & (1 << j)) { g.fillStyle = COL[k]; g.fill(); } else { g.fillStyle = "#fff"; g.fill(); }
       g.stroke(); g.fillStyle = COL[k]; g.font = "11px sans-serif"; g.fillText(k, A[0] + 8, A[1] - 6);
       drawn++; });
-    g.fillStyle = "#222"; g.font = "12px sans-serif";
-    g.fillText(`t = ${(V.frame / D.fps).toFixed(2)} s   frame ${Math.floor(V.frame)}` +
-      `   filled foot: in support   drag to turn`, 8, 16);
+    const label = `t = ${(V.frame / D.fps).toFixed(2)} s   frame ${Math.floor(V.frame)}` +
+      `   filled foot: in support` + (VID ? `   video frame at ${VID.t[V.want].toFixed(2)} s`
+        : "   drag to turn");
+    g.font = "12px sans-serif";
+    if (VID) { g.fillStyle = "rgba(255,255,255,0.85)"; g.fillRect(4, 3, g.measureText(label).width + 8, 18); }
+    g.fillStyle = "#222"; g.fillText(label, 8, 16);
     V.drawn = drawn; skel.dataset.drawn = String(drawn);
   }
 
@@ -165,12 +191,13 @@
     seek((fx - L) / (strip.width - L - 4) * D.frames);
   });
   let drag = null;
-  skel.addEventListener("pointerdown", (e) => { drag = [e.clientX, e.clientY, V.yaw, V.pitch]; });
+  skel.addEventListener("pointerdown", (e) => { if (!VID) drag = [e.clientX, e.clientY, V.yaw, V.pitch]; });
   window.addEventListener("pointerup", () => { drag = null; });
   window.addEventListener("pointermove", (e) => { if (!drag) return;
     V.yaw = drag[2] + (e.clientX - drag[0]) * 0.01;
     V.pitch = Math.max(-1.4, Math.min(1.4, drag[3] + (e.clientY - drag[1]) * 0.01)); drawSkeleton(); });
   window.mkmViewer = { seek, play, jumpToStride, state: () => ({ frame: V.frame, drawn: V.drawn,
-    cursorX: V.cursorX, playing: V.playing, loop: V.loop }) };
+    cursorX: V.cursorX, playing: V.playing, loop: V.loop,
+    video: VID ? { shown: skel.dataset.video, kept: VID.frames.length } : null }) };
   draw();
 })();

@@ -25,8 +25,8 @@ from .info import describe
 
 REPORT_FORMATS = ("html", "md", "pdf")
 #: The most ``progress`` calls `run_analyze` makes (a bar's length): detection's, classifying,
-#: the tables, six figures, the report.
-STEPS = 2 + 1 + 1 + 6 + 1
+#: the tables, six figures, the report, the viewer.
+STEPS = 2 + 1 + 1 + 6 + 1 + 1
 
 
 @dataclass
@@ -43,10 +43,13 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
                 support_params: SupportParams = SupportParams(),
                 gait_params: GaitParams = GaitParams(),
                 progress: Callable[[str], None] = lambda step: None,
-                formats: tuple[str, ...] = ("html", "md")) -> Analysis:
+                formats: tuple[str, ...] = ("html", "md"),
+                video: str | Path | bool | None = None) -> Analysis:
     """Detect, classify, draw and report into ``outdir`` (created if needed); ``formats`` picks
     the report pages among html, md and pdf (report.json is always written). ``progress`` is
-    called with the name of each step as it starts (at most `STEPS` calls)."""
+    called with the name of each step as it starts (at most `STEPS` calls). ``video``: the
+    video under a 2-D track in its pixels, for the viewer (default: the one beside the track
+    file, `viewer.video_of`; False: none)."""
     from .report import html_page, markdown, pdf_report
     from .report_numbers import report_document
     from .viewer import viewer_section
@@ -77,9 +80,10 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
             f.write(markdown(a.doc))
         a.written.append("report.md")
     if "html" in formats:
+        progress("the viewer")
+        viewer = viewer_section(source, limb_map, sup, ga, a.doc, video)
         with atomic_write(out / "report.html") as f:
-            f.write(html_page(a.doc, out, viewer_section(source, limb_map, sup, ga, a.doc),
-                              maps))
+            f.write(html_page(a.doc, out, viewer, maps))
         a.written.append("report.html")
     if "pdf" in formats:
         pdf_report(a.doc, out, out / "report.pdf")

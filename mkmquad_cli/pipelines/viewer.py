@@ -6,6 +6,11 @@ loop a bout or a stride. Plain canvas and JavaScript (``data/viewer.js``), no li
 The page carries the motion decimated for display only (the numbers of the report are computed on
 every frame): positions in a body frame (forward, up, side), quantized to 16 bits per coordinate,
 at most ``MAX_VALUES`` coordinates, so that a 10-minute clip stays near 2 MB.
+
+A 2-D track in the pixels of a video (a DeepLabCut or SLEAP table with its video beside it, or
+``mkmquad track`` output with ``--video``) is drawn over the video's frames: JPEGs of at most
+``VIDEO_WIDTH`` pixels, at most ``VIDEO_FPS`` a second and ``MAX_VIDEO_BYTES`` in all (a
+10-minute clip keeps one frame every ~2 s), the nearest one under the current frame's keypoints.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import json
 import math
 import warnings
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -24,6 +30,10 @@ from ..core.text import escape
 
 MAX_VALUES = 1_000_000  # coordinates kept for display (x 2 bytes x 4/3 base64: 2.7 MB at most)
 MAX_FPS = 30.0
+VIDEO_WIDTH = 360  # pixels of a kept video frame
+VIDEO_QUALITY = 60  # JPEG quality
+VIDEO_FPS = 10.0  # video frames kept per second at most
+MAX_VIDEO_BYTES = 1_200_000  # JPEG bytes in all (x 4/3 base64)
 
 
 def display_step(n_frames: int, n_points: int, dims: int, fps: float) -> int:
@@ -90,7 +100,69 @@ def display_bones(points, limb_map: LimbMap) -> list[tuple[int, int]]:
     return bones
 
 
-def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict) -> dict:
+def video_of(points, video: str | Path | bool | None = None) -> Path | None:
+    """The video under a 2-D track in its pixels: ``video`` if given (False: none), else the
+    one beside the track file (DeepLabCut's naming, or the file's own stem)."""
+    if video is False or points.dims != 2 or points.units != "px":
+        return None
+    if video:
+        return Path(video)
+    from ..io.tracks import _video_beside  # the reader's own rule (it takes the fps from it)
+
+    return _video_beside(Path(points.source)) if points.source else None
+
+
+def video_payload(video: Path, points) -> dict | None:
+    """Decimated JPEG frames of ``video`` over the track's duration (None if unreadable):
+    {"frames": [base64], "t": [s], "width", "height" (the video's pixels), "name"}."""
+    import cv2
+
+    cap = cv2.VideoCapture(str(video))
+    try:
+        if not cap.isOpened():
+            return None
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        vfps = cap.get(cv2.CAP_PROP_FPS)
+        vfps = vfps if vfps and math.isfinite(vfps) and vfps > 0 else points.fps
+        w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+        if n <= 0 or w <= 0 or h <= 0:
+            return None
+        n = min(n, int(round(points.n_frames / points.fps * vfps)) + 1)
+        scale = min(1.0, VIDEO_WIDTH / w)
+        size = (max(1, round(w * scale)), max(1, round(h * scale)))
+        params = [cv2.IMWRITE_JPEG_QUALITY, VIDEO_QUALITY]
+        ok, img = cap.read()
+        if not ok:
+            return None
+        first = cv2.imencode(".jpg", cv2.resize(img, size, interpolation=cv2.INTER_AREA),
+                             params)[1]
+        keep = max(1, min(n, MAX_VIDEO_BYTES // max(len(first), 1),
+                          math.ceil(n / vfps * VIDEO_FPS)))
+        step = math.ceil(n / keep)
+        frames, times, total = [base64.b64encode(first).decode()], [0.0], len(first)
+        for i in range(step, n, step):
+            if step > 8:  # far apart: seek (the decoder starts at the key frame before)
+                cap.set(cv2.CAP_PROP_POS_FRAMES, i)
+            else:
+                for _ in range(step - 1):
+                    cap.grab()
+            ok, img = cap.read()
+            if not ok:
+                break
+            jpg = cv2.imencode(".jpg", cv2.resize(img, size, interpolation=cv2.INTER_AREA),
+                               params)[1]
+            total += len(jpg)
+            if total > MAX_VIDEO_BYTES:
+                break
+            frames.append(base64.b64encode(jpg).decode())
+            times.append(i / vfps)
+    finally:
+        cap.release()
+    return {"frames": frames, "t": times, "width": w, "height": h, "name": video.name}
+
+
+def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict,
+                   video: str | Path | bool | None = None) -> dict:
     pts = source.points
     step = display_step(pts.n_frames, len(pts.names), pts.dims, pts.fps)
     frames = np.arange(0, pts.n_frames, step)
@@ -107,7 +179,12 @@ def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict) -> dict:
     states = support_states({k: v.stance for k, v in support.limbs.items()}, pts.n_frames)
     feet = [pts.index[limb_map.limbs[k].chain[-1]] for k in LIMBS]
     ground = float(np.nanmedian(xyz[:, feet, 1])) if np.isfinite(xyz[:, feet, 1]).any() else 0.0
+    clip = video_of(pts, video)
+    shown = video_payload(clip, pts) if clip is not None and clip.is_file() else None
+    if shown is not None:  # display coordinates (forward, up) back to the video's pixels
+        shown["to_image"] = basis.T.tolist()
     return {
+        "video": shown,
         "fps": pts.fps, "frames": int(pts.n_frames), "step": int(step), "units": pts.units,
         "names": list(pts.names), "bones": display_bones(pts, limb_map), "feet": feet,
         "chains": {k: [pts.index[n] for n in limb_map.limbs[k].chain] for k in LIMBS},
@@ -127,6 +204,16 @@ def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict) -> dict:
         "transitions": [{"start": int(t["start"]), "end": int(t["end"])}
                         for t in doc["transitions"]],
     }
+
+
+def _how(payload: dict) -> str:
+    v = payload["video"]
+    if v is None:
+        return "drag the skeleton to turn it;"
+    every = (v["t"][1] - v["t"][0]) if len(v["t"]) > 1 else 0.0
+    return (f"the keypoints are drawn over the video {escape(v['name'])} ({len(v['frames'])} "
+            f"frames kept{f', one every {every:.2g} s' if every else ''}: the nearest one is "
+            "shown);")
 
 
 def _round4(v):
@@ -155,16 +242,18 @@ def _clean(obj):
     return obj
 
 
-def viewer_section(source, limb_map: LimbMap, support, ga, doc: dict) -> str:
-    """The viewer's HTML: its controls, the data as inline JSON, the script."""
-    payload = _clean(viewer_payload(source, limb_map, support, ga, doc))
+def viewer_section(source, limb_map: LimbMap, support, ga, doc: dict,
+                   video: str | Path | bool | None = None) -> str:
+    """The viewer's HTML: its controls, the data as inline JSON, the script. ``video``: the
+    video under a 2-D track (`video_of`: default the one beside the track file; False: none)."""
+    payload = _clean(viewer_payload(source, limb_map, support, ga, doc, video))
     script = resources.files("mkmquad_cli").joinpath("data/viewer.js").read_text()
     loops = "".join(f"<option value='b{b['bout']}'>bout {b['bout']}: {escape(b['gait'])}</option>"
                     for b in payload["bouts"])
     return f"""<h2 id='viewer'>Viewer</h2>
 <p><i>The motion played back (decimated to one frame in {payload['step']} for display), the
-footfall strip under it with the cursor; drag the skeleton to turn it, click the strip, a stride
-row or a point of the gait graph to jump.</i></p>
+footfall strip under it with the cursor; {_how(payload)} click the strip, a stride row or a
+point of the gait graph to jump.</i></p>
 <div id='mkm-viewer' style='display:flex;gap:1em;flex-wrap:wrap'>
 <div><canvas id='mkm-skel' width='720' height='360' style='border:1px solid #ccc;cursor:grab'>
 </canvas><br><canvas id='mkm-strip' width='720' height='96' style='border:1px solid #ccc;

@@ -137,3 +137,80 @@ def test_a_stride_row_jumps_to_its_stride_and_play_advances(page):
     drv.execute_script("window.mkmViewer.play(false)")
     st = _state(drv)
     assert 402 <= st["frame"] < 432 and st["frame"] != 402  # moved, looping inside the stride
+
+
+# A 2-D track over its video: the DeepLabCut horse and the video it was made from (shared data,
+# no licence: read from that folder, never copied into the repo).
+BOB = "horse_dlc/20210201 Bob walk_28_1612213393134"
+
+
+@pytest.fixture(scope="module")
+def video_page(tmp_path_factory, browser):
+    from testdata import shared_file
+
+    h5 = shared_file(BOB + "DLC_resnet101_Main_Model_FullResNov1shuffle1_1030000.h5")
+    video = shared_file(BOB + ".avi")
+    out = tmp_path_factory.mktemp("viewer_video")
+    res = CliRunner().invoke(app, ["analyze", str(h5), "-o", str(out), "--format", "html"])
+    assert res.exit_code == 0, res.output
+    browser.get((out / "report.html").as_uri())
+    for _ in range(100):
+        if browser.execute_script("return !!window.mkmViewer"):
+            break
+        time.sleep(0.1)
+    return browser, out / "report.html", video
+
+
+def test_the_keypoints_are_drawn_over_the_video_frame(video_page):
+    """Seek to frame 20: the canvas shows video frame 20 (decoded here with OpenCV, compared
+    pixel by pixel away from the keypoints: it is the picture under the points, letterboxed)
+    and the legs in their colours over it."""
+    import cv2
+    from PIL import Image
+
+    drv, html, video = video_page
+    assert html.stat().st_size < 3_000_000
+    drv.execute_script("window.mkmViewer.seek(20)")
+    for _ in range(50):  # the JPEG decodes asynchronously
+        st = _state(drv)
+        if st["video"]["shown"] != "":
+            break
+        time.sleep(0.1)
+    assert st["video"]["kept"] >= 20 and st["video"]["shown"] == "10"  # one frame in 2 kept
+    errors = [e for e in drv.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+    assert not errors, errors
+    canvas = drv.find_element("id", "mkm-skel")
+    png = canvas.screenshot_as_png
+    shot = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
+    cap = cv2.VideoCapture(str(video))
+    cap.set(cv2.CAP_PROP_POS_FRAMES, 20)
+    ok, frame = cap.read()
+    cap.release()
+    assert ok
+    # The canvas is 720 x 360 inside a 1-px border; the 2208 x 1242 frame fits its height.
+    b = (shot.shape[1] - 720) // 2
+    shot = shot[b:shot.shape[0] - b, b:shot.shape[1] - b]
+    h, w = shot.shape[:2]
+    s = min(w / 2208, h / 1242)
+    fw, fh = round(2208 * s), round(1242 * s)
+    ox, oy = (w - fw) // 2, (h - fh) // 2
+    want = cv2.cvtColor(cv2.resize(frame, (fw, fh), interpolation=cv2.INTER_AREA),
+                        cv2.COLOR_BGR2RGB).astype(float)
+    got = shot[oy:oy + fh, ox:ox + fw]
+    band = slice(int(0.15 * fh), int(0.3 * fh))  # above the horse: sky, trees, no keypoint
+    r = np.corrcoef(got[band].ravel(), want[band].ravel())[0, 1]
+    assert r > 0.9, r
+    assert np.abs(got[band] - want[band]).mean() < 20
+    assert shot[:, : max(ox - 2, 1)].mean() < 10  # letterbox black, outside the picture
+    pixels = _limb_pixels(png)
+    assert sum(n > 15 for n in pixels.values()) >= 3, pixels  # the legs drawn over it
+    keep = os.environ.get("MKMQUAD_VIEWER_VIDEO_SCREENSHOT")
+    if keep:
+        box = drv.find_element("id", "mkm-viewer")
+        drv.execute_script("arguments[0].scrollIntoView()", box)
+        box.screenshot(keep)
+
+
+def test_no_video_frame_without_a_video(page):
+    drv, _ = page
+    assert _state(drv)["video"] is None  # the dog's BVH: the 3-D skeleton as before
