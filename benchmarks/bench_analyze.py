@@ -1,12 +1,16 @@
 """What `analyze` costs on the bundled sample, in CPU time, step by step, against `detect` on the
 same file in the same run (rounds alternated: detect, analyze, detect, analyze, ...).
 
-Run:  python benchmarks/bench_analyze.py [--rounds 3]
+Run:  python benchmarks/bench_analyze.py [--rounds 3] [--against CHECKOUT]
 
 Each command runs in a fresh interpreter (imports included, as a user meets them); CPU time is
-user + system of the child (resource.getrusage). Then one in-process run prints where analyze's
-own time goes (detect, classify, each figure, the report pages), its imports excluded.
-Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="tight").
+user + system of the child (resource.getrusage). Beside them, in the same alternated rounds: the
+imports alone (what analyze imports: the CLI, matplotlib, scipy.signal under detect, the report
+pipeline), the floor under any analyze; with --against, the same analyze run from another
+checkout (e.g. /work/main) for a ratio. Then one in-process run prints where analyze's own time
+goes (detect, classify, each figure, the report pages), its imports excluded.
+Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="tight") and
+written as a palette PNG (plot/common.py).
 """
 
 from __future__ import annotations
@@ -26,10 +30,15 @@ ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "sample_data" / "dog_D1_009_pace_trot.bvh"
 
 
-def child_cpu(args: list[str]) -> float:
+IMPORTS = ("import mkmquad_cli.cli.app, matplotlib.pyplot, scipy.signal, "
+           "mkmquad_cli.pipelines.analyze, mkmquad_cli.pipelines.report")
+
+
+def child_cpu(args: list[str], root: Path = ROOT, module: bool = True) -> float:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    subprocess.run([sys.executable, "-m", "mkmquad_cli", *args], check=True, env=env,
+    env = dict(os.environ, PYTHONPATH=str(root))
+    cmd = [sys.executable, "-m", "mkmquad_cli", *args] if module else [sys.executable, *args]
+    subprocess.run(cmd, check=True, env=env, cwd=root,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -57,17 +66,28 @@ def steps(out: Path) -> list[tuple[str, float]]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--against", type=Path, help="another checkout: its analyze, alternated")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        det, ana = [], []
+        det, ana, imp, other = [], [], [], []
         for r in range(args.rounds):
             det.append(child_cpu(["detect", str(SAMPLE), "--json"]))
             ana.append(child_cpu(["analyze", str(SAMPLE), "-o", f"{tmp}/a{r}"]))
+            imp.append(child_cpu(["-c", IMPORTS], module=False))
+            if args.against:
+                other.append(child_cpu(["analyze", str(SAMPLE), "-o", f"{tmp}/b{r}"],
+                                       root=args.against))
         print(f"CPU time over {args.rounds} alternated rounds (fresh interpreter each):")
-        for name, v in (("detect --json", det), ("analyze (html+md)", ana)):
+        rows = [("detect --json", det), ("analyze (html+md)", ana), ("analyze's imports", imp)]
+        if other:
+            rows.append((f"analyze ({args.against.name})", other))
+        for name, v in rows:
             print(f"  {name:20s} min {min(v):6.2f} s  median {statistics.median(v):6.2f} s  "
                   f"spread {max(v) - min(v):5.2f} s")
-        print(f"  analyze / detect: {min(ana) / min(det):.2f}x (min over min)")
+        print(f"  analyze / detect: {min(ana) / min(det):.2f}x (min over min); analyze's own "
+              f"work past its imports: {min(ana) - min(imp):.2f} s")
+        if other:
+            print(f"  analyze / analyze at {args.against}: {min(ana) / min(other):.2f}x")
         print("\nanalyze in process, by step (CPU s; imports excluded; html+md+pdf):")
         parts = steps(Path(tmp) / "steps")
         for name, t in parts:
@@ -78,6 +98,7 @@ def main() -> None:
         print("SUMMARY " + json.dumps({
             "bench": "analyze", "analyze_cpu_s": round(min(ana), 2),
             "detect_cpu_s": round(min(det), 2), "analyze_over_detect": round(min(ana) / min(det), 2),
+            "imports_cpu_s": round(min(imp), 2),
             "figures_share": round(figs / total, 2), "target_cpu_s": 3.0}))
 
 

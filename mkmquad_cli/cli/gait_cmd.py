@@ -147,7 +147,7 @@ def analyze(
     json_out: Annotated[bool, typer.Option("--json", help="Print the whole report's numbers "
                                            "(report.json) as one JSON document.")] = False,
     video: Annotated[Path | None, typer.Option(
-        "--video", exists=True, dir_okay=False, help="The video a 2-D track (in its pixels) was "
+        "--video", help="The video a 2-D track (in its pixels) was "
         "made from: the viewer draws the keypoints over its frames (default: the video beside "
         "the track file, DeepLabCut's naming or the file's own stem).")] = None,
     no_video: Annotated[bool, typer.Option("--no-video", help="The viewer draws no video "
@@ -182,6 +182,10 @@ def analyze(
             else:
                 raise typer.BadParameter(f"--format {v}: a report is html, md or pdf")
     formats = list(dict.fromkeys(formats)) or ["html", "md"]
+    if video is not None and not video.is_file():
+        from ..core.errors import MkmquadError
+
+        raise MkmquadError("no such video file", video)
     with steps(1 + STEPS, "analyzing") as hook:
         hook("reading")
         src = open_input(file, inputs)

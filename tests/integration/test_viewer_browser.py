@@ -12,6 +12,7 @@ import os
 import shutil
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,6 +93,7 @@ def test_the_skeleton_is_drawn(page):
     drv.execute_script("window.mkmViewer.seek(300)")
     st = _state(drv)
     assert st["drawn"] > 20  # bones and feet actually drawn
+    assert st["video"] is None  # a BVH: the 3-D skeleton, no video frame
     canvas = drv.find_element("id", "mkm-skel")
     png = canvas.screenshot_as_png
     pixels = _limb_pixels(png)
@@ -139,78 +141,93 @@ def test_a_stride_row_jumps_to_its_stride_and_play_advances(page):
     assert 402 <= st["frame"] < 432 and st["frame"] != 402  # moved, looping inside the stride
 
 
-# A 2-D track over its video: the DeepLabCut horse and the video it was made from (shared data,
-# no licence: read from that folder, never copied into the repo).
+# A 2-D track over its video: a synthetic trot filmed by a panning camera (tests/video_track.py,
+# made here: its screenshot is docs/viewer_video.png), and the DeepLabCut horse with the video it
+# was made from (shared data, no licence: read from that folder, never copied into the repo).
 BOB = "horse_dlc/20210201 Bob walk_28_1612213393134"
 
 
-@pytest.fixture(scope="module")
-def video_page(tmp_path_factory, browser):
-    from testdata import shared_file
-
-    h5 = shared_file(BOB + "DLC_resnet101_Main_Model_FullResNov1shuffle1_1030000.h5")
-    video = shared_file(BOB + ".avi")
-    out = tmp_path_factory.mktemp("viewer_video")
-    res = CliRunner().invoke(app, ["analyze", str(h5), "-o", str(out), "--format", "html"])
+def _open(browser, track, out, *extra):
+    res = CliRunner().invoke(app, ["analyze", str(track), "-o", str(out), "--format", "html",
+                                   *extra])
     assert res.exit_code == 0, res.output
     browser.get((out / "report.html").as_uri())
     for _ in range(100):
         if browser.execute_script("return !!window.mkmViewer"):
             break
         time.sleep(0.1)
-    return browser, out / "report.html", video
+    return out / "report.html"
 
 
-def test_the_keypoints_are_drawn_over_the_video_frame(video_page):
-    """Seek to frame 20: the canvas shows video frame 20 (decoded here with OpenCV, compared
-    pixel by pixel away from the keypoints: it is the picture under the points, letterboxed)
-    and the legs in their colours over it."""
+def _frame_under_points(drv, video, frame: int, shown: int, width: int, height: int):
+    """Seek to ``frame``: the canvas shows kept frame ``shown``, and its picture is the video's
+    frame (decoded here with OpenCV, compared pixel by pixel over the top of the picture, where
+    no keypoint is), letterboxed; the legs are drawn over it in their colours."""
     import cv2
     from PIL import Image
 
-    drv, html, video = video_page
-    assert html.stat().st_size < 3_000_000
-    drv.execute_script("window.mkmViewer.seek(20)")
+    drv.execute_script(f"window.mkmViewer.seek({frame})")
     for _ in range(50):  # the JPEG decodes asynchronously
         st = _state(drv)
         if st["video"]["shown"] != "":
             break
         time.sleep(0.1)
-    assert st["video"]["kept"] >= 20 and st["video"]["shown"] == "10"  # one frame in 2 kept
+    assert st["video"]["shown"] == str(shown), st
     errors = [e for e in drv.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
     assert not errors, errors
-    canvas = drv.find_element("id", "mkm-skel")
-    png = canvas.screenshot_as_png
+    png = drv.find_element("id", "mkm-skel").screenshot_as_png
     shot = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
     cap = cv2.VideoCapture(str(video))
-    cap.set(cv2.CAP_PROP_POS_FRAMES, 20)
-    ok, frame = cap.read()
+    cap.set(cv2.CAP_PROP_POS_FRAMES, frame)
+    ok, picture = cap.read()
     cap.release()
     assert ok
-    # The canvas is 720 x 360 inside a 1-px border; the 2208 x 1242 frame fits its height.
-    b = (shot.shape[1] - 720) // 2
+    b = (shot.shape[1] - 720) // 2  # the canvas is 720 x 360 inside a 1-px border
     shot = shot[b:shot.shape[0] - b, b:shot.shape[1] - b]
     h, w = shot.shape[:2]
-    s = min(w / 2208, h / 1242)
-    fw, fh = round(2208 * s), round(1242 * s)
+    s = min(w / width, h / height)
+    fw, fh = round(width * s), round(height * s)
     ox, oy = (w - fw) // 2, (h - fh) // 2
-    want = cv2.cvtColor(cv2.resize(frame, (fw, fh), interpolation=cv2.INTER_AREA),
+    want = cv2.cvtColor(cv2.resize(picture, (fw, fh), interpolation=cv2.INTER_AREA),
                         cv2.COLOR_BGR2RGB).astype(float)
     got = shot[oy:oy + fh, ox:ox + fw]
-    band = slice(int(0.15 * fh), int(0.3 * fh))  # above the horse: sky, trees, no keypoint
-    r = np.corrcoef(got[band].ravel(), want[band].ravel())[0, 1]
-    assert r > 0.9, r
+    band = slice(int(0.08 * fh), int(0.3 * fh))  # the top of the picture: no keypoint there
     assert np.abs(got[band] - want[band]).mean() < 20
-    assert shot[:, : max(ox - 2, 1)].mean() < 10  # letterbox black, outside the picture
+    if want[band].std() > 5:
+        assert np.corrcoef(got[band].ravel(), want[band].ravel())[0, 1] > 0.9
+    if ox > 2:
+        assert shot[:, : ox - 2].mean() < 10  # letterbox black, outside the picture
     pixels = _limb_pixels(png)
     assert sum(n > 15 for n in pixels.values()) >= 3, pixels  # the legs drawn over it
+    return st
+
+
+def test_the_keypoints_are_drawn_over_the_frame_of_a_synthetic_video(tmp_path, browser):
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from video_track import HEIGHT, WIDTH, write_video_track
+
+    track, video = write_video_track(tmp_path / "clip")
+    html = _open(browser, track, tmp_path / "report")
+    assert html.stat().st_size < 3_000_000
+    st = _frame_under_points(browser, video, 60, 20, WIDTH, HEIGHT)  # 30 fps: one in 3 kept
+    assert st["video"]["kept"] >= 40
     keep = os.environ.get("MKMQUAD_VIEWER_VIDEO_SCREENSHOT")
     if keep:
-        box = drv.find_element("id", "mkm-viewer")
-        drv.execute_script("arguments[0].scrollIntoView()", box)
+        box = browser.find_element("id", "mkm-viewer")
+        browser.execute_script("arguments[0].scrollIntoView()", box)
         box.screenshot(keep)
+    _open(browser, track, tmp_path / "none", "--no-video")
+    assert _state(browser)["video"] is None  # --no-video: the points alone
 
 
-def test_no_video_frame_without_a_video(page):
-    drv, _ = page
-    assert _state(drv)["video"] is None  # the dog's BVH: the 3-D skeleton as before
+def test_the_keypoints_are_drawn_over_the_frame_of_the_dlc_horse(tmp_path, browser):
+    from testdata import shared_file
+
+    h5 = shared_file(BOB + "DLC_resnet101_Main_Model_FullResNov1shuffle1_1030000.h5")
+    video = shared_file(BOB + ".avi")
+    html = _open(browser, h5, tmp_path)
+    assert html.stat().st_size < 3_000_000
+    st = _frame_under_points(browser, video, 20, 10, 2208, 1242)  # 15 fps: one in 2 kept
+    assert st["video"]["kept"] >= 20
