@@ -59,10 +59,54 @@ def blend_weights(priorities: np.ndarray, active: np.ndarray, ws: Workspace | No
     return apply(np.divide, w, total, w)
 
 
+#: The leg channels that are half-plane directions: blended weighted by the height of the
+#: joint they place over its axis (`Blending._plane_heights`).
+_PLANES = ("plane_leg", "plane_upper", "plane_distal")
+
+
 class Blending:
     """The step's blends, for `runtime.Crowd` (its state: motion, phase, next_motion, blend_from,
     blend_to, extra_motion, extra_phase, priority, extra_priority; its `_sample`, `_root` and
     `_advance`)."""
+
+    def _plane_heights(self, ws, scalars) -> np.ndarray:
+        """Per plane channel (leg, upper, distal: axis 0), the distance (character units) of
+        the joint the plane places (wrist, elbow, phalanx) from its axis, from the motion's leg
+        scalars: the height of the triangle of sides r1, r2 over a base d. A blend of half-plane
+        directions is weighted by it: where one motion's leg passes straight, its plane flips
+        side (the joint crosses the axis, harmlessly, as it is on it), and a plain mix of the
+        two motions' planes would pass through nothing and swing the joint round in a frame."""
+        shape = scalars.shape[1:]
+        s = np.minimum(scalars, 1.0, out=ws("s", scalars.shape))
+        l4 = self.lengths
+        out = ws("heights", (3,) + shape)
+        # bases and sides: leg (upper+distal)·s3 | upper·s1, distal·s2; upper upper·s1 | l0,
+        # l1; distal distal·s2 | l2, l3
+        base = ws("base", (3,) + shape)
+        np.add(self.upper, self.distal, out=base[0])
+        base[0] *= s[2]
+        np.multiply(self.upper, s[0], out=base[1])
+        np.multiply(self.distal, s[1], out=base[2])
+        r1 = ws("r1", (3,) + shape)
+        r1[0] = base[1]
+        r1[1] = l4[0]
+        r1[2] = l4[2]
+        r2 = ws("r2", (3,) + shape)
+        r2[0] = base[2]
+        r2[1] = l4[1]
+        r2[2] = l4[3]
+        # z = (d² + r1² − r2²) / 2d, height = √max(r1² − z², 0)
+        rr1 = np.multiply(r1, r1, out=r1)
+        z = np.multiply(base, base, out=ws("z", (3,) + shape))
+        z += rr1
+        z -= np.multiply(r2, r2, out=r2)
+        np.maximum(base, 1e-12, out=base)
+        base *= 2.0
+        z /= base
+        np.multiply(z, z, out=z)
+        np.subtract(rr1, z, out=out)
+        np.maximum(out, 0.0, out=out)
+        return np.sqrt(out, out=out)
 
     def _blend_gait_change(self, ws, t, dt, blending, velocity, height, body, legs, stance):
         """During a gait change, the incoming motion takes over the posture (in place) with a
@@ -102,6 +146,15 @@ class Blending:
         height += np.multiply(h_b, w, out=h_b)
         apply(np.multiply, body, keep, body)
         body += apply(np.multiply, body_b, w, body_b)
+        # the planes weighted by the heights of their joints (where blending: elsewhere w = 0
+        # and the planes are the motion's own)
+        h_a = self._plane_heights(ws.sub("heights_a"), legs["leg_scalars"])
+        h_b = self._plane_heights(ws.sub("heights_b"), legs_b["leg_scalars"])
+        for i, k in enumerate(_PLANES):
+            np.copyto(h_a[i], 1.0, where=idle)
+            np.copyto(h_b[i], 1.0, where=idle)
+            apply(np.multiply, legs[k], h_a[i], legs[k])
+            apply(np.multiply, legs_b[k], h_b[i], legs_b[k])
         for k in _LEG_CHANNELS:
             apply(np.multiply, legs[k], keep, legs[k])
             legs[k] += apply(np.multiply, legs_b[k], w, legs_b[k])
@@ -138,6 +191,16 @@ class Blending:
         apply(np.multiply, velocity, wr, velocity)
         height *= wr
         apply(np.multiply, body, wr, body)
+        # the planes weighted by the heights of their joints, for the characters that act
+        acting = ws("acting", (c,), bool)
+        acting[...] = on[0]
+        for k in range(1, k_max):
+            acting |= on[k]
+        idle = np.logical_not(acting, out=acting)
+        h = self._plane_heights(ws.sub("heights"), legs["leg_scalars"])
+        for i, ch in enumerate(_PLANES):
+            np.copyto(h[i], 1.0, where=idle)
+            apply(np.multiply, legs[ch], h[i], legs[ch])
         for ch in _LEG_CHANNELS:
             apply(np.multiply, legs[ch], w[0, 1:], legs[ch])
         best = ws("best", (4, c))
@@ -155,6 +218,10 @@ class Blending:
             root_k, body_k, legs_k, stance_k = self._sample(sw.sub("sample"), m,
                                                             self.extra_phase[k])
             wk = w[k + 1]
+            h = self._plane_heights(sw.sub("heights"), legs_k["leg_scalars"])
+            for i, ch in enumerate(_PLANES):
+                np.copyto(h[i], 1.0, where=idle)
+                apply(np.multiply, legs_k[ch], h[i], legs_k[ch])
             velocity += apply(np.multiply, np.subtract(root_k, before, out=before), wk[0], before)
             h_k = np.take(b.ground, m, out=sw("height", (c,)), mode="clip")
             np.subtract(root_k[1], h_k, out=h_k)

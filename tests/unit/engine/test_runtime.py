@@ -218,3 +218,63 @@ def test_the_girdle_drop_follows_the_need_without_a_jump():
     assert dv.max() <= bound * 1.01
     at_once = np.abs(np.diff(need, 2)).max() / dt
     assert dv.max() < at_once / 3
+
+
+def test_plane_heights_are_the_triangles_heights():
+    """The heights weighting a blend of half-planes, against Heron's formula."""
+    from types import SimpleNamespace
+
+    from mkmquad_cli.core.workspace import Workspace
+    from mkmquad_cli.engine.blending import Blending
+
+    lengths = np.zeros((4, 4, 1))
+    lengths[:, :, 0] = [[2.0], [2.5], [1.5], [1.0]]  # l0..l3 for every leg
+    crowd = SimpleNamespace(lengths=lengths, upper=lengths[0] + lengths[1],
+                            distal=lengths[2] + lengths[3])
+    s = np.zeros((3, 4, 1))
+    s[:, :, 0] = [[0.8], [0.9], [0.75]]
+    h = Blending._plane_heights(crowd, Workspace(), s)
+
+    def heron(base, a, b):
+        p = (base + a + b) / 2
+        return 2 * np.sqrt(max(p * (p - base) * (p - a) * (p - b), 0.0)) / base
+
+    up, dist = 4.5, 2.5
+    assert h[0, 0, 0] == pytest.approx(heron(7.0 * 0.75, up * 0.8, dist * 0.9))
+    assert h[1, 0, 0] == pytest.approx(heron(up * 0.8, 2.0, 2.5))
+    assert h[2, 0, 0] == pytest.approx(heron(dist * 0.9, 1.5, 1.0))
+
+
+def test_a_gait_change_across_a_straight_leg_does_not_swing_the_wrist(bodies):
+    """The sample walk's left fore leg passes straight (its half-plane flips side between two
+    frames); across that moment, inside a walk → trot change, no wrist's velocity changes by
+    more than twice the most the walk or the trot show played alone (a plain mix of the two
+    motions' planes swung the wrist round in a frame: 20 leg lengths/s on dog_slope, 22 here;
+    issue 19)."""
+    from testdata import SAMPLES
+
+    from mkmquad_cli.io.s4d import read_s4d
+
+    scenes = SAMPLES / "scenarios"
+    bank = MotionBank.of({"walk": read_s4d(scenes / "walk_loop.s4d"),
+                          "trot": read_s4d(scenes / "trot_loop.s4d")})
+    p = bank.legs["plane_leg"][:, 0, :bank.length[0]]
+    flip = int(np.flatnonzero(np.einsum("ij,ij->j", p[:, :-1], p[:, 1:]) < 0)[2])
+    legs = bodies[0].generic.legs["LF"].full
+    steps = round(1.5 * FPS)
+
+    def wrist_jumps(motion, change):
+        crowd = Crowd.of(bank, [bodies[0]], Flat(), motion=np.array([motion]))
+        crowd.phase[:] = flip - 30  # the flip half a second in (the walk's frames are 60 Hz)
+        poses = []
+        for k in range(steps):
+            if change and k == 5:  # a change blending from 5 frames in, for 1.2 s
+                crowd.change_gait(0, 1, k / FPS, 0, 0.0, 1.2)
+            poses.append(crowd.step(k / FPS).wrist[:, :, 0].copy())
+        w = np.array(poses)
+        return np.linalg.norm(w[2:] - 2 * w[1:-1] + w[:-2], axis=1) * FPS / legs
+
+    assert bank.fps[0] == FPS
+    alone = max(wrist_jumps(0, False).max(), wrist_jumps(1, False).max())
+    around = wrist_jumps(0, True)[30 - 8:30 + 14]  # the flips at 30 and 36 frames in
+    assert around.max() <= 2.0 * alone, (around.max(axis=0), alone)
