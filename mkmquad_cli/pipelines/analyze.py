@@ -25,8 +25,8 @@ from .info import describe
 
 REPORT_FORMATS = ("html", "md", "pdf")
 #: The most ``progress`` calls `run_analyze` makes (a bar's length): detection's, classifying,
-#: the tables, six figures, the report, the viewer.
-STEPS = 2 + 1 + 1 + 6 + 1 + 1
+#: the tables, six figures, the report, the viewer, the PDF.
+STEPS = 2 + 1 + 1 + 6 + 1 + 1 + 1
 
 
 @dataclass
@@ -86,6 +86,7 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
             f.write(html_page(a.doc, out, viewer, maps))
         a.written.append("report.html")
     if "pdf" in formats:
+        progress("the PDF")
         pdf_report(a.doc, out, out / "report.pdf")
         a.written.append("report.pdf")
     return a
