@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import shutil
 import sys
 import tempfile
@@ -188,6 +189,14 @@ def main() -> None:
               f" {res[n][0][3]:7d} {np.median([x[4] for x in res[n]]) * 1e3:9.3f}")
     print("targets: >= 10,000 characters per core at 60 Hz (<= 1.6 us per character-step); "
           "1 character <= 0.2 ms per step")
+    summary = {"rounds": a.rounds}
+    for n in sizes:
+        st = float(np.median([x[0] for x in res[n]]))
+        summary[str(n)] = {"ms_step": round(st * 1e3, 3), "us_char_step": round(st / n * 1e6, 2),
+                           "chars_core_60hz": round(n * BUDGET / st), "kb_char":
+                           round(res[n][0][2] / 1e3, 1)}
+    summary["targets"] = {"us_char_step": 1.6, "one_char_ms": 0.2}
+    print("SUMMARY " + json.dumps(summary))
 
 
 if __name__ == "__main__":
