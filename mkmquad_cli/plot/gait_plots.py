@@ -182,8 +182,11 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
     leg = ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.73, 0.89), frameon=False,
                     bbox_transform=fig.transFigure,
                     title="marker: gait; colour: time", title_fontsize=7)
-    for h, (_, steady) in zip(leg.legend_handles, groups, strict=False):
-        if steady and hasattr(h, "set_facecolor"):
+    from matplotlib.collections import Collection
+
+    marks = [h for h in leg.legend_handles if isinstance(h, Collection)]  # not the lines
+    for h, (_, steady) in zip(marks, groups, strict=False):
+        if steady:  # the marker's shape in grey: its colour is the time, not the gait
             h.set_facecolor("0.6")
     pts = []
     if placed:
