@@ -2,8 +2,9 @@
 end_s`` (half-open frame intervals; ``start_s``/``end_s`` are those frames in seconds) and, where
 the detector gave them, ``touchdown_s, lift_off_s``: the support's touchdown and lift-off in
 continuous time (sub-frame, the same values as `detect --json`; blank where the support runs
-into the clip's edge, which is no event). `detect -o` writes it; `classify` reads it (the
-frames; the event columns are optional), so a footfall table from another tool
+into the clip's edge, which is no event). `detect -o` writes it; `classify` reads it (with the
+event columns when they are there, so that classifying the table gives what classifying the
+file gives; without them the frames are the events), so a footfall table from another tool
 (hand-labelled, a pressure walkway) can be classified directly."""
 
 from __future__ import annotations
@@ -84,6 +85,22 @@ def read_support_table(path: str | Path) -> tuple[dict[str, list[tuple[int, int]
         if ok.any():
             fps = float((frames[ok] / secs[ok]).median())
     return out, fps
+
+
+def read_support_events(path: str | Path, fps: float) -> Events | None:
+    """The table's continuous touchdown and lift-off per limb, in frames at ``fps``, in the
+    order of `read_support_table`'s intervals (NaN where blank); None when the table has no
+    event columns (a footfall table from another tool: its frames are the events)."""
+    df = pd.read_csv(Path(path))
+    if not all(c in df.columns for c in EVENT_COLUMNS):
+        return None
+    out: Events = {}
+    for k in LIMBS:
+        rows = df[df["limb"].astype(str).str.strip() == k]
+        order = np.lexsort((rows["end_frame"].to_numpy(), rows["start_frame"].to_numpy()))
+        out[k] = tuple(pd.to_numeric(rows[c], errors="coerce").to_numpy(float)[order] * fps
+                       for c in EVENT_COLUMNS)
+    return out
 
 
 def looks_like_support_table(path: str | Path) -> bool:

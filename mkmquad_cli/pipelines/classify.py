@@ -45,10 +45,12 @@ def classify_detection(det: Detection, params: GaitParams = GaitParams()) -> Gai
                         events={k: (v.touchdown_t, v.lift_off_t) for k, v in sup.limbs.items()})
 
 
-def classify_table(intervals: dict, fps: float, params: GaitParams = GaitParams()) -> GaitAnalysis:
-    """Gaits of a footfall table (no positions: no speed)."""
+def classify_table(intervals: dict, fps: float, params: GaitParams = GaitParams(),
+                   events: dict | None = None) -> GaitAnalysis:
+    """Gaits of a footfall table (no positions: no speed); ``events``: its continuous touchdown
+    and lift-off times (frames) per limb, when the table has them."""
     n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
-    return analyze_gait(intervals, fps, n, params=params)
+    return analyze_gait(intervals, fps, n, params=params, events=events)
 
 
 def _kinematics(det: Detection) -> dict | None:
@@ -138,7 +140,11 @@ def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
         Supports per limb, fps, frames, the `GaitAnalysis`, and the detection (None for a
         table).
     """
-    from ..io.support_table import looks_like_support_table, read_support_table
+    from ..io.support_table import (
+        looks_like_support_table,
+        read_support_events,
+        read_support_table,
+    )
 
     path = Path(path)
     if path.is_file() and looks_like_support_table(path):
@@ -149,7 +155,8 @@ def footfalls(path: str | Path, inputs: InputOptions = InputOptions(),
         if not rate:
             raise MkmquadError("the support table has no times: pass --fps", path)
         n = max((b for ivs in intervals.values() for _, b in ivs), default=0)
-        return Footfalls(intervals, rate, n, classify_table(intervals, rate, params))
+        events = read_support_events(path, rate)
+        return Footfalls(intervals, rate, n, classify_table(intervals, rate, params, events))
     progress("reading")
     src = open_input(path, inputs)
     det = run_detect(src, limb_map_of(src, inputs), detection, progress=progress)

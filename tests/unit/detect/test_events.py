@@ -43,7 +43,7 @@ def test_a_resting_foot_at_its_level_does_not_move_the_event():
 @pytest.mark.slow
 def test_support_table_carries_the_continuous_events(tmp_path):
     # `detect -o` wrote whole frames only; the table now adds each support's touchdown and
-    # lift-off in seconds (the JSON's values; blank at a clip edge), and classify still reads it.
+    # lift-off in seconds (the JSON's values; blank at a clip edge), and classify reads them.
     import json
 
     import pandas as pd
@@ -74,8 +74,17 @@ def test_support_table_carries_the_continuous_events(tmp_path):
         inside = rows.touchdown_s.dropna().to_numpy()
         err = np.abs(inside[:, None] - true[None, :]).min(axis=1)
         assert np.median(err) < 0.5 / 30
-    r = runner.invoke(app, ["classify", str(tmp_path / "s.csv"), "--json"])
-    assert r.exit_code == 0, r.output
+    # classify reads the events back: the table gives the strides the file gives (β, D from
+    # the continuous times; from the frames they differed)
+    by = {}
+    for name in ("t.bvh", "s.csv"):
+        r = runner.invoke(app, ["classify", str(tmp_path / name), "--json"])
+        assert r.exit_code == 0, r.output
+        out = json.loads(r.output[r.output.index("{"):])
+        by[name] = [(st["start_s"], st["beta"], st["limb_phase"]) for st in out["strides"]]
+    assert len(by["s.csv"]) == len(by["t.bvh"]) > 0
+    np.testing.assert_allclose(np.array(by["s.csv"], float), np.array(by["t.bvh"], float),
+                               atol=1e-4)
 
 
 def _contact_trace(settle_last: float):
