@@ -21,6 +21,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # the tests' helpers (tiers, testdata)
 sys.path.insert(0, str(ROOT / "tests" / "unit" / "detect"))
 
 from test_support import boundary_errors, detect, f1  # noqa: E402  (the tests' own scoring)
