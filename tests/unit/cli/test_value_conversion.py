@@ -10,11 +10,13 @@ from pathlib import Path
 import pytest
 import typer.main
 from testdata import DOG_SAMPLE
-from typer._click import Context
-from typer.core import build_runtime_param
 
-from mkmquad_cli.cli.app import app
-from mkmquad_cli.cli.coerce import plain_runtime_param
+pytest.importorskip("typer._coercion", reason="a typer without its pydantic conversion layer")
+from typer._click import Context  # noqa: E402
+from typer.core import build_runtime_param  # noqa: E402
+
+from mkmquad_cli.cli.app import app  # noqa: E402
+from mkmquad_cli.cli.coerce import plain_runtime_param  # noqa: E402
 
 NUMBERS = ["1", "1.5", " 2 ", "2.0", "3.000", "1e3", "1E3", "inf", "-inf", "Infinity", "nan",
            "NaN", "1_000", "1__0", "_1", "+3", "-0", "0", "0.001", "0.0009", "0x10", "\uff11",
