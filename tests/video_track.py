@@ -48,7 +48,8 @@ def write_video_track(folder: str | Path, strides: int = 6, fps: float = 30.0) -
             img = np.empty((HEIGHT, WIDTH, 3), np.uint8)
             img[: int(ground_y)] = (235, 215, 190)  # sky (BGR)
             img[int(ground_y):] = (90, 140, 110)  # grass
-            for k in range(-2, 60):  # a post every 40 cm, going by as the camera pans
+            first = int(np.floor((pan[f] - WIDTH / 2 / scale) / 40.0)) - 1
+            for k in range(first, first + int(WIDTH / scale / 40.0) + 3):  # a post every 40 cm
                 x = int(round((k * 40.0 - pan[f]) * scale + WIDTH / 2))
                 if -10 <= x <= WIDTH + 10:
                     cv2.rectangle(img, (x - 3, int(ground_y - 45)), (x + 3, int(ground_y + 4)),

@@ -16,12 +16,15 @@
   const P = D.n_points, F = D.n_display;
   const legOf = new Int8Array(P).fill(-1);
   D.limbs.forEach((k, j) => D.chains[k].forEach((p) => { legOf[p] = j; }));
+  const C = D.coords;  // 3, or 2 for a 2-D track (no side coordinate stored: it is 0)
   function point(fd, p) {
-    const o = ((fd * P + p) * 3) * 2;
+    const o = ((fd * P + p) * C) * 2;
     const qx = rawPos.getInt16(o, true);
     if (qx === -32768) return null;
-    const q = [qx, rawPos.getInt16(o + 2, true), rawPos.getInt16(o + 4, true)];
-    return q.map((v, i) => D.lo[i] + (v + 32767) * D.scale[i]);
+    const v = [D.lo[0] + (qx + 32767) * D.scale[0],
+      D.lo[1] + (rawPos.getInt16(o + 2, true) + 32767) * D.scale[1], 0];
+    if (C === 3) v[2] = D.lo[2] + (rawPos.getInt16(o + 4, true) + 32767) * D.scale[2];
+    return v;
   }
   // Body size for the zoom: the median spread of a frame's points over a few frames.
   function spread(fd) { let lo = Infinity, hi = -Infinity;

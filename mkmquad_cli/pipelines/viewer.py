@@ -10,7 +10,7 @@ at most ``MAX_VALUES`` coordinates, so that a 10-minute clip stays near 2 MB.
 A 2-D track in the pixels of a video (a DeepLabCut or SLEAP table with its video beside it, or
 ``mkmquad track`` output with ``--video``) is drawn over the video's frames: JPEGs of at most
 ``VIDEO_WIDTH`` pixels, at most ``VIDEO_FPS`` a second and ``MAX_VIDEO_BYTES`` in all (a
-10-minute clip keeps one frame every ~2 s), the nearest one under the current frame's keypoints.
+10-minute clip keeps one frame every few seconds), the nearest one under the current frame's keypoints.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ MAX_FPS = 30.0
 VIDEO_WIDTH = 360  # pixels of a kept video frame
 VIDEO_QUALITY = 60  # JPEG quality
 VIDEO_FPS = 10.0  # video frames kept per second at most
-MAX_VIDEO_BYTES = 1_200_000  # JPEG bytes in all (x 4/3 base64)
+MAX_VIDEO_BYTES = 800_000  # JPEG bytes in all (x 4/3 base64)
 
 
 def display_step(n_frames: int, n_points: int, dims: int, fps: float) -> int:
@@ -167,12 +167,10 @@ def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict,
     step = display_step(pts.n_frames, len(pts.names), pts.dims, pts.fps)
     frames = np.arange(0, pts.n_frames, step)
     basis = _basis(pts)
-    xyz = pts.positions[frames] @ basis.T  # (F, P, 2 or 3) forward, up[, side]
-    if xyz.shape[-1] == 2:
-        xyz = np.concatenate([xyz, np.zeros(xyz.shape[:-1] + (1,))], axis=-1)
-    ok = np.isfinite(xyz).all(axis=-1)
-    lo = np.nanmin(xyz[ok], axis=0) if ok.any() else np.zeros(3)
-    hi = np.nanmax(xyz[ok], axis=0) if ok.any() else np.ones(3)
+    xyz = pts.positions[frames] @ basis.T  # (F, P, 2 or 3) forward, up[, side]: as many as
+    ok = np.isfinite(xyz).all(axis=-1)  # the data has (a 2-D track stores no side)
+    lo = np.nanmin(xyz[ok], axis=0) if ok.any() else np.zeros(pts.dims)
+    hi = np.nanmax(xyz[ok], axis=0) if ok.any() else np.ones(pts.dims)
     scale = np.where(hi - lo > 0, (hi - lo) / 65534.0, 1.0)
     q = np.full(xyz.shape, -32768, np.int32)
     q[ok] = np.round((xyz[ok] - lo) / scale - 32767).astype(np.int32)
@@ -186,6 +184,7 @@ def viewer_payload(source, limb_map: LimbMap, support, ga, doc: dict,
     return {
         "video": shown,
         "fps": pts.fps, "frames": int(pts.n_frames), "step": int(step), "units": pts.units,
+        "coords": int(pts.dims),
         "names": list(pts.names), "bones": display_bones(pts, limb_map), "feet": feet,
         "chains": {k: [pts.index[n] for n in limb_map.limbs[k].chain] for k in LIMBS},
         "limbs": list(LIMBS), "lo": lo.tolist(), "scale": scale.tolist(), "ground": ground,
