@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..core.gait_types import STATE_BITS
+from ..core.limbs import LIMBS
 from ..core.normalized import NormalizedMotion
 from ..encode.leg_geometry import components
 
@@ -29,8 +31,12 @@ class MotionBank:
     legs: dict[str, np.ndarray]  # channel -> (3, 4, N)
     support: np.ndarray  # (4, N) bool, stance
     to_touchdown: np.ndarray | None = None  # (4, N) frames from each frame to the next stance
+    masks: np.ndarray | None = None  # (N,) each frame's support state (core.gait_types bits)
 
     def __post_init__(self):
+        if self.masks is None:  # the gait commands look the states up (pipelines.animate)
+            bits = np.array([STATE_BITS[k] for k in LIMBS], np.int64)
+            self.masks = bits @ self.support.astype(np.int64)
         if self.to_touchdown is None:
             self.to_touchdown = np.zeros(self.support.shape)
             for s0, n in zip(self.start, self.length, strict=True):

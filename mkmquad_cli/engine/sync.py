@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -23,7 +24,7 @@ from scipy.interpolate import CubicHermiteSpline
 from ..core.gait_types import STATE_BITS, state_name
 from ..core.limbs import LIMBS
 from ..core.vocabulary import gaits
-from ..gait.automata import canonical_cycle
+from ..gait.automata import canonical_cycle as _canonical_cycle
 
 # --------------------------------------------------------------------------- biped reference
 
@@ -138,6 +139,13 @@ def combined_states(motions: list[BipedMotion], played: list[Played], times: np.
 
 # --------------------------------------------------------------------------- quadruped gaits
 
+@functools.cache
+def canonical_cycle(gait: str) -> tuple[tuple[int, float], ...]:
+    """`gait.automata.canonical_cycle`, computed once per gait (a gait command asks for it
+    three times: it was two thirds of a command's time)."""
+    return tuple(_canonical_cycle(gait))
+
+
 FORE = STATE_BITS["LF"] | STATE_BITS["RF"]
 HIND = STATE_BITS["LH"] | STATE_BITS["RH"]
 
@@ -187,6 +195,7 @@ def exit_state(gait: str) -> int:
     return max(range(len(cyc)), key=lambda i: (_count(cyc[i][0], HIND), cyc[i][1], -i))
 
 
+@functools.lru_cache(maxsize=4096)  # a crowd's commands repeat (motion pairs × frames)
 def plan_transition(from_gait: str, to_gait: str, phase: float, period_from_s: float,
                     period_to_s: float) -> Transition:
     """The support states from ``phase`` (fraction of the old gait's stride) into the new gait.

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.gait_types import STATE_BITS
 from ..core.limbs import LIMBS
 from ..core.motion import Motion
 from ..encode.normalize import encode
@@ -65,8 +64,7 @@ def motion_gait(bank: MotionBank, m: int) -> str | None:
 
 
 def _masks(bank: MotionBank, m: int) -> np.ndarray:
-    sup = bank.support[:, bank.start[m]:bank.start[m] + bank.length[m]]
-    return sum(sup[j].astype(np.int64) * STATE_BITS[k] for j, k in enumerate(LIMBS))
+    return bank.masks[bank.start[m]:bank.start[m] + bank.length[m]]
 
 
 def _first(masks: np.ndarray, want: int, after: int) -> int | None:
