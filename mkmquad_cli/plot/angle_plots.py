@@ -53,8 +53,9 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
     # A line style per bout: four at most (the longest, in time order), else the lines merge.
     keep = sorted(sorted(range(total), key=lambda i: -curves[i].strides)[:len(STYLES)])
     curves = [curves[i] for i in keep]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
-    fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.15)
+    # Left and right limbs of a girdle on one scale (compared at a glance; one y label a row).
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True, sharey="row")
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.06)
     longest = max(range(len(curves)), key=lambda i: curves[i].strides)
     seen_joints: dict[str, str] = {}
     for ax, limb in zip(axes.ravel(), ("LF", "RF", "LH", "RH"), strict=True):
@@ -74,7 +75,8 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
                 ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.12, lw=0)
         ax.set_title(f"{limb} ({'fore' if limb.endswith('F') else 'hind'} limb)", fontsize=9,
                      loc="left")
-        ax.set_ylabel("joint angle (°, 180 = straight)", fontsize=8)
+        if limb.startswith("L"):
+            ax.set_ylabel("joint angle (°, 180 = straight)", fontsize=8)
         ax.tick_params(labelsize=8)
         ax.set_xlim(0, 100)
     for ax in axes[-1]:
