@@ -11,6 +11,7 @@ speed and spatial parameters from the positions); the best of each is compared, 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 import time
@@ -51,6 +52,12 @@ def main() -> None:
     print(f"  detect    {det_t:6.2f} s CPU")
     print(f"  classify  {cls_t:6.2f} s CPU  ({1e3 * cls_t / max(len(ga.strides), 1):.2f} ms per stride)")
     print(f"  classify / detect = {cls_t / det_t:.2f} (target <= 2)")
+    print("SUMMARY " + json.dumps({"frames": args.frames, "rounds": args.rounds,
+                                   "strides": len(ga.strides),
+                                   "detect_cpu_s": round(det_t, 2),
+                                   "classify_cpu_s": round(cls_t, 2),
+                                   "classify_over_detect": round(cls_t / det_t, 2),
+                                   "target": 2.0}))
 
 
 if __name__ == "__main__":

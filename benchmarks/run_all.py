@@ -32,6 +32,9 @@ BENCHMARKS = {
                          "numpy, pandas'`, fresh processes", [], ["--quick"]),
     "bench_detect.py": ("support detection against parse + FK of the same file, alternated; peak "
                         "RSS of detection", [], ["--frames", "50000", "--rounds", "3"]),
+    "bench_classify.py": ("classify (strides, gaits, bouts, spatial parameters) against "
+                          "detection on an hour at 60 fps, alternated, CPU; target <= 2x",
+                          [], ["--frames", "50000", "--rounds", "2"]),
     "bench_encode.py": ("encode, S4D write/read, reconstruction and a retarget, against parsing "
                         "the same BVH, alternated; encode's peak RSS and tracemalloc peak",
                         [], ["--frames", "50000"]),
