@@ -1,11 +1,53 @@
-"""Despiking of pose tracks and smoothed velocities (Savitzky-Golay derivatives), row by row."""
+"""Despiking of pose tracks and smoothed velocities (Savitzky-Golay derivatives), row by row.
+
+The Savitzky-Golay first derivative of a local quadratic is written here in numpy
+(`savgol_deriv_coeffs`, `savgol_deriv`: the same numbers as scipy.signal's ``savgol_coeffs`` and
+``savgol_filter(..., mode="interp")``, tested against them): importing scipy.signal costs ~2.3 s
+of CPU (it pulls scipy.stats, scipy.spatial, scipy.interpolate), paid by every detect, classify
+and analyze for three lines of least squares.
+"""
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import savgol_coeffs, savgol_filter
 
 from .foot_points import BLOCK_FRAMES
+
+
+def savgol_deriv_coeffs(window: int, delta: float) -> np.ndarray:
+    """The taps of the Savitzky-Golay first derivative (polynomial order 2, odd ``window``) at
+    the window's centre, in dot order (``coeffs @ x[i - h:i + h + 1]``): by symmetry the
+    quadratic term drops out and the tap at offset k is k / (Σ k²) / delta."""
+    h = window // 2
+    k = np.arange(-h, h + 1, dtype=float)
+    return k / (k @ k) / delta
+
+
+def savgol_deriv(x: np.ndarray, window: int, delta: float) -> np.ndarray:
+    """The Savitzky-Golay first derivative (order 2) of each row of ``x`` (rows, n), as
+    ``scipy.signal.savgol_filter(x, window, 2, deriv=1, delta=delta, axis=-1)``: the taps inside,
+    and at each end the derivative of the quadratic fitted to the first (last) ``window``
+    samples, at the ``window // 2`` samples nearer the end ("interp" mode)."""
+    n, h = x.shape[-1], window // 2
+    coeffs = savgol_deriv_coeffs(window, delta)
+    out = np.empty(x.shape)
+    body = out[..., h:n - h]
+    body[...] = 0.0
+    term = np.empty(body.shape)
+    for i, c in enumerate(coeffs):
+        if i != h:  # the centre tap is zero
+            body += np.multiply(x[..., i:i + n - 2 * h], c, out=term)
+    t = np.arange(window, dtype=float)
+    vander = np.stack([np.ones(window), t, t * t], axis=1)  # (window, 3)
+    fit = np.linalg.pinv(vander)  # (3, window): least-squares coefficients of each end
+    for ends, at in ((x[..., :window], np.arange(h)), (x[..., n - window:], np.arange(h + 1, window))):
+        a = ends @ fit.T  # (rows, 3): c0 + c1 t + c2 t²
+        d = (a[..., 1:2] + 2 * a[..., 2:3] * at) / delta
+        if at[0] == 0:
+            out[..., :h] = d
+        else:
+            out[..., n - h:] = d
+    return out
 
 
 def despike_tracks(pos: np.ndarray, conf: np.ndarray) -> np.ndarray:
@@ -56,7 +98,7 @@ def velocity_rows(p: np.ndarray, fps: float, smooth_s: float) -> np.ndarray:
         out[:, 0] = (-3 * filled[:, 0] + 4 * filled[:, 1] - filled[:, 2]) * (fps / 2)
         out[:, -1] = (3 * filled[:, -1] - 4 * filled[:, -2] + filled[:, -3]) * (fps / 2)
     else:
-        out = savgol_filter(filled, window, 2, deriv=1, delta=1.0 / fps, axis=-1)
+        out = savgol_deriv(filled, window, 1.0 / fps)
     if gaps.any():
         out[gaps] = np.where(np.isfinite(p[gaps]), out[gaps], np.nan)
     return out
@@ -88,9 +130,8 @@ def picked_velocity(coords: np.ndarray, columns: np.ndarray, picked: np.ndarray,
 
     if n < 2 * window or not complete:
         return np.ascontiguousarray(chosen_of(filtered(coords), columns))
-    coeffs = savgol_coeffs(window, 2, deriv=1, delta=1.0 / fps, use="dot")
-    # the centre tap of a derivative is zero (lstsq leaves ~1e-15 there: a whole pass for it)
-    taps = [i for i in range(window) if abs(coeffs[i]) > 1e-9 * np.abs(coeffs).max()]
+    coeffs = savgol_deriv_coeffs(window, 1.0 / fps)
+    taps = [i for i in range(window) if i != half]  # the centre tap of a derivative is zero
     inner = n - 2 * half
     out = np.empty(picked.shape)
     body = out[..., half:n - half]
