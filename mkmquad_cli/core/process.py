@@ -20,3 +20,68 @@ def die_with_parent(parent: int) -> None:
         return
     if os.getppid() != parent:  # the parent died before the request was made
         os._exit(137)
+
+
+def run_forked(fn, args: tuple = (), seconds: float | None = None) -> tuple[str, object]:
+    """``fn(*args)`` in a forked child (copy-on-write: no imports again, milliseconds), its
+    result sent back pickled by the child (our own pickle, never a file's). Returns
+    ``("ok", result)``, ``("timeout", seconds)`` when it ran past ``seconds`` (the child is
+    killed), ``("died", "SIGSEGV")`` when the child ended without a result (a native crash, out
+    of memory), or ``("raised", "ValueError: its first line")`` for an exception ``fn`` did
+    not catch. Where there is no ``fork`` (Windows) ``fn`` runs in this process, unbounded.
+
+    The one mechanism behind native parsers' isolation (`io.isolated`) and a Dask batch's
+    files (`pipelines.batch_run`)."""
+    if not hasattr(os, "fork"):
+        return "ok", fn(*args)
+    import faulthandler
+    import pickle
+    import select
+    import time
+
+    parent = os.getpid()
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: run, send, leave without running the parent's cleanup
+        try:
+            os.close(read_end)
+            die_with_parent(parent)
+            faulthandler.disable()  # a crash is the parent's one line, not a stack dump
+            try:
+                result = ("ok", fn(*args))
+            except BaseException as e:  # sent back as text: it may not pickle
+                text = str(e).strip().splitlines()
+                result = ("raised", f"{type(e).__name__}: {text[0][:200] if text else ''}")
+            with os.fdopen(write_end, "wb") as f:
+                pickle.dump(result, f, protocol=pickle.HIGHEST_PROTOCOL)
+        finally:
+            os._exit(0)
+    os.close(write_end)
+    chunks, end, finished = [], None if seconds is None else time.monotonic() + seconds, False
+    try:
+        while True:
+            left = None if end is None else end - time.monotonic()
+            if left is not None and (left <= 0 or not select.select([read_end], [], [], left)[0]):
+                return "timeout", seconds
+            block = os.read(read_end, 1 << 20)
+            if not block:
+                break
+            chunks.append(block)
+        finished = True
+    finally:
+        os.close(read_end)
+        if not finished:  # past the deadline, or interrupted (Ctrl-C): the child goes too
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+    _, status = os.waitpid(pid, 0)
+    try:
+        if chunks:
+            return pickle.loads(b"".join(chunks))
+    except Exception:  # a child killed mid-write
+        pass
+    if os.WIFSIGNALED(status):
+        try:
+            return "died", signal.Signals(os.WTERMSIG(status)).name
+        except ValueError:
+            return "died", f"signal {os.WTERMSIG(status)}"
+    return "died", f"exit status {os.WEXITSTATUS(status)}"

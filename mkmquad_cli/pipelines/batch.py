@@ -23,6 +23,7 @@ from ..core.errors import MkmquadError
 from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
 from ..io.atomic import atomic_path, atomic_write
+from ..io.csv_safe import to_csv
 from .batch_run import run_dask, run_local
 from .load import InputOptions
 
@@ -71,6 +72,25 @@ def part_name(path: Path, options: BatchOptions) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()[:24] + ".json"
+
+
+#: What `process_file` imports, per task: imported once by `warm_up` in the process the files
+#: are forked from, so that no child pays for them (seconds per file on a loaded machine).
+WARM = {"detect": ("mkmquad_cli.pipelines.load", "mkmquad_cli.pipelines.detect",
+                   "mkmquad_cli.io.support_table", "scipy.signal", "scipy.ndimage",
+                   "scipy.interpolate")}
+WARM["classify"] = WARM["detect"] + ("mkmquad_cli.pipelines.classify",
+                                     "mkmquad_cli.io.stride_table")
+WARM["analyze"] = WARM["classify"] + ("mkmquad_cli.pipelines.analyze", "mkmquad_cli.plot")
+WARM["encode"] = WARM["detect"] + ("mkmquad_cli.pipelines.encode", "mkmquad_cli.io.s4d")
+
+
+def warm_up(options: BatchOptions, outdir: str | None = None) -> None:
+    """Import what `process_file` will for ``options.task`` (a no-op the second time)."""
+    import importlib
+
+    for name in WARM.get(options.task, ()):
+        importlib.import_module(name)
 
 
 def process_file(path: str, options: BatchOptions, outdir: str) -> dict:
@@ -232,6 +252,7 @@ def run_batch(files: list[Path], options: BatchOptions, output: str | Path,
         if scheduler is None:
             import os
 
+            warm_up(options)
             run_local(todo, process_file, (options, str(outdir)), workers or os.cpu_count() or 1,
                       file_timeout, keep)
         else:
@@ -256,7 +277,8 @@ def _run_dask(todo, options, outdir, scheduler, keep, file_timeout, warn) -> Non
     except OSError as e:
         raise MkmquadError(f"cannot reach the Dask scheduler at {scheduler} ({e})") from None
     try:
-        run_dask(client, todo, process_file, (options, str(outdir)), file_timeout, keep, warn)
+        run_dask(client, todo, process_file, (options, str(outdir)), file_timeout, keep, warn,
+                 warm=warm_up)
     finally:
         client.close()
 
@@ -288,7 +310,7 @@ def _write_tables(results: list[dict], output: Path) -> None:
         df = pd.DataFrame(table)
         if output.suffix.lower() == ".csv":
             with atomic_write(path, "w", newline="") as f:
-                df.to_csv(f, index=False)
+                to_csv(df, f)
         else:
             import pyarrow as pa
             import pyarrow.parquet as pq

@@ -7,11 +7,14 @@ runs past ``file_timeout``, is killed and the file tried once more; a second fai
 recorded as the file's error ("worker died reading this file (SIGSEGV)", "timed out after 60 s")
 and the batch goes on.
 
-On Dask the scheduler restarts a dead worker and reschedules its task (as many times as its own
-``distributed.scheduler.allowed-failures`` says); when it gives up (``KilledWorker``) the file
-is recorded the same way. A file processing past ``file_timeout`` has its worker restarted (a
-running Python thread cannot be stopped otherwise) and is recorded as timed out. When no worker
-is connected at all, a warning says so, and what the batch waits for, every ``warn_after`` s.
+On Dask each task does the same inside its worker: it runs its file in a child forked from the
+worker (`core.process.run_forked`, the mechanism native parsers are isolated with), with the
+``file_timeout`` deadline, and tries it once more when the child dies or runs past it; a second
+failure is the file's error, with the same messages. A file therefore never kills a worker, and
+the retry count is exactly one whatever the scheduler's ``distributed.scheduler.allowed-failures``
+says (that count still applies to workers lost for other reasons: their ``KilledWorker`` is
+recorded as the file's error too). When no worker is connected at all, a warning says so, and
+what the batch waits for, every ``warn_after`` s.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from ..core.process import die_with_parent
+from ..core.process import die_with_parent, run_forked
 
 #: Seconds without progress on Dask before the batch says what it is waiting for.
 DASK_WARN_AFTER_S = 30.0
@@ -103,17 +106,40 @@ def run_local(todo: list[Path], task: Callable, args: tuple, workers: int,
                            now - t0)
 
 
+def isolated_task(task: Callable, path: str, args: tuple, file_timeout: float | None,
+                  warm: Callable | None = None) -> dict:
+    """On a Dask worker: ``task(path, *args)`` in a forked child with the deadline, once more if
+    the child dies or runs past it, then the file's error (the worker itself never dies).
+    ``warm(*args)`` first, in the worker: the imports every child then inherits."""
+    if warm is not None:
+        warm(*args)
+    seconds = 0.0
+    for _attempt in range(2):
+        t0 = time.monotonic()
+        how, result = run_forked(task, (path, *args), file_timeout)
+        seconds = time.monotonic() - t0
+        if how == "ok":
+            return result
+        if how == "raised":  # a bug, not the file's damage: not tried again
+            return failure(path, "internal error", result, seconds)
+    if how == "died":
+        return failure(path, "WorkerDied", f"worker died reading this file ({result}), twice",
+                       seconds)
+    return failure(path, "Timeout", f"timed out after {file_timeout:g} s, twice", seconds)
+
+
 def run_dask(client, todo: list[Path], task: Callable, args: tuple,
              file_timeout: float | None, keep: Callable[[dict], None],
-             warn: Callable[[str], None], warn_after: float | None = None) -> None:
-    """The same on a Dask client: every file's result kept, whatever happens to the workers."""
+             warn: Callable[[str], None], warn_after: float | None = None,
+             warm: Callable | None = None) -> None:
+    """The same on a Dask client: every file's result kept, whatever happens to the workers
+    (each file forked from its worker by `isolated_task`, after ``warm``)."""
     from dask.distributed import wait
 
     warn_after = warn_after or DASK_WARN_AFTER_S
-    futures = {client.submit(task, str(f), *args, pure=False,
+    futures = {client.submit(isolated_task, task, str(f), args, file_timeout, warm, pure=False,
                              key=f"mkmquad-{i}-{Path(f).name}"): str(f)
                for i, f in enumerate(todo)}
-    started: dict[str, float] = {}
     idle_since = time.monotonic()
     warned_at = 0.0
     while futures:
@@ -126,8 +152,6 @@ def run_dask(client, todo: list[Path], task: Callable, args: tuple,
             path = futures.pop(fut)
             keep(_result(fut, path))
             idle_since = now
-        if file_timeout:
-            _restart_hung(client, futures, started, file_timeout, keep, now)
         if futures and now - idle_since > warn_after and now - warned_at > warn_after:
             warned_at = now
             warn(_waiting(client, len(futures)))
@@ -141,29 +165,6 @@ def _result(fut, path: str) -> dict:
         why = "worker died reading this file" if name == "KilledWorker" else "the task failed"
         return failure(path, "WorkerDied" if name == "KilledWorker" else name,
                        f"{why} ({name}: {str(e).splitlines()[0][:160] if str(e) else ''})")
-
-
-def _restart_hung(client, futures: dict, started: dict, timeout: float, keep, now: float):
-    """Files processing for longer than ``timeout``: their worker restarted, the file kept as
-    timed out (the scheduler would otherwise run it again elsewhere)."""
-    try:
-        processing = client.processing()
-    except Exception:  # the scheduler is gone: nothing to learn this round
-        return
-    by_key = {f.key: f for f in futures}
-    for worker, keys in processing.items():
-        for key in keys:
-            started.setdefault(key, now)
-            fut = by_key.get(key)
-            if fut is not None and now - started[key] > timeout:
-                path = futures.pop(fut)
-                fut.cancel()
-                keep(failure(path, "Timeout", f"timed out after {timeout:g} s (its Dask "
-                                             f"worker {worker} restarted)", now - started[key]))
-                try:
-                    client.restart_workers([worker])
-                except Exception:  # no nanny: the worker cannot be restarted; say so later
-                    pass
 
 
 def _waiting(client, remaining: int) -> str:

@@ -108,6 +108,14 @@ def test_dask_without_workers_warns_then_runs_and_records_killed_workers(hostile
     (folder / "crash.bvh").unlink()
     (folder / "hang.bvh").rename(folder / "killed.bvh")
     monkeypatch.setattr(batch_run, "DASK_WARN_AFTER_S", 1.0)
+    real = batch_run.isolated_task
+
+    def isolated_task(task, path, args, file_timeout, warm):  # a worker lost for another reason
+        if path.endswith("killed.bvh"):
+            raise KilledWorker("attempted to run task mkmquad-0-killed.bvh on 2 workers")
+        return real(task, path, args, file_timeout, warm)
+
+    monkeypatch.setattr(batch_run, "isolated_task", isolated_task)
     warnings: list[str] = []
     with LocalCluster(n_workers=0, processes=False, dashboard_address=None,
                       protocol="tcp") as cluster:
@@ -131,3 +139,42 @@ def test_dask_without_workers_warns_then_runs_and_records_killed_workers(hostile
     assert (s.files, s.ok, s.failed) == (2, 1, 1)
     errors = pd.read_csv(tmp_path / "d_errors.csv")
     assert errors["message"][0].startswith("worker died reading this file (KilledWorker")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("workers", [1, 2])
+def test_dask_retries_a_crash_or_a_hang_exactly_once_and_keeps_its_workers(hostile, tmp_path,
+                                                                           workers):
+    """On Dask each file runs in a process forked from its worker: a SIGSEGV or a file past
+    --file-timeout costs that process, is tried exactly once more (whatever the scheduler's
+    allowed-failures, set here to 5), then recorded; the workers stay the same ones."""
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    from mkmquad_cli.gait.synth import SynthSpec, write_synth
+
+    folder, tries = hostile
+    write_synth(SynthSpec(gait="trot", fps=30, strides=3), folder / "good.bvh")  # a quick one
+    with dask.config.set({"distributed.scheduler.allowed-failures": 5}), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=False,
+                         dashboard_address=None, protocol="tcp") as cluster, \
+            Client(cluster.scheduler_address) as client:
+        before = set(client.scheduler_info()["workers"])
+        t0 = time.monotonic()
+        s = run_batch(expand([str(folder)]), BatchOptions(task="detect"), tmp_path / "d.csv",
+                      scheduler=cluster.scheduler_address, file_timeout=6)
+        took = time.monotonic() - t0
+        after = set(client.scheduler_info()["workers"])
+    assert before == after and len(after) == workers  # no worker died or was restarted
+    assert (s.files, s.ok, s.failed) == (3, 1, 2)
+    assert took < 100  # the hang cost its two deadlines, not its 120 s sleep
+    errors = pd.read_csv(tmp_path / "d_errors.csv").set_index("file")
+    crash = errors.loc[str(folder / "crash.bvh")]
+    assert (crash["error"], crash["message"]) == (
+        "WorkerDied", "worker died reading this file (SIGSEGV), twice")
+    hang = errors.loc[str(folder / "hang.bvh")]
+    assert (hang["error"], hang["message"]) == ("Timeout", "timed out after 6 s, twice")
+    assert attempts(tries, "crash.bvh") == 2 and attempts(tries, "hang.bvh") == 2
+    assert attempts(tries, "good.bvh") == 1
+    rows = pd.read_csv(tmp_path / "d.csv")
+    assert set(rows["file"]) == {str(folder / "good.bvh")} and len(rows) > 10
