@@ -150,9 +150,10 @@ def points(
     src = open_input(file, inputs)
     announce(src.points)
     if is_stream(output):  # CSV on standard output
+        from ..io.csv_safe import to_csv
         from ..io.points_table import points_frame
 
-        points_frame(src.points).to_csv(sys.stdout, index=False, na_rep="")
+        to_csv(points_frame(src.points), sys.stdout, na_rep="")
         return
     from ..io.points_table import write_points
 

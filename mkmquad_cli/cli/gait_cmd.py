@@ -62,17 +62,21 @@ def classify(
         draw_overlay(video, overlay, found.detection,
                  {(b.start, b.end): b.gait.replace("_", " ") for b in ga.bouts})
 
+    who = None if found.detection is None else found.detection.points.meta.get("individual")
     if is_stream(output):  # the stride table on standard output, and nothing else there
+        from ..io.csv_safe import to_csv
         from ..io.stride_table import stride_frame
 
-        stride_frame(ga).to_csv(sys.stdout, index=False)
+        to_csv(stride_frame(ga, who), sys.stdout)
         return
     if output is not None:
         from ..io.stride_table import write_stride_table
 
-        write_stride_table(ga, output)
+        write_stride_table(ga, output, individual=who)
     if json_out:
-        print_json({**ga.to_dict(str(file)), **said})
+        from ..io.stride_table import with_individual
+
+        print_json({**with_individual(ga.to_dict(str(file)), who), **said})
     else:
         typer.echo(format_gait_text(ga, str(file)))
 

@@ -1,7 +1,8 @@
 """The option sets every command shares, defined once.
 
 * **Input options** (how to read a file: ``--fps --units --up --columns --dims --min-likelihood
-  --calibrate --format --limb --limbs --individual``) become one `InputOptions`;
+  --calibrate --format --limb --limbs --individual --max-frames --ragged``) become one
+  `InputOptions`;
 * **detection options** (the support thresholds: ``--height --speed --treadmill --pattern``)
   become one `SupportParams`.
 
@@ -25,6 +26,7 @@ from ..core.units import UNITS
 from ..detect.params import PATTERNS, SupportParams
 from ..io.hdf5 import DEFAULT_MAX_FRAMES
 from ..io.registry import FORMATS
+from ..io.rows import RAGGED
 from ..io.tracks import DEFAULT_MIN_LIKELIHOOD
 from ..pipelines.load import InputOptions
 from .habits import is_stream, stdin_file
@@ -48,7 +50,7 @@ class OptionSet:
 
 
 def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb, limbs,
-            max_frames, individual) -> InputOptions:
+            max_frames, individual, ragged) -> InputOptions:
     cols = tuple(c.strip() for c in columns.split(",") if c.strip()) if columns else None
     cal = None
     if calibrate:
@@ -62,7 +64,7 @@ def _inputs(fps, units, up, columns, dims, min_likelihood, calibrate, fmt, limb,
                         individual=individual,
                         min_likelihood=min_likelihood, calibration=cal, fmt=fmt,
                         limb=tuple(limb or ()), limb_file=None if limbs is None else str(limbs),
-                        max_frames=max_frames)
+                        max_frames=max_frames, ragged=ragged)
 
 
 INPUTS = OptionSet("inputs", (
@@ -102,6 +104,10 @@ INPUTS = OptionSet("inputs", (
     ("individual", Annotated[str | None, typer.Option(
         "--individual", help="Which animal of a multi-animal file (DeepLabCut, SLEAP, movement); "
         "`mkmquad info` lists them. Default: the first, with a warning.")], None),
+    ("ragged", Annotated[Literal[RAGGED], typer.Option(
+        "--ragged", help="A CSV/text table row with fewer cells than the first: error (naming "
+        "its line) or fill (its missing cells read as missing samples, with a warning counting "
+        "them). A row with more cells is always an error.")], "error"),
 ), _inputs)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from ..core.errors import MkmquadError
 from ..core.points import Points
 from .atomic import atomic_path, atomic_write
+from .csv_safe import to_csv
 
 if TYPE_CHECKING:  # imported by the writers: reading a BVH needs no pandas
     import pandas as pd
@@ -53,7 +54,7 @@ def write_points(points: Points, path: str | Path) -> None:
     df = points_frame(points)
     if suffix == ".csv":
         with atomic_write(path, "w", newline="") as f:
-            df.to_csv(f, index=False, float_format=None, na_rep="")
+            to_csv(df, f, float_format=None, na_rep="")
     elif suffix == ".parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq

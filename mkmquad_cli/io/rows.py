@@ -5,6 +5,11 @@ with NaN, and a row with one cell too many turns the first column into the index
 with wrong data. Here every data row is counted against the header, vectorized over the bytes
 (no Python loop per row), and the first row that disagrees is an error naming its line. Numbers
 are ASCII: Python's ``float`` reads ``'١'`` (Arabic-Indic one) as 1.0, a table must not.
+
+With ``fill`` (the documented option ``--ragged fill``) a short row is accepted: its missing
+cells are read as missing samples (NaN) and `check_row_lengths` returns how many it filled and
+in how many rows, for the reader's warning. A long row is an error either way (which of its
+cells is the extra one cannot be known).
 """
 
 from __future__ import annotations
@@ -21,14 +26,19 @@ _WHITESPACE = np.zeros(256, bool)
 _WHITESPACE[[9, 11, 12, 13, 32]] = True  # tab, vt, ff, cr, space (newlines split the rows)
 
 
-def check_row_lengths(path: Path, data: bytes, sep: str, skip: int) -> None:
+RAGGED = ("error", "fill")
+
+
+def check_row_lengths(path: Path, data: bytes, sep: str, skip: int,
+                      fill: bool = False) -> tuple[int, int, int | None]:
     """Every non-blank line after the first ``skip`` lines has as many fields as line
-    ``skip`` (the first row counted: the header, or the first data row without one)."""
+    ``skip`` (the first row counted: the header, or the first data row without one). Returns
+    (cells filled, short rows, the first one's line): all zero/None unless ``fill``."""
     buf = np.frombuffer(data, np.uint8)
     if buf.size == 0:
-        return
+        return 0, 0, None
     if b'"' in data and sep != r"\s+":
-        return _check_quoted(path, data, sep, skip)
+        return _check_quoted(path, data, sep, skip, fill)
     nl = np.flatnonzero(buf == 10)
     starts = np.r_[0, nl + 1]
     ends = np.r_[nl, buf.size]
@@ -45,34 +55,53 @@ def check_row_lengths(path: Path, data: bytes, sep: str, skip: int) -> None:
     else:
         marks = np.r_[0, np.cumsum(buf == ord(sep))]
         fields = marks[ends] - marks[starts] + 1
-    lines = np.arange(1, starts.size + 1)
     if starts.size <= skip:
-        return
+        return 0, 0, None
     expected = int(fields[skip])
     rows = np.flatnonzero(~blank)
     rows = rows[rows > skip]
-    wrong = rows[fields[rows] != expected]
+    wrong = rows[(fields[rows] > expected) | (not fill and fields[rows] < expected)]
     if wrong.size:
         k = int(wrong[0])
-        _fail(path, int(lines[k]), int(fields[k]), expected, int(ends[k]) == buf.size)
+        _fail(path, k + 1, int(fields[k]), expected, int(ends[k]) == buf.size)
+    short = rows[fields[rows] < expected]
+    return (int((expected - fields[short]).sum()), int(short.size),
+            int(short[0]) + 1 if short.size else None)
 
 
-def _check_quoted(path: Path, data: bytes, sep: str, skip: int) -> None:
+def _check_quoted(path: Path, data: bytes, sep: str, skip: int,
+                  fill: bool) -> tuple[int, int, int | None]:
     """The same count where fields may be quoted (a separator inside quotes is no separator)."""
     text = data.decode("utf-8-sig", errors="replace")
     expected = None
+    cells = rows = 0
+    first = None
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=sep)
     for k, row in enumerate(reader):
         if k < skip or not any(c.strip() for c in row):
             continue
         if expected is None:
             expected = len(row)
-        elif len(row) != expected:
+        elif len(row) > expected or (len(row) < expected and not fill):
             _fail(path, reader.line_num, len(row), expected, False)
+        elif len(row) < expected:
+            cells, rows = cells + expected - len(row), rows + 1
+            first = first or reader.line_num
+    return cells, rows, first
+
+
+def filled_warning(cells: int, rows: int, first: int | None) -> list[str]:
+    """The reader's warning for `check_row_lengths`' count (none when nothing was filled)."""
+    if not cells:
+        return []
+    return [f"{cells} missing cell(s) in {rows} short row(s) (the first at line {first}) read "
+            "as missing samples (--ragged fill)"]
 
 
 def _fail(path: Path, line: int, got: int, expected: int, last: bool) -> None:
     what = "short" if got < expected else "long"
     cut = " (the file ends mid-row: truncated?)" if last and got < expected else ""
-    raise TrackFormatError(f"row has {got} fields, the first row {expected}: a {what} row{cut}",
-                           path, line)
+    hint = " (--ragged fill reads a short row's missing cells as missing samples)" \
+        if got < expected else ""
+    raise TrackFormatError(f"row has {got} fields, the first row {expected}: a {what} row{cut}"
+                           f"{hint}", path, line)

@@ -9,9 +9,12 @@ import pandas as pd
 from ..core.gait_types import GaitAnalysis
 from ..core.limbs import LIMBS
 from .atomic import atomic_write
+from .csv_safe import to_csv
 
 
-def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
+def stride_frame(ga: GaitAnalysis, individual: str | None = None) -> pd.DataFrame:
+    """One row per stride; with ``individual`` (one animal of a multi-animal file) a first
+    column names it, as in the support table."""
     rows = []
     bout_of = {}
     for b_i, b in enumerate(ga.bouts):
@@ -41,7 +44,19 @@ def stride_frame(ga: GaitAnalysis) -> pd.DataFrame:
             for key, v in values.items():
                 row[f"{name}_{key}"] = v
         rows.append(row)
-    return pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if individual is not None:
+        frame.insert(0, "individual", individual)
+    return frame
+
+
+def with_individual(doc: dict, individual: str | None) -> dict:
+    """A classification's JSON (``GaitAnalysis.to_dict``) naming its animal: at the top and in
+    every stride row, like the CSV's column (unchanged for a single-animal file)."""
+    if individual is None:
+        return doc
+    return {**doc, "individual": individual,
+            "strides": [{"individual": individual, **s} for s in doc.get("strides", [])]}
 
 
 def stride_units(columns, length_unit: str | None) -> dict[str, str]:
@@ -69,12 +84,13 @@ def stride_units(columns, length_unit: str | None) -> dict[str, str]:
     return out
 
 
-def write_stride_table(ga: GaitAnalysis, path: str | Path, units: str | None = None) -> None:
+def write_stride_table(ga: GaitAnalysis, path: str | Path, units: str | None = None,
+                       individual: str | None = None) -> None:
     """The table; with ``units`` (the data's length unit) also ``<name>.units.json`` beside it,
-    the unit of every column."""
-    frame = stride_frame(ga)
+    the unit of every column; with ``individual``, its first column."""
+    frame = stride_frame(ga, individual)
     with atomic_write(path, "w", newline="") as f:
-        frame.to_csv(f, index=False)
+        to_csv(frame, f)
     if units is not None:
         from .jsonutil import dumps
 

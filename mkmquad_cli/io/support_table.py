@@ -17,6 +17,7 @@ import pandas as pd
 from ..core.errors import TrackFormatError
 from ..core.limbs import LIMBS
 from .atomic import atomic_write
+from .csv_safe import to_csv
 
 COLUMNS = ("limb", "start_frame", "end_frame", "start_s", "end_s")
 EVENT_COLUMNS = ("touchdown_s", "lift_off_s")
@@ -50,7 +51,7 @@ def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
     if individual is not None:
         df.insert(0, "individual", individual)
     with atomic_write(path, "w", newline="") as f:
-        df.to_csv(f, index=False)
+        to_csv(df, f)
 
 
 def read_support_table(path: str | Path) -> tuple[dict[str, list[tuple[int, int]]], float | None]:

@@ -1,9 +1,9 @@
 """Track and marker tables into `Points`.
 
 Sources: DeepLabCut CSV (3-row header, or 4 rows for multi-animal projects) and H5 (pandas HDF,
-read from its raw arrays by ``io.hdf5``, never unpickled); SLEAP files through the optional
-``sleap-io``; C3D through the optional ``ezc3d``; plain marker tables (CSV/TSV/whitespace, with
-or without a header) described by options.
+read from its raw arrays by ``io.hdf5``, never unpickled); plain marker tables (CSV/TSV/whitespace,
+with or without a header) described by options. SLEAP files are read by ``io.sleap``, C3D by
+``io.c3d``; both with the options and the helpers here.
 
 Confidence is kept as read; samples under ``min_likelihood`` become NaN positions (missing), never
 dropped rows, so frame numbers stay those of the source. 2-D tracks stay 2-D.
@@ -21,12 +21,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..core.errors import TrackFormatError, UnsupportedFormatError
+from ..core.errors import TrackFormatError
 from ..core.points import UP_AXES, Points
 from ..core.text import clean_name
+from .csv_safe import unescape
 from .hdf5 import DEFAULT_MAX_FRAMES
 from .points_table import time_column_fps
-from .rows import check_row_lengths
+from .rows import RAGGED, check_row_lengths, filled_warning
 
 if TYPE_CHECKING:  # pandas is imported by the readers that use it: `info x.bvh` needs none
     import pandas as pd
@@ -53,6 +54,9 @@ class TrackOptions:
     calibration: tuple[float, float, float, float, float] | None = None
     #: the most frames (rows) a file may declare: checked before anything is allocated.
     max_frames: int = DEFAULT_MAX_FRAMES
+    #: a short row of a text table: "error" (naming its line) or "fill" (its missing cells read
+    #: as missing samples, with a warning counting them): `io.rows`.
+    ragged: str = "error"
 
 
 # --------------------------------------------------------------------------- DeepLabCut
@@ -86,12 +90,28 @@ def read_dlc_csv(path: str | Path, options: TrackOptions = TrackOptions()) -> Po
         raise TrackFormatError("not a DeepLabCut CSV (first row must start with 'scorer')", path, 1)
     levels = [0, 1, 2, 3] if head[1].lower().startswith("individuals") else [0, 1, 2]
     data = _read_bytes(path)
-    check_row_lengths(path, data, ",", 0)
+    filled = check_row_lengths(path, data, ",", 0, _fill(options, path))
     try:
         df = pd.read_csv(io.BytesIO(data), header=levels, index_col=0)
     except (ValueError, pd.errors.ParserError) as e:
         raise TrackFormatError(f"unreadable DeepLabCut CSV: {_first_line(e)}", path) from None
-    return _from_dlc_frame(df, path, options)
+    return _warn(_from_dlc_frame(df, path, options), filled_warning(*filled))
+
+
+def _fill(options: TrackOptions, path: Path) -> bool:
+    if options.ragged not in RAGGED:
+        raise TrackFormatError(f"ragged must be one of {', '.join(RAGGED)}, got "
+                               f"{options.ragged!r}", path)
+    return options.ragged == "fill"
+
+
+def _warn(points: Points, warnings: list[str]) -> Points:
+    from dataclasses import replace
+
+    if not warnings:
+        return points
+    return replace(points, meta={**points.meta,
+                                 "warnings": list(points.meta.get("warnings", [])) + warnings})
 
 
 def read_dlc_h5(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
@@ -138,7 +158,7 @@ def _from_dlc_frame(df: pd.DataFrame, path: Path, options: TrackOptions) -> Poin
     except (ValueError, TypeError) as e:
         raise TrackFormatError(f"bodypart {part!r}: non-numeric value ({_first_line(e)})", path) from None
     pos[conf < options.min_likelihood] = np.nan
-    pos[~np.isfinite(pos)] = np.nan
+    pos[~np.isfinite(pos).all(axis=-1)] = np.nan  # a point missing one coordinate is missing
     fps, fps_source = _fps(options, path)
     return Points(
         names=point_names(parts, path),
@@ -211,7 +231,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
     first = _split(head[0], sep)
     has_header = any(not _is_number(tok) for tok in first)
     data = _read_bytes(path)
-    check_row_lengths(path, data, sep, 0)
+    filled = check_row_lengths(path, data, sep, 0, _fill(options, path))
     try:
         df = pd.read_csv(
             io.BytesIO(data), sep=sep, header=0 if has_header else None, skipinitialspace=True,
@@ -242,7 +262,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
             [values[:, c] if c is not None else np.ones(len(values)) for c in conf_cols], axis=1
         )
         pos[conf < options.min_likelihood] = np.nan
-    pos[~np.isfinite(pos)] = np.nan
+    pos[~np.isfinite(pos).all(axis=-1)] = np.nan  # a point missing one coordinate is missing
     up = options.up_axis or ("-y" if dims == 2 else "z")
     if up not in UP_AXES:
         raise TrackFormatError(f"up axis must be one of {UP_AXES}", path)
@@ -251,7 +271,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
         fps, fps_source = time_fps, "file"
     else:
         fps, fps_source = _fps(options, path)
-    return Points(
+    return _warn(Points(
         names=point_names(names, path),
         positions=pos,
         fps=fps,
@@ -261,7 +281,7 @@ def read_marker_table(path: str | Path, options: TrackOptions = TrackOptions()) 
         source=str(path),
         format="table",
         meta={"fps_source": fps_source, **({"fps_file": time_fps} if time_fps else {})},
-    )
+    ), filled_warning(*filled))
 
 
 _COORD = re.compile(r"^(.*?)[\s_.:-]*\(?([xyzXYZ])\)?$")
@@ -274,7 +294,7 @@ def _group_header(cols: list[str], path: Path):
     coords: dict[str, dict[str, int]] = {}
     conf: dict[str, int] = {}
     for i, c in enumerate(cols):
-        c = c.strip()
+        c = unescape(c.strip())  # a name mkmquad's CSV writer quoted against formulas
         if c.lower() in _SKIP:
             continue
         m = _CONF.match(c)
@@ -353,105 +373,6 @@ def _first_non_numeric(df: pd.DataFrame) -> tuple[int, int]:
     bad = num.isna().to_numpy() & df.notna().to_numpy()
     r, c = np.argwhere(bad)[0]
     return int(r), int(c)
-
-
-# --------------------------------------------------------------------------- optional formats
-
-
-def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
-    """A SLEAP ``.slp`` (or analysis ``.h5``) file, through the optional ``sleap-io``."""
-    path = Path(path)
-    try:
-        import sleap_io
-    except ImportError:
-        raise UnsupportedFormatError(
-            "reading SLEAP files needs the optional extra: pip install 'mkmquad[sleap]'", path
-        ) from None
-    from .hdf5 import open_h5, refuse_external
-
-    h5 = open_h5(path)  # .slp and analysis .h5 are HDF5: nothing may point into another file
-    try:
-        refuse_external(h5, path)
-    finally:
-        h5.close()
-    try:
-        labels = sleap_io.load_file(str(path))
-    except Exception as e:  # sleap-io raises many types; all mean "not readable"
-        raise TrackFormatError(f"unreadable SLEAP file: {_first_line(e)}", path) from None
-    try:  # (frames, tracks, nodes, 3): x, y, score; a damaged file can declare absurd sizes
-        arr = labels.numpy(return_confidence=True)
-    except MemoryError:
-        raise TrackFormatError("the SLEAP file declares more frames or tracks than fit in "
-                               "memory (damaged?)", path) from None
-    except Exception as e:  # sleap-io raises many types for inconsistent labels
-        raise TrackFormatError(f"unreadable SLEAP labels: {_first_line(e)}", path) from None
-    if arr.ndim != 4 or arr.shape[1] == 0:
-        raise TrackFormatError("the SLEAP file holds no tracked instances", path)
-    track = 0
-    names = [str(t.name) for t in labels.tracks]
-    if options.individual is not None:
-        if options.individual not in names:
-            raise TrackFormatError(f"no track {options.individual!r}; the file has "
-                                   f"{', '.join(names) or 'no named tracks'}", path)
-        track = names.index(options.individual)
-    animal = ({"individuals": names, "individual": names[track],
-               "individual_source": "option" if options.individual else "default"}
-              if len(names) > 1 or options.individual else {})
-    pos = arr[:, track, :, :2].astype(float)
-    conf = arr[:, track, :, 2].astype(float)
-    conf[~np.isfinite(conf)] = 0.0
-    pos[conf < options.min_likelihood] = np.nan
-    pos[~np.isfinite(pos)] = np.nan  # a damaged file's infinities are missing samples
-    fps = options.fps
-    if fps is None and labels.videos:
-        fps = getattr(labels.videos[0], "fps", None)
-    return Points(
-        names=point_names((n.name for n in labels.skeleton.nodes), path),
-        positions=pos,
-        fps=float(fps) if fps else FALLBACK_FPS,
-        up_axis=options.up_axis or "-y",
-        units=options.units or "px",
-        confidence=conf,
-        source=str(path),
-        format="sleap",
-        meta={"fps_source": ("option" if options.fps else "file") if fps else "assumed",
-              **animal},
-    )
-
-
-def read_c3d(path: str | Path, options: TrackOptions = TrackOptions()) -> Points:
-    """A C3D marker file, through the optional ``ezc3d``."""
-    path = Path(path)
-    try:
-        import ezc3d  # noqa: F401
-    except ImportError:
-        raise UnsupportedFormatError(
-            "reading C3D files needs the optional extra: pip install 'mkmquad[c3d]'", path
-        ) from None
-    from .c3d_check import check_c3d_layout, read_c3d_isolated
-
-    check_c3d_layout(path)  # ezc3d never returns on some truncated files
-    c = read_c3d_isolated(path)  # nor on some damaged ones, in a child with a deadline
-    pts, names = c["points"], c["labels"]  # points (4, markers, frames)
-    if pts.ndim != 3 or pts.shape[1] != len(names):
-        raise TrackFormatError("C3D point block and labels disagree", path)
-    pos = pts[:3].transpose(2, 1, 0).copy()
-    if c["residuals"] is not None and c["residuals"].T.shape == pos.shape[:2]:
-        pos[c["residuals"].T < 0] = np.nan  # C3D marks invalid samples with a negative residual
-    rate = c["rate"]
-    if not (math.isfinite(rate) and rate > 0) and options.fps is None:
-        raise TrackFormatError(f"C3D frame rate {rate} is not a positive number (pass --fps)",
-                               path)
-    units = options.units or c["units"]
-    return Points(
-        names=point_names(names, path),
-        positions=pos,
-        fps=float(options.fps or rate),
-        up_axis=options.up_axis or "z",
-        units=units,
-        source=str(path),
-        format="c3d",
-    )
 
 
 # --------------------------------------------------------------------------- helpers

@@ -17,7 +17,7 @@ from ..detect.params import SupportParams
 from ..gait.params import GaitParams
 from ..io.atomic import atomic_write
 from ..io.jsonutil import dumps
-from ..io.stride_table import write_stride_table
+from ..io.stride_table import with_individual, write_stride_table
 from ..io.support_table import write_support_table
 from .classify import classify_detection
 from .detect import Detection, run_detect
@@ -64,14 +64,20 @@ def run_analyze(source: Source, limb_map: LimbMap, outdir: str | Path,
     ga = classify_detection(det, gait_params)
     sup = det.support
     progress("writing tables")
+    who = source.points.meta.get("individual")  # one animal of a multi-animal file
     write_support_table({k: v.stance for k, v in sup.limbs.items()}, sup.fps, out / "supports.csv",
-                        events=sup.events())
-    write_stride_table(ga, out / "strides.csv", units=source.points.units)
-    _write_json(out / "detect.json", sup.to_dict())
-    _write_json(out / "classify.json", ga.to_dict(source.points.source))
+                        who, events=sup.events())
+    write_stride_table(ga, out / "strides.csv", units=source.points.units, individual=who)
+    info = describe(source, limb_map)
+    # what was read and what assumed (fps, up, units, individual), in every JSON file written
+    said = {"fps_assumed": bool(info.get("fps_assumed")),
+            "assumptions": info.get("assumptions", {})}
+    _write_json(out / "detect.json", {**sup.to_dict(), **said})
+    _write_json(out / "classify.json",
+                {**with_individual(ga.to_dict(source.points.source), who), **said})
     a = Analysis(source, det, ga, out)
     figures, omitted, maps = draw_figures(a, progress)
-    a.doc = report_document(source, describe(source, limb_map), sup, ga, figures, omitted)
+    a.doc = {**report_document(source, info, sup, ga, figures, omitted), **said}
     progress("writing the report")
     _write_json(out / "report.json", a.doc)
     a.written = ["report.json"]
@@ -101,6 +107,7 @@ def draw_figures(a: Analysis, progress) -> tuple[dict, dict, dict]:
     """Every figure that has something to show: {file: caption}, the ones left out
     {file: why}, and the clickable points of the gait graph {file: [(stride, x, y)]}."""
     from ..gait.angles import anatomical_names, bout_angle_curves, curves_frame
+    from ..io.csv_safe import to_csv
     from ..plot import detector_view, footfall_diagram, gait_graph, joint_angle_plot, support_strip
 
     sup, ga, out, lm = a.detection.support, a.gait, a.outdir, a.detection.limb_map
@@ -131,7 +138,7 @@ def draw_figures(a: Analysis, progress) -> tuple[dict, dict, dict]:
     curves = bout_angle_curves(a.source.points, lm, ga)
     names = {k: anatomical_names(lm.limbs[k].chain, k) for k in LIMBS}
     with atomic_write(out / "joint_angles.csv", newline="") as f:
-        curves_frame(curves).to_csv(f, index=False)
+        to_csv(curves_frame(curves), f)
     if not ga.bouts:
         omitted["joint_angles.png"] = "no bout: joint angles are averaged over a bout's strides."
     elif not any(len(lm.limbs[k].chain) >= 3 for k in LIMBS):

@@ -150,12 +150,14 @@ def _process_source(path: str, src, options: BatchOptions, outdir: str, out: dic
         artefacts.mkdir(parents=True, exist_ok=True)
         from ..io.support_table import write_support_table
 
+        who = src.points.meta.get("individual")
         write_support_table({k: v.stance for k, v in det.support.limbs.items()},
-                            det.support.fps, artefacts / "supports.csv", events=det.support.events())
+                            det.support.fps, artefacts / "supports.csv", who,
+                            events=det.support.events())
         if ga is not None:
             from ..io.stride_table import write_stride_table
 
-            write_stride_table(ga, artefacts / "strides.csv")
+            write_stride_table(ga, artefacts / "strides.csv", individual=who)
     if options.task == "encode":
         pass
     elif options.task == "detect":

@@ -16,11 +16,9 @@ from ..io.registry import FORMATS, detect_format, guess_units_bvh
 from ..io.tracks import (
     DEFAULT_MIN_LIKELIHOOD,
     TrackOptions,
-    read_c3d,
     read_dlc_csv,
     read_dlc_h5,
     read_marker_table,
-    read_sleap,
 )
 from .assumptions import settle
 
@@ -45,12 +43,14 @@ class InputOptions:
     limb_file: str | None = None  # a TOML/JSON limb mapping file
     #: the most frames a track file may declare, checked before allocating (io/hdf5.py)
     max_frames: int = DEFAULT_MAX_FRAMES
+    ragged: str = "error"  # a text table's short rows: "error" or "fill" (io/rows.py)
 
     def track_options(self) -> TrackOptions:
         return TrackOptions(fps=self.fps, units=self.units, up_axis=self.up_axis,
                             columns=self.columns, dims=self.dims,
                             min_likelihood=self.min_likelihood, individual=self.individual,
-                            calibration=self.calibration, max_frames=self.max_frames)
+                            calibration=self.calibration, max_frames=self.max_frames,
+                            ragged=self.ragged)
 
 
 def open_input(path: str | Path, inputs: InputOptions = InputOptions()) -> Source:
@@ -150,6 +150,9 @@ def _read(path: str | Path, options: TrackOptions, fmt: str) -> Source:
 
         return Source(points=read_movement(path, options.individual, options.fps, options.units,
                                            options.up_axis))
+    from ..io.c3d import read_c3d
+    from ..io.sleap import read_sleap
+
     readers = {
         "dlc-csv": read_dlc_csv,
         "dlc-h5": read_dlc_h5,

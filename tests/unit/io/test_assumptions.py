@@ -176,3 +176,22 @@ def test_an_up_the_points_cannot_hold_is_a_warning_not_an_internal_error(tmp_pat
     report = json.loads(res.stdout)
     assert report["assumptions"]["up"] == {"value": "z", "source": "default"}
     assert any("the data stand on the -z axis" in w for w in report["warnings"])
+
+
+@pytest.mark.slow
+def test_analyze_writes_the_assumptions_into_every_json_file(tmp_path):
+    """Not only stderr: detect.json, classify.json and report.json carry fps_assumed and the
+    assumptions block `info --json` has (issue 17)."""
+    out = tmp_path / "a"
+    res = CliRunner().invoke(app, ["analyze", str(VHDC), "--columns", ",".join(VHDC_COLUMNS),
+                                   "--units", "m", "-o", str(out), "--format", "md"])
+    assert res.exit_code == 0, res.output
+    info = json.loads(CliRunner().invoke(app, ["info", str(VHDC), "--columns",
+                                               ",".join(VHDC_COLUMNS), "--units", "m",
+                                               "--json"]).stdout)
+    assert info["fps_assumed"] is True
+    for name in ("detect.json", "classify.json", "report.json"):
+        got = json.loads((out / name).read_text())
+        assert got["fps_assumed"] is True, name
+        assert got["assumptions"] == info["assumptions"], name
+        assert got["assumptions"]["fps"] == {"value": 30.0, "source": "default"}

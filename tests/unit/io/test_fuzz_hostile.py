@@ -37,7 +37,7 @@ def test_truncated_c3d_files_end_cleanly(tmp_path):
             "from pathlib import Path\n"
             "from fuzzcases import _c3d\n"
             "from mkmquad_cli.core.errors import MkmquadError\n"
-            "from mkmquad_cli.io.tracks import read_c3d\n"
+            "from mkmquad_cli.io.c3d import read_c3d\n"
             f"tmp = Path({str(tmp_path)!r})\n"
             "data = _c3d(tmp)\n"
             "n = 0\n"

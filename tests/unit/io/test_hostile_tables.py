@@ -74,3 +74,62 @@ def test_comma_tab_reference_tables_are_read():
     assert raw.shape == (593, 81)
     assert pts.positions.shape == (593, 27, 3)
     np.testing.assert_array_equal(pts.positions.reshape(593, 81), raw)
+
+
+# --------------------------------------------------------------------------- --ragged fill
+
+
+FILL = TrackOptions(fps=30, ragged="fill")
+
+
+@pytest.mark.parametrize("sep", [",", "\t", ";", " "])
+def test_ragged_fill_reads_short_rows_as_missing_and_counts_the_cells(tmp_path, sep):
+    rows = ["a_x a_y b_x b_y".split(), "1 2 3 4".split(), "5 6 7".split(), "9 10".split(),
+            "13 14 15 16".split()]
+    text = "\n".join(sep.join(r) for r in rows) + "\n"
+    pts = load_text(tmp_path, text, options=FILL)
+    np.testing.assert_array_equal(pts.positions[:, 0], [[1, 2], [5, 6], [9, 10], [13, 14]])
+    np.testing.assert_array_equal(pts.positions[:, 1], [[3, 4], [np.nan, np.nan], [np.nan, np.nan],
+                                                        [15, 16]])
+    said = [w for w in pts.meta["warnings"] if "--ragged fill" in w]
+    assert said == ["3 missing cell(s) in 2 short row(s) (the first at line 3) read as missing "
+                    "samples (--ragged fill)"]
+
+
+def test_ragged_fill_still_refuses_a_long_row_and_says_nothing_when_whole(tmp_path):
+    with pytest.raises(TrackFormatError, match=r":3: row has 5 fields.*long row$"):
+        load_text(tmp_path, "a_x,a_y,b_x,b_y\n1,2,3,4\n5,6,7,8,9\n", options=FILL)
+    pts = load_text(tmp_path, "a_x,a_y\n1,2\n3,4\n", options=FILL)
+    assert not any("ragged" in w for w in pts.meta["warnings"])
+    with pytest.raises(TrackFormatError, match=r"short row \(--ragged fill reads"):
+        load_text(tmp_path, "a_x,a_y\n1,2\n3\n")  # the default names the option
+
+
+def test_ragged_fill_on_a_cut_dlc_csv_and_a_quoted_table(tmp_path):
+    good = DLC_HEAD + "0,1,2,0.9,3,4,0.9\n1,5,6,0.9,7,8,0.9\n"
+    pts = load_text(tmp_path, good[:-7], options=FILL)  # "1,5,6,0.9,7": 2 cells gone
+    np.testing.assert_array_equal(pts.positions[1], [[5, 6], [np.nan, np.nan]])
+    assert any(w.startswith("2 missing cell(s) in 1 short row(s) (the first at line 5)")
+               for w in pts.meta["warnings"])
+    pts = load_text(tmp_path, '"a,1_x","a,1_y"\n1,2\n3\n', options=FILL)
+    np.testing.assert_array_equal(pts.positions[:, 0], [[1, 2], [np.nan, np.nan]])
+    assert any(w.startswith("1 missing cell(s) in 1 short row(s) (the first at line 3)")
+               for w in pts.meta["warnings"])
+
+
+def test_ragged_option_on_the_command_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    p = tmp_path / "t.csv"
+    p.write_text("a_x,a_y,b_x,b_y\n" + "".join(f"{i},{i},{i},{i}\n" for i in range(20))
+                 + "20,20\n")
+    res = CliRunner().invoke(app, ["info", str(p), "--fps", "30", "--ragged", "fill", "--json"])
+    assert res.exit_code == 0, res.output
+    assert "2 missing cell(s) in 1 short row(s) (the first at line 22)" in res.stdout
+    res = CliRunner().invoke(app, ["info", str(p), "--fps", "30"])
+    assert res.exit_code != 0 and "t.csv:22: row has 2 fields" in res.output
+    res = CliRunner().invoke(app, ["info", str(p), "--ragged", "pad"])
+    assert res.exit_code == 2 and "'error', 'fill'" in res.output.replace('"', "'") or \
+        "error, fill" in res.output

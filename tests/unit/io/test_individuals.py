@@ -112,3 +112,127 @@ def test_detect_names_the_individual_in_its_support_table(tmp_path):
     assert res.exit_code == 0 and "holds 2 animals (a, b)" in res.stderr
     res = CliRunner().invoke(app, ["classify", str(out)])  # the table reads back
     assert res.exit_code == 0, res.output
+
+
+# --------------------------------------------------------------------------- SLEAP, two tracks
+
+
+def _two_horse_slp(tmp_path):
+    """The DLC horse walk as a SLEAP file of two tracks, built with sleap-io: track ``a`` as
+    tracked, ``b`` 300 px to its right (the truth is known)."""
+    import pandas as pd
+    from testdata import shared_file
+
+    sio = pytest.importorskip("sleap_io", reason="the sleap extra is not installed")
+    one = pd.read_csv(shared_file("horse_dlc/20210201 JONES WALK_12_1612185743461DLC_resnet101_"
+                                  "Main_Model_FullResNov1shuffle1_1030000.csv"),
+                      header=[0, 1, 2], index_col=0)
+    parts = list(dict.fromkeys(one.columns.get_level_values(1)))
+    xyz = np.stack([one.xs(p, axis=1, level=1).to_numpy(float) for p in parts], axis=1)
+    skeleton = sio.Skeleton(nodes=list(parts))  # (sleap-io turns the list into Nodes)
+    tracks = [sio.Track(name="a"), sio.Track(name="b")]
+    video = sio.Video(filename="two_horses.mp4")
+    frames = []
+    for f in range(len(xyz)):
+        instances = []
+        for track, dx in zip(tracks, (0.0, 300.0), strict=True):
+            pts = xyz[f].copy()
+            pts[:, 0] += dx
+            instances.append(sio.PredictedInstance.from_numpy(
+                pts[:, :2], skeleton, point_scores=pts[:, 2], score=1.0, track=track))
+        frames.append(sio.LabeledFrame(video=video, frame_idx=f, instances=instances))
+    path = tmp_path / "two_horses.slp"
+    sio.Labels(labeled_frames=frames, videos=[video], skeletons=[skeleton],
+               tracks=tracks).save(str(path))
+    return path, parts, xyz
+
+
+def test_a_two_track_sleap_file_is_read_per_individual(tmp_path):
+    path, parts, xyz = _two_horse_slp(tmp_path)
+    a = load(path, TrackOptions(individual="a", fps=15.0)).points
+    b = load(path, TrackOptions(individual="b", fps=15.0)).points
+    assert a.names == tuple(parts) and a.n_frames == len(xyz)
+    seen = xyz[..., 2] >= 0.6  # DeepLabCut's cut-off: the rest are missing samples
+    np.testing.assert_allclose(a.positions[seen], xyz[seen][:, :2], atol=1e-3)
+    np.testing.assert_allclose(b.positions[seen][:, 0] - a.positions[seen][:, 0], 300.0,
+                               atol=1e-3)
+    assert np.isnan(a.positions[~seen]).all()
+    assert b.meta["assumptions"]["individual"] == {"value": "b", "source": "option",
+                                                   "choices": ["a", "b"]}
+    assert not any("animals" in w for w in b.meta["warnings"])
+    with pytest.raises(MkmquadError, match="no track 'c'; the file has a, b"):
+        load(path, TrackOptions(individual="c", fps=15.0))
+
+
+def test_a_two_track_sleap_file_without_individual_warns_and_info_lists_both(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    path, _, _ = _two_horse_slp(tmp_path)
+    src = load(path, TrackOptions(fps=15.0))
+    assert src.points.meta["assumptions"]["individual"]["source"] == "default"
+    assert any("holds 2 animals (a, b)" in w and "--individual" in w
+               for w in src.points.meta["warnings"])
+    res = CliRunner().invoke(app, ["info", str(path), "--fps", "15", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    got = doc["assumptions"]["individual"]
+    assert got == {"value": "a", "source": "default", "choices": ["a", "b"]}
+    assert any("holds 2 animals (a, b)" in w for w in doc["warnings"])
+
+
+def test_batch_each_individual_on_a_two_track_sleap_file(tmp_path):
+    import pandas as pd
+
+    from mkmquad_cli.pipelines.batch import BatchOptions, process_file
+    from mkmquad_cli.pipelines.load import InputOptions
+
+    path, _, _ = _two_horse_slp(tmp_path)
+    got = process_file(str(path), BatchOptions(task="classify", inputs=InputOptions(fps=15.0),
+                                               each_individual=True), str(tmp_path / "out"))
+    assert got["error"] is None, got["error"]
+    rows = pd.DataFrame(got["rows"])
+    assert set(rows["individual"]) == {"a", "b"}
+    key = ["start_frame", "end_frame", "gait"]
+    a = rows[rows.individual == "a"][key].reset_index(drop=True)
+    b = rows[rows.individual == "b"][key].reset_index(drop=True)
+    assert len(a) >= 2
+    pd.testing.assert_frame_equal(a, b)  # the same walk, 300 px apart: the same strides
+    # each animal's own stride table names it in its first column
+    tables = sorted((tmp_path / "out").glob("*/strides.csv"))
+    assert len(tables) == 2
+    assert {tuple(pd.read_csv(t)["individual"].unique()) for t in tables} == {("a",), ("b",)}
+
+
+def test_classify_names_the_individual_in_its_stride_table_csv_and_json(tmp_path):
+    """The stride table (CSV, standard output and JSON) of one animal of a multi-animal file
+    has an individual column; a single-animal file's has none."""
+    import io
+    import json
+
+    import pandas as pd
+    from typer.testing import CliRunner
+
+    from mkmquad_cli.cli.app import app
+
+    path = _two_horses(tmp_path)
+    out = tmp_path / "strides.csv"
+    res = CliRunner().invoke(app, ["classify", str(path), "--fps", "15", "--individual", "b",
+                                   "-o", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    table = pd.read_csv(out)
+    assert table.columns[0] == "individual" and set(table.individual) == {"b"} and len(table)
+    doc = json.loads(res.stdout)
+    assert doc["individual"] == "b" and doc["strides"]
+    assert all(s["individual"] == "b" for s in doc["strides"])
+    res = CliRunner().invoke(app, ["classify", str(path), "--fps", "15", "--individual", "a",
+                                   "-o", "-"])
+    assert res.exit_code == 0, res.output
+    assert set(pd.read_csv(io.StringIO(res.stdout)).individual) == {"a"}
+    from testdata import DOG_SAMPLE
+
+    res = CliRunner().invoke(app, ["classify", str(DOG_SAMPLE), "-o", "-"])
+    assert "individual" not in pd.read_csv(io.StringIO(res.stdout)).columns

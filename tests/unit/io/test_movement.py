@@ -87,3 +87,52 @@ def test_points_writes_a_movement_file_the_cli_reads_back(tmp_path):
     info = json.loads(res.stdout)
     assert info["format"] == "movement" and info["fps"] == 15.0 and info["frames"] == 128
     assert info["assumptions"]["fps"]["source"] == "file"
+
+
+def _documented_poses(n=12, fps=50.0):
+    """A poses dataset built straight from movement's documented layout (docs/source/user_guide/
+    movement_dataset.md: dims time, space, keypoints, individuals; position float32 over all four,
+    confidence over time, keypoints, individuals; time in seconds when fps is known; attributes
+    fps, time_unit, source_software, source_file, ds_type), with none of mkmquad's code."""
+    rng = np.random.default_rng(7)
+    pos = rng.uniform(0, 500, (n, 2, 3, 2)).astype(np.float32)
+    pos[3, :, 1, 0] = np.nan  # a missing sample, as movement stores them
+    conf = rng.uniform(0.7, 1, (n, 3, 2)).astype(np.float32)
+    ds = xr.Dataset(
+        {"position": (("time", "space", "keypoints", "individuals"), pos),
+         "confidence": (("time", "keypoints", "individuals"), conf)},
+        coords={"time": np.arange(n) / fps, "space": ["x", "y"],
+                "keypoints": ["snout", "left_ear", "tail_base"],
+                "individuals": ["AEON3B_NTP", "AEON3B_TP1"]},
+        attrs={"fps": fps, "time_unit": "seconds", "source_software": "SLEAP",
+               "source_file": "/data/three_mice.analysis.h5", "ds_type": "poses"})
+    return ds, pos, conf
+
+
+def test_the_documented_movement_layout_reads_and_mkmquad_writes_it(tmp_path):
+    """Why the extra is xarray + h5netcdf and not movement itself (docs/conventions.md): the
+    netCDF layout movement documents is read, and mkmquad writes exactly that layout."""
+    ds, pos, conf = _documented_poses()
+    nc = tmp_path / "documented.nc"
+    ds.to_netcdf(nc, engine="h5netcdf")
+    got = load(nc, TrackOptions(individual="AEON3B_TP1")).points
+    assert got.names == ("snout", "left_ear", "tail_base") and got.fps == 50.0
+    np.testing.assert_array_equal(got.positions, np.transpose(pos[..., 1], (0, 2, 1)))
+    first = load(nc, TrackOptions(individual="AEON3B_NTP")).points
+    assert np.isnan(first.positions[3, 1]).all() and not np.isnan(first.positions[2]).any()
+    np.testing.assert_allclose(got.confidence, conf[..., 1], rtol=1e-6)
+    out = tmp_path / "ours.nc"
+    write_movement(got, out, individual="AEON3B_TP1")
+    ours = xr.open_dataset(out, engine="h5netcdf")
+    try:
+        assert ours["position"].dims == ("time", "space", "keypoints", "individuals")
+        assert ours["confidence"].dims == ("time", "keypoints", "individuals")
+        assert list(ours["space"].values) == ["x", "y"]
+        assert list(ours["keypoints"].values) == ["snout", "left_ear", "tail_base"]
+        assert list(ours["individuals"].values) == ["AEON3B_TP1"]
+        assert {"fps", "time_unit", "source_software", "source_file", "ds_type"} <= set(ours.attrs)
+        assert ours.attrs["ds_type"] == "poses" and ours.attrs["time_unit"] == "seconds"
+        np.testing.assert_allclose(ours["time"].values, np.arange(12) / 50.0)
+        np.testing.assert_array_equal(ours["position"].values[..., 0], pos[..., 1])
+    finally:
+        ours.close()
