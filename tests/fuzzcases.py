@@ -285,8 +285,12 @@ def run(seed_files: dict, n: int, seed: int, tmp: Path, seconds: float = 10.0,
     """Every case checked in a worker process forked from this one: a native crash is recorded
     against its case (and a new worker takes over) instead of ending the run."""
     import multiprocessing as mp
+    import os
     import signal
 
+    # a native parser that never returns is killed at its deadline (io/isolated.py): half the
+    # bound, so that the clean error it becomes also ends within the bound
+    os.environ.setdefault("MKMQUAD_PARSER_SECONDS", f"{seconds / 2:g}")
     marker = tmp / "pwned"
     ctx = mp.get_context("fork")
     state: dict = {}

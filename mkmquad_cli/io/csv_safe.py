@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import re
 
-import pandas as pd
-
 #: OWASP's list: the characters that make a spreadsheet read a cell as a formula.
 TRIGGERS = ("=", "+", "-", "@", "\t", "\r")
 _NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
@@ -38,9 +36,11 @@ def unescape(text: str) -> str:
     return text
 
 
-def safe_frame(df: pd.DataFrame) -> pd.DataFrame:
-    """``df`` with its headers and text cells passed through `csv_text` (a copy when anything
-    changes; numeric columns are never touched)."""
+def safe_frame(df):
+    """``df`` (a pandas DataFrame) with its headers and text cells passed through `csv_text` (a
+    copy when anything changes; numeric columns are never touched)."""
+    import pandas as pd  # here: the table reader imports `unescape` at start-up
+
     columns = [csv_text(c) for c in df.columns]
     text = [c for c in df.columns
             if df[c].dtype == object or isinstance(df[c].dtype, pd.StringDtype)]
@@ -53,6 +53,6 @@ def safe_frame(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def to_csv(df: pd.DataFrame, f, **kwargs) -> None:
+def to_csv(df, f, **kwargs) -> None:
     """``df.to_csv(f, index=False, **kwargs)`` with `safe_frame`'s cells."""
     safe_frame(df).to_csv(f, index=False, **kwargs)

@@ -53,3 +53,25 @@ def test_truncated_c3d_files_end_cleanly(tmp_path):
     assert res.returncode == 0, res.stderr[-500:]
     assert int(res.stdout) > 0.7 * len(spread(range(0, 2000, 7), fast=60))  # most cuts are
     # errors; none hangs
+
+
+@pytest.mark.slow
+def test_the_sleap_file_on_which_sleap_io_never_returns_is_one_line(monkeypatch):
+    """benchmarks/fuzz.py's case 9,933 (seed 18): the harness's SLEAP seed with five bytes
+    flipped (240, 3936, 3968, 8187, 12668); sleap-io's load_file loops on it (over 120 s, by
+    hand). Parsed in a child with a deadline it is one line naming the file."""
+    import time
+
+    pytest.importorskip("sleap_io", reason="the sleap extra is not installed")
+    from fuzzcases import DATA
+
+    from mkmquad_cli.core.errors import MkmquadError
+    from mkmquad_cli.pipelines.load import InputOptions, open_input
+
+    path = DATA / "fuzz" / "sleap_hangs_sleap_io.slp"
+    monkeypatch.setenv("MKMQUAD_PARSER_SECONDS", "1")
+    t0 = time.monotonic()
+    with pytest.raises(MkmquadError) as e:
+        open_input(path, InputOptions(fps=30))
+    assert time.monotonic() - t0 < 15
+    assert str(e.value) == f"{path}: the SLEAP parser did not finish in 1 s (a damaged file?)"
