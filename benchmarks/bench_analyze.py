@@ -5,8 +5,8 @@ Run:  python benchmarks/bench_analyze.py [--rounds 3] [--against CHECKOUT]
 
 Each command runs in a fresh interpreter (imports included, as a user meets them); CPU time is
 user + system of the child (resource.getrusage). Beside them, in the same alternated rounds: the
-imports alone (what analyze imports: the CLI, matplotlib, scipy.signal under detect, the report
-pipeline), the floor under any analyze; with --against, the same analyze run from another
+imports alone (what analyze imports: the CLI, matplotlib, the detection and report
+pipelines), the floor under any analyze; with --against, the same analyze run from another
 checkout (e.g. /work/main) for a ratio. Then one in-process run prints where analyze's own time
 goes (detect, classify, each figure, the report pages), its imports excluded.
 Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="tight") and
@@ -30,8 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "sample_data" / "dog_D1_009_pace_trot.bvh"
 
 
-IMPORTS = ("import mkmquad_cli.cli.app, matplotlib.pyplot, scipy.signal, "
-           "mkmquad_cli.pipelines.analyze, mkmquad_cli.pipelines.report")
+IMPORTS = ("import mkmquad_cli.cli.app, matplotlib.pyplot, mkmquad_cli.pipelines.analyze, "
+           "mkmquad_cli.pipelines.report, mkmquad_cli.pipelines.viewer, mkmquad_cli.plot")
 
 
 def child_cpu(args: list[str], root: Path = ROOT, module: bool = True) -> float:

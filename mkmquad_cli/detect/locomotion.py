@@ -114,12 +114,20 @@ def body_speed(points, centre, ground, belt, params) -> np.ndarray:
     speed = np.abs(along[0]) if points.dims == 2 else norm(along)
     window = max(1, int(round(params.body_speed_window_s * points.fps)))
     if window > 1 and np.isfinite(speed).any():
-        from scipy.ndimage import uniform_filter1d
-
         if not np.isfinite(speed.sum()):  # (a NaN-propagating sum)
             speed = np.where(np.isfinite(speed), speed, np.nanmedian(speed))
-        speed = uniform_filter1d(speed, window, mode="nearest")
+        speed = moving_mean(speed, window)
     return speed
+
+
+def moving_mean(x: np.ndarray, window: int) -> np.ndarray:
+    """The mean of ``x`` over ``window`` samples around each one, the ends held: the numbers of
+    ``scipy.ndimage.uniform_filter1d(x, window, mode="nearest")`` (window // 2 samples before,
+    the rest after), by a running sum — without importing scipy.ndimage (~0.7 s of CPU)."""
+    left, right = window // 2, (window - 1) // 2
+    padded = np.concatenate([np.full(left, x[0]), x, np.full(right, x[-1])])
+    run = np.concatenate([[0.0], np.cumsum(padded)])
+    return (run[window:] - run[:-window]) / window
 
 
 def mark_locomotion(limbs, runs, points, foot_idx, belt, params) -> dict:

@@ -1,5 +1,6 @@
-"""The numpy Savitzky-Golay derivative (detect/velocity.py) gives scipy.signal's numbers, and
-detection no longer imports scipy.signal (~2.3 s of CPU for every detect, classify, analyze)."""
+"""The numpy Savitzky-Golay derivative (detect/velocity.py) and moving mean (detect/locomotion.py)
+give scipy's numbers, and detecting a BVH no longer imports scipy.signal nor scipy.ndimage (~2.3
+and ~0.7 s of CPU for every detect, classify, analyze)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ import sys
 
 import numpy as np
 import pytest
+from testdata import DOG_SAMPLE
 
+from mkmquad_cli.detect.locomotion import moving_mean
 from mkmquad_cli.detect.velocity import savgol_deriv, savgol_deriv_coeffs
 
 
@@ -30,8 +33,23 @@ def test_a_quadratic_has_its_exact_derivative_everywhere():
     assert np.allclose(savgol_deriv(x, 9, 1 / 30.0), 6 * t - 2, atol=1e-9)
 
 
-def test_detection_imports_no_scipy_signal():
-    code = ("import sys; import mkmquad_cli.pipelines.analyze, mkmquad_cli.pipelines.classify; "
-            "print('scipy.signal' in sys.modules)")
+@pytest.mark.parametrize("window", [2, 3, 8, 31])
+def test_the_moving_mean_is_scipys_uniform_filter(window):
+    ndimage = pytest.importorskip("scipy.ndimage")
+    x = np.random.default_rng(window).normal(size=500).cumsum()
+    want = ndimage.uniform_filter1d(x, window, mode="nearest")
+    assert np.allclose(moving_mean(x, window), want, rtol=0, atol=1e-9)
+
+
+def test_detection_imports_no_scipy_signal_nor_ndimage():
+    """Detecting a BVH (the sample) loads neither (pose tracks still use ndimage's median)."""
+    code = ("import sys; from pathlib import Path; "
+            "from mkmquad_cli.pipelines.load import open_input; "
+            "from mkmquad_cli.detect.limb_map import find_limb_map; "
+            "from mkmquad_cli.pipelines.classify import classify_detection; "
+            "from mkmquad_cli.pipelines.detect import run_detect; "
+            f"s = open_input(Path({str(DOG_SAMPLE)!r})); "
+            "classify_detection(run_detect(s, find_limb_map(s.points))); "
+            "print(sorted(m for m in ('scipy.signal', 'scipy.ndimage') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "[]", out.stdout
