@@ -22,13 +22,31 @@ def die_with_parent(parent: int) -> None:
         os._exit(137)
 
 
-def run_forked(fn, args: tuple = (), seconds: float | None = None) -> tuple[str, object]:
+def limit_memory(extra: int) -> None:
+    """In a forked child: at most ``extra`` bytes of address space beyond what it has now
+    (Linux ``RLIMIT_AS``), so that a parser asked by a damaged file for gigabytes gets a
+    ``MemoryError`` at once instead of filling the machine's memory. Elsewhere a no-op."""
+    try:
+        import resource
+
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[0])
+        now = pages * os.sysconf("SC_PAGE_SIZE")
+        resource.setrlimit(resource.RLIMIT_AS, (now + int(extra), now + int(extra)))
+    except (ImportError, OSError, ValueError):
+        return
+
+
+def run_forked(fn, args: tuple = (), seconds: float | None = None,
+               memory: int | None = None) -> tuple[str, object]:
     """``fn(*args)`` in a forked child (copy-on-write: no imports again, milliseconds), its
     result sent back pickled by the child (our own pickle, never a file's). Returns
     ``("ok", result)``, ``("timeout", seconds)`` when it ran past ``seconds`` (the child is
     killed), ``("died", "SIGSEGV")`` when the child ended without a result (a native crash, out
     of memory), or ``("raised", "ValueError: its first line")`` for an exception ``fn`` did
-    not catch. Where there is no ``fork`` (Windows) ``fn`` runs in this process, unbounded.
+    not catch. ``memory``: the child's address space beyond the parent's, in bytes
+    (`limit_memory`). Where there is no ``fork`` (Windows) ``fn`` runs in this process,
+    unbounded.
 
     The one mechanism behind native parsers' isolation (`io.isolated`) and a Dask batch's
     files (`pipelines.batch_run`)."""
@@ -47,6 +65,8 @@ def run_forked(fn, args: tuple = (), seconds: float | None = None) -> tuple[str,
             os.close(read_end)
             die_with_parent(parent)
             faulthandler.disable()  # a crash is the parent's one line, not a stack dump
+            if memory is not None:
+                limit_memory(memory)
             try:
                 result = ("ok", fn(*args))
             except BaseException as e:  # sent back as text: it may not pickle

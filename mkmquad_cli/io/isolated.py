@@ -6,7 +6,8 @@ SLEAP files (both found by `benchmarks/fuzz.py`). A parser that loops, crashes (
 raises must cost one clean line naming the file, never the process or a stuck batch. So
 `read_isolated` runs ``extract(path)`` in a forked child (`core.process.run_forked`, the same
 mechanism a Dask batch runs its files with) and reads back the plain dict of arrays and strings
-it returns, with a deadline; past it the child is killed.
+it returns, with a deadline (past it the child is killed) and a memory budget (past it an
+allocation fails).
 """
 
 from __future__ import annotations
@@ -21,6 +22,22 @@ from ..core.process import run_forked
 #: environment variable ``MKMQUAD_PARSER_SECONDS`` replaces the first number).
 SECONDS = 8.0
 SECONDS_PER_MB = 1.0
+
+
+#: A parser's memory: this many bytes of address space beyond the reader's, plus
+#: `MEMORY_PER_MB` per MB of file; past it an allocation fails (a ``MemoryError``, reported as
+#: a file declaring more than fits) instead of filling the machine (a damaged SLEAP file makes
+#: sleap-io allocate 10 GiB and fill it at ~0.5 GB/s: found by benchmarks/fuzz.py).
+MEMORY = 2 << 30
+MEMORY_PER_MB = 50 << 20
+
+
+def memory_for(path: Path) -> int:
+    try:
+        size = path.stat().st_size
+    except OSError:
+        size = 0
+    return MEMORY + MEMORY_PER_MB * size // (1 << 20)
 
 
 def deadline_for(path: Path) -> float:
@@ -45,7 +62,7 @@ def read_isolated(extract: Callable[[Path], dict], path: Path, what: str,
     ``MemoryError`` as such, anything else as ``unreadable <what> file: <its first line>``."""
     path = Path(path)
     seconds = seconds or deadline_for(path)
-    how, result = run_forked(_guarded, (extract, path, what), seconds)
+    how, result = run_forked(_guarded, (extract, path, what), seconds, memory_for(path))
     if how == "timeout":
         raise TrackFormatError(f"the {what} parser did not finish in {seconds:.0f} s "
                                "(a damaged file?)", path)

@@ -55,11 +55,11 @@ def test_truncated_c3d_files_end_cleanly(tmp_path):
     # errors; none hangs
 
 
-@pytest.mark.slow
-def test_the_sleap_file_on_which_sleap_io_never_returns_is_one_line(monkeypatch):
+def test_the_sleap_file_on_which_sleap_io_never_returns_is_one_line():
     """benchmarks/fuzz.py's case 9,933 (seed 18): the harness's SLEAP seed with five bytes
-    flipped (240, 3936, 3968, 8187, 12668); sleap-io's load_file loops on it (over 120 s, by
-    hand). Parsed in a child with a deadline it is one line naming the file."""
+    flipped (240, 3936, 3968, 8187, 12668). sleap-io's load_file then asks for 10 GiB and fills
+    it (~0.5 GB/s; it never returned in 120 s, by hand, at 8.8 GB). In its child with a memory
+    budget and a deadline, the allocation fails at once: one line naming the file."""
     import time
 
     pytest.importorskip("sleap_io", reason="the sleap extra is not installed")
@@ -69,9 +69,9 @@ def test_the_sleap_file_on_which_sleap_io_never_returns_is_one_line(monkeypatch)
     from mkmquad_cli.pipelines.load import InputOptions, open_input
 
     path = DATA / "fuzz" / "sleap_hangs_sleap_io.slp"
-    monkeypatch.setenv("MKMQUAD_PARSER_SECONDS", "1")
     t0 = time.monotonic()
     with pytest.raises(MkmquadError) as e:
         open_input(path, InputOptions(fps=30))
-    assert time.monotonic() - t0 < 15
-    assert str(e.value) == f"{path}: the SLEAP parser did not finish in 1 s (a damaged file?)"
+    assert time.monotonic() - t0 < 8  # under the parser's deadline: the budget stopped it
+    assert str(e.value).startswith(f"{path}: unreadable SLEAP file: Unable to allocate 10.0 GiB")
+    assert "\n" not in str(e.value)

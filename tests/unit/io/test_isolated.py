@@ -30,6 +30,10 @@ def _refuse(path):
     raise TrackFormatError("refused here", path, 12)
 
 
+def _bomb(path):
+    return {"a": np.empty(50 << 30, np.uint8)}  # address space only: harmless if not refused
+
+
 def _arrays(path):
     return {"a": np.arange(300_000.0), "n": ["x", "y"], "pid": os.getpid()}
 
@@ -95,3 +99,11 @@ def test_read_sleap_parses_in_the_child_a_hang_or_a_crash_is_one_line(tmp_path, 
     with pytest.raises(TrackFormatError) as e:
         read_sleap(f, TrackOptions(fps=30))
     assert _one_line(e) == f"{f}: the SLEAP parser crashed reading this file (SIGSEGV)"
+
+
+def test_a_parser_asking_for_more_than_its_budget_gets_a_memory_error(tmp_path):
+    f = tmp_path / "f.slp"
+    f.write_bytes(b"x")
+    with pytest.raises(TrackFormatError) as e:
+        read_isolated(_bomb, f, "SLEAP")
+    assert _one_line(e) == f"{f}: the SLEAP file declares more than fits in memory (damaged?)"
