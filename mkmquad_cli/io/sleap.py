@@ -31,7 +31,7 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
         raise UnsupportedFormatError(
             "reading SLEAP files needs the optional extra: pip install 'mkmquad[sleap]'", path
         ) from None
-    got = read_isolated(_extract, path, "SLEAP")
+    got = read_isolated(lambda p: _extract(p, options.max_frames), path, "SLEAP")
     arr, names = got["array"], got["tracks"]
     if arr.ndim != 4 or arr.shape[1] == 0:
         raise TrackFormatError("the SLEAP file holds no tracked instances", path)
@@ -64,9 +64,10 @@ def read_sleap(path: str | Path, options: TrackOptions = TrackOptions()) -> Poin
     )
 
 
-def _extract(path: Path) -> dict:
+def _extract(path: Path, max_frames: int) -> dict:
     """In the child: the labels as (frames, tracks, nodes, 3) x, y, score; track and node
-    names; the first video's rate."""
+    names; the first video's rate. A file whose frame numbers reach past ``max_frames``
+    (``--max-frames``) is refused before the array is made."""
     import sleap_io
 
     from .hdf5 import open_h5, refuse_external
@@ -80,6 +81,10 @@ def _extract(path: Path) -> dict:
         labels = sleap_io.load_file(str(path))
     except Exception as e:  # sleap-io raises many types; all mean "not readable"
         raise TrackFormatError(f"unreadable SLEAP file: {first_line(e)}", path) from None
+    frames = 1 + max((int(lf.frame_idx) for lf in labels.labeled_frames), default=-1)
+    if frames > max_frames:
+        raise TrackFormatError(f"the SLEAP file declares {frames} frames, over the limit of "
+                               f"{max_frames} (raise it with --max-frames)", path)
     try:  # a damaged file can declare absurd sizes
         arr = labels.numpy(return_confidence=True)
     except MemoryError:

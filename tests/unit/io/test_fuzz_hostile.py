@@ -75,3 +75,26 @@ def test_the_sleap_file_on_which_sleap_io_never_returns_is_one_line():
     assert time.monotonic() - t0 < 8  # under the parser's deadline: the budget stopped it
     assert str(e.value).startswith(f"{path}: unreadable SLEAP file: Unable to allocate 10.0 GiB")
     assert "\n" not in str(e.value)
+
+
+def test_a_sleap_file_numbering_its_frames_past_max_frames_is_refused(tmp_path):
+    """benchmarks/fuzz.py's case 4,299: a flipped frame number declared 12,976,133 frames (a
+    467 MB array, 10 s). The frame count is checked against --max-frames before the array."""
+    sio = pytest.importorskip("sleap_io", reason="the sleap extra is not installed")
+    import numpy as np
+
+    from mkmquad_cli.core.errors import MkmquadError
+    from mkmquad_cli.pipelines.load import InputOptions, open_input
+
+    sk = sio.Skeleton(nodes=["nose", "LFpaw", "RFpaw"])
+    video = sio.Video(filename="walk.mp4")
+    frames = [sio.LabeledFrame(video=video, frame_idx=f, instances=[
+        sio.PredictedInstance.from_numpy(np.array([[f, 1.0], [2, 3], [5, 6]]), sk,
+                                         point_scores=np.ones(3))]) for f in (0, 1, 2, 50)]
+    path = tmp_path / "far.slp"
+    sio.Labels(labeled_frames=frames).save(str(path))
+    with pytest.raises(MkmquadError) as e:
+        open_input(path, InputOptions(fps=30, max_frames=20))
+    assert str(e.value) == (f"{path}: the SLEAP file declares 51 frames, over the limit of 20 "
+                            "(raise it with --max-frames)")
+    assert open_input(path, InputOptions(fps=30, max_frames=100)).points.n_frames == 51
