@@ -45,7 +45,6 @@ def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.n
         stance = _refine(stance if bridge is None else bridge(stance), h, s, s_exit, known, p,
                          measured)
         stance = settle(stance, h, s, s_enter, known, fps, p)
-        stance = peel(stance, h, s, s_enter, known, fps, p)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
@@ -122,36 +121,6 @@ def _refine(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_exit: np.ndarray
     lo = _impact(h, lo, np.maximum(prev_end, lo - 3), np.minimum(hi - 1, lo + 3), p,
                  measured, top)
     return iv.cover(lo, hi, n)
-
-
-def peel(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray,
-         known: np.ndarray, fps: float, p: SupportParams) -> np.ndarray:
-    """Lift-off is the last frame of contact, not the frame the heel starts rising (the mirror
-    of `settle`): a foot that peels off slowly (within ``settle_height_leglen`` of the ground,
-    slower than ``settle_speed`` of the enter speed threshold, rising no faster than
-    ``settle_sink_leglen_s``) is still in contact although its height left the contact's band.
-    Each contact's end moves forward over such frames (at most ``settle_max_s``, never into the
-    next contact)."""
-    a, b = iv.runs(stance)
-    if not len(a):
-        return stance
-    n = len(stance)
-    with np.errstate(invalid="ignore"):
-        rise = np.concatenate([[0.0], h[1:] - h[:-1]]) * fps  # > 0 while rising into f
-        ok = known & (h <= p.settle_height_leglen) & (s < p.settle_speed * s_enter) & \
-            (rise <= p.settle_sink_leglen_s)
-    next_start = np.concatenate([a[1:], [n]])
-    limit = np.minimum(next_start, b + int(round(p.settle_max_s * fps)))
-    hi = b.copy()
-    moving = hi < limit
-    rid = np.arange(len(a))
-    while moving.any():  # forwards, all contacts one frame per step
-        r = rid[moving]
-        grow = ok[hi[r]]
-        hi[r[grow]] += 1
-        moving[r[~grow]] = False
-        moving &= hi < limit
-    return iv.cover(a, hi, n)
 
 
 def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray,

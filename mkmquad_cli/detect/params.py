@@ -42,8 +42,7 @@ class SupportParams:
     impact_min_leglen: float = 0.004
     #: A settling paw is in contact: within this height of the ground (leg lengths), slower
     #: than this fraction of the enter speed threshold, sinking no faster than this (leg
-    #: lengths/s), for at most this long before the refined start (`contacts.settle`); the
-    #: same bounds keep a paw that peels off slowly down after the refined end (`contacts.peel`).
+    #: lengths/s), for at most this long before the refined start (`contacts.settle`).
     settle_height_leglen: float = 0.025
     settle_speed: float = 0.5
     settle_sink_leglen_s: float = 0.12

@@ -150,22 +150,3 @@ def test_a_short_contact_does_not_grow_into_the_end_of_the_fall():
     stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
     # 0.0352 (frame 17) is the fall; the ground is reached between 18 (0.0087) and 19
     assert np.flatnonzero(stance)[0] >= 18
-
-
-def test_a_foot_peeling_off_slowly_is_down_until_it_moves():
-    # The mirror of a settling paw: a hind paw tip rises 0.1% of the leg a frame (6 cm/s on a dog)
-    # for 8 frames while the foot does not move (heel rising, toes down; D1_009's RH before its
-    # first step), then swings. Lift-off is the last frame of contact, not where the heel starts
-    # to rise: the contact ends at the swing (frame 38), not where the height left its band.
-    from mkmquad_cli.detect.contacts import stance_mask
-    from mkmquad_cli.detect.params import SupportParams
-
-    n = 60
-    h = np.full(n, 0.3)
-    h[10:30] = 0.0
-    h[30:38] = 0.001 * np.arange(1, 9)
-    h[38:42] = [0.05, 0.12, 0.2, 0.28]
-    s = np.where(h > 0.04, 5.0, 0.1)
-    thresholds = (np.full(n, 2.5), np.full(n, 6.0))
-    stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
-    assert np.flatnonzero(stance)[-1] == 37
