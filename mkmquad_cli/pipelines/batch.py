@@ -77,8 +77,7 @@ def part_name(path: Path, options: BatchOptions) -> str:
 #: What `process_file` imports, per task: imported once by `warm_up` in the process the files
 #: are forked from, so that no child pays for them (seconds per file on a loaded machine).
 WARM = {"detect": ("mkmquad_cli.pipelines.load", "mkmquad_cli.pipelines.detect",
-                   "mkmquad_cli.io.support_table", "scipy.signal", "scipy.ndimage",
-                   "scipy.interpolate")}
+                   "mkmquad_cli.io.support_table", "scipy.ndimage")}  # detect/velocity's
 WARM["classify"] = WARM["detect"] + ("mkmquad_cli.pipelines.classify",
                                      "mkmquad_cli.io.stride_table")
 WARM["analyze"] = WARM["classify"] + ("mkmquad_cli.pipelines.analyze", "mkmquad_cli.plot")
