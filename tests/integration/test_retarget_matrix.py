@@ -239,8 +239,6 @@ DETECT_MISREADS = {
     ("dog_D1_010", "toml_dog"): "D1_010 sits for 400 frames before it gallops; on this body the "
                                 "ground fit tilts its plane by 67 degrees and finds no steady "
                                 "stride",
-    ("dog_D1_007", "toml_bear"): "classify finds a walk bout before the pace on the plantigrade "
-                                 "bear (since the sub-frame event timing; it matched before)",
 }
 
 PAIRS = [pytest.param(m, t, marks=[pytest.mark.xfail(strict=True, reason=DETECT_MISREADS[m, t])]
