@@ -20,6 +20,11 @@ def cases(full: int, fast: int | None = None) -> int:
     return min(full, fast if fast is not None else max(full // FAST_SHARE, 25))
 
 
+def _evenly(total: int, k: int) -> list[int]:
+    """``k`` indices into ``total`` items, evenly spaced from the first to the last."""
+    return [round(i * (total - 1) / max(k - 1, 1)) for i in range(k)]
+
+
 def spread(seq: Sequence, fast: int | None = None) -> list:
     """All of ``seq`` in the whole suite; in the fast tier, ``cases(len(seq), fast)`` of its items
     spread evenly over it (so a sample of cuts still spans the whole file)."""
@@ -27,8 +32,7 @@ def spread(seq: Sequence, fast: int | None = None) -> list:
     n = cases(len(seq), fast)
     if n >= len(seq):
         return seq
-    return [seq[round(i * (len(seq) - 1) / max(n - 1, 1))] for i in range(n)]
-
+    return [seq[i] for i in _evenly(len(seq), n)]
 
 
 def tiered(values: Sequence, fast: int) -> list:
@@ -37,7 +41,7 @@ def tiered(values: Sequence, fast: int) -> list:
     case of several arguments."""
     import pytest
 
-    chosen = {round(i * (len(values) - 1) / max(fast - 1, 1)) for i in range(fast)}
+    chosen = set(_evenly(len(values), fast))
     return [pytest.param(*(v if isinstance(v, tuple) else (v,)),
                          marks=() if k in chosen else pytest.mark.slow)
             for k, v in enumerate(values)]
