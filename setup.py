@@ -1,14 +1,25 @@
-"""The optional compiled kernel (everything else is declared in pyproject.toml).
+"""The optional compiled kernels (everything else is declared in pyproject.toml).
 
-`_mkmquad_fk` is forward kinematics in C (mkmquad_cli/core/fk_kernel.c, buffer protocol only, no
-numpy headers). It is optional: without a C compiler the install goes on and the numpy path runs.
+`_mkmquad_fk` is forward kinematics in C (mkmquad_cli/core/fk_kernel.c); `_mkmquad_engine` is the
+engine's runtime step in C (mkmquad_cli/engine/kernel_c/*.c). Both use the buffer protocol only (no
+numpy headers) and both are optional: without a C compiler the install goes on and the numpy
+paths, which stay the reference, run instead.
 """
 
+from glob import glob
+
 from setuptools import Extension, setup
+
+# -ffp-contract=off: no fused multiply-adds, so the compiled step does the numpy reference's
+# arithmetic operation for operation (the agreement tests compare the two).
+FLAGS = ["-O3", "-ffp-contract=off"]
 
 setup(
     ext_modules=[
         Extension("_mkmquad_fk", ["mkmquad_cli/core/fk_kernel.c"], optional=True,
                   extra_compile_args=["-O3"]),
+        Extension("_mkmquad_engine", sorted(glob("mkmquad_cli/engine/kernel_c/*.c")),
+                  depends=["mkmquad_cli/engine/kernel_c/kernel.h"], optional=True,
+                  extra_compile_args=FLAGS),
     ]
 )

@@ -25,6 +25,7 @@ import numpy as np
 
 from ..core.limbs import LIMBS
 from ..core.workspace import Workspace, count
+from . import kernel as _kernel
 from .adaptation import RAISED_MIN_LEGLEN, Adaptation, CrowdPose, _turn
 from .bank import _LEG_CHANNELS, MotionBank, frames_to_touchdown
 from .blending import DELTA_P, EPSILON, PARTS, Blending, blend_weights, phi
@@ -94,6 +95,12 @@ class Crowd(Sampling, Blending, Adaptation):
         self._dt = 0.0
         self._drop = np.zeros((2, c))  # the girdles' drop (fore, hind) and its rate
         self._drop_v = np.zeros((2, c))
+        #: The compiled stages (`engine.kernel`), or None: the numpy stages, the reference.
+        #: Set it to None to step this crowd with numpy (the agreement tests do).
+        self.kernel = _kernel.load()
+        self._terrain_spec = _kernel.terrain_spec(terrain)
+        if self._terrain_spec is None:  # a terrain the kernel does not know
+            self.kernel = None
 
     @classmethod
     def of(cls, bank: MotionBank, targets, terrain, **kw) -> Crowd:

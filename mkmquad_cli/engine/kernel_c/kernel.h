@@ -1,0 +1,211 @@
+/* The engine's compiled step (the optional extension module _mkmquad_engine; docs/engine.md,
+ * "The compiled step"): what every stage file shares.
+ *
+ * Each stage (posture.c, legs.c, contacts.c) is the C twin of one numpy stage of
+ * mkmquad_cli/engine (the numpy code stays the reference and the fallback: a test steps both
+ * and compares). A stage is one Python-callable function over the whole crowd: it receives a
+ * tuple of arrays (the crowd's own state, the bank, its workspace's outputs), loops over the
+ * characters, and does for each exactly the arithmetic of the numpy expressions, in their
+ * order (compiled with -ffp-contract=off: no fused multiply-adds, so most results are the same
+ * bits). Arrays are component-major as in numpy: a (3, 4, C) array's element (i, leg, c) is
+ * A[(i * 4 + leg) * C + c] (macros below).
+ *
+ * Only Python's buffer protocol is used (no numpy C API, no build-time dependency); the GIL is
+ * released while the characters are stepped.
+ */
+#ifndef MKMQUAD_ENGINE_KERNEL_H
+#define MKMQUAD_ENGINE_KERNEL_H
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* ---- arrays from Python */
+
+#define MAX_VIEWS 96
+
+/* The buffers a stage call holds (released together at its end). */
+typedef struct {
+    Py_buffer b[MAX_VIEWS];
+    int n;
+    const char *stage;
+} Views;
+
+/* The i-th item of the tuple ``arrays`` as a C-contiguous array of ``items`` elements of
+ * ``kind`` ('d' float64, 'q' int64, '?' bool), writable if asked; NULL with a Python error set
+ * (naming the stage and the item) otherwise. */
+static inline void *view(Views *v, PyObject *arrays, Py_ssize_t i, char kind, Py_ssize_t items,
+                  int writable)
+{
+    if (v->n >= MAX_VIEWS) {
+        PyErr_Format(PyExc_RuntimeError, "engine kernel %s: too many arrays", v->stage);
+        return NULL;
+    }
+    PyObject *o = PyTuple_GetItem(arrays, i);
+    if (o == NULL)
+        return NULL;
+    Py_buffer *b = &v->b[v->n];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(o, b, flags) < 0) {
+        PyErr_Format(PyExc_ValueError, "engine kernel %s: array %zd is not a contiguous%s "
+                     "buffer", v->stage, i, writable ? " writable" : "");
+        return NULL;
+    }
+    v->n++;
+    char f = b->format ? b->format[0] : 'B';
+    if (f == '<' || f == '=' || f == '@')
+        f = b->format[1];
+    int ok;
+    if (kind == 'd')
+        ok = f == 'd' && b->itemsize == 8;
+    else if (kind == 'q')
+        ok = (f == 'q' || f == 'l') && b->itemsize == 8;
+    else
+        ok = f == '?' && b->itemsize == 1;
+    if (!ok || b->len != items * b->itemsize) {
+        PyErr_Format(PyExc_ValueError, "engine kernel %s: array %zd is %zd bytes of '%s', "
+                     "expected %zd items of '%c'", v->stage, i, b->len,
+                     b->format ? b->format : "?", items, kind);
+        return NULL;
+    }
+    return b->buf;
+}
+
+static inline void views_release(Views *v)
+{
+    for (int k = 0; k < v->n; k++)
+        PyBuffer_Release(&v->b[k]);
+    v->n = 0;
+}
+
+/* ---- indexing component-major arrays of C characters */
+
+#define AT2(A, i, c, C) (A)[(Py_ssize_t)(i) * (C) + (c)]                            /* (n, C) */
+#define AT3(A, i, j, n, c, C) (A)[((Py_ssize_t)(i) * (n) + (j)) * (C) + (c)]         /* (m, n, C) */
+#define LEG(A, i, leg, c, C) AT3(A, i, leg, 4, c, C)                              /* (3, 4, C) */
+
+/* ---- small vector algebra, in numpy's order of operations (encode/leg_geometry.py) */
+
+static inline double inner3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void cross3(const double a[3], const double b[3], double out[3])
+{
+    for (int i = 0; i < 3; i++) {
+        int j = (i + 1) % 3, k = (i + 2) % 3;
+        out[i] = a[j] * b[k] - a[k] * b[j];
+    }
+}
+
+/* v normalized into u (a zero vector stays zero); returns the norm */
+static inline double unit3(const double v[3], double u[3])
+{
+    double n = sqrt(inner3(v, v));
+    double d = n > 0.0 ? n : 1.0;
+    for (int i = 0; i < 3; i++)
+        u[i] = v[i] / d;
+    return n;
+}
+
+/* out = r · v for a row-major 3×3 rotation r (r[i*3+j]); out must not be v */
+static inline void rotate3(const double r[9], const double v[3], double out[3])
+{
+    for (int i = 0; i < 3; i++)
+        out[i] = r[i * 3 + 0] * v[0] + r[i * 3 + 1] * v[1] + r[i * 3 + 2] * v[2];
+}
+
+/* ---- terrain (engine/terrain.py): the same arithmetic as Flat, Slope and HeightMap */
+
+typedef struct {
+    int kind;              /* 0 flat, 1 slope, 2 height map */
+    double height;         /* the base height (every kind) */
+    double cos_a, sin_a;   /* slope: np.cos/np.sin of its direction (from Python) */
+    double tan_s;          /* slope: np.tan of its angle */
+    double cell;           /* height map: its cell size */
+    const double *map;     /* height map: rows × cols, row-major */
+    Py_ssize_t rows, cols;
+} Terrain;
+
+/* A terrain from Python's ``(kind, (height, cos_a, sin_a, tan_s, cell), map)`` (map a 2-D
+ * float64 array for a height map, else ignored; `engine.kernel.terrain_spec` makes it). */
+static inline int terrain_of(Views *v, PyObject *spec, Terrain *T)
+{
+    memset(T, 0, sizeof *T);
+    PyObject *map = NULL;
+    if (!PyArg_ParseTuple(spec, "i(ddddd)O", &T->kind, &T->height, &T->cos_a, &T->sin_a,
+                          &T->tan_s, &T->cell, &map))
+        return 0;
+    if (T->kind != 2)
+        return 1;
+    if (v->n >= MAX_VIEWS) {
+        PyErr_Format(PyExc_RuntimeError, "engine kernel %s: too many arrays", v->stage);
+        return 0;
+    }
+    Py_buffer *b = &v->b[v->n];
+    if (PyObject_GetBuffer(map, b, PyBUF_ND | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+        return 0;
+    v->n++;
+    if (b->ndim != 2 || b->itemsize != 8 || b->shape[0] < 2 || b->shape[1] < 2) {
+        PyErr_Format(PyExc_ValueError, "engine kernel %s: the height map must be a 2-D float64 "
+                     "array of at least 2x2", v->stage);
+        return 0;
+    }
+    T->map = b->buf;
+    T->rows = b->shape[0];
+    T->cols = b->shape[1];
+    return 1;
+}
+
+/* numpy's clip(x, lo, hi) (NaN stays NaN) */
+static inline double clip(double x, double lo, double hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static inline double terrain_at(const Terrain *T, double x, double z)
+{
+    if (T->kind == 0)
+        return T->height;
+    if (T->kind == 1) {
+        double out = x * T->cos_a;
+        out -= z * T->sin_a;
+        out *= T->tan_s;
+        return out + T->height;
+    }
+    Py_ssize_t rows = T->rows, cols = T->cols;
+    double fu = clip(x / T->cell, 0.0, (double)cols - 1.0);
+    double c0 = fmin(floor(fu), (double)(cols - 2));
+    fu -= c0;
+    double fv = clip(z / T->cell, 0.0, (double)rows - 1.0);
+    double r0 = fmin(floor(fv), (double)(rows - 2));
+    fv -= r0;
+    double index = r0 * (double)cols + c0;
+    /* numpy casts a NaN index to INT64_MIN and `take(mode="clip")` clips it to 0 */
+    Py_ssize_t k = index == index ? (Py_ssize_t)index : 0;
+    const double *h = T->map;
+    Py_ssize_t last = rows * cols - 1;
+#define TAKE(i) h[(i) < 0 ? 0 : ((i) > last ? last : (i))]
+    double top = TAKE(k) * (1.0 - fu);
+    top += TAKE(k + 1) * fu;
+    double bottom = TAKE(k + cols) * (1.0 - fu);
+    bottom += TAKE(k + cols + 1) * fu;
+#undef TAKE
+    double out = top * (1.0 - fv);
+    out += T->height;
+    out += bottom * fv;
+    return out;
+}
+
+/* ---- the stages (one per file; module.c lists them) */
+
+PyObject *k_posture(PyObject *self, PyObject *args);     /* posture.c */
+PyObject *k_place(PyObject *self, PyObject *args);       /* legs.c */
+PyObject *k_legs_before(PyObject *self, PyObject *args); /* legs.c */
+PyObject *k_legs_after(PyObject *self, PyObject *args);  /* legs.c */
+PyObject *k_contacts(PyObject *self, PyObject *args);    /* contacts.c */
+
+#endif
