@@ -134,6 +134,14 @@ def _nanmedian(a, axis=None):
             return np.nanmedian(a, axis=axis)
 
 
+def _nanmean(a, axis):
+    """numpy's nanmean, NaN (without a warning) where a slice holds no number (a frame whose
+    points are all missing)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(a, axis=axis)
+
+
 def _auto_topology(geo: _Geometry, explicit: dict) -> tuple[dict[str, tuple[str, ...]], list[str]]:
     """The four legs from the tree: the ground-reaching leaf chains, split where they join the
     spine, fore/hind along the body axis, left/right by up × forward; a few lines over the house
@@ -246,8 +254,8 @@ def _girdles(geo: _Geometry, roots: list[int], feet: list[int], chains) -> tuple
     ref = roots if has_chain else feet
     a, b = min(pairings, key=lambda p: geo.distance(ref[p[0][0]], ref[p[0][1]])
                + geo.distance(ref[p[1][0]], ref[p[1][1]]))
-    ca = np.nanmean(geo.pos[:, [ref[a[0]], ref[a[1]]]], axis=1)
-    cb = np.nanmean(geo.pos[:, [ref[b[0]], ref[b[1]]]], axis=1)
+    ca = _nanmean(geo.pos[:, [ref[a[0]], ref[a[1]]]], axis=1)
+    cb = _nanmean(geo.pos[:, [ref[b[0]], ref[b[1]]]], axis=1)
     axis = geo.horizontal(_nanmedian(ca - cb, axis=0))  # from girdle b to girdle a
     leg_points = {i for c in chains for i in c}
     others = [i for i in range(len(geo.names)) if i not in leg_points]
@@ -284,7 +292,7 @@ def _path_up(parents, i: int) -> list[int]:
 
 def _travel(geo: _Geometry) -> np.ndarray:
     """Net horizontal displacement of the body's centre over the sample."""
-    centre = np.nanmean(geo.pos, axis=1)
+    centre = _nanmean(geo.pos, axis=1)
     ok = np.isfinite(centre).all(axis=1)
     if ok.sum() < 2:
         return np.zeros(geo.pos.shape[2])
@@ -293,7 +301,7 @@ def _travel(geo: _Geometry) -> np.ndarray:
 
 
 def _forward(geo: _Geometry, fore: list[int], hind: list[int]) -> np.ndarray:
-    d = np.nanmean(geo.pos[:, fore], axis=1) - np.nanmean(geo.pos[:, hind], axis=1)
+    d = _nanmean(geo.pos[:, fore], axis=1) - _nanmean(geo.pos[:, hind], axis=1)
     f = geo.horizontal(_nanmedian(d, axis=0))
     norm = np.linalg.norm(f)
     return f / norm if norm > 0 else f
@@ -435,7 +443,7 @@ def _spine(geo: _Geometry, chains, leg_points: set[str]) -> tuple[str, ...]:
     forward = _forward(geo, fore, hind)
     if not np.any(forward):
         return ()
-    centre = np.nanmean(geo.pos[:, fore + hind], axis=1)
+    centre = _nanmean(geo.pos[:, fore + hind], axis=1)
     proj = {i: float(_nanmedian((geo.pos[:, i] - centre) @ forward)) for i in others}
     parents = geo.points.parents
     if parents is None:
