@@ -59,9 +59,19 @@ class Adaptation:
     """Adaptation for `runtime.Crowd` (its bodies: lengths, girdles, size, heading, position,
     pattern, terrain, contacts and workspace)."""
 
+    #: The workspace arrays the compiled stages write (`_compiled_outputs`), taken once.
+    _kernel_outputs: tuple | None = None
+
     def _place(self, velocity, height, body):
         """Root, body frame and girdles in the world: the root integrated from the velocity,
         at the motion's height over the terrain under it; the blended frame made orthonormal."""
+        if self.kernel is not None:
+            out = self._kernel_outputs or self._compiled_outputs()
+            place = out[0]
+            self.kernel.place((velocity, height, body, self.heading, self.size, self.girdles,
+                               self.position) + place, self._terrain_spec)
+            self._base = place[3]
+            return place[:3]
         ws = self._ws.sub("place")
         c = velocity.shape[1]
         f = unit(body[:, 0], ws.sub("forward"))[0]
@@ -127,6 +137,8 @@ class Adaptation:
     def _legs(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """The legs by the MKM-quad formula, then on the ground: footprints, girdle lowering,
         swing feet above the terrain, the elbow and phalanx joints in their half-planes."""
+        if self.kernel is not None:
+            return self._legs_compiled(root, body, shoulder, legs, stance)
         ws = self._ws.sub("legs")
         shape = stance.shape  # (4, C)
         vec = (3,) + shape
@@ -188,6 +200,45 @@ class Adaptation:
         clamped |= c1
         clamped &= stance
         return CrowdPose(root, body, shoulder, elbow, wrist, phalanx, ext, stance, clamped)
+
+    def _legs_compiled(self, root, body, shoulder, legs, stance) -> CrowdPose:
+        """`_legs` by the compiled stages (engine/kernel_c/legs.c) around the contacts."""
+        _, before, after = self._kernel_outputs or self._compiled_outputs()
+        wrist, ext, foot, moved, plane_leg, swing_s, changing = before
+        k = self.kernel
+        k.legs_before((body, shoulder, legs["leg_scalars"], legs["leg_direction"],
+                       legs["plane_leg"], legs["to_touchdown"], self._rigid, self.upper,
+                       self.distal, self._raised_min, self.pattern, self.bank.fps, self.motion,
+                       self.rate, self.blend_from, self.extra_motion) + before, self.t)
+        planted = self.contacts.update(self._ws.sub("legs").sub("contacts"), self._dt, ext,
+                                       stance, swing_s, self.terrain, self._base, changing,
+                                       shoulder)
+        k.legs_after((root, body, shoulder, wrist, ext, moved, foot, planted,
+                      self.contacts.tip_ground, self._drop, self._drop_v, self._reach2,
+                      self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,
+                      legs["plane_upper"], legs["plane_distal"], plane_leg) + after, self._dt,
+                     len(self.size))
+        return CrowdPose(root, body, shoulder, after[0], wrist, after[1], ext, planted,
+                         after[2])
+
+    def _compiled_outputs(self) -> tuple:
+        """The workspace arrays the compiled stages write, the ones numpy's stages return
+        (taken once: the workspace hands out the same arrays at every step)."""
+        c = len(self.size)
+        vec, shape = (3, 4, c), (4, c)
+        ws, legs = self._ws.sub("place"), self._ws.sub("legs")
+        place = (ws("root", (3, c)), ws("body", (3, 3, c)), ws("girdles", vec),
+                 ws("base", (c,)))
+
+        def joint(name):  # two_sphere's result
+            return legs.sub(name).sub("plane").sub("u")("unit", vec)
+
+        before = (legs.sub("leg").sub("wrist").sub("plane").sub("u")("unit", vec),
+                  legs.sub("leg")("extremity", vec), legs("foot", vec), legs("moved_tip", vec),
+                  legs("plane_leg", vec), legs("swing_s", shape), legs("changing", (c,), bool))
+        after = (joint("elbow"), joint("phalanx"), legs("clamped", shape, bool))
+        self._kernel_outputs = (place, before, after)
+        return self._kernel_outputs
 
     def _follow_drop(self, ws, need: np.ndarray) -> np.ndarray:
         """The girdles' drop (2, C: fore, hind) follows the stance legs' ``need`` without a

@@ -73,6 +73,12 @@ static inline void *view(Views *v, PyObject *arrays, Py_ssize_t i, char kind, Py
     return b->buf;
 }
 
+/* `type *var = view(...)`, or to the caller's `fail:` label (the error set) */
+#define VIEW(var, type, v, arrays, i, kind, items, writable)                                 \
+    type *var = view(v, arrays, i, kind, items, writable);                                  \
+    if (var == NULL)                                                                        \
+        goto fail
+
 static inline void views_release(Views *v)
 {
     for (int k = 0; k < v->n; k++)
@@ -109,6 +115,32 @@ static inline double unit3(const double v[3], double u[3])
     for (int i = 0; i < 3; i++)
         u[i] = v[i] / d;
     return n;
+}
+
+/* numpy's maximum(a, b) and minimum(a, b): a NaN in either gives NaN, ties give a */
+static inline double np_maximum(double a, double b)
+{
+    return (a >= b || a != a) ? a : b;
+}
+
+static inline double np_minimum(double a, double b)
+{
+    return (a <= b || a != a) ? a : b;
+}
+
+/* character c's rotation of a component-major (3, 3, C) array R as row-major r[i*3+j] */
+static inline void frame_at(const double *R, Py_ssize_t c, Py_ssize_t C, double r[9])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r[i * 3 + j] = AT3(R, i, j, 3, c, C);
+}
+
+/* the length of the i-th item of a tuple (its first axis), -1 with a Python error set */
+static inline Py_ssize_t length_of(PyObject *arrays, Py_ssize_t i)
+{
+    PyObject *o = PyTuple_GetItem(arrays, i);
+    return o == NULL ? -1 : PyObject_Length(o);
 }
 
 /* out = r · v for a row-major 3×3 rotation r (r[i*3+j]); out must not be v */

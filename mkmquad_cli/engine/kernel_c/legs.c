@@ -1,27 +1,535 @@
-/* Stage: not written yet (kernel.h). */
+/* Stages: the body placed over the terrain and the legs (engine/adaptation.py: Adaptation._place
+ * and Adaptation._legs with _stance_foot, _lower_girdles, _follow_drop, _turn, and the leg
+ * geometry of encode/leg_geometry.py and encode/joint_rotations.to_world), one character at a
+ * time with the arithmetic of the numpy expressions in their order (kernel.h).
+ *
+ * `_legs` calls the foot contacts (engine/contacts.py, their own stage) in its middle, so it is
+ * two calls here: `legs_before` up to the contacts, `legs_after` from them on.
+ *
+ * numpy runs some branches only when a crowd-wide count is nonzero; here each character
+ * decides for itself. Where that changes a result it is said at the place; everywhere else the
+ * branch changes nothing for the characters it is not meant for (the same bits).
+ */
 #include "kernel.h"
 
+/* encode/leg_geometry.REACH_TOLERANCE */
+#define REACH_TOLERANCE 1e-9
+/* engine/adaptation.GIRDLE_OMEGA */
+#define GIRDLE_OMEGA 20.0
+
+/* v (3, 4, C) of leg `leg` of character c into a[3] (and back) */
+static inline void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
+{
+    for (int i = 0; i < 3; i++)
+        a[i] = LEG(A, i, leg, c, C);
+}
+
+static inline void leg_put(double *A, int leg, Py_ssize_t c, Py_ssize_t C, const double a[3])
+{
+    for (int i = 0; i < 3; i++)
+        LEG(A, i, leg, c, C) = a[i];
+}
+
+/* character c's girdles (shoulders, hips) in the world: body r · rest girdles + root */
+static void place_girdles(const double r[9], const double *girdles, const double *root,
+                          Py_ssize_t c, Py_ssize_t C, double *shoulder)
+{
+    for (int leg = 0; leg < 4; leg++) {
+        double g[3], o[3];
+        leg_get(girdles, leg, c, C, g);
+        rotate3(r, g, o);
+        for (int i = 0; i < 3; i++)
+            o[i] += AT2(root, i, c, C);
+        leg_put(shoulder, leg, c, C, o);
+    }
+}
+
+/* leg_geometry.half_plane(axis, plane, plane): plane's part perpendicular to the unit axis,
+ * normalized. Its straight-leg fallback (plane along the axis) takes the same vector's
+ * perpendicular part again, so it gives these same bits and is not repeated. */
+static void half_plane(const double axis[3], const double plane[3], double u[3])
+{
+    double along = inner3(plane, axis), perp[3];
+    for (int i = 0; i < 3; i++)
+        perp[i] = plane[i] - along * axis[i];
+    unit3(perp, u);
+}
+
+/* leg_geometry.two_sphere: the middle joint at r1 from top and r2 from bottom in the
+ * half-plane `plane` into out; returns whether it was clamped (then on the axis, dividing it
+ * r1 : r2; numpy does that when any joint of the crowd is clamped, on the clamped ones only) */
+static int two_sphere(const double top[3], const double bottom[3], double r1, double r2,
+                      const double plane[3], double out[3])
+{
+    double axis[3], a[3];
+    for (int i = 0; i < 3; i++)
+        a[i] = bottom[i] - top[i];
+    double d = unit3(a, axis);
+    double rr1 = r1 * r1, term = r2 * r2;
+    double z = d * d;
+    z += rr1 - term;
+    z /= (d > 0.0 ? d : 1.0) * 2.0;
+    double y2 = rr1 - z * z;
+    int clamped = y2 < np_maximum(rr1, 1e-300) * -REACH_TOLERANCE || d <= 0.0;
+    if (clamped) {
+        double ratio = np_maximum(r1 + r2, 1e-300);
+        ratio = r1 / ratio;
+        z = d * ratio;
+        y2 = 0.0;
+    }
+    double y = sqrt(np_maximum(y2, 0.0)), u[3];
+    half_plane(axis, plane, u);
+    for (int i = 0; i < 3; i++) {
+        double p = u[i] * y;
+        p += axis[i] * z;
+        out[i] = p + top[i];
+    }
+    return clamped;
+}
+
+/* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
+ * `pattern` (0 keeps the motion's: numpy's early return when no character has a pattern
+ * gives the same bits as its masks for one that has none) */
+static void stance_foot(int64_t pattern, double raised_min, const double foot[3], double out[3])
+{
+    for (int i = 0; i < 3; i++)
+        out[i] = foot[i];
+    if (pattern == 0)
+        return;
+    double length = sqrt(inner3(foot, foot));
+    double flat[3] = {foot[0], 0.0, foot[2]}, direction[3];
+    double horizontal = sqrt(inner3(flat, flat));
+    if (!(horizontal > 0.0)) /* no horizontal extent */
+        horizontal = 1.0;
+    for (int i = 0; i < 3; i++)
+        direction[i] = flat[i] / horizontal;
+    double least = np_minimum(raised_min, length * 0.95);
+    double rise = np_maximum(-foot[1], least); /* the wrist above the tip */
+    double reach = length * length;
+    reach -= rise * rise;
+    reach = sqrt(np_maximum(reach, 0.0));
+    if (pattern >= 2) {
+        out[0] = direction[0] * reach;
+        out[1] = -rise;
+        out[2] = direction[2] * reach;
+    }
+    if (pattern == 1)
+        for (int i = 0; i < 3; i++)
+            out[i] = direction[i] * length;
+}
+
+/* adaptation._turn: v turned in place about the unit axis by the angle of (cos, sin) */
+static void turn(double v[3], const double axis[3], double cos, double sin)
+{
+    double along = inner3(axis, v), side[3];
+    along *= 1.0 - cos;
+    cross3(axis, v, side);
+    for (int i = 0; i < 3; i++) {
+        double x = v[i] * cos;
+        x += side[i] * sin;
+        v[i] = x + axis[i] * along;
+    }
+}
+
+/* Adaptation._follow_drop for one character: its drop x[0..1] (fore, hind, at stride C in the
+ * crowd's state) and rate v follow the need */
+static void follow_drop(const double need[2], double *x, double *v, Py_ssize_t C, double dt)
+{
+    for (int g = 0; g < 2; g++) {
+        double *xg = x + g * C, *vg = v + g * C;
+        if (dt <= 0.0) {
+            *xg = need[g];
+            *vg = 0.0;
+            continue;
+        }
+        double w = GIRDLE_OMEGA, prev = *xg;
+        double a = need[g] - *xg;
+        a *= w * w;
+        a -= *vg * (2.0 * w);
+        a *= dt;
+        *vg += a;
+        *xg += *vg * dt;
+        if (*xg < need[g]) { /* a stance leg's need binds */
+            *xg = need[g];
+            *vg = (need[g] - prev) / dt;
+        }
+        if (*xg < 0.0) { /* never above the rest height */
+            *xg = 0.0;
+            *vg = 0.0;
+        }
+    }
+}
+
+/* ---- k_place */
+
+enum {
+    P_VELOCITY, P_HEIGHT, P_FRAME, P_HEADING, P_SIZE, P_GIRDLES, P_POSITION,
+    P_ROOT, P_BODY, P_SHOULDER, P_BASE, P_N
+};
+
+/* place((velocity, height, blended body, heading, size, girdles, position,
+ *        root, body, girdles out, base), terrain spec): Adaptation._place (position in place) */
 PyObject *k_place(PyObject *self, PyObject *args)
 {
     (void)self;
-    (void)args;
-    PyErr_SetString(PyExc_NotImplementedError, "k_place: not compiled yet");
+    PyObject *arrays, *spec;
+    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &arrays, &PyTuple_Type, &spec))
+        return NULL;
+    if (PyTuple_GET_SIZE(arrays) != P_N)
+        return PyErr_Format(PyExc_ValueError, "engine kernel place: %d arrays expected", P_N);
+    Views v = {.stage = "place"};
+    Terrain T;
+    Py_ssize_t C = length_of(arrays, P_SIZE);
+    if (C < 0 || !terrain_of(&v, spec, &T))
+        goto fail;
+    VIEW(vel, const double, &v, arrays, P_VELOCITY, 'd', 3 * C, 0);
+    VIEW(height, const double, &v, arrays, P_HEIGHT, 'd', C, 0);
+    VIEW(blended, const double, &v, arrays, P_FRAME, 'd', 9 * C, 0);
+    VIEW(heading, const double, &v, arrays, P_HEADING, 'd', 9 * C, 0);
+    VIEW(size, const double, &v, arrays, P_SIZE, 'd', C, 0);
+    VIEW(girdles, const double, &v, arrays, P_GIRDLES, 'd', 12 * C, 0);
+    VIEW(position, double, &v, arrays, P_POSITION, 'd', 3 * C, 1);
+    VIEW(root, double, &v, arrays, P_ROOT, 'd', 3 * C, 1);
+    VIEW(body, double, &v, arrays, P_BODY, 'd', 9 * C, 1);
+    VIEW(shoulder, double, &v, arrays, P_SHOULDER, 'd', 12 * C, 1);
+    VIEW(base, double, &v, arrays, P_BASE, 'd', C, 1);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t c = 0; c < C; c++) {
+        double b0[3], b1[3], f[3], up[3], frame[9], h[9], r[9], s[3], moved[3];
+        for (int i = 0; i < 3; i++) {
+            b0[i] = AT3(blended, i, 0, 3, c, C);
+            b1[i] = AT3(blended, i, 1, 3, c, C);
+        }
+        /* the blended frame made orthonormal: forward, up ⟂ forward, right = forward × up */
+        unit3(b0, f);
+        double along = inner3(b1, f);
+        for (int i = 0; i < 3; i++)
+            up[i] = b1[i] - along * f[i];
+        unit3(up, up);
+        double right[3];
+        cross3(f, up, right);
+        for (int i = 0; i < 3; i++) {
+            frame[i * 3 + 0] = f[i];
+            frame[i * 3 + 1] = up[i];
+            frame[i * 3 + 2] = right[i];
+        }
+        /* the root integrated from the velocity in the heading's frame, on the ground plane */
+        frame_at(heading, c, C, h);
+        for (int i = 0; i < 3; i++)
+            s[i] = AT2(vel, i, c, C) * size[c];
+        rotate3(h, s, moved);
+        moved[1] = 0.0;
+        for (int i = 0; i < 3; i++)
+            AT2(position, i, c, C) += moved[i];
+        double x = AT2(position, 0, c, C), z = AT2(position, 2, c, C);
+        double ground = terrain_at(&T, x, z);
+        base[c] = ground;
+        AT2(root, 0, c, C) = x;
+        AT2(root, 1, c, C) = ground + height[c] * size[c];
+        AT2(root, 2, c, C) = z;
+        /* body = heading · frame; the girdles = body · rest girdles + root */
+        for (int k = 0; k < 3; k++) {
+            double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
+            rotate3(h, col, o);
+            for (int i = 0; i < 3; i++)
+                AT3(body, i, k, 3, c, C) = r[i * 3 + k] = o[i];
+        }
+        place_girdles(r, girdles, root, c, C, shoulder);
+    }
+    Py_END_ALLOW_THREADS
+    views_release(&v);
+    Py_RETURN_NONE;
+fail:
+    views_release(&v);
     return NULL;
 }
 
+/* ---- k_legs_before */
+
+enum {
+    B_BODY, B_SHOULDER, B_SCALARS, B_LEG_DIRECTION, B_PLANE_LEG, B_TO_TOUCHDOWN, B_RIGID,
+    B_UPPER, B_DISTAL, B_RAISED_MIN, B_PATTERN, B_FPS, B_MOTION, B_RATE, B_BLEND_FROM,
+    B_EXTRA_MOTION,
+    B_WRIST, B_EXT, B_FOOT, B_MOVED, B_PLANE_LEG_W, B_SWING_S, B_CHANGING, B_N
+};
+
+/* legs_before((body, shoulder, leg_scalars, leg_direction, plane_leg, to_touchdown, rigid,
+ *              upper, distal, raised_min, pattern, bank fps, motion, rate, blend_from,
+ *              extra_motion, wrist, ext, stance foot, moved tip, plane_leg world, swing_s,
+ *              changing), t): Adaptation._legs up to the contacts */
 PyObject *k_legs_before(PyObject *self, PyObject *args)
 {
     (void)self;
-    (void)args;
-    PyErr_SetString(PyExc_NotImplementedError, "k_legs_before: not compiled yet");
+    PyObject *arrays;
+    double t;
+    if (!PyArg_ParseTuple(args, "O!d", &PyTuple_Type, &arrays, &t))
+        return NULL;
+    if (PyTuple_GET_SIZE(arrays) != B_N)
+        return PyErr_Format(PyExc_ValueError, "engine kernel legs_before: %d arrays expected",
+                            B_N);
+    Views v = {.stage = "legs_before"};
+    Py_ssize_t C = length_of(arrays, B_RATE), M = length_of(arrays, B_FPS);
+    Py_ssize_t E = length_of(arrays, B_EXTRA_MOTION);
+    if (C < 0 || M < 0 || E < 0)
+        goto fail;
+    if (M == 0) {
+        PyErr_SetString(PyExc_ValueError, "engine kernel legs_before: no motions");
+        goto fail;
+    }
+    VIEW(body, const double, &v, arrays, B_BODY, 'd', 9 * C, 0);
+    VIEW(shoulder, const double, &v, arrays, B_SHOULDER, 'd', 12 * C, 0);
+    VIEW(scalars, const double, &v, arrays, B_SCALARS, 'd', 12 * C, 0);
+    VIEW(leg_direction, const double, &v, arrays, B_LEG_DIRECTION, 'd', 12 * C, 0);
+    VIEW(plane_leg, const double, &v, arrays, B_PLANE_LEG, 'd', 12 * C, 0);
+    VIEW(to_touchdown, const double, &v, arrays, B_TO_TOUCHDOWN, 'd', 4 * C, 0);
+    VIEW(rigid, const char, &v, arrays, B_RIGID, '?', 4 * C, 0);
+    VIEW(upper, const double, &v, arrays, B_UPPER, 'd', 4 * C, 0);
+    VIEW(distal, const double, &v, arrays, B_DISTAL, 'd', 4 * C, 0);
+    VIEW(raised_min, const double, &v, arrays, B_RAISED_MIN, 'd', 4 * C, 0);
+    VIEW(pattern, const int64_t, &v, arrays, B_PATTERN, 'q', C, 0);
+    VIEW(fps, const double, &v, arrays, B_FPS, 'd', M, 0);
+    VIEW(motion, const int64_t, &v, arrays, B_MOTION, 'q', C, 0);
+    VIEW(rate, const double, &v, arrays, B_RATE, 'd', C, 0);
+    VIEW(blend_from, const double, &v, arrays, B_BLEND_FROM, 'd', C, 0);
+    VIEW(extra, const int64_t, &v, arrays, B_EXTRA_MOTION, 'q', E * C, 0);
+    VIEW(wrist, double, &v, arrays, B_WRIST, 'd', 12 * C, 1);
+    VIEW(ext, double, &v, arrays, B_EXT, 'd', 12 * C, 1);
+    VIEW(foot, double, &v, arrays, B_FOOT, 'd', 12 * C, 1);
+    VIEW(moved, double, &v, arrays, B_MOVED, 'd', 12 * C, 1);
+    VIEW(plane_w, double, &v, arrays, B_PLANE_LEG_W, 'd', 12 * C, 1);
+    VIEW(swing_s, double, &v, arrays, B_SWING_S, 'd', 4 * C, 1);
+    VIEW(changing, char, &v, arrays, B_CHANGING, '?', C, 1);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t c = 0; c < C; c++) {
+        double r[9];
+        frame_at(body, c, C, r);
+        /* the time to each foot's next touchdown, at the character's rate */
+        int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
+        double rate_c = np_maximum(fps[m] * rate[c], 1e-9);
+        /* the posture is changing: a gait change blending (from its switch on) or actions */
+        int change = isfinite(blend_from[c]) && blend_from[c] <= t;
+        for (Py_ssize_t k = 0; k < E; k++)
+            change |= AT2(extra, k, c, C) >= 0;
+        changing[c] = (char)change;
+        for (int leg = 0; leg < 4; leg++) {
+            double s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3], w[3], ft[3], sf[3];
+            for (int i = 0; i < 3; i++)
+                s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
+            if (AT2(rigid, leg, c, C))
+                s[1] = 1.0;
+            leg_get(leg_direction, leg, c, C, d);
+            rotate3(r, d, dir);
+            unit3(dir, dir);
+            leg_get(plane_leg, leg, c, C, pl);
+            rotate3(r, pl, pw);
+            leg_put(plane_w, leg, c, C, pw);
+            /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
+            double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
+            double limb = up + di;
+            limb *= s[2];
+            leg_get(shoulder, leg, c, C, top);
+            for (int i = 0; i < 3; i++)
+                tip[i] = top[i] + limb * dir[i];
+            two_sphere(top, tip, up * s[0], di * s[1], pw, w);
+            leg_put(wrist, leg, c, C, w);
+            leg_put(ext, leg, c, C, tip);
+            leg_put(moved, leg, c, C, tip);
+            for (int i = 0; i < 3; i++)
+                ft[i] = tip[i] - w[i];
+            stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
+            leg_put(foot, leg, c, C, sf);
+            AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    views_release(&v);
+    Py_RETURN_NONE;
+fail:
+    views_release(&v);
     return NULL;
 }
 
+/* ---- k_legs_after */
+
+enum {
+    A_ROOT, A_BODY, A_SHOULDER, A_WRIST, A_EXT, A_MOVED, A_FOOT, A_PLANTED, A_TIP_GROUND,
+    A_DROP, A_DROP_V, A_REACH2, A_REACH_MAX, A_UPPER, A_LENGTHS, A_GIRDLES, A_RIGID,
+    A_PLANE_UPPER, A_PLANE_DISTAL, A_PLANE_LEG_W, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
+};
+
+/* Adaptation._lower_girdles for character c: the drop the stance legs need follows
+ * (_follow_drop); a dropping body comes down rigidly, the hind girdle by translation and the
+ * fore one by a pitch about the hind girdle (root, body and shoulders in place).
+ *
+ * numpy moves the whole crowd when any character drops; here a character that does not drop
+ * is left as it is. numpy's identity turn gives it back its root as hind + (root − hind) and
+ * its shoulders from that root: the same to rounding (~1e-16 of the body's place). */
+static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body,
+                          double *shoulder, const double *wrist, const char *planted,
+                          const double *reach2, const double *girdles, double *drop,
+                          double *drop_v, double dt)
+{
+    double need[4];
+    for (int leg = 0; leg < 4; leg++) {
+        double v[3];
+        for (int i = 0; i < 3; i++)
+            v[i] = LEG(shoulder, i, leg, c, C) - LEG(wrist, i, leg, c, C);
+        double vu = v[1];
+        double horiz2 = inner3(v, v);
+        horiz2 -= vu * vu;
+        horiz2 = np_maximum(horiz2, 0.0);
+        double r2 = AT2(reach2, leg, c, C);
+        int near = horiz2 <= r2 && AT2(planted, leg, c, C);
+        double n = r2 - horiz2;
+        n = sqrt(np_maximum(n, 0.0));
+        n = vu - n;
+        if (!near)
+            n = 0.0;
+        need[leg] = np_maximum(n, 0.0);
+    }
+    double want[2] = {np_maximum(need[0], need[1]), np_maximum(need[2], need[3])};
+    follow_drop(want, drop + c, drop_v + c, C, dt);
+    double fore_drop = AT2(drop, 0, c, C), hind_drop = AT2(drop, 1, c, C);
+    if (!(fore_drop > 0.0) && !(hind_drop > 0.0))
+        return;
+    double hind[3], fore[3], trunk[3], axis[3], r[9];
+    for (int i = 0; i < 3; i++) {
+        hind[i] = LEG(shoulder, i, 2, c, C) + LEG(shoulder, i, 3, c, C);
+        hind[i] *= 0.5;
+        fore[i] = LEG(shoulder, i, 0, c, C) + LEG(shoulder, i, 1, c, C);
+        fore[i] *= 0.5;
+    }
+    hind[1] -= hind_drop;
+    for (int i = 0; i < 3; i++)
+        trunk[i] = fore[i] - hind[i];
+    double length = sqrt(inner3(trunk, trunk));
+    /* angle = −arcsin(clip((drop_fore − drop_hind) / max(trunk, 1e-12), −0.5, 0.5)) */
+    double sin = fore_drop - hind_drop;
+    sin /= np_maximum(length, 1e-12);
+    sin = -clip(sin, -0.5, 0.5);
+    double cos = sqrt(1.0 - sin * sin);
+    for (int i = 0; i < 3; i++)
+        axis[i] = AT3(body, i, 2, 3, c, C); /* the body's right: a positive turn lifts the nose */
+    AT2(root, 1, c, C) -= hind_drop;
+    double offset[3];
+    for (int i = 0; i < 3; i++)
+        offset[i] = AT2(root, i, c, C) - hind[i];
+    turn(offset, axis, cos, sin);
+    for (int i = 0; i < 3; i++)
+        AT2(root, i, c, C) = hind[i] + offset[i];
+    for (int k = 0; k < 3; k++) {
+        double column[3];
+        for (int i = 0; i < 3; i++)
+            column[i] = AT3(body, i, k, 3, c, C);
+        turn(column, axis, cos, sin);
+        for (int i = 0; i < 3; i++)
+            AT3(body, i, k, 3, c, C) = column[i];
+    }
+    frame_at(body, c, C, r);
+    place_girdles(r, girdles, root, c, C, shoulder);
+}
+
+/* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
+ *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
+ *             plane_distal, plane_leg world, elbow, phalanx, clamped), dt, C):
+ * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
 PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
     (void)self;
-    (void)args;
-    PyErr_SetString(PyExc_NotImplementedError, "k_legs_after: not compiled yet");
+    PyObject *arrays;
+    double dt;
+    Py_ssize_t C; /* the characters (every array's size is checked against it) */
+    if (!PyArg_ParseTuple(args, "O!dn", &PyTuple_Type, &arrays, &dt, &C))
+        return NULL;
+    if (PyTuple_GET_SIZE(arrays) != A_N)
+        return PyErr_Format(PyExc_ValueError, "engine kernel legs_after: %d arrays expected",
+                            A_N);
+    if (C < 0)
+        return PyErr_Format(PyExc_ValueError, "engine kernel legs_after: %zd characters", C);
+    Views v = {.stage = "legs_after"};
+    VIEW(root, double, &v, arrays, A_ROOT, 'd', 3 * C, 1);
+    VIEW(body, double, &v, arrays, A_BODY, 'd', 9 * C, 1);
+    VIEW(shoulder, double, &v, arrays, A_SHOULDER, 'd', 12 * C, 1);
+    VIEW(wrist, double, &v, arrays, A_WRIST, 'd', 12 * C, 1);
+    VIEW(ext, double, &v, arrays, A_EXT, 'd', 12 * C, 1);
+    VIEW(moved, const double, &v, arrays, A_MOVED, 'd', 12 * C, 0);
+    VIEW(foot, const double, &v, arrays, A_FOOT, 'd', 12 * C, 0);
+    VIEW(planted, const char, &v, arrays, A_PLANTED, '?', 4 * C, 0);
+    VIEW(tip_ground, const double, &v, arrays, A_TIP_GROUND, 'd', 4 * C, 0);
+    VIEW(drop, double, &v, arrays, A_DROP, 'd', 2 * C, 1);
+    VIEW(drop_v, double, &v, arrays, A_DROP_V, 'd', 2 * C, 1);
+    VIEW(reach2, const double, &v, arrays, A_REACH2, 'd', 4 * C, 0);
+    VIEW(reach_max, const double, &v, arrays, A_REACH_MAX, 'd', 4 * C, 0);
+    VIEW(upper, const double, &v, arrays, A_UPPER, 'd', 4 * C, 0);
+    VIEW(lengths, const double, &v, arrays, A_LENGTHS, 'd', 16 * C, 0);
+    VIEW(girdles, const double, &v, arrays, A_GIRDLES, 'd', 12 * C, 0);
+    VIEW(rigid, const char, &v, arrays, A_RIGID, '?', 4 * C, 0);
+    VIEW(plane_upper, const double, &v, arrays, A_PLANE_UPPER, 'd', 12 * C, 0);
+    VIEW(plane_distal, const double, &v, arrays, A_PLANE_DISTAL, 'd', 12 * C, 0);
+    VIEW(plane_leg, const double, &v, arrays, A_PLANE_LEG_W, 'd', 12 * C, 0);
+    VIEW(elbow, double, &v, arrays, A_ELBOW, 'd', 12 * C, 1);
+    VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
+    VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t c = 0; c < C; c++) {
+        /* the wrist follows its tip (the contacts moved it); a planted foot keeps its posture */
+        for (int leg = 0; leg < 4; leg++)
+            for (int i = 0; i < 3; i++) {
+                double tip = LEG(ext, i, leg, c, C);
+                double w = LEG(wrist, i, leg, c, C) + (tip - LEG(moved, i, leg, c, C));
+                if (AT2(planted, leg, c, C))
+                    w = tip - LEG(foot, i, leg, c, C);
+                LEG(wrist, i, leg, c, C) = w;
+            }
+        lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, girdles, drop, drop_v,
+                      dt);
+        double r[9];
+        frame_at(body, c, C, r);
+        for (int leg = 0; leg < 4; leg++) {
+            double top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
+            int stance = AT2(planted, leg, c, C);
+            leg_get(shoulder, leg, c, C, top);
+            leg_get(wrist, leg, c, C, w);
+            leg_get(ext, leg, c, C, tip);
+            /* a swing foot stays above the terrain */
+            double lift = np_maximum(AT2(tip_ground, leg, c, C) - tip[1], 0.0);
+            if (stance)
+                lift = 0.0;
+            tip[1] += lift;
+            w[1] += lift;
+            /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
+            for (int i = 0; i < 3; i++)
+                d[i] = w[i] - top[i];
+            double dist = unit3(d, u);
+            int clamp = dist > AT2(reach_max, leg, c, C);
+            if (clamp)
+                for (int i = 0; i < 3; i++)
+                    w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
+            /* the elbow and the phalanx joint by two spheres in their half-planes */
+            leg_get(plane_upper, leg, c, C, e);
+            rotate3(r, e, pu);
+            clamp |= two_sphere(top, w, AT3(lengths, 0, leg, 4, c, C),
+                                AT3(lengths, 1, leg, 4, c, C), pu, e);
+            leg_get(plane_distal, leg, c, C, ph);
+            rotate3(r, ph, pd);
+            if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
+                leg_get(plane_leg, leg, c, C, pd);
+            two_sphere(w, tip, AT3(lengths, 2, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C), pd,
+                       ph);
+            if (AT2(rigid, leg, c, C))
+                for (int i = 0; i < 3; i++)
+                    ph[i] = tip[i];
+            leg_put(ext, leg, c, C, tip);
+            leg_put(wrist, leg, c, C, w);
+            leg_put(elbow, leg, c, C, e);
+            leg_put(phalanx, leg, c, C, ph);
+            AT2(clamped, leg, c, C) = (char)(clamp && stance);
+        }
+    }
+    Py_END_ALLOW_THREADS
+    views_release(&v);
+    Py_RETURN_NONE;
+fail:
+    views_release(&v);
     return NULL;
 }
-
