@@ -170,7 +170,8 @@ class Adaptation:
             changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
                                                                          bool))
         planted = self.contacts.update(ws.sub("contacts"), self._dt, ext, stance, swing_s,
-                                       self.terrain, base, changing, shoulder)
+                                       self.terrain, base, changing, shoulder, self.kernel,
+                                       self._terrain_spec)
         np.subtract(ext, moved, out=moved)
         wrist += moved
         stance = planted

@@ -61,6 +61,9 @@ ASK_AFTER = 0.5
 #: A planned swing's least clearance at mid-swing (leg lengths).
 PLANNED_CLEARANCE_LEGLEN = 0.15
 
+#: The constants the compiled twin reads (kernel_c/contacts.c), in its order.
+_KERNEL_CONSTANTS = (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S, LAND_MAX_S)
+
 
 class FootContacts:
     """Per-foot state of a crowd (4, C): planted, footprint, swing progress and landing."""
@@ -90,22 +93,38 @@ class FootContacts:
         self.prev = np.zeros((3,) + shape)  # last frame's tips, and their heights
         self.prev_h = np.zeros(shape)
         self.started = False
+        # the state arrays as the compiled twin reads them (they are updated in place)
+        self._state = tuple(getattr(self, name) for name in self._STATE)
+
+    #: The state arrays, in the order kernel_c/contacts.c reads them.
+    _STATE = ("planted", "footprint", "progress", "rate", "clear", "contact", "clear_planned",
+              "leave2", "stretch2", "landing", "land_from", "land_v", "land_u", "land_rate",
+              "prev_stance", "down_s", "prev_tip", "accel", "planned", "offset", "prev",
+              "prev_h")
 
     def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
                swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray,
-               shoulder: np.ndarray | None = None) -> np.ndarray:
+               shoulder: np.ndarray | None = None, kernel=None, spec=None) -> np.ndarray:
         """Move the tips ``ext`` (3, 4, C, the motion's, in place) to where the contacts put
         them; ``stance`` (4, C) the motion's support flags, ``swing_s`` (4, C) the time the
         motion gives each foot to its next touchdown, ``base`` (C,) the terrain's height under
         each character's root (the level the motion's own heights are measured from),
         ``changing`` (C,) the characters whose motion is changing (a gait change or a blend of
         actions: their swings are planned, the others follow the motion). Returns the planted
-        mask.
+        mask. With ``kernel`` (`engine.kernel`) and ``spec`` (``terrain``'s `terrain_spec`)
+        the compiled twin does the same (kernel_c/contacts.c); this code is its reference.
 
         Longer than the house rule (~80 lines) on purpose: one step of every foot of the crowd
         as masks over (4, C) arrays in a fixed order (plant, hold, lift, plan, land), each
         branch a few array lines reusing the workspace; split, they would pass a dozen arrays."""
         shape = stance.shape
+        if kernel is not None:
+            ground = ws("tip_ground", shape)
+            kernel.contacts(self._state, ext, stance, swing_s, base, changing, shoulder, ground,
+                            dt, self.started, spec, _KERNEL_CONSTANTS)
+            self.tip_ground = ground
+            self.started = True
+            return self.planted
         planted, s = self.planted, self.progress
         # the first call runs every branch once, so that each allocates its workspace arrays
         # then and no later step allocates (with masks that change nothing)

@@ -1,0 +1,168 @@
+"""The compiled contacts (engine/kernel_c/contacts.c) against their numpy reference,
+`FootContacts.update`: the tips, the planted mask, the terrain under every tip and every state
+array the same bits, in the benchmark's scene (tests/engine_twins.py) and on hand-made inputs
+that reach every branch (each lift-off rule, planned and following swings and landings, the
+touchdown on the plan, the first frame)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from engine_twins import Twins, needs_kernel, terrains
+
+from mkmquad_cli.core.workspace import Workspace
+from mkmquad_cli.engine import kernel
+from mkmquad_cli.engine.contacts import MIN_STANCE_S, FootContacts
+
+pytestmark = needs_kernel
+DT = 1.0 / 60.0
+
+
+def assert_same(fc: FootContacts, fn: FootContacts, what: str) -> None:
+    """Every state array of the compiled side ``fc`` the same bits as numpy's ``fn``."""
+    for name in FootContacts._STATE + ("tip_ground",):
+        a, b = getattr(fc, name), getattr(fn, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), f"{what}: {name} differs"
+    assert fc.started == fn.started
+
+
+class Events:
+    """What the numpy side's feet did at each call (counted over a run)."""
+
+    KINDS = ("lift high", "lift far", "lift settled", "lift stretched", "planned swing",
+             "following swing", "planned landing", "following landing", "landing over",
+             "touchdown on the plan", "first frame")
+
+    def __init__(self):
+        self.n = dict.fromkeys(self.KINDS, 0)
+
+    def around(self, fn: FootContacts, update, *args):
+        """``update(*args)`` (fn's update and its arguments), counting what each foot did."""
+        _, _, ext, stance, _, _, base, _, shoulder = args[:9]
+        shoulder = np.inf if shoulder is None else shoulder  # (no stretch rule)
+        started, planted, landing = fn.started, fn.planted.copy(), fn.landing.copy()
+        high = ext[1] - base > fn.contact
+        far = (ext[0] - fn.footprint[0]) ** 2 + (ext[2] - fn.footprint[2]) ** 2 > fn.leave2
+        settled = (fn.down_s >= MIN_STANCE_S) & fn.prev_stance
+        stretched = ((fn.footprint - shoulder) ** 2).sum(axis=0) > fn.stretch2
+        out = update(*args)
+        lifted = planted & ~fn.planted
+        up = lifted & ~stance
+        n = self.n
+        n["lift high"] += np.sum(up & high)
+        n["lift far"] += np.sum(up & far & ~high)
+        n["lift settled"] += np.sum(up & settled & ~high & ~far)
+        n["lift stretched"] += np.sum(lifted & stretched & stance)  # no other rule lifts these
+        n["planned swing"] += np.sum(lifted & fn.planned)
+        n["following swing"] += np.sum(lifted & ~fn.planned)
+        begun = ~landing & fn.landing
+        n["planned landing"] += np.sum(begun & fn.planned)
+        n["following landing"] += np.sum(begun & ~fn.planned)
+        down = ~planted & fn.planted
+        if not started:
+            n["first frame"] += np.sum(down)
+        else:
+            n["landing over"] += np.sum(down & landing)
+            n["touchdown on the plan"] += np.sum(down & ~landing)
+        return out
+
+
+def gait_inputs(c: int, frames: int, terrain, seed: int):
+    """Per frame the motion's tips (3, 4, c), support flags, time to touchdown, the terrain
+    under the roots, the changing flags and the shoulders: a gait of unit legs whose stride
+    fits its stance at some characters and slides at others, supports that flicker on late in
+    some swings, shoulders low enough that some legs stretch, and motions that change."""
+    rng = np.random.default_rng(seed)
+    freq = rng.uniform(0.8, 2.0, c)  # strides per second
+    duty = rng.uniform(0.4, 0.75, c)
+    stride = rng.uniform(0.3, 0.9, c)
+    speed = stride * freq / duty * rng.choice([1.0, 1.0, 0.6, 1.5], c)  # 1: no slide
+    lift = rng.uniform(0.0, 0.3, c)  # the swing's height (0: a shuffle, flat on the ground)
+    shoulder_h = rng.uniform(0.85, 1.0, c)
+    offset = rng.uniform(0, 1, (4, c))
+    hip = np.array([0.5, 0.5, -0.5, -0.5])[:, None] * np.ones(c)
+    side = np.array([0.2, -0.2, 0.2, -0.2])[:, None] * np.ones(c)
+    z0 = rng.uniform(0, 20, c)
+    x0 = rng.uniform(0, 10, c)
+    for f in range(frames):
+        t = f * DT
+        phi = (t * freq + offset) % 1.0
+        stance = phi < duty
+        # supports flickering on (for 1 to 3 frames) late in a swing, at some characters
+        flicker = (~stance & ((phi - duty) / (1 - duty) > 0.55) & (rng.random((4, c)) < 0.15)
+                   & (np.arange(c) % 3 == 0))
+        stance = stance | flicker
+        saw = np.where(phi < duty, 0.5 - phi / duty, -0.5 + (phi - duty) / (1 - duty))
+        root_x = x0 + speed * t
+        ext = np.empty((3, 4, c))
+        ext[0] = root_x + hip + stride * saw
+        ext[2] = z0 + side + 0.02 * np.sin(7 * t + offset)
+        swing_u = np.clip((phi - duty) / (1 - duty), 0, 1)
+        base = terrain(root_x, z0)
+        ext[1] = base + np.where(phi < duty, 0.0, lift * np.sin(np.pi * swing_u) ** 2)
+        swing_s = (1.0 - phi) / freq
+        changing = (np.arange(c) % 2 == 1) & ((t * 0.7 + z0) % 2.0 < 1.2)
+        shoulder = np.stack(np.broadcast_arrays(root_x + hip, base + shoulder_h, z0 + side))
+        yield ext, stance, swing_s, base, changing, shoulder
+
+
+@pytest.mark.parametrize("name", sorted(terrains()))
+def test_update_on_hand_made_inputs_reaches_every_branch_and_agrees(name):
+    terrain = terrains()[name]
+    spec, k = kernel.terrain_spec(terrain), kernel.load()
+    c = 24
+    legs = np.random.default_rng(1).uniform(0.9, 1.1, (4, c))
+    fn, fc = FootContacts(c, legs), FootContacts(c, legs)
+    wn, wc, events = Workspace(), Workspace(), Events()
+    for f, (ext, stance, swing_s, base, changing, shoulder) in enumerate(
+            gait_inputs(c, 400, terrain, seed=2)):
+        shoulder = None if f % 50 == 7 else shoulder  # some frames without the stretch rule
+        en, ec = ext.copy(), ext.copy()
+        pn = events.around(fn, fn.update, wn, DT, en, stance, swing_s, terrain, base, changing,
+                           shoulder)
+        pc = fc.update(wc, DT, ec, stance, swing_s, terrain, base, changing, shoulder, k, spec)
+        assert pc is fc.planted and np.array_equal(pc, pn), f
+        assert np.array_equal(ec, en), f
+        assert_same(fc, fn, f"frame {f}")
+    missed = [kind for kind, n in events.n.items() if n == 0]
+    assert not missed, events.n
+
+
+def test_a_wrong_call_is_a_python_error():
+    c = 3
+    fc = FootContacts(c, np.ones((4, c)))
+    spec, k = kernel.terrain_spec(terrains()["flat"]), kernel.load()
+    ext, stance = np.zeros((3, 4, c)), np.zeros((4, c), bool)
+    args = [fc._state, ext, stance, np.zeros((4, c)), np.zeros(c), np.zeros(c, bool), None,
+            np.zeros((4, c)), DT, False, spec, (0.1, 0.15, 0.15, 0.7, 0.5, 0.1, 0.25)]
+    k.contacts(*args)
+    for i, bad in ((1, np.zeros((3, 4, c + 1))), (2, np.zeros((4, c))), (6, np.zeros((3, 4))),
+                   (7, np.zeros((4, c))[:, ::-1]), (0, fc._state[:-1])):
+        wrong = list(args)
+        wrong[i] = bad
+        with pytest.raises((ValueError, TypeError)):
+            k.contacts(*wrong)
+
+
+def _compared_run(count, terrain, actions, steps, seed=0):
+    """Step the twins, the contacts' outputs compared at each step; the events counted."""
+    tw = Twins(count, terrain, seed=seed, actions=actions)
+    fn, events = tw.n.contacts, Events()
+    update = fn.update
+
+    fn.update = lambda *args: events.around(fn, update, *args)
+    for f in range(steps):
+        a, b = tw.step()
+        assert np.array_equal(a.extremity, b.extremity) and np.array_equal(a.stance, b.stance)
+        assert_same(tw.c.contacts, fn, f"step {f}")
+    return events.n
+
+
+@pytest.mark.parametrize("name", sorted(terrains()))
+@pytest.mark.parametrize("count,actions", [(1, False), (1, True), (30, True), (30, False)])
+def test_the_compiled_contacts_step_the_crowd_as_numpy(name, count, actions):
+    n = _compared_run(count, name, actions, 160, seed=count)
+    if count == 1:  # (its one motion changes, or not)
+        assert n["first frame"] and n["touchdown on the plan"] and n["landing over"], n
+    else:  # every branch but the stretched leg (the hand-made inputs reach it)
+        assert all(v for kind, v in n.items() if kind != "lift stretched"), n
