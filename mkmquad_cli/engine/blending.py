@@ -169,15 +169,14 @@ class Blending:
             np.copyto(self.blend_from, np.inf, where=done)
             np.copyto(self.blend_to, np.inf, where=done)
 
-    def _blend_actions(self, ws, dt, on, velocity, height, body, legs, stance):
-        """The locomotion and the concurrent actions blended part by part with Φ weights (in
-        place): the root part weighs the trajectory, height and trunk, each leg part its leg's
-        channels; a leg's support comes from the action that weighs most on it (returned)."""
-        b = self.bank
+    def _action_weights(self, ws, on) -> np.ndarray:
+        """The Φ weights (actions + 1, parts, C) of the locomotion and the actions ``on``
+        (actions, C), in ``ws``'s "weights": recomputed only when the priorities or the actions
+        changed since the last step (the compiled posture stage reads the same array)."""
         k_max, c = self.extra_motion.shape
         shape = (k_max + 1, len(PARTS), c)
         w = ws("weights", shape)
-        if self._weights_stale:  # the priorities or the actions changed since the last step
+        if self._weights_stale:
             active = ws("active", (k_max + 1, c), bool)
             active[0] = True
             active[1:] = on
@@ -187,6 +186,15 @@ class Blending:
             w[...] = blend_weights(pri, np.broadcast_to(active[:, None], shape),
                                    ws.sub("weights"))
             self._weights_stale = False
+        return w
+
+    def _blend_actions(self, ws, dt, on, velocity, height, body, legs, stance):
+        """The locomotion and the concurrent actions blended part by part with Φ weights (in
+        place): the root part weighs the trajectory, height and trunk, each leg part its leg's
+        channels; a leg's support comes from the action that weighs most on it (returned)."""
+        b = self.bank
+        k_max, c = self.extra_motion.shape
+        w = self._action_weights(ws, on)
         wr = w[0, 0]
         apply(np.multiply, velocity, wr, velocity)
         height *= wr

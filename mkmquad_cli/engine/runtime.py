@@ -57,7 +57,7 @@ class Crowd(Sampling, Blending, Adaptation):
         self.lengths = np.ascontiguousarray(lengths, float)  # (4 segments, 4 legs, C)
         self.girdles = np.ascontiguousarray(girdles, float)  # (3, 4, C), body frame, char. units
         self.size = np.asarray(body_size, float)  # (C,)
-        self.motion = np.zeros(c, np.int64) if motion is None else np.asarray(motion).copy()
+        self.motion = np.zeros(c, np.int64) if motion is None else np.array(motion, np.int64)
         start = np.zeros(c) if start_s is None else np.asarray(start_s, float)
         self.phase = -start * bank.fps[self.motion]  # frames into the motion (< 0: not yet)
         self.rate = np.ones(c)
@@ -101,6 +101,7 @@ class Crowd(Sampling, Blending, Adaptation):
         self._terrain_spec = _kernel.terrain_spec(terrain)
         if self._terrain_spec is None:  # a terrain the kernel does not know
             self.kernel = None
+        self._posture_kernel = None  # the posture stage's packed bank and outputs (first use)
 
     @classmethod
     def of(cls, bank: MotionBank, targets, terrain, **kw) -> Crowd:
@@ -191,6 +192,8 @@ class Crowd(Sampling, Blending, Adaptation):
     def _posture(self, t: float, dt: float):
         """The normalized posture: the locomotion, a gait change's incoming motion and the
         concurrent actions, advanced by ``dt`` and blended."""
+        if self.kernel is not None:
+            return self._posture_compiled(t, dt)
         b = self.bank
         ws = self._ws.sub("posture")
         c = len(self.phase)
@@ -215,3 +218,36 @@ class Crowd(Sampling, Blending, Adaptation):
             stance = self._blend_actions(ws.sub("actions"), dt, on, velocity, height, body,
                                          legs, stance)
         return velocity, height, body, legs, stance
+
+    def _posture_compiled(self, t: float, dt: float):
+        """`_posture` by the compiled stage (kernel_c/posture.c): the same outputs and state."""
+        k = self._posture_kernel
+        if k is None:
+            k = self._posture_kernel = _PostureKernel(self)
+        if self._weights_stale:  # the Φ weights after a command (as `_blend_actions` does)
+            on = np.greater_equal(self.extra_motion, 0, out=k.on)
+            if count(on):
+                self._action_weights(k.ws, on)
+        self.kernel.posture((k.frames, k.motions, self.motion, self.phase, self.rate,
+                             self.next_motion, self.next_phase, self.blend_from, self.blend_to,
+                             self.extra_motion, self.extra_phase, self.lengths, self.upper,
+                             self.distal, k.weights, k.out, k.stance), t, dt, *k.sizes)
+        return k.result
+
+
+class _PostureKernel:
+    """What the compiled posture stage of one crowd reuses from step to step: the bank packed
+    for it (`engine.kernel.posture_bank`), its outputs, the Φ weights' array."""
+
+    __slots__ = ("frames", "motions", "on", "out", "result", "sizes", "stance", "weights", "ws")
+
+    def __init__(self, crowd: Crowd):
+        c = len(crowd.phase)
+        k_max = crowd.extra_motion.shape[0]
+        self.frames, self.motions = _kernel.posture_bank(crowd.bank)
+        ws = crowd._ws.sub("posture")
+        self.ws = ws.sub("actions")  # where `_blend_actions` keeps its weights
+        self.weights = self.ws("weights", (k_max + 1, len(PARTS), c))
+        self.on = ws("extra_on", crowd.extra_motion.shape, bool)
+        self.out, self.stance, self.result = _kernel.posture_outputs(ws.sub("kernel"), c)
+        self.sizes = (c, k_max, len(self.frames), len(self.motions))

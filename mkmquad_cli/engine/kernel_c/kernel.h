@@ -92,6 +92,37 @@ static inline void views_release(Views *v)
 #define AT3(A, i, j, n, c, C) (A)[((Py_ssize_t)(i) * (n) + (j)) * (C) + (c)]         /* (m, n, C) */
 #define LEG(A, i, leg, c, C) AT3(A, i, leg, 4, c, C)                              /* (3, 4, C) */
 
+/* ---- numpy's scalar semantics (its ufuncs, element by element; maximum and minimum are
+ * np_maximum, np_minimum below) */
+
+/* np.remainder (Python's modulo: the sign of the divisor; npy_divmod's) */
+static inline double np_remainder(double a, double b)
+{
+    double mod = fmod(a, b);
+    if (b == 0.0)
+        return mod;
+    if (mod != 0.0) {
+        if ((b < 0) != (mod < 0))
+            mod += b;
+    } else {
+        mod = copysign(0.0, b);
+    }
+    return mod;
+}
+
+/* np.copyto(int64, float64, casting="unsafe"): truncation; NaN and out of range give
+ * INT64_MIN, as x86's conversion does (a plain C cast would be undefined there) */
+static inline int64_t np_to_int64(double x)
+{
+    return (x >= -9223372036854775808.0 && x < 9223372036854775808.0) ? (int64_t)x : INT64_MIN;
+}
+
+/* the index np.take(..., mode="clip") reads for i in an axis of n >= 1 */
+static inline Py_ssize_t np_clip_index(int64_t i, Py_ssize_t n)
+{
+    return i < 0 ? 0 : (i >= (int64_t)n ? n - 1 : (Py_ssize_t)i);
+}
+
 /* ---- small vector algebra, in numpy's order of operations (encode/leg_geometry.py) */
 
 static inline double inner3(const double a[3], const double b[3])

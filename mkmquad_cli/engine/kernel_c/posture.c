@@ -1,11 +1,381 @@
-/* Stage: not written yet (kernel.h). */
+/* Stage: the normalized posture (kernel.h), the twin of `Crowd._posture` with what it calls:
+ * engine/sampling.py (`_frames`, `_lerp`, `_root_and_frames`, `_sample`, `_advance`) and
+ * engine/blending.py (`_blend_gait_change`, `_blend_actions`, `_plane_heights`).
+ *
+ * The bank is read frame-major (`engine.kernel.posture_bank` packs it once per crowd): one
+ * frame's channels are one row, so a character's sample reads two adjacent rows instead of
+ * ~80 strided columns. The blend weights Φ are computed by Python (`Crowd._action_weights`,
+ * only after a command) and passed in.
+ *
+ * Where numpy runs a branch over the whole crowd once any character needs it (a gait change,
+ * an action), this runs it for the characters that need it only: for the others numpy's
+ * branch multiplies by 1 and adds products by 0, which keeps every value (only the sign of an
+ * exact zero may differ).
+ */
 #include "kernel.h"
 
+/* A bank frame's row (engine.kernel.posture_bank): root, body (3x3, row-major), the leg
+ * channels (engine.bank._LEG_CHANNELS, each (3 components, 4 legs)), frames to touchdown and
+ * support (0 or 1) per leg. */
+enum { F_ROOT = 0, F_BODY = 3, F_LEGS = 12, F_TT = 72, F_SUPPORT = 76, F_ROW = 80 };
+/* A motion's row: frames (as a float), first frame, fps, displacement per cycle, ground. */
+enum { M_LENGTH = 0, M_START = 1, M_FPS = 2, M_DISP = 3, M_GROUND = 6, M_ROW = 7 };
+/* The output rows (C each; engine.kernel.posture_outputs): velocity, height, body, legs,
+ * to_touchdown. */
+enum { O_VELOCITY = 0, O_HEIGHT = 3, O_BODY = 4, O_LEGS = 13, O_TT = 73, O_ROWS = 77 };
+/* leg channels: 5 of 3 x 4; the plane channels are the 3rd to 5th */
+enum { LEG_VALUES = 60, PLANE0 = 2, PARTS = 5 };
+
+typedef struct {
+    const double *frames, *motions;
+    Py_ssize_t n_frames, n_motions;
+} Bank;
+
+/* Where a character's motion sample falls: two bank rows, the weight of the second, cycles. */
+typedef struct {
+    const double *a, *b;
+    double w, one_minus_w, cycles;
+    const double *motion; /* its motion's row */
+} Frames;
+
+/* A sample of one motion for one character (`Sampling._sample`). */
+typedef struct {
+    double root[3], body[9], legs[LEG_VALUES], tt[4];
+    char support[4];
+} Sample;
+
+/* Sampling._frames, for one character */
+static void frames_at(const Bank *B, int64_t motion, double phase, Frames *out)
+{
+    const double *mo = B->motions + np_clip_index(motion, B->n_motions) * M_ROW;
+    double n = mo[M_LENGTH];
+    double ph = np_maximum(phase, 0.0);
+    double cycles = floor(ph / n);
+    double f = ph - cycles * n;
+    double i0 = floor(f);
+    double w = f - i0;
+    /* between a cycle's last frame and the next's first the root has moved on by one
+     * displacement: the cycle's fraction is counted */
+    double next = i0 + 1.0;
+    int seam = next >= n;
+    cycles += seam ? w : 0.0;
+    next = np_remainder(next, n);
+    int64_t start = (int64_t)mo[M_START];
+    /* unsigned: numpy's int64 addition wraps */
+    int64_t g0 = (int64_t)((uint64_t)np_to_int64(i0) + (uint64_t)start);
+    int64_t g1 = (int64_t)((uint64_t)np_to_int64(next) + (uint64_t)start);
+    out->a = B->frames + np_clip_index(g0, B->n_frames) * F_ROW;
+    out->b = B->frames + np_clip_index(g1, B->n_frames) * F_ROW;
+    out->w = w;
+    out->one_minus_w = 1.0 - w;
+    out->cycles = cycles;
+    out->motion = mo;
+}
+
+/* Sampling._lerp of the row entries [from, from + n) */
+static inline void lerp(const Frames *F, int from, int n, double *out)
+{
+    for (int i = 0; i < n; i++) {
+        double x = F->a[from + i] * F->one_minus_w;
+        x += F->b[from + i] * F->w;
+        out[i] = x;
+    }
+}
+
+/* Sampling._root_and_frames: the root with its cycles' displacement */
+static void root_at(const Bank *B, int64_t motion, double phase, Frames *F, double root[3])
+{
+    frames_at(B, motion, phase, F);
+    lerp(F, F_ROOT, 3, root);
+    for (int i = 0; i < 3; i++)
+        root[i] += F->cycles * F->motion[M_DISP + i];
+}
+
+/* Sampling._sample */
+static void sample_at(const Bank *B, int64_t motion, double phase, Sample *s)
+{
+    Frames F;
+    root_at(B, motion, phase, &F, s->root);
+    lerp(&F, F_BODY, 9, s->body);
+    lerp(&F, F_LEGS, LEG_VALUES, s->legs);
+    for (int leg = 0; leg < 4; leg++) {
+        s->tt[leg] = F.a[F_TT + leg];
+        s->support[leg] = F.a[F_SUPPORT + leg] != 0.0;
+    }
+}
+
+/* Sampling._advance: phase + fps[motion]·dt·rate */
+static inline double advanced(const Bank *B, int64_t motion, double phase, double dt, double rate)
+{
+    double step = B->motions[np_clip_index(motion, B->n_motions) * M_ROW + M_FPS];
+    step *= dt;
+    step *= rate;
+    return phase + step;
+}
+
+/* The ground height of a motion (bank.ground, clipped index) */
+static inline double ground_of(const Bank *B, int64_t motion)
+{
+    return B->motions[np_clip_index(motion, B->n_motions) * M_ROW + M_GROUND];
+}
+
+/* One motion's step for one character: its phase advanced by dt, its sample there, and the
+ * root's move over the step (root - the root before) */
+static void step_motion(const Bank *B, int64_t motion, double *phase, double dt, double rate,
+                        Sample *s, double moved[3])
+{
+    Frames F;
+    double before[3];
+    root_at(B, motion, *phase, &F, before);
+    *phase = advanced(B, motion, *phase, dt, rate);
+    sample_at(B, motion, *phase, s);
+    for (int i = 0; i < 3; i++)
+        moved[i] = s->root[i] - before[i];
+}
+
+/* One character's legs: its segment lengths l[segment][leg], upper and distal per leg. */
+typedef struct {
+    double l[4][4], upper[4], distal[4];
+} Legs;
+
+/* Blending._plane_heights: per plane channel and leg, the height of the joint the plane
+ * places over its axis, from a sample's leg scalars (legs[LEG_SCALARS]) */
+static void plane_heights(const Legs *L, const double *scalars, double h[3][4])
+{
+    for (int leg = 0; leg < 4; leg++) {
+        double s0 = np_minimum(scalars[0 * 4 + leg], 1.0);
+        double s1 = np_minimum(scalars[1 * 4 + leg], 1.0);
+        double s2 = np_minimum(scalars[2 * 4 + leg], 1.0);
+        double base[3], r1[3], r2[3];
+        base[0] = L->upper[leg] + L->distal[leg];
+        base[0] *= s2;
+        base[1] = L->upper[leg] * s0;
+        base[2] = L->distal[leg] * s1;
+        r1[0] = base[1], r1[1] = L->l[0][leg], r1[2] = L->l[2][leg];
+        r2[0] = base[2], r2[1] = L->l[1][leg], r2[2] = L->l[3][leg];
+        for (int i = 0; i < 3; i++) {
+            /* z = (d² + r1² − r2²) / 2d, height = √max(r1² − z², 0) */
+            double rr1 = r1[i] * r1[i];
+            double z = base[i] * base[i];
+            z += rr1;
+            z -= r2[i] * r2[i];
+            double d = np_maximum(base[i], 1e-12);
+            d *= 2.0;
+            z /= d;
+            z = z * z;
+            h[i][leg] = sqrt(np_maximum(rr1 - z, 0.0));
+        }
+    }
+}
+
+/* the plane channels of a sample's legs weighted by their joints' heights */
+static void weigh_planes(double *legs, double h[3][4])
+{
+    for (int i = 0; i < 3; i++)
+        for (int comp = 0; comp < 3; comp++)
+            for (int leg = 0; leg < 4; leg++)
+                legs[((PLANE0 + i) * 3 + comp) * 4 + leg] *= h[i][leg];
+}
+
+enum { LEG_SCALARS = 1 * 12 };
+
+/* The crowd's state and outputs (the tuple's arrays, see k_posture). */
+typedef struct {
+    Py_ssize_t C, K;
+    int64_t *motion, *next_motion;
+    const int64_t *extra_motion;
+    double *phase, *next_phase, *blend_from, *blend_to, *extra_phase;
+    const double *rate, *lengths, *upper, *distal, *weights;
+    double *out;
+    char *stance;
+} Crowd;
+
+/* Blending._blend_gait_change for a character that is blending (a is its posture, in place;
+ * velocity and height in v[0..3]) */
+static void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
+                              double t, double dt, Sample *a, double v[4])
+{
+    int64_t incoming = S->next_motion[c];
+    Sample b;
+    double moved[3];
+    step_motion(B, incoming, &S->next_phase[c], dt, S->rate[c], &b, moved);
+    double span = S->blend_to[c] - S->blend_from[c];
+    double w = t - S->blend_from[c];
+    w /= span;
+    w = clip(w, 0.0, 1.0);
+    double rise = 3.0 - w * 2.0; /* smoothstep */
+    double smooth = w * w;
+    smooth *= rise;
+    w = smooth;
+    double keep = 1.0 - w;
+    for (int i = 0; i < 3; i++) { /* velocity (1 - w) + (root_b - before_b) w */
+        v[i] *= keep;
+        v[i] += moved[i] * w;
+    }
+    v[3] *= keep;
+    v[3] += (b.root[1] - ground_of(B, incoming)) * w;
+    for (int i = 0; i < 9; i++) {
+        a->body[i] *= keep;
+        a->body[i] += b.body[i] * w;
+    }
+    double ha[3][4], hb[3][4];
+    plane_heights(L, a->legs + LEG_SCALARS, ha);
+    plane_heights(L, b.legs + LEG_SCALARS, hb);
+    weigh_planes(a->legs, ha);
+    weigh_planes(b.legs, hb);
+    for (int i = 0; i < LEG_VALUES; i++) {
+        a->legs[i] *= keep;
+        a->legs[i] += b.legs[i] * w;
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        a->support[leg] = b.support[leg];
+        a->tt[leg] = b.tt[leg];
+    }
+    if (t >= S->blend_to[c]) { /* the new motion is now the only one */
+        S->motion[c] = S->next_motion[c];
+        S->phase[c] = S->next_phase[c];
+        S->next_motion[c] = -1;
+        S->blend_from[c] = INFINITY;
+        S->blend_to[c] = INFINITY;
+    }
+}
+
+/* Blending._blend_actions for a character with an action on (a, v in place) */
+static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
+                          double dt, Sample *a, double v[4])
+{
+    Py_ssize_t C = S->C;
+#define W(k, part) S->weights[((Py_ssize_t)(k) * PARTS + (part)) * C + c]
+    double wr = W(0, 0);
+    for (int i = 0; i < 4; i++)
+        v[i] *= wr;
+    for (int i = 0; i < 9; i++)
+        a->body[i] *= wr;
+    double h[3][4];
+    plane_heights(L, a->legs + LEG_SCALARS, h);
+    weigh_planes(a->legs, h);
+    double best[4];
+    for (int leg = 0; leg < 4; leg++)
+        best[leg] = W(0, 1 + leg);
+    for (int i = 0; i < LEG_VALUES; i++)
+        a->legs[i] *= best[i % 4];
+    for (Py_ssize_t k = 0; k < S->K; k++) {
+        int64_t m = S->extra_motion[k * C + c];
+        if (m < 0)
+            continue;
+        Sample s;
+        double moved[3];
+        step_motion(B, m, &S->extra_phase[k * C + c], dt, S->rate[c], &s, moved);
+        plane_heights(L, s.legs + LEG_SCALARS, h);
+        weigh_planes(s.legs, h);
+        double wk = W(k + 1, 0);
+        for (int i = 0; i < 3; i++)
+            v[i] += moved[i] * wk;
+        v[3] += (s.root[1] - ground_of(B, m)) * wk;
+        for (int i = 0; i < 9; i++)
+            a->body[i] += s.body[i] * wk;
+        for (int i = 0; i < LEG_VALUES; i++)
+            a->legs[i] += s.legs[i] * W(k + 1, 1 + i % 4);
+        /* a leg's support from the action that weighs most on it */
+        for (int leg = 0; leg < 4; leg++) {
+            double wl = W(k + 1, 1 + leg);
+            if (wl > best[leg]) {
+                a->support[leg] = s.support[leg];
+                a->tt[leg] = s.tt[leg];
+            }
+            best[leg] = np_maximum(best[leg], wl);
+        }
+    }
+#undef W
+}
+
+/* Crowd._posture for character c */
+static void posture_of(const Bank *B, const Crowd *S, Py_ssize_t c, double t, double dt)
+{
+    Py_ssize_t C = S->C;
+    int64_t motion = S->motion[c];
+    Sample a;
+    double v[4]; /* this step's move of the root, and the height over the motion's ground */
+    step_motion(B, motion, &S->phase[c], dt, S->rate[c], &a, v);
+    v[3] = a.root[1] - ground_of(B, motion);
+    Legs L;
+    for (int seg = 0; seg < 4; seg++)
+        for (int leg = 0; leg < 4; leg++)
+            L.l[seg][leg] = AT3(S->lengths, seg, leg, 4, c, C);
+    for (int leg = 0; leg < 4; leg++) {
+        L.upper[leg] = AT2(S->upper, leg, c, C);
+        L.distal[leg] = AT2(S->distal, leg, c, C);
+    }
+    int blending = isfinite(S->blend_from[c]) && t >= S->blend_from[c];
+    if (blending)
+        blend_gait_change(B, S, &L, c, t, dt, &a, v);
+    if (S->next_motion[c] >= 0 && !blending) { /* a pending change's motion runs on */
+        int64_t incoming = S->next_motion[c];
+        S->next_phase[c] = advanced(B, incoming, S->next_phase[c], dt, S->rate[c]);
+    }
+    int acting = 0;
+    for (Py_ssize_t k = 0; k < S->K; k++)
+        acting |= S->extra_motion[k * C + c] >= 0;
+    if (acting)
+        blend_actions(B, S, &L, c, dt, &a, v);
+    double *out = S->out;
+    for (int i = 0; i < 4; i++)
+        AT2(out, O_VELOCITY + i, c, C) = v[i]; /* velocity, then height */
+    for (int i = 0; i < 9; i++)
+        AT2(out, O_BODY + i, c, C) = a.body[i];
+    for (int i = 0; i < LEG_VALUES; i++)
+        AT2(out, O_LEGS + i, c, C) = a.legs[i];
+    for (int leg = 0; leg < 4; leg++) {
+        AT2(out, O_TT + leg, c, C) = a.tt[leg];
+        AT2(S->stance, leg, c, C) = a.support[leg];
+    }
+}
+
+/* posture(arrays, t, dt, C, K, N, M): arrays = (frames (N, 80), motions (M, 7), motion,
+ * phase, rate, next_motion, next_phase, blend_from, blend_to (C each), extra_motion,
+ * extra_phase (K, C), lengths (4, 4, C), upper, distal (4, C), weights (K + 1, 5, C),
+ * out (77, C), stance (4, C) bool). */
 PyObject *k_posture(PyObject *self, PyObject *args)
 {
     (void)self;
-    (void)args;
-    PyErr_SetString(PyExc_NotImplementedError, "k_posture: not compiled yet");
-    return NULL;
+    PyObject *arrays;
+    double t, dt;
+    Py_ssize_t C, K, N, M;
+    if (!PyArg_ParseTuple(args, "O!ddnnnn", &PyTuple_Type, &arrays, &t, &dt, &C, &K, &N, &M))
+        return NULL;
+    if (PyTuple_GET_SIZE(arrays) != 17 || C < 0 || K < 0 || N < 1 || M < 1) {
+        PyErr_SetString(PyExc_ValueError, "engine kernel posture: 17 arrays, C, K >= 0 and "
+                        "N, M >= 1 expected");
+        return NULL;
+    }
+    Views V = {.stage = "posture"};
+    Bank B = {.n_frames = N, .n_motions = M};
+    Crowd S = {.C = C, .K = K};
+    int ok = (B.frames = view(&V, arrays, 0, 'd', N * F_ROW, 0))
+        && (B.motions = view(&V, arrays, 1, 'd', M * M_ROW, 0))
+        && (S.motion = view(&V, arrays, 2, 'q', C, 1))
+        && (S.phase = view(&V, arrays, 3, 'd', C, 1))
+        && (S.rate = view(&V, arrays, 4, 'd', C, 0))
+        && (S.next_motion = view(&V, arrays, 5, 'q', C, 1))
+        && (S.next_phase = view(&V, arrays, 6, 'd', C, 1))
+        && (S.blend_from = view(&V, arrays, 7, 'd', C, 1))
+        && (S.blend_to = view(&V, arrays, 8, 'd', C, 1))
+        && (S.extra_motion = view(&V, arrays, 9, 'q', K * C, 0))
+        && (S.extra_phase = view(&V, arrays, 10, 'd', K * C, 1))
+        && (S.lengths = view(&V, arrays, 11, 'd', 16 * C, 0))
+        && (S.upper = view(&V, arrays, 12, 'd', 4 * C, 0))
+        && (S.distal = view(&V, arrays, 13, 'd', 4 * C, 0))
+        && (S.weights = view(&V, arrays, 14, 'd', (K + 1) * PARTS * C, 0))
+        && (S.out = view(&V, arrays, 15, 'd', O_ROWS * C, 1))
+        && (S.stance = view(&V, arrays, 16, '?', 4 * C, 1));
+    if (ok) {
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t c = 0; c < C; c++)
+            posture_of(&B, &S, c, t, dt);
+        Py_END_ALLOW_THREADS
+    }
+    views_release(&V);
+    if (!ok)
+        return NULL;
+    Py_RETURN_NONE;
 }
-
