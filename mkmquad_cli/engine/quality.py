@@ -14,6 +14,9 @@ the frames asked for, per foot, then the worst foot:
 - ``penetration_leglen``: the deepest the tip goes under the terrain (leg lengths);
 - ``clamped_frames``: leg-frames whose stance foot the leg could not reach (from the runtime).
 
+`quality` measures a whole crowd in one pass of numpy (`crowd_figures`: arrays (F, 3, 4, C),
+the transitions' windows as frame masks), with the figures `foot_figures` gives for one
+character (the per-character reference; tests/unit/engine/test_quality.py compares them).
 `tests/bvh_measure.py` computes the same figures from the BVH with a reader and forward
 kinematics of its own; the tests compare them.
 """
@@ -21,6 +24,8 @@ kinematics of its own; the tests compare them.
 from __future__ import annotations
 
 import numpy as np
+
+from ..core.workspace import Workspace
 
 CONTACT_LEGLEN = 0.02
 SKATE_LEGLEN_PER_FRAME = 0.001
@@ -61,30 +66,138 @@ def foot_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
             "penetration_leglen": max(float(below.max(initial=0.0)), 0.0) + 0.0}
 
 
+#: The figures of `foot_figures` and `crowd_figures`, and their types.
+FIGURES = {"slide_leglen": float, "skating_frames": int, "pop_leglen_s": float,
+           "penetration_leglen": float}
+#: Feet-frames (frames × 4 × characters) `crowd_figures` takes per pass: its arrays (reused
+#: from pass to pass) stay in the cache.
+CHUNK = 1 << 14
+
+
+def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
+                  chars=(), windows: np.ndarray | None = None,
+                  chunk: int = CHUNK) -> tuple[dict, dict]:
+    """`foot_figures` of every character of a crowd at once, feet ``tips`` (F, 3, 4, C) and
+    leg lengths ``legs`` (4, C), and of the windows ``windows`` (F, T) (frame masks) of the
+    characters ``chars`` (T,): per figure of FIGURES an array (C,) over all frames and one
+    (T,) over the windows. The same arithmetic as `foot_figures` in the same order (the pop's
+    root and division by ``dt`` taken of the largest squared second difference: monotonic, so
+    the same maximum), in passes over a few characters at a time (``chunk`` feet-frames)."""
+    f, c = tips.shape[0], tips.shape[-1]
+    chars = np.asarray(chars, np.int64).reshape(-1)
+    windows = np.zeros((f, 0), bool) if windows is None else np.asarray(windows, bool)
+    whole = {k: np.zeros(c) for k in FIGURES}
+    part = {k: np.zeros(len(chars)) for k in FIGURES}
+    if f == 0:
+        return whole, part
+    order = np.argsort(chars, kind="stable")
+    step = max(1, chunk // max(4 * f, 1))
+    ws = Workspace()
+    for a in range(0, c, step):
+        b = min(a + step, c)
+        mine = order[slice(*np.searchsorted(chars[order], [a, b]))]
+        w, p = _pass(tips[..., a:b], legs[:, a:b], ground, dt, chars[mine] - a,
+                     windows[:, mine], ws)
+        for k in FIGURES:
+            whole[k][a:b] = w[k]
+            part[k][mine] = p[k]
+    return whole, part
+
+
+def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace) -> tuple[dict, dict]:
+    """`crowd_figures` of a few characters (tips (F, 3, 4, n)) and of their windows: each
+    figure per frame and foot, its worst foot per frame, then over the frames."""
+    f, n = tips.shape[0], tips.shape[-1]
+    shape, legs = (f, 4, n), np.ascontiguousarray(legs)
+    p = np.divide(tips, legs, out=ws("p", tips.shape))  # leg lengths
+    h = np.subtract(tips[:, 1], ground(tips[:, 0], tips[:, 2], ws.sub("ground")),
+                    out=ws("h", shape))
+    h /= legs
+    down = np.less_equal(h, CONTACT_LEGLEN, out=ws("down", shape, bool))
+    # the first frame of the current down run, per frame and foot, and the tip there (x and z:
+    # indices into the flat p)
+    begins = ws("begins", shape, bool)
+    begins[:1] = down[:1]
+    np.greater(down[1:], down[:-1], out=begins[1:])
+    at = np.multiply(begins, np.arange(f)[:, None, None], out=ws("at", shape, np.int64))
+    np.maximum.accumulate(at, axis=0, out=at)
+    at *= 12 * n
+    at += np.arange(4 * n).reshape(4, n)
+    flat, x, z = p.reshape(-1), p[:, 0], p[:, 2]
+    dx = np.subtract(x, np.take(flat, at, out=ws("dx", shape)), out=ws("dx", shape))
+    at += 8 * n
+    dz = np.subtract(z, np.take(flat, at, out=ws("dz", shape)), out=ws("dz", shape))
+    slide = np.hypot(dx, dz, out=dx)
+    np.copyto(slide, 0.0, where=np.logical_not(down, out=begins))
+    # down on a frame and on the one before, and moved more than the threshold: frames 1 …
+    moved = np.hypot(np.subtract(x[1:], x[:-1], out=ws("mx", (f - 1, 4, n))),
+                     np.subtract(z[1:], z[:-1], out=ws("mz", (f - 1, 4, n))),
+                     out=ws("mx", (f - 1, 4, n)))
+    skating = np.greater(moved, SKATE_LEGLEN_PER_FRAME, out=ws("skating", (f - 1, 4, n), bool))
+    skating &= down[1:]
+    skating &= down[:-1]
+    # |p[2:] - 2 p[1:-1] + p[:-2]|² (the squares summed in numpy's order), frames 1 … F - 2;
+    # its root / dt is taken of the maxima (both are monotonic: the same maxima)
+    d = np.multiply(2, p[1:-1], out=ws("d", (max(f - 2, 0),) + p.shape[1:]))
+    np.subtract(p[2:], d, out=d)
+    d += p[:-2]
+    d *= d
+    jump2 = np.add(d[:, 0], d[:, 1], out=ws("jump2", d[:, 0].shape))
+    jump2 += d[:, 2]
+    # per frame, the worst foot; then over all frames and over each window
+    per_frame = {"slide_leglen": (slide.max(axis=1, initial=0.0), 0),
+                 "skating_frames": (skating.sum(axis=1), 1),
+                 "pop_leglen_s": (jump2.max(axis=1, initial=0.0), 1),
+                 "penetration_leglen": (np.negative(h.min(axis=1)), 0)}
+    whole, part = {}, {}
+    for k, (worst, first) in per_frame.items():
+        w = windows[first:first + len(worst)]
+        if FIGURES[k] is int:
+            whole[k], part[k] = worst.sum(axis=0), (worst[:, chars] * w).sum(axis=0)
+        else:
+            whole[k] = worst.max(axis=0, initial=0.0)
+            part[k] = np.where(w, worst[:, chars], 0.0).max(axis=0, initial=0.0)
+    for out in (whole, part):  # as foot_figures: never below 0, never -0.0
+        out["pop_leglen_s"] = np.sqrt(out["pop_leglen_s"]) / dt
+        out["penetration_leglen"] = np.maximum(out["penetration_leglen"], 0.0) + 0.0
+    return whole, part
+
+
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
             names, transitions=(), settle_s: float = 0.5) -> dict:
     """Per character (tips (F, 3, 4, C), legs (4, C), clamped (F, 4, C)) the figures over the
     whole run and over each of its transitions (from the command to the end of the change
-    plus ``settle_s``); ``worst`` over everything."""
+    plus ``settle_s``); ``worst`` over everything. One pass over the crowd (`crowd_figures`):
+    the figures of `foot_figures` character by character."""
     f = tips.shape[0]
     t = np.arange(f) * dt
     out = {"contact_leglen": CONTACT_LEGLEN, "skate_leglen_per_frame": SKATE_LEGLEN_PER_FRAME,
            "characters": {}, "transitions": []}
+    index: dict = {}
     for c, name in enumerate(names):
-        feet = np.ascontiguousarray(tips[:, :, :, c].transpose(0, 2, 1))
-        fig = foot_figures(feet, legs[:, c], ground, dt)
-        fig["clamped_frames"] = int(clamped[:, :, c].sum())
+        index.setdefault(name, []).append(c)
+    # each character's transitions, characters in order, each one's in the order given
+    pairs = sorted((c, k) for k, tr in enumerate(transitions)
+                   for c in index.get(tr["character"], ()))
+    trs = [transitions[k] for _, k in pairs]
+    chars = np.array([c for c, _ in pairs], np.int64)
+    ends = [tr["switch_s"] + tr["blend_s"] + settle_s for tr in trs]
+    windows = ((t[:, None] >= np.array([tr["at_s"] for tr in trs], float) - 1e-9)
+               & (t[:, None] <= np.array(ends, float) + 1e-9))  # (F, T)
+    whole, part = crowd_figures(tips, legs, ground, dt, chars, windows)
+    per_frame = clamped.sum(axis=1)  # (F, C)
+    whole["clamped_frames"] = per_frame.sum(axis=0)
+    part["clamped_frames"] = (per_frame[:, chars] * windows).sum(axis=0)
+    kinds = {**FIGURES, "clamped_frames": int}
+    rows = [dict(zip(kinds, fig, strict=True)) for fig in zip(
+        *(map(kind, whole[k].tolist()) for k, kind in kinds.items()), strict=True)]
+    for name, fig in zip(names, rows, strict=True):
         out["characters"][name] = fig
-        for tr in transitions:
-            if tr["character"] != name:
-                continue
-            end = tr["switch_s"] + tr["blend_s"] + settle_s
-            window = (t >= tr["at_s"] - 1e-9) & (t <= end + 1e-9)
-            w = foot_figures(feet, legs[:, c], ground, dt, window)
-            w["clamped_frames"] = int(clamped[window, :, c].sum())
-            out["transitions"].append({"character": name, "from": tr["from_gait"],
-                                       "to": tr["to_gait"], "from_s": tr["at_s"],
-                                       "to_s": float(end), **w})
+    windowed = zip(*(map(kind, part[k].tolist()) for k, kind in kinds.items()), strict=True)
+    for tr, end, fig in zip(trs, ends, windowed, strict=True):
+        out["transitions"].append({"character": tr["character"], "from": tr["from_gait"],
+                                   "to": tr["to_gait"], "from_s": tr["at_s"],
+                                   "to_s": float(end), **dict(zip(kinds, fig, strict=True))})
     figs = list(out["characters"].values())
     out["worst"] = {k: max(fg[k] for fg in figs) for k in figs[0]} if figs else {}
     return out

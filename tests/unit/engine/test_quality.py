@@ -1,0 +1,167 @@
+"""The foot metrics of a crowd in one pass (`engine.quality.quality`, vectorized over the
+characters) give the figures `foot_figures` gives character by character: on the recorded runs
+of every sample scenario (as `animate --metrics` reports them) and of a crowd of the
+benchmark's scene through gait changes on every terrain kind, equal to 1e-12."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from engine_twins import Twins
+from testdata import SAMPLES
+from tiers import tiered
+
+from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.engine.quality import crowd_figures, foot_figures, quality
+from mkmquad_cli.engine.scenario import read_scenario
+from mkmquad_cli.engine.terrain import Flat, HeightMap, Slope, terrain_from
+from mkmquad_cli.pipelines.animate import animate, metrics
+
+SCENARIOS = sorted(p.name for p in (SAMPLES / "scenarios").glob("*.toml"))
+
+
+def reference(tips, legs, ground, dt, clamped, names, transitions=(), settle_s=0.5) -> dict:
+    """`quality` as it was before it was vectorized: `foot_figures` character by character,
+    and window by window (7fc9e40)."""
+    f = tips.shape[0]
+    t = np.arange(f) * dt
+    out = {"contact_leglen": 0.02, "skate_leglen_per_frame": 0.001, "characters": {},
+           "transitions": []}
+    for c, name in enumerate(names):
+        feet = np.ascontiguousarray(tips[:, :, :, c].transpose(0, 2, 1))
+        fig = foot_figures(feet, legs[:, c], ground, dt)
+        fig["clamped_frames"] = int(clamped[:, :, c].sum())
+        out["characters"][name] = fig
+        for tr in transitions:
+            if tr["character"] != name:
+                continue
+            end = tr["switch_s"] + tr["blend_s"] + settle_s
+            window = (t >= tr["at_s"] - 1e-9) & (t <= end + 1e-9)
+            w = foot_figures(feet, legs[:, c], ground, dt, window)
+            w["clamped_frames"] = int(clamped[window, :, c].sum())
+            out["transitions"].append({"character": name, "from": tr["from_gait"],
+                                       "to": tr["to_gait"], "from_s": tr["at_s"],
+                                       "to_s": float(end), **w})
+    figs = list(out["characters"].values())
+    out["worst"] = {k: max(fg[k] for fg in figs) for k in figs[0]} if figs else {}
+    return out
+
+
+def same(a, b, path="") -> None:
+    """``a`` and ``b`` hold the same keys, items and types; numbers equal to 1e-12."""
+    assert type(a) is type(b), (path, type(a), type(b))
+    if isinstance(a, dict):
+        assert list(a) == list(b), path
+        for k in a:
+            same(a[k], b[k], f"{path}/{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            same(x, y, f"{path}[{i}]")
+    elif isinstance(a, float):
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-12), (path, a, b)
+    else:
+        assert a == b, (path, a, b)
+
+
+@pytest.fixture(scope="module")
+def crowd_runs():
+    """Per terrain kind: 30 characters of the benchmark's scene (dog, horse, bear; walk, trot,
+    gallop; each changing gait once, a quarter with an action) recorded over 150 steps."""
+    runs = {}
+    for kind in ("heightmap", "slope", "flat"):
+        tw = Twins(30, kind, seed=3)
+        frames = [tw.step()[1] for _ in range(150)]
+        tips = np.stack([p.extremity for p in frames])
+        clamped = np.stack([p.clamped for p in frames])
+        runs[kind] = (tips, tw.n.upper + tw.n.distal, tw.n.terrain, clamped,
+                      [str(i) for i in range(30)], tw.transitions["n"])
+    return runs
+
+
+@pytest.mark.parametrize("kind", ["heightmap", "slope", "flat"])
+def test_a_crowd_through_gait_changes_has_the_per_character_figures(crowd_runs, kind):
+    tips, legs, ground, clamped, names, trs = crowd_runs[kind]
+    assert len(trs) == 30 and clamped.dtype == bool
+    got = quality(tips, legs, ground, 1 / 60, clamped, names, trs)
+    same(got, reference(tips, legs, ground, 1 / 60, clamped, names, trs))
+    # the figures are not all zero: the comparison compares something
+    figs = got["characters"].values()
+    assert max(f["pop_leglen_s"] for f in figs) > 0 and max(f["slide_leglen"] for f in figs) > 0
+    assert sum(f["skating_frames"] for f in figs) > 0 and len(got["transitions"]) == 30
+
+
+def test_the_figures_do_not_depend_on_the_pass_size(crowd_runs):
+    tips, legs, ground, clamped, names, trs = crowd_runs["heightmap"]
+    chars = np.arange(0, 30, 2)
+    windows = np.random.default_rng(0).random((len(tips), len(chars))) < 0.5
+    one = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=1)
+    for chunk in (4 * 150 * 7, 1 << 30):
+        other = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=chunk)
+        for a, b in zip(one, other, strict=True):
+            for k in a:
+                assert np.array_equal(a[k], b[k]), (chunk, k)
+
+
+@pytest.mark.parametrize("frames", [1, 2, 3, 7])
+def test_short_runs_and_random_feet(frames):
+    """Runs shorter than the second difference, feet under and over a slope, duplicate names
+    and a transition of a character not in the crowd (the reference's behaviour)."""
+    rng = np.random.default_rng(frames)
+    c = 5
+    tips = rng.normal(0, 0.05, (frames, 3, 4, c))
+    legs = rng.uniform(0.3, 1.0, (4, c))
+    clamped = rng.random((frames, 4, c)) < 0.3
+    names = ["a", "b", "a", "c", "d"]
+    trs = [{"character": n, "at_s": a, "switch_s": a + 0.01, "blend_s": 0.02,
+            "from_gait": "walk", "to_gait": "trot"} for n, a in
+           (("a", 0.0), ("c", 0.03), ("z", 0.0), ("a", 0.05))]
+    ground = Slope(10.0, 30.0, 0.01)
+    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs),
+         reference(tips, legs, ground, 1 / 60, clamped, names, trs))
+
+
+def test_no_frame_has_no_figure():
+    """(`foot_figures` cannot take a run of no frame.)"""
+    q = quality(np.zeros((0, 3, 4, 2)), np.ones((4, 2)), Flat(), 0.1, np.zeros((0, 4, 2), bool),
+                ["a", "b"])
+    assert q["worst"] == {"slide_leglen": 0.0, "skating_frames": 0, "pop_leglen_s": 0.0,
+                          "penetration_leglen": 0.0, "clamped_frames": 0}
+
+
+def test_no_character():
+    tips, legs, clamped = np.zeros((10, 3, 4, 0)), np.zeros((4, 0)), np.zeros((10, 4, 0), bool)
+    assert quality(tips, legs, Flat(), 0.1, clamped, []) == reference(
+        tips, legs, Flat(), 0.1, clamped, [])
+
+
+@pytest.mark.parametrize("name", tiered(SCENARIOS, fast=1))
+def test_animate_metrics_report_the_per_character_figures(name):
+    """`animate --metrics`'s quality block (pipelines.animate.metrics) on a sample scenario's
+    recorded run: the figures of `foot_figures`, character by character."""
+    sc = read_scenario(SAMPLES / "scenarios" / name)
+    an = animate(sc)
+    legs = np.array([[t.generic.legs[k].full for k in LIMBS] for t in an.targets]).T
+    got = metrics(an)["quality"]
+    same(got, reference(an.joints["extremity"], legs, terrain_from(sc.terrain),
+                        1.0 / sc.fps, an.clamped, an.names, an.transitions))
+    assert len(got["transitions"]) == len(an.transitions) > 0
+
+
+def test_a_heightmap_crowd_of_several_passes():
+    """A crowd larger than one pass (CHUNK) over a height map, every foot near the ground."""
+    rng = np.random.default_rng(5)
+    f, c = 40, 700
+    ground = HeightMap(rng.normal(0, 0.03, (50, 50)), cell=0.5)
+    x, z = rng.uniform(0, 20, (2, 4, c))
+    walk = np.cumsum(rng.normal(0, 0.002, (f, 2, 4, c)), axis=0)
+    tips = np.empty((f, 3, 4, c))
+    tips[:, 0], tips[:, 2] = x + walk[:, 0], z + walk[:, 1]
+    tips[:, 1] = ground(tips[:, 0], tips[:, 2]) + rng.uniform(-0.01, 0.03, (f, 4, c))
+    legs = rng.uniform(0.4, 1.2, (4, c))
+    clamped = rng.random((f, 4, c)) < 0.05
+    names = [f"c{i}" for i in range(c)]
+    trs = [{"character": f"c{i}", "at_s": 0.1, "switch_s": 0.2, "blend_s": 0.1,
+            "from_gait": "trot", "to_gait": "walk"} for i in range(0, c, 3)]
+    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs),
+         reference(tips, legs, ground, 1 / 60, clamped, names, trs))
