@@ -2,30 +2,42 @@
 bear bodies of sample_data/bodies) on a bumpy height map, playing walk, trot and gallop loops,
 each changing gait once during the timed window (through the planned transitions of
 `pipelines.animate`), a quarter of them with a concurrent action, and the foot-contact metrics
-(`engine.quality`) computed on the recorded feet. One core. A gait command is planned between
-steps (per character, as `animate` does); its cost is printed per change, apart from the step.
+(`engine.quality.quality`, as `animate --metrics` computes them: per character and per
+transition) on the recorded feet. One core.
 
 Run:  python benchmarks/bench_engine.py [--rounds 3] [--sizes 1,100,1000,10000]
+      python benchmarks/bench_engine.py --profile 1000 [--steps 40] [--numpy]
       python benchmarks/bench_engine.py --against /work/main [--sizes 1,1000] [--steps 60]
 
-``--against CHECKOUT`` times this tree's step against another checkout's (its `mkmquad_cli`
-imported under another name in the same process): the same scene in both, the two crowds
-stepped in turn, each step's order alternated, and it prints the ratio of their median step
-times and how far apart their feet end up (a speed change that is not supposed to change the
-output must print 0 or rounding).
+Two peers in the same run: the compiled step (`Crowd.kernel`, the extension `_mkmquad_engine`)
+and the numpy reference step (``crowd.kernel = None``), on the same scene with the same seeds,
+their order alternated from round to round (and the sizes' order too). Per size, the median
+and the spread (min–max) over rounds of: the step alone (ms per step), the full path (the step
+plus the metrics on the recorded feet, per step: µs per character-step and the characters one
+core steps at 60 Hz, N × budget / time), the metrics alone, the gait commands (planned between
+steps, per change and spread over the character-steps), the memory per character (the step's
+workspace plus the crowd's state arrays); then numpy's time over the compiled one and the
+largest difference of their recorded feet (an exact twin prints 0 or rounding). Targets: the
+full path at 10,000 characters <= 1.6 us per character-step (>= 10,000 per core at 60 Hz),
+one character <= 0.2 ms per step. It ends with the ``SUMMARY`` line `run_all.py` copies.
 
-Rounds are alternated (every size once per round); the table prints the median and the spread
-(min–max) over rounds of the time per step and per character-step, the characters one core
-steps at 60 Hz (N × budget / step time), the metrics' cost per character-step, and the memory per
-character (the step's workspace plus the crowd's state), against the targets: >= 10,000 mixed
-quadrupeds per core (<= 1.6 us per character-step) and one character <= 0.2 ms per step.
+``--profile N`` runs N characters (the compiled step unless ``--numpy``) and prints cProfile's
+top entries of the steps alone (their own time, then cumulative), then of the metrics.
+
+``--against CHECKOUT`` times this tree against another checkout (its `mkmquad_cli` imported
+under another name in the same process): the same scene in both, the two crowds stepped in
+turn, each step's order alternated; it prints the ratio of their median step times, of their
+metrics on their recorded feet (alternated, 5 times each) and how far apart their feet are.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import importlib
 import json
+import os
+import pstats
 import shutil
 import sys
 import tempfile
@@ -38,68 +50,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mkmquad_cli.engine.quality import foot_figures  # noqa: E402
-from mkmquad_cli.engine.runtime import Crowd  # noqa: E402
-from mkmquad_cli.engine.scenario import Command  # noqa: E402
-from mkmquad_cli.pipelines.animate import _apply  # noqa: E402
-
 FPS = 60.0
 BUDGET = 1.0 / FPS
 SCENES = ROOT / "sample_data" / "scenarios"
 BODIES = ROOT / "sample_data" / "bodies"
 NAMES = ("walk", "trot", "gallop")
-
-
-def setup(count: int, bank, gaits, targets, terrain, seed: int, k=None):
-    rng = np.random.default_rng(seed)
-    crowd = (Crowd if k is None else k.Crowd).of(bank, [targets[i % 3] for i in range(count)], terrain,
-                     position=np.stack([rng.uniform(0, 50, count), np.zeros(count),
-                                        rng.uniform(0, 50, count)]))
-    crowd.pattern[:] = [(2, 3, 1)[i % 3] for i in range(count)]
-    started = np.ones(count, bool)
-    first = rng.integers(0, 3, count)
-    for i in range(count):
-        crowd.motion[i], crowd.phase[i] = first[i], rng.uniform(0, 60)
-    # each changes gait once inside the timed window; a quarter play a second motion along
-    switch_at = rng.uniform(0.1, 0.6, count)
-    target = (first + rng.integers(1, 3, count)) % 3
-    for i in range(0, count, 4):
-        crowd.add_action(i, int((first[i] + 1) % 3), 0.0)
-    return crowd, started, switch_at, target
-
-
-def run(count, steps, bank, gaits, targets, terrain, seed):
-    crowd, started, switch_at, target = setup(count, bank, gaits, targets, terrain, seed)
-    order = np.argsort(switch_at)
-    feet = np.empty((steps, 3, 4, count))
-    transitions: list = []
-    k = 0
-    crowd.step(0.0)  # warm-up: the workspace is allocated by the first steps
-    step_s = command_s = 0.0
-    for f in range(1, steps + 1):
-        t = f / FPS
-        t0 = time.perf_counter()
-        while k < count and switch_at[order[k]] <= t:  # the commands, between steps
-            i = int(order[k])
-            _apply(Command(t, str(i), "gait", NAMES[target[i]]), i, t, crowd, bank, NAMES,
-                   gaits, started, transitions)
-            k += 1
-        t1 = time.perf_counter()
-        pose = crowd.step(t)
-        feet[f - 1] = pose.extremity
-        command_s += t1 - t0
-        step_s += time.perf_counter() - t1
-    step_s /= steps
-    legs = (crowd.upper + crowd.distal)
-    t1 = time.perf_counter()
-    for c in range(count):
-        foot_figures(np.ascontiguousarray(feet[:, :, :, c].transpose(0, 2, 1)), legs[:, c],
-                     terrain, 1.0 / FPS)
-    metrics_s = (time.perf_counter() - t1) / steps
-    state = sum(v.nbytes for v in vars(crowd).values() if isinstance(v, np.ndarray))
-    state += sum(v.nbytes for v in vars(crowd.contacts).values() if isinstance(v, np.ndarray))
-    return (step_s, metrics_s, (crowd.workspace_bytes + state) / count, len(transitions),
-            command_s / max(len(transitions), 1))
+PEERS = ("compiled", "numpy")
 
 
 def kit(package: str = "mkmquad_cli") -> SimpleNamespace:
@@ -111,7 +67,8 @@ def kit(package: str = "mkmquad_cli") -> SimpleNamespace:
     return SimpleNamespace(Crowd=rt.Crowd, MotionBank=rt.MotionBank, read_s4d=mod("io.s4d").read_s4d,
                            read_morphology=mod("encode.morphology").read_morphology,
                            HeightMap=mod("engine.terrain").HeightMap, apply=animate._apply,
-                           motion_gait=animate.motion_gait, Command=mod("engine.scenario").Command)
+                           motion_gait=animate.motion_gait, Command=mod("engine.scenario").Command,
+                           quality=getattr(mod("engine.quality"), "quality", None))
 
 
 def scene(k: SimpleNamespace):
@@ -120,43 +77,214 @@ def scene(k: SimpleNamespace):
     gaits = {n: k.motion_gait(bank, i) for i, n in enumerate(NAMES)}
     targets = [k.read_morphology(BODIES / f"{b}.toml").target for b in ("dog", "horse", "bear")]
     terrain = k.HeightMap(np.random.default_rng(0).normal(0, 0.03, (200, 200)), cell=0.5)
-    return bank, gaits, targets, terrain
+    return SimpleNamespace(k=k, bank=bank, gaits=gaits, targets=targets, terrain=terrain)
 
 
-def against(checkout: Path, sizes, steps: int) -> None:
-    """This tree's step against ``checkout``'s, in one process, alternated step by step."""
+class Run:
+    """One crowd of the scene: ``count`` characters, seeded; its gait commands apply between
+    steps (`commands`), its feet and clamped legs are recorded step by step (`step`)."""
+
+    def __init__(self, sc, count: int, seed: int, steps: int, compiled: bool = True):
+        k = sc.k
+        rng = np.random.default_rng(seed)
+        self.sc, self.count = sc, count
+        crowd = self.crowd = k.Crowd.of(
+            sc.bank, [sc.targets[i % 3] for i in range(count)], sc.terrain,
+            position=np.stack([rng.uniform(0, 50, count), np.zeros(count),
+                               rng.uniform(0, 50, count)]))
+        if not compiled:
+            crowd.kernel = None
+        crowd.pattern[:] = [(2, 3, 1)[i % 3] for i in range(count)]
+        self.started = np.ones(count, bool)
+        first = rng.integers(0, 3, count)
+        crowd.motion[:], crowd.phase[:] = first, rng.uniform(0, 60, count)
+        # each changes gait once inside the timed window; a quarter play a second motion along
+        self.switch_at = rng.uniform(0.1, 0.6, count)
+        self.order = np.argsort(self.switch_at, kind="stable")
+        self.target = (first + rng.integers(1, 3, count)) % 3
+        for i in range(0, count, 4):
+            crowd.add_action(i, int((first[i] + 1) % 3), 0.0)
+        self.transitions: list = []
+        self.done = 0
+        self.feet = np.empty((steps, 3, 4, count))
+        self.clamped = np.empty((steps, 4, count), bool)
+        self.f = 0
+        self.step_s: list = []
+        self.command_s = 0.0
+        crowd.step(0.0)  # warm-up: the workspace is allocated by the first steps
+
+    def commands(self, t: float) -> None:
+        k, sc = self.sc.k, self.sc
+        t0 = time.perf_counter()
+        while self.done < self.count and self.switch_at[self.order[self.done]] <= t:
+            i = int(self.order[self.done])
+            k.apply(k.Command(t, str(i), "gait", NAMES[self.target[i]]), i, t, self.crowd,
+                    sc.bank, NAMES, sc.gaits, self.started, self.transitions)
+            self.done += 1
+        self.command_s += time.perf_counter() - t0
+
+    def step(self) -> None:
+        self.f += 1
+        t = self.f / FPS
+        self.commands(t)
+        t0 = time.perf_counter()
+        pose = self.crowd.step(t)
+        self.step_s.append(time.perf_counter() - t0)
+        self.feet[self.f - 1], self.clamped[self.f - 1] = pose.extremity, pose.clamped
+
+    def metrics(self) -> dict:
+        """`animate --metrics`'s foot figures of the recorded feet (per character and per
+        transition)."""
+        crowd = self.crowd
+        return self.sc.k.quality(self.feet[:self.f], crowd.upper + crowd.distal,
+                                 self.sc.terrain, BUDGET, self.clamped[:self.f],
+                                 [str(i) for i in range(self.count)], self.transitions)
+
+    @property
+    def bytes_per_char(self) -> float:
+        crowd = self.crowd
+        state = sum(v.nbytes for v in vars(crowd).values() if isinstance(v, np.ndarray))
+        state += sum(v.nbytes for v in vars(crowd.contacts).values()
+                     if isinstance(v, np.ndarray))
+        return (crowd.workspace_bytes + state) / self.count
+
+
+def measure(sc, count: int, steps: int, seed: int, compiled: bool) -> dict:
+    """One timed run: per step, the step alone, the metrics and the commands (seconds)."""
+    run = Run(sc, count, seed, steps, compiled)
+    for _ in range(steps):
+        run.step()
+    t0 = time.perf_counter()
+    run.metrics()
+    metrics_s = (time.perf_counter() - t0) / steps
+    return {"step": float(np.mean(run.step_s)), "metrics": metrics_s,
+            "commands": run.command_s / steps, "changes": len(run.transitions),
+            "per_change": run.command_s / max(len(run.transitions), 1),
+            "bytes": run.bytes_per_char, "feet": run.feet}
+
+
+def stats(values) -> tuple[float, float, float]:
+    v = np.asarray(values, float)
+    return float(np.median(v)), float(v.min()), float(v.max())
+
+
+def fmt(s: tuple, scale: float, digits: int) -> str:
+    return f"{s[0] * scale:.{digits}f} ({s[1] * scale:.{digits}f}-{s[2] * scale:.{digits}f})"
+
+
+def bench(sizes, rounds: int) -> None:
+    sc = scene(kit())
+    kernel = sc.k.Crowd.of(sc.bank, sc.targets[:1], sc.terrain).kernel
+    peers = PEERS if kernel is not None else ("numpy",)
+    print(f"compiled step: {'_mkmquad_engine ' + kernel.__file__ if kernel else 'NOT BUILT'}"
+          f"; {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
+    res = {(n, p): [] for n in sizes for p in peers}
+    apart = dict.fromkeys(sizes, 0.0)
+    for r in range(rounds):
+        for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated
+            steps = max(40, min(60, 400_000 // n))
+            feet = {}
+            for p in peers if r % 2 == 0 else peers[::-1]:
+                m = measure(sc, n, steps, seed=r, compiled=p == "compiled")
+                feet[p] = m.pop("feet")
+                res[n, p].append(m)
+            if len(feet) == 2:
+                apart[n] = max(apart[n], float(np.abs(feet["compiled"] - feet["numpy"]).max()))
+    print(f"load average {os.getloadavg()[0]:.1f} at the end; {rounds} rounds, median "
+          f"(min-max) over rounds")
+    summary: dict = {"rounds": rounds, "compiled": kernel is not None}
+    for p in peers:
+        print(f"\n{p} step:")
+        print(f"{'chars':>6} {'step ms':>22} {'step us/char-step':>22} {'full us/char-step':>24} "
+              f"{'chars/core@60Hz':>15} {'metrics us/c-s':>14} {'commands us/c-s':>15} "
+              f"{'ms/change':>9} {'kB/char':>7}")
+        for n in sizes:
+            rs = res[n, p]
+            step = stats([x["step"] for x in rs])
+            full = stats([x["step"] + x["metrics"] for x in rs])
+            met = stats([x["metrics"] for x in rs])
+            com = stats([x["commands"] for x in rs])
+            print(f"{n:6d} {fmt(step, 1e3, 3):>22} {fmt(step, 1e6 / n, 2):>22} "
+                  f"{fmt(full, 1e6 / n, 2):>24} {n * BUDGET / full[0]:15.0f} "
+                  f"{met[0] * 1e6 / n:14.3f} {com[0] * 1e6 / n:15.3f} "
+                  f"{np.median([x['per_change'] for x in rs]) * 1e3:9.3f} "
+                  f"{rs[0]['bytes'] / 1e3:7.1f}")
+            if p == peers[0]:
+                summary[str(n)] = {"ms_step": round(step[0] * 1e3, 3),
+                                   "us_char_step": round(full[0] / n * 1e6, 2),
+                                   "us_char_step_alone": round(step[0] / n * 1e6, 2),
+                                   "metrics_us_char_step": round(met[0] / n * 1e6, 3),
+                                   "chars_core_60hz": round(n * BUDGET / full[0]),
+                                   "kb_char": round(rs[0]["bytes"] / 1e3, 1)}
+    if len(peers) == 2:
+        print("\nnumpy step / compiled step (medians), and the feet of the two (max |difference|,"
+              " m):")
+        for n in sizes:
+            ratio = (np.median([x["step"] for x in res[n, "numpy"]])
+                     / np.median([x["step"] for x in res[n, "compiled"]]))
+            print(f"{n:6d} {ratio:8.2f}x   feet apart {apart[n]:.3g}")
+            summary[str(n)].update(numpy_over_compiled=round(float(ratio), 2),
+                                   feet_apart=float(f"{apart[n]:.3g}"))
+    one = summary.get("1", {}).get("ms_step")
+    big = summary.get("10000", {}).get("us_char_step")
+    print("\ntargets (full path: the step plus the metrics): 1 character <= 0.2 ms per step "
+          f"({'met' if one is not None and one <= 0.2 else 'missed'}: {one} ms); 10,000 "
+          f"characters <= 1.6 us per character-step, >= 10,000 per core at 60 Hz "
+          f"({'met' if big is not None and big <= 1.6 else 'missed'}: {big} us)")
+    summary["targets"] = {"us_char_step": 1.6, "one_char_ms": 0.2}
+    print("SUMMARY " + json.dumps(summary))
+
+
+def profile(n: int, steps: int, compiled: bool, top: int = 25) -> None:
+    """cProfile of the steps alone at ``n`` characters, then of the metrics."""
+    sc = scene(kit())
+    run = Run(sc, n, 0, steps, compiled)
+    print(f"{n} characters, {steps} steps, the "
+          f"{'compiled' if run.crowd.kernel is not None else 'numpy'} step")
+    prof = cProfile.Profile()
+    for _ in range(steps):
+        run.f += 1
+        t = run.f / FPS
+        run.commands(t)
+        prof.enable()
+        pose = run.crowd.step(t)
+        prof.disable()
+        run.feet[run.f - 1], run.clamped[run.f - 1] = pose.extremity, pose.clamped
+    for key in ("tottime", "cumulative"):
+        print(f"\n== the step, by {key}")
+        pstats.Stats(prof).sort_stats(key).print_stats(top)
+    prof = cProfile.Profile()
+    prof.runcall(run.metrics)
+    print("\n== the metrics, by tottime")
+    pstats.Stats(prof).sort_stats("tottime").print_stats(12)
+
+
+def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
+    """This tree's step and metrics against ``checkout``'s, in one process, alternated."""
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(Path(checkout) / "mkmquad_cli", tmp / "mkmquad_against")
     sys.path.insert(0, str(tmp))
-    kits = {"this": kit(), "other": kit("mkmquad_against")}
+    scenes = {"this": scene(kit()), "other": scene(kit("mkmquad_against"))}
     print(f"{'chars':>6} {'this ms/step':>12} {'other ms/step':>13} {'speed-up':>8} "
+          f"{'this metrics ms':>15} {'other metrics ms':>16} {'speed-up':>8} "
           f"{'feet apart (max)':>16}")
     for n in sizes:
-        runs = {}
-        for name, k in kits.items():
-            bank, gaits, targets, terrain = scene(k)
-            crowd, started, switch_at, target = setup(n, bank, gaits, targets, terrain, 0, k)
-            crowd.step(0.0)
-            runs[name] = [k, bank, gaits, crowd, started, switch_at, target, [], 0, []]
-        for f in range(1, steps + 1):
-            t = f / FPS
-            names = list(runs) if f % 2 else list(runs)[::-1]
-            for name in names:
-                k, bank, gaits, crowd, started, switch_at, target, trs, i, times = runs[name]
-                order = np.argsort(switch_at, kind="stable")
-                while i < n and switch_at[order[i]] <= t:
-                    c = int(order[i])
-                    k.apply(k.Command(t, str(c), "gait", NAMES[target[c]]), c, t, crowd, bank,
-                            NAMES, gaits, started, trs)
-                    i += 1
-                runs[name][8] = i
-                t0 = time.perf_counter()
-                crowd.step(t)
-                times.append(time.perf_counter() - t0)
-        a, b = (np.median(runs[x][9]) for x in ("this", "other"))
-        apart = float(np.abs(runs["this"][3].contacts.footprint
-                             - runs["other"][3].contacts.footprint).max())
-        print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {apart:16.3g}")
+        runs = {name: Run(sc, n, 0, steps, compiled) for name, sc in scenes.items()}
+        for f in range(steps):
+            for name in list(runs) if f % 2 else list(runs)[::-1]:
+                runs[name].step()
+        a, b = (np.median(runs[x].step_s) for x in runs)
+        met = {x: [] for x in runs}
+        for r in range(5):
+            for x in list(runs) if r % 2 else list(runs)[::-1]:
+                if runs[x].sc.k.quality is not None:
+                    t0 = time.perf_counter()
+                    runs[x].metrics()
+                    met[x].append(time.perf_counter() - t0)
+        ma, mb = (np.median(met[x]) if met[x] else np.nan for x in runs)
+        apart = float(np.abs(runs["this"].feet - runs["other"].feet).max())
+        print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {ma * 1e3:15.2f} "
+              f"{mb * 1e3:16.2f} {mb / ma:8.2f} {apart:16.3g}")
     shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -165,38 +293,17 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--sizes", default="1,100,1000,10000")
     ap.add_argument("--against", type=Path, help="another checkout to time this one against")
-    ap.add_argument("--steps", type=int, default=60, help="steps per size with --against")
+    ap.add_argument("--steps", type=int, default=60, help="steps with --against and --profile")
+    ap.add_argument("--profile", type=int, metavar="N", help="cProfile the step at N characters")
+    ap.add_argument("--numpy", action="store_true",
+                    help="--profile and --against: the numpy step (crowd.kernel = None)")
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
+    if a.profile is not None:
+        return profile(a.profile, a.steps, not a.numpy)
     if a.against is not None:
-        return against(a.against, sizes, a.steps)
-    bank, gaits, targets, terrain = scene(kit())
-    res = {n: [] for n in sizes}
-    for r in range(a.rounds):
-        for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated
-            steps = max(40, min(60, 400_000 // n))
-            res[n].append(run(n, steps, bank, gaits, targets, terrain, seed=r))
-    print(f"{'chars':>6} {'ms/step med (min-max)':>24} {'us/char-step med (min-max)':>28} "
-          f"{'chars/core@60Hz':>15} {'metrics us/char-step':>20} {'kB/char':>8} {'changes':>7} "
-          f"{'ms/change':>9}")
-    for n in sizes:
-        st = np.array([x[0] for x in res[n]])
-        me = np.median([x[1] for x in res[n]]) / n * 1e6
-        per = st / n * 1e6
-        print(f"{n:6d} {np.median(st) * 1e3:9.3f} ({st.min() * 1e3:.3f}-{st.max() * 1e3:.3f})"
-              f" {np.median(per):11.2f} ({per.min():.2f}-{per.max():.2f})"
-              f" {n * BUDGET / np.median(st):15.0f} {me:20.2f} {res[n][0][2] / 1e3:8.1f}"
-              f" {res[n][0][3]:7d} {np.median([x[4] for x in res[n]]) * 1e3:9.3f}")
-    print("targets: >= 10,000 characters per core at 60 Hz (<= 1.6 us per character-step); "
-          "1 character <= 0.2 ms per step")
-    summary = {"rounds": a.rounds}
-    for n in sizes:
-        st = float(np.median([x[0] for x in res[n]]))
-        summary[str(n)] = {"ms_step": round(st * 1e3, 3), "us_char_step": round(st / n * 1e6, 2),
-                           "chars_core_60hz": round(n * BUDGET / st), "kb_char":
-                           round(res[n][0][2] / 1e3, 1)}
-    summary["targets"] = {"us_char_step": 1.6, "one_char_ms": 0.2}
-    print("SUMMARY " + json.dumps(summary))
+        return against(a.against, sizes, a.steps, not a.numpy)
+    bench(sizes, a.rounds)
 
 
 if __name__ == "__main__":
