@@ -211,6 +211,7 @@ def bench(sizes, rounds: int) -> None:
                   f"{rs[0]['bytes'] / 1e3:7.1f}")
             if p == peers[0]:
                 summary[str(n)] = {"ms_step": round(step[0] * 1e3, 3),
+                                   "ms_full": round(full[0] * 1e3, 3),
                                    "us_char_step": round(full[0] / n * 1e6, 2),
                                    "us_char_step_alone": round(step[0] / n * 1e6, 2),
                                    "metrics_us_char_step": round(met[0] / n * 1e6, 3),
@@ -225,7 +226,7 @@ def bench(sizes, rounds: int) -> None:
             print(f"{n:6d} {ratio:8.2f}x   feet apart {apart[n]:.3g}")
             summary[str(n)].update(numpy_over_compiled=round(float(ratio), 2),
                                    feet_apart=float(f"{apart[n]:.3g}"))
-    one = summary.get("1", {}).get("ms_step")
+    one = summary.get("1", {}).get("ms_full")
     big = summary.get("10000", {}).get("us_char_step")
     print("\ntargets (full path: the step plus the metrics): 1 character <= 0.2 ms per step "
           f"({'met' if one is not None and one <= 0.2 else 'missed'}: {one} ms); 10,000 "
