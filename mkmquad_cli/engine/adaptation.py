@@ -213,7 +213,7 @@ class Adaptation:
                        self.rate, self.blend_from, self.extra_motion) + before, self.t)
         planted = self.contacts.update(self._ws.sub("legs").sub("contacts"), self._dt, ext,
                                        stance, swing_s, self.terrain, self._base, changing,
-                                       shoulder)
+                                       shoulder, k, self._terrain_spec)
         k.legs_after((root, body, shoulder, wrist, ext, moved, foot, planted,
                       self.contacts.tip_ground, self._drop, self._drop_v, self._reach2,
                       self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,

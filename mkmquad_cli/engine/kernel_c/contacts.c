@@ -95,7 +95,7 @@ static double stretch(const Feet *f, Py_ssize_t k, const double tip_v[3], double
     d *= 5.77;
     d /= f->accel[k];
     d = sqrt(d);
-    return maximum(duration, d);
+    return np_maximum(duration, d);
 }
 
 /* The lift-off of foot k (of character c): its swing's progress, rate, kind and start gap. */
@@ -104,7 +104,7 @@ static void begin_swing(Feet *f, Py_ssize_t k, Py_ssize_t c, const double tip_v[
 {
     const Py_ssize_t N = f->N;
     f->progress[k] = 0.0;
-    double r = maximum(f->swing_s[k], f->min_swing);
+    double r = np_maximum(f->swing_s[k], f->min_swing);
     f->planned[k] = f->changing[c];
     if (f->planned[k])
         r = stretch(f, k, tip_v, r);
@@ -152,7 +152,7 @@ static void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, doubl
     arc = sin(arc);
     arc *= arc;
     arc *= f->planned[k] ? f->clear_planned[k] : f->clear[k];
-    h = maximum(h, arc);
+    h = np_maximum(h, arc);
     *ground = terrain_at(&f->T, out[0], out[2]);
     out[1] = *ground + h;
     *height = h;
@@ -163,9 +163,9 @@ static void land_tip(Feet *f, Py_ssize_t k, double out[3], double *height, doubl
 {
     const Py_ssize_t N = f->N;
     double u = f->land_u[k] + f->land_rate[k] * f->dt;
-    u = minimum(u, 1.0);
+    u = np_minimum(u, 1.0);
     f->land_u[k] = u;
-    double span = 1.0 / maximum(f->land_rate[k], 1e-9);
+    double span = 1.0 / np_maximum(f->land_rate[k], 1e-9);
     double u2 = u * u;
     double glide = 1.0 - u;
     glide = pow(glide, 4.0); /* np.power(glide, 4) is libm's pow */
@@ -194,7 +194,7 @@ static void land_tip(Feet *f, Py_ssize_t k, double out[3], double *height, doubl
     floor_h = 1.0 - floor_h;
     floor_h *= f->contact[k];
     floor_h *= 1.2;
-    h = maximum(h, floor_h);
+    h = np_maximum(h, floor_h);
     *ground = terrain_at(&f->T, x[0], x[2]);
     out[0] = x[0];
     out[1] = *ground + h;
@@ -215,7 +215,7 @@ static void begin_landing(Feet *f, Py_ssize_t k, double height)
         f->land_v[i * N + k] = (ext[i * N + k] - f->prev[i * N + k]) / f->dt_v;
     f->land_v[N + k] = (height - f->prev_h[k]) / f->dt_v;
     double rest = 1.0 - f->progress[k];
-    rest /= maximum(f->rate[k], 1e-9);
+    rest /= np_maximum(f->rate[k], 1e-9);
     rest = clip(rest, f->land_min, f->land_max);
     f->land_rate[k] = 1.0 / rest;
     f->land_u[k] = 0.0;
@@ -239,7 +239,7 @@ static void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     const int swinging = !f->planted[k];
     const int free = !f->landing[k] && swinging; /* swinging on the plan, not landing */
     double s = f->progress[k] + (free ? f->rate[k] * f->dt : 0.0);
-    s = minimum(s, 1.0);
+    s = np_minimum(s, 1.0);
     f->progress[k] = s;
     double height = 0.0, ground = 0.0;
     if (swinging) {

@@ -229,17 +229,6 @@ static inline double clip(double x, double lo, double hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
-/* numpy's maximum(a, b) and minimum(a, b): NaN propagates (from either side) */
-static inline double maximum(double a, double b)
-{
-    return (a >= b || a != a) ? a : b;
-}
-
-static inline double minimum(double a, double b)
-{
-    return (a <= b || a != a) ? a : b;
-}
-
 static inline double terrain_at(const Terrain *T, double x, double z)
 {
     if (T->kind == 0)
