@@ -59,7 +59,7 @@ class Adaptation:
     """Adaptation for `runtime.Crowd` (its bodies: lengths, girdles, size, heading, position,
     pattern, terrain, contacts and workspace)."""
 
-    #: The workspace arrays the compiled stages write (`_compiled_outputs`), taken once.
+    #: The workspace arrays the compiled stages write and their bindings (`_compiled_outputs`).
     _kernel_outputs: tuple | None = None
 
     def _place(self, velocity, height, body):
@@ -69,7 +69,7 @@ class Adaptation:
             out = self._kernel_outputs or self._compiled_outputs()
             place = out[0]
             self.kernel.place((velocity, height, body, self.heading, self.size, self.girdles,
-                               self.position) + place, self._terrain_spec)
+                               self.position) + place, self._terrain_spec, out[3][0])
             self._base = place[3]
             return place[:3]
         ws = self._ws.sub("place")
@@ -204,13 +204,13 @@ class Adaptation:
 
     def _legs_compiled(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """`_legs` by the compiled stages (engine/kernel_c/legs.c) around the contacts."""
-        _, before, after = self._kernel_outputs or self._compiled_outputs()
+        _, before, after, bind = self._kernel_outputs or self._compiled_outputs()
         wrist, ext, foot, moved, plane_leg, swing_s, changing = before
         k = self.kernel
         k.legs_before((body, shoulder, legs["leg_scalars"], legs["leg_direction"],
                        legs["plane_leg"], legs["to_touchdown"], self._rigid, self.upper,
                        self.distal, self._raised_min, self.pattern, self.bank.fps, self.motion,
-                       self.rate, self.blend_from, self.extra_motion) + before, self.t)
+                       self.rate, self.blend_from, self.extra_motion) + before, self.t, bind[1])
         planted = self.contacts.update(self._ws.sub("legs").sub("contacts"), self._dt, ext,
                                        stance, swing_s, self.terrain, self._base, changing,
                                        shoulder, k, self._terrain_spec)
@@ -218,13 +218,14 @@ class Adaptation:
                       self.contacts.tip_ground, self._drop, self._drop_v, self._reach2,
                       self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,
                       legs["plane_upper"], legs["plane_distal"], plane_leg) + after, self._dt,
-                     len(self.size))
+                     len(self.size), bind[2])
         return CrowdPose(root, body, shoulder, after[0], wrist, after[1], ext, planted,
                          after[2])
 
     def _compiled_outputs(self) -> tuple:
         """The workspace arrays the compiled stages write, the ones numpy's stages return
-        (taken once: the workspace hands out the same arrays at every step)."""
+        (taken once: the workspace hands out the same arrays at every step), and a binding
+        per stage (the kernel keeps the buffers of the arrays that come back)."""
         c = len(self.size)
         vec, shape = (3, 4, c), (4, c)
         ws, legs = self._ws.sub("place"), self._ws.sub("legs")
@@ -238,7 +239,8 @@ class Adaptation:
                   legs.sub("leg")("extremity", vec), legs("foot", vec), legs("moved_tip", vec),
                   legs("plane_leg", vec), legs("swing_s", shape), legs("changing", (c,), bool))
         after = (joint("elbow"), joint("phalanx"), legs("clamped", shape, bool))
-        self._kernel_outputs = (place, before, after)
+        bind = tuple(self.kernel.binding() for _ in range(3))
+        self._kernel_outputs = (place, before, after, bind)
         return self._kernel_outputs
 
     def _follow_drop(self, ws, need: np.ndarray) -> np.ndarray:

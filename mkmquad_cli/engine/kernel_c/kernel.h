@@ -25,35 +25,42 @@
 /* ---- arrays from Python */
 
 #define MAX_VIEWS 96
+/* the items of a stage's tuple a Binding can keep */
+#define MAX_BOUND 48
+#define BINDING_NAME "_mkmquad_engine.binding"
+
+/* Buffers kept from one call of a stage to the next (a capsule from `_mkmquad_engine.binding()`
+ * that a caller passes at every call of one stage): numpy exports a buffer in ~0.5 us, and a
+ * step passes the same arrays (the crowd's state, constants and workspace) every time, so an
+ * item that is the same object as at the last call (of the same kind and access) is not asked
+ * again. Holding the export keeps the array from being resized; an array made read-only after
+ * it was bound is still written (the engine's arrays never are). */
+typedef struct {
+    PyObject *obj[MAX_BOUND]; /* owned references, NULL when the slot is empty */
+    Py_buffer b[MAX_BOUND];
+    char kind[MAX_BOUND], writable[MAX_BOUND];
+    int busy; /* a call is using it (another call, from another thread, then binds nothing) */
+} Binding;
 
 /* The buffers a stage call holds (released together at its end). */
 typedef struct {
     Py_buffer b[MAX_VIEWS];
     int n;
     const char *stage;
+    Binding *bind; /* or NULL */
 } Views;
 
-/* The i-th item of the tuple ``arrays`` as a C-contiguous array of ``items`` elements of
- * ``kind`` ('d' float64, 'q' int64, '?' bool), writable if asked; NULL with a Python error set
- * (naming the stage and the item) otherwise. */
-static inline void *view(Views *v, PyObject *arrays, Py_ssize_t i, char kind, Py_ssize_t items,
-                  int writable)
+/* Export `o` into b as a C-contiguous array of `items` elements of `kind` ('d' float64, 'q'
+ * int64, '?' bool), writable if asked; 0 with a Python error set (b released) otherwise. */
+static inline int acquire(Views *v, PyObject *o, Py_ssize_t i, char kind, Py_ssize_t items,
+                          int writable, Py_buffer *b)
 {
-    if (v->n >= MAX_VIEWS) {
-        PyErr_Format(PyExc_RuntimeError, "engine kernel %s: too many arrays", v->stage);
-        return NULL;
-    }
-    PyObject *o = PyTuple_GetItem(arrays, i);
-    if (o == NULL)
-        return NULL;
-    Py_buffer *b = &v->b[v->n];
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(o, b, flags) < 0) {
         PyErr_Format(PyExc_ValueError, "engine kernel %s: array %zd is not a contiguous%s "
                      "buffer", v->stage, i, writable ? " writable" : "");
-        return NULL;
+        return 0;
     }
-    v->n++;
     char f = b->format ? b->format[0] : 'B';
     if (f == '<' || f == '=' || f == '@')
         f = b->format[1];
@@ -68,9 +75,66 @@ static inline void *view(Views *v, PyObject *arrays, Py_ssize_t i, char kind, Py
         PyErr_Format(PyExc_ValueError, "engine kernel %s: array %zd is %zd bytes of '%s', "
                      "expected %zd items of '%c'", v->stage, i, b->len,
                      b->format ? b->format : "?", items, kind);
+        PyBuffer_Release(b);
+        return 0;
+    }
+    return 1;
+}
+
+static inline void binding_drop(Binding *B, Py_ssize_t i)
+{
+    if (B->obj[i] != NULL) {
+        PyBuffer_Release(&B->b[i]);
+        Py_CLEAR(B->obj[i]);
+    }
+}
+
+/* The i-th item of the tuple ``arrays`` as a C-contiguous array of ``items`` elements of
+ * ``kind`` ('d' float64, 'q' int64, '?' bool), writable if asked; NULL with a Python error set
+ * (naming the stage and the item) otherwise. */
+static inline void *view(Views *v, PyObject *arrays, Py_ssize_t i, char kind, Py_ssize_t items,
+                  int writable)
+{
+    PyObject *o = PyTuple_GetItem(arrays, i);
+    if (o == NULL)
+        return NULL;
+    Binding *B = v->bind;
+    if (B != NULL && i < MAX_BOUND) {
+        if (B->obj[i] == o && B->kind[i] == kind && B->writable[i] >= writable
+            && B->b[i].len == items * B->b[i].itemsize)
+            return B->b[i].buf;
+        binding_drop(B, i);
+        if (!acquire(v, o, i, kind, items, writable, &B->b[i]))
+            return NULL;
+        Py_INCREF(o);
+        B->obj[i] = o;
+        B->kind[i] = kind;
+        B->writable[i] = (char)writable;
+        return B->b[i].buf;
+    }
+    if (v->n >= MAX_VIEWS) {
+        PyErr_Format(PyExc_RuntimeError, "engine kernel %s: too many arrays", v->stage);
         return NULL;
     }
-    return b->buf;
+    if (!acquire(v, o, i, kind, items, writable, &v->b[v->n]))
+        return NULL;
+    return v->b[v->n++].buf;
+}
+
+/* Use the Binding in the capsule `binding` for this call (None: none; a Binding in use by
+ * another call: none either); 0 with a Python error set if it is not one. */
+static inline int views_bind(Views *v, PyObject *binding)
+{
+    if (binding == NULL || binding == Py_None)
+        return 1;
+    Binding *B = PyCapsule_GetPointer(binding, BINDING_NAME);
+    if (B == NULL)
+        return 0;
+    if (!B->busy) {
+        B->busy = 1;
+        v->bind = B;
+    }
+    return 1;
 }
 
 /* `type *var = view(...)`, or to the caller's `fail:` label (the error set) */
@@ -84,6 +148,10 @@ static inline void views_release(Views *v)
     for (int k = 0; k < v->n; k++)
         PyBuffer_Release(&v->b[k]);
     v->n = 0;
+    if (v->bind != NULL) { /* its buffers stay for the next call */
+        v->bind->busy = 0;
+        v->bind = NULL;
+    }
 }
 
 /* ---- indexing component-major arrays of C characters */

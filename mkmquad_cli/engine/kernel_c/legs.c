@@ -168,19 +168,21 @@ enum {
 };
 
 /* place((velocity, height, blended body, heading, size, girdles, position,
- *        root, body, girdles out, base), terrain spec): Adaptation._place (position in place) */
+ *        root, body, girdles out, base), terrain spec[, binding]): Adaptation._place (position
+ *        in place; a binding from `binding()` keeps the buffers for the next call) */
 PyObject *k_place(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *arrays, *spec;
-    if (!PyArg_ParseTuple(args, "O!O!", &PyTuple_Type, &arrays, &PyTuple_Type, &spec))
+    PyObject *arrays, *spec, *binding = NULL;
+    if (!PyArg_ParseTuple(args, "O!O!|O", &PyTuple_Type, &arrays, &PyTuple_Type, &spec,
+                          &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != P_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel place: %d arrays expected", P_N);
     Views v = {.stage = "place"};
     Terrain T;
     Py_ssize_t C = length_of(arrays, P_SIZE);
-    if (C < 0 || !terrain_of(&v, spec, &T))
+    if (C < 0 || !views_bind(&v, binding) || !terrain_of(&v, spec, &T))
         goto fail;
     VIEW(vel, const double, &v, arrays, P_VELOCITY, 'd', 3 * C, 0);
     VIEW(height, const double, &v, arrays, P_HEIGHT, 'd', C, 0);
@@ -256,13 +258,13 @@ enum {
 /* legs_before((body, shoulder, leg_scalars, leg_direction, plane_leg, to_touchdown, rigid,
  *              upper, distal, raised_min, pattern, bank fps, motion, rate, blend_from,
  *              extra_motion, wrist, ext, stance foot, moved tip, plane_leg world, swing_s,
- *              changing), t): Adaptation._legs up to the contacts */
+ *              changing), t[, binding]): Adaptation._legs up to the contacts */
 PyObject *k_legs_before(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *arrays;
+    PyObject *arrays, *binding = NULL;
     double t;
-    if (!PyArg_ParseTuple(args, "O!d", &PyTuple_Type, &arrays, &t))
+    if (!PyArg_ParseTuple(args, "O!d|O", &PyTuple_Type, &arrays, &t, &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != B_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel legs_before: %d arrays expected",
@@ -270,7 +272,7 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
     Views v = {.stage = "legs_before"};
     Py_ssize_t C = length_of(arrays, B_RATE), M = length_of(arrays, B_FPS);
     Py_ssize_t E = length_of(arrays, B_EXTRA_MOTION);
-    if (C < 0 || M < 0 || E < 0)
+    if (C < 0 || M < 0 || E < 0 || !views_bind(&v, binding))
         goto fail;
     if (M == 0) {
         PyErr_SetString(PyExc_ValueError, "engine kernel legs_before: no motions");
@@ -431,15 +433,15 @@ static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
 
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
- *             plane_distal, plane_leg world, elbow, phalanx, clamped), dt, C):
+ *             plane_distal, plane_leg world, elbow, phalanx, clamped), dt, C[, binding]):
  * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
 PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *arrays;
+    PyObject *arrays, *binding = NULL;
     double dt;
     Py_ssize_t C; /* the characters (every array's size is checked against it) */
-    if (!PyArg_ParseTuple(args, "O!dn", &PyTuple_Type, &arrays, &dt, &C))
+    if (!PyArg_ParseTuple(args, "O!dn|O", &PyTuple_Type, &arrays, &dt, &C, &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != A_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel legs_after: %d arrays expected",
@@ -447,6 +449,8 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
     if (C < 0)
         return PyErr_Format(PyExc_ValueError, "engine kernel legs_after: %zd characters", C);
     Views v = {.stage = "legs_after"};
+    if (!views_bind(&v, binding))
+        goto fail;
     VIEW(root, double, &v, arrays, A_ROOT, 'd', 3 * C, 1);
     VIEW(body, double, &v, arrays, A_BODY, 'd', 9 * C, 1);
     VIEW(shoulder, double, &v, arrays, A_SHOULDER, 'd', 12 * C, 1);

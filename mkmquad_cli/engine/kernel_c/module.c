@@ -1,7 +1,33 @@
 /* The module _mkmquad_engine: the engine's compiled step, stage by stage (kernel.h). */
 #include "kernel.h"
 
+static void binding_free(PyObject *capsule)
+{
+    Binding *B = PyCapsule_GetPointer(capsule, BINDING_NAME);
+    if (B == NULL)
+        return;
+    for (int i = 0; i < MAX_BOUND; i++)
+        binding_drop(B, i);
+    PyMem_Free(B);
+}
+
+/* binding(): a new, empty Binding (kernel.h) for the calls of one stage */
+static PyObject *k_binding(PyObject *self, PyObject *args)
+{
+    (void)self;
+    (void)args;
+    Binding *B = PyMem_Calloc(1, sizeof *B);
+    if (B == NULL)
+        return PyErr_NoMemory();
+    PyObject *capsule = PyCapsule_New(B, BINDING_NAME, binding_free);
+    if (capsule == NULL)
+        PyMem_Free(B);
+    return capsule;
+}
+
 static PyMethodDef methods[] = {
+    {"binding", k_binding, METH_NOARGS,
+     "A new binding: pass it at every call of one stage to keep its buffers between calls."},
     {"posture", k_posture, METH_VARARGS,
      "The normalized posture of every character (engine.sampling, engine.blending)."},
     {"place", k_place, METH_VARARGS, "Root, body frame and girdles in the world (Adaptation._place)."},

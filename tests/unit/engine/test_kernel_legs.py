@@ -114,3 +114,28 @@ def test_a_wrong_call_is_an_exception():
         k.legs_after((None,) * 23, 0.0, -3)
     with pytest.raises(ValueError, match="legs_after: array 0"):
         k.legs_after((None,) * 23, 0.0, 2)
+
+
+def test_a_binding_follows_arrays_that_change():
+    """The kernel keeps the buffers of the arrays it saw at the last call (a binding per
+    stage): an array replaced by another object between steps is the one written, and a wrong
+    one in a bound place is still refused."""
+    tw = Twins(3, "slope", seed=2)
+    _agree(tw, 20)
+    for crowd in tw.crowds.values():
+        crowd.position = crowd.position.copy()
+        crowd._drop = crowd._drop.copy()
+    kept, before = tw.c.position, tw.c.position.copy()
+    _agree(tw, 20)  # (position is compared at every step)
+    assert tw.c.position is kept and not np.array_equal(kept, before)
+    k, crowd = tw.c.kernel, tw.c
+    place, bind = crowd._kernel_outputs[0], crowd._kernel_outputs[3][0]
+    good = (np.zeros((3, 3)), np.zeros(3), np.zeros((3, 3, 3)), crowd.heading, crowd.size,
+            crowd.girdles, crowd.position) + place
+    k.place(good, crowd._terrain_spec, bind)
+    with pytest.raises(ValueError, match="place: array 6"):
+        k.place(good[:6] + (np.zeros((3, 4)),) + place, crowd._terrain_spec, bind)
+    with pytest.raises(ValueError, match="place: array 6"):
+        k.place(good[:6] + (np.zeros(9, bool),) + place, crowd._terrain_spec, bind)
+    with pytest.raises(ValueError, match="PyCapsule"):
+        k.place(good, crowd._terrain_spec, object())
