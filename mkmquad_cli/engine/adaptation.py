@@ -10,6 +10,7 @@ import numpy as np
 from ..core.workspace import Workspace, apply, count
 from ..encode.joint_rotations import to_world
 from ..encode.leg_geometry import cross, inner, two_sphere, unit, wrist_from_scalars
+from .contacts import LAND_AT
 
 #: A raised joint of a planted foot stands at least this high (leg lengths) over the tip.
 RAISED_MIN_LEGLEN = 0.08
@@ -152,6 +153,15 @@ class Adaptation:
         plane_leg = world("plane_leg", legs["plane_leg"])
         wrist, ext, _ = wrist_from_scalars(shoulder, leg_dir, plane_leg, self.upper, self.distal,
                                            s, ws.sub("leg"))
+        # the posture is changing: a gait change blending (from its switch on) or actions
+        changing = np.isfinite(self.blend_from, out=ws("changing", (shape[1],), bool))
+        changing &= np.less_equal(self.blend_from, self.t, out=ws("begun", (shape[1],), bool))
+        for k in range(self.extra_motion.shape[0]):
+            changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
+                                                                         bool))
+        if count(changing):  # their wrist planes are blends (`blending._coherence`)
+            self._blended_wrist(ws.sub("blended"), shoulder, leg_dir, plane_leg, wrist,
+                                changing)
         foot = self._stance_foot(np.subtract(ext, wrist, out=ws("foot", vec)))
         # Contacts (engine.contacts): planted feet stay on their footprints until the motion
         # lifts them; swings are planned from the footprint to the motion's footfall. The whole
@@ -163,15 +173,17 @@ class Adaptation:
         np.maximum(fps, 1e-9, out=fps)
         swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
         base = self._base  # the terrain under the root (its x, z have not moved since)
-        # the posture is changing: a gait change blending (from its switch on) or actions
-        changing = np.isfinite(self.blend_from, out=ws("changing", (shape[1],), bool))
-        changing &= np.less_equal(self.blend_from, self.t, out=ws("begun", (shape[1],), bool))
-        for k in range(self.extra_motion.shape[0]):
-            changing |= np.greater_equal(self.extra_motion[k], 0, out=ws("acting", (shape[1],),
-                                                                         bool))
         planted = self.contacts.update(ws.sub("contacts"), self._dt, ext, stance, swing_s,
                                        self.terrain, base, changing, shoulder, self.kernel,
                                        self._terrain_spec)
+        # the motion's leg (hip, wrist, tip), for the planned swings' fold
+        planned = np.logical_and(self.contacts.planned,
+                                 np.logical_not(planted, out=ws("swinging", shape, bool)),
+                                 out=ws("planned", shape, bool))
+        folding = bool(count(planned))
+        if folding:
+            leg_m = ws("leg_m", (3,) + vec)
+            leg_m[0], leg_m[1], leg_m[2] = shoulder, wrist, moved
         np.subtract(ext, moved, out=moved)
         wrist += moved
         stance = planted
@@ -184,6 +196,8 @@ class Adaptation:
         np.copyto(lift, 0.0, where=stance)
         ext[1] += lift
         wrist[1] += lift
+        if folding:
+            self._planned_fold(ws.sub("fold"), leg_m, shoulder, wrist, ext, planned)
         v, d = unit(np.subtract(wrist, shoulder, out=ws("reach", vec)), ws.sub("reach"))
         clamped = np.greater(d, self._reach_max, out=ws("clamped", shape, bool))
         apply(np.multiply, v, self.upper, v)
@@ -217,8 +231,10 @@ class Adaptation:
         k.legs_after((root, body, shoulder, wrist, ext, moved, foot, planted,
                       self.contacts.tip_ground, self._drop, self._drop_v, self._reach2,
                       self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,
-                      legs["plane_upper"], legs["plane_distal"], plane_leg) + after, self._dt,
-                     len(self.size), bind[2])
+                      legs["plane_upper"], legs["plane_distal"], plane_leg, self.distal,
+                      self.contacts.planned, self.contacts.progress, self.contacts.landing,
+                      self.contacts.land_u) + after, self._dt, len(self.size), LAND_AT,
+                     bind[2])
         return CrowdPose(root, body, shoulder, after[0], wrist, after[1], ext, planted,
                          after[2])
 
@@ -242,6 +258,69 @@ class Adaptation:
         bind = tuple(self.kernel.binding() for _ in range(3))
         self._kernel_outputs = (place, before, after, bind)
         return self._kernel_outputs
+
+    def _blended_wrist(self, ws, shoulder, leg_dir, plane_leg, wrist, where) -> None:
+        """Where the posture is a blend (``where`` (C,)), the wrist brought nearer its leg's axis
+        by the blend's coherence (in place): its height over the axis y times q = |plane_leg|
+        (`blending._coherence`: 1 where the blended motions' wrists lie on one side, 0 where
+        they cancel), so that a blend of wrists on opposite sides passes by the axis, as their
+        positions' blend does, rather than turning round it in the few frames the blended plane
+        takes to swing over."""
+        shape = wrist.shape[1:]
+        off = np.subtract(wrist, shoulder, out=ws("off", wrist.shape))
+        along = inner(off, leg_dir, ws=ws.sub("along"))
+        # the part of the wrist off the axis: off − (off · axis) axis
+        off -= apply(np.multiply, leg_dir, along, ws("along", wrist.shape))
+        q = np.sqrt(inner(plane_leg, plane_leg, ws=ws.sub("q")), out=ws("q", shape))
+        # wrist −= off · (1 − min(q, 1)), where blending
+        np.minimum(q, 1.0, out=q)
+        np.subtract(1.0, q, out=q)
+        np.copyto(q, 0.0, where=np.logical_not(np.broadcast_to(where, shape),
+                                                out=ws("still", shape, bool)))
+        wrist -= apply(np.multiply, off, q, off)
+
+    def _planned_fold(self, ws, leg_m, shoulder, wrist, ext, planned) -> None:
+        """The wrists of planned swings (``planned`` (4, C), in place): the motion's leg
+        triangle (hip, wrist, tip: ``leg_m``) scaled onto the leg's hip and tip as they now
+        are (its sides r1, r2 times k = |tip − hip| / the motion's, at most the segments'
+        lengths), mixed in by sin²(π p), p the swing's progress with its landing (0 at lift-off
+        and touchdown, where the wrist is the translated one the stance legs continue). A
+        planned swing holds its tip back while the motion's leg folds and the girdle lowers:
+        translated with its tip, the wrist would near the hip (horse_slowdown: 0.99 → 0.16 of
+        its reach in five frames) and the knee, on the short hip–wrist axis, spin round (32.9
+        leg lengths/s)."""
+        c = self.contacts
+        shape = planned.shape
+        hip_m, wrist_m, tip_m = leg_m
+        side = np.subtract(wrist_m, hip_m, out=ws("side", wrist.shape))
+        r1 = np.sqrt(inner(side, side, ws=ws.sub("r1")), out=ws("r1", shape))
+        tmp = np.subtract(tip_m, wrist_m, out=ws("tmp", wrist.shape))
+        r2 = np.sqrt(inner(tmp, tmp, ws=ws.sub("r2")), out=ws("r2", shape))
+        axis, d_m = unit(np.subtract(tip_m, hip_m, out=tmp), ws.sub("axis"))
+        # the plane: the wrist's side off the motion's own axis (a side off the new axis
+        # would flip where the motion's upper leg lies along it)
+        side -= apply(np.multiply, axis, inner(side, axis, ws=ws.sub("along")),
+                      ws("along", wrist.shape))
+        tmp = np.subtract(ext, shoulder, out=ws("tmp", wrist.shape))
+        scale = np.sqrt(inner(tmp, tmp, ws=ws.sub("d")), out=ws("scale", shape))
+        scale /= np.maximum(d_m, 1e-300, out=d_m)
+        r1 *= scale
+        np.minimum(r1, self.upper, out=r1)
+        r2 *= scale
+        np.minimum(r2, self.distal, out=r2)
+        fold, _ = two_sphere(shoulder, ext, r1, r2, side, ws.sub("fold"))
+        # the weight sin²(π p), p = s, or LAND_AT + (1 − LAND_AT)·u while landing
+        p = np.multiply(c.land_u, 1.0 - LAND_AT, out=ws("p", shape))
+        p += LAND_AT
+        np.copyto(p, c.progress, where=np.logical_not(c.landing, out=ws("free", shape, bool)))
+        p *= np.pi
+        np.sin(p, out=p)
+        np.multiply(p, p, out=p)
+        # wrist + (fold − wrist) · weight, where planned
+        fold -= wrist
+        apply(np.multiply, fold, p, fold)
+        fold += wrist
+        np.copyto(wrist, fold, where=planned)
 
     def _follow_drop(self, ws, need: np.ndarray) -> np.ndarray:
         """The girdles' drop (2, C: fore, hind) follows the stance legs' ``need`` without a

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..core.limbs import LIMBS
 from ..core.workspace import Workspace, apply, broadcast, count, scratch
+from ..encode.leg_geometry import inner
 from .bank import _LEG_CHANNELS
 
 #: Body parts that carry their own priorities: the root (trajectory and trunk), then each leg.
@@ -155,9 +156,15 @@ class Blending:
             np.copyto(h_b[i], 1.0, where=idle)
             apply(np.multiply, legs[k], h_a[i], legs[k])
             apply(np.multiply, legs_b[k], h_b[i], legs_b[k])
+        # the mix's share of the wrists' planes that agree (`_coherence`): keep·|h_a p_a| + w·|h_b p_b|
+        whole = _length(legs["plane_leg"], ws.sub("whole"))
+        whole *= keep
+        whole += apply(np.multiply, _length(legs_b["plane_leg"], ws.sub("part")), w,
+                       ws("part", whole.shape))
         for k in _LEG_CHANNELS:
             apply(np.multiply, legs[k], keep, legs[k])
             legs[k] += apply(np.multiply, legs_b[k], w, legs_b[k])
+        _coherence(legs["plane_leg"], whole, blending, ws.sub("coherence"))
         np.copyto(stance, stance_b, where=blending)
         np.copyto(legs["to_touchdown"], legs_b["to_touchdown"], where=blending)
         done = np.greater_equal(t, self.blend_to, out=ws("done", (c,), bool))
@@ -204,13 +211,14 @@ class Blending:
         acting[...] = on[0]
         for k in range(1, k_max):
             acting |= on[k]
-        idle = np.logical_not(acting, out=acting)
+        idle = np.logical_not(acting, out=ws("idle", (c,), bool))
         h = self._plane_heights(ws.sub("heights"), legs["leg_scalars"])
         for i, ch in enumerate(_PLANES):
             np.copyto(h[i], 1.0, where=idle)
             apply(np.multiply, legs[ch], h[i], legs[ch])
         for ch in _LEG_CHANNELS:
             apply(np.multiply, legs[ch], w[0, 1:], legs[ch])
+        whole = _length(legs["plane_leg"], ws.sub("whole"))  # Σ w·|h p| (`_coherence`)
         best = ws("best", (4, c))
         best[...] = w[0, 1:]
         more = ws("more", (4, c), bool)
@@ -236,9 +244,31 @@ class Blending:
             height += np.multiply(h_k, wk[0], out=h_k)
             body += apply(np.multiply, body_k, wk[0], body_k)
             for ch in _LEG_CHANNELS:
-                legs[ch] += apply(np.multiply, legs_k[ch], wk[1:], legs_k[ch])
+                apply(np.multiply, legs_k[ch], wk[1:], legs_k[ch])
+                legs[ch] += legs_k[ch]
+            whole += _length(legs_k["plane_leg"], sw.sub("part"))
             apply(np.greater, wk[1:], best, more)
             np.copyto(stance, stance_k, where=more)
             np.copyto(legs["to_touchdown"], legs_k["to_touchdown"], where=more)
             apply(np.maximum, best, wk[1:], best)
+        _coherence(legs["plane_leg"], whole, acting, ws.sub("coherence"))
         return stance
+
+
+def _length(v: np.ndarray, ws: Workspace) -> np.ndarray:
+    """|v| of vectors (3, ...), in ``ws``."""
+    return np.sqrt(inner(v, v, ws=ws), out=ws("length", v.shape[1:]))
+
+
+def _coherence(plane: np.ndarray, whole: np.ndarray, where: np.ndarray, ws: Workspace) -> None:
+    """A blend of wrist planes (weighted by their heights, ``plane`` (3, 4, C), in place)
+    divided by ``whole``, the blend of their lengths (Σ w·|h p|), where ``where`` (C,): its
+    length is then the share of the mix that its parts agree on, q in [0, 1] — 1 where every
+    blended motion has the wrist on one side of its leg (and where one motion weighs alone), 0
+    where they cancel. The legs step (`Adaptation._legs`) brings the wrist that much nearer
+    its leg's axis: the blend of wrists on opposite sides passes by the axis rather than
+    turning round it in a few frames (herd's dog, walk→trot: 13.7 leg lengths/s at its elbow)."""
+    den = np.maximum(whole, 1e-300, out=ws("den", whole.shape))
+    mixed = ws("mixed", plane.shape)
+    apply(np.divide, plane, den, mixed)
+    np.copyto(plane, mixed, where=np.broadcast_to(where, plane.shape))

@@ -5,8 +5,9 @@ or out of transitions; no pop (no foot's velocity changes between two frames by 
 the most any of the scene's motions changes it when played alone); no foot under the terrain;
 and `--metrics` reports the same figures. Every point of the trunk (root, spine, head, tail and
 the girdles) changes its velocity between two frames by no more than twice the most any
-joint of the scene's motions does when each is played alone (the girdle lowering follows the
-stance legs' need without a jump; the leg joints are measured, not bounded yet: docs/engine.md)."""
+joint of the scene's motions does when each is played alone by the dog, and every joint, the
+legs' included, by no more than twice the most any joint shows when the scene's motions are
+each played alone, on flat ground, by that same body (docs/engine.md)."""
 
 from __future__ import annotations
 
@@ -46,13 +47,14 @@ def _outputs(report):
 
 @pytest.fixture(scope="module")
 def steady_pop(tmp_path_factory):
-    """Per motion file, the largest foot velocity change and the largest change of any joint's
-    velocity of the motion played alone on flat ground by the dog for 3 s (measured from its
-    BVH as below)."""
+    """Per motion file and body (a scenario's character; the dog by default), the largest foot
+    velocity change and the largest change of any joint's velocity of the motion played alone
+    on flat ground by that body for 3 s (measured from its BVH as below)."""
     cache = {}
 
-    def of(motion_file):
-        if motion_file not in cache:
+    def of(motion_file, char=None):
+        body = _body(char)
+        if (motion_file, body) not in cache:
             d = tmp_path_factory.mktemp("steady")
             scene = d / "s.toml"
             scene.write_text(f"""[scene]
@@ -60,11 +62,11 @@ duration_s = 3.0
 [motions]
 m = "{motion_file}"
 [[character]]
-name = "dog"
-morphology = "{BODIES / 'dog.toml'}"
+name = "alone"
+{body}
 [[command]]
 at_s = 0.0
-character = "dog"
+character = "alone"
 action = "start"
 motion = "m"
 """)
@@ -72,10 +74,19 @@ motion = "m"
             tips, legs, dt = feet(_outputs(rep)[0])
             pop = measure(tips, legs, dt, lambda x, z: np.zeros_like(x))["pop"]
             _, acc = _joint_jumps(_outputs(rep)[0], legs)
-            cache[motion_file] = pop, float(acc.max())
-        return cache[motion_file]
+            cache[motion_file, body] = pop, float(acc.max())
+        return cache[motion_file, body]
 
     return of
+
+
+def _body(char) -> str:
+    """A scene's lines for the body of ``char`` (a scenario's character; None: the dog)."""
+    if char is None:
+        return f'morphology = "{(BODIES / "dog.toml").resolve()}"'
+    body = (f'skeleton = "{char.skeleton.resolve()}"' if char.skeleton is not None
+            else f'morphology = "{char.morphology.resolve()}"')
+    return body + (f'\npattern = "{char.pattern}"' if char.pattern else "")
 
 
 def _joint_jumps(path, legs):
@@ -120,6 +131,11 @@ def test_no_skating_no_pop_measured_from_the_bvh(name, tmp_path, steady_pop):
         assert {"Pelvis", "Head", "Tail", "LeftShoulder", "RightHip"} <= {nm[j] for j in trunk}
         assert not {"LeftElbow", "RightKnee"} & {nm[j] for j in trunk}
         assert acc[:, trunk].max() <= trunk_limit, (char.name, acc[:, trunk].max(), trunk_limit)
+        # every joint's, legs included, by what the same body shows playing the motions alone
+        # (a bear's own loops move its knees more than a dog's: the bound is per body)
+        own = 2.0 * max(steady_pop(str(p), char)[1] for p in sc.motions.values())
+        worst = np.unravel_index(acc.argmax(), acc.shape)
+        assert acc.max() <= own, (char.name, nm[worst[1]], (worst[0] + 1) * dt, acc.max(), own)
         assert whole["slide"] <= 0.01, (char.name, whole)
         assert whole["pop"] <= limit, (char.name, whole, limit)
         assert whole["penetration"] <= 0.005, (char.name, whole)

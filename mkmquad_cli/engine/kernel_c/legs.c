@@ -160,6 +160,71 @@ static void follow_drop(const double need[2], double *x, double *v, Py_ssize_t C
     }
 }
 
+/* Adaptation._blended_wrist for one leg of a character whose posture is a blend: the wrist w
+ * (in place) brought nearer the leg's axis (shoulder top, unit direction dir) by the blend's
+ * coherence q = |plane_leg| (pw, blending._coherence): its height over the axis times q */
+static void blended_wrist(const double top[3], const double dir[3], const double pw[3],
+                          double w[3])
+{
+    double off[3];
+    for (int i = 0; i < 3; i++)
+        off[i] = w[i] - top[i];
+    double along = inner3(off, dir);
+    for (int i = 0; i < 3; i++)
+        off[i] -= dir[i] * along;
+    double q = sqrt(inner3(pw, pw));
+    q = np_minimum(q, 1.0);
+    q = 1.0 - q;
+    for (int i = 0; i < 3; i++)
+        w[i] -= off[i] * q;
+}
+
+/* Adaptation._planned_fold for one leg in a planned swing: the motion's leg triangle (hip_m,
+ * wrist_m, tip_m) scaled onto the hip top and tip as they now are (sides at most up, di),
+ * mixed into the wrist w (in place) by sin²(π p), p the swing's progress (land_at +
+ * (1 − land_at)·land_u while landing) */
+static void planned_fold(const double hip_m[3], const double wrist_m[3], const double tip_m[3],
+                         const double top[3], const double tip[3], double up, double di,
+                         double progress, int landing, double land_u, double land_at,
+                         double w[3])
+{
+    double side[3], tmp[3], axis[3], fold[3];
+    for (int i = 0; i < 3; i++)
+        side[i] = wrist_m[i] - hip_m[i];
+    double r1 = sqrt(inner3(side, side));
+    for (int i = 0; i < 3; i++)
+        tmp[i] = tip_m[i] - wrist_m[i];
+    double r2 = sqrt(inner3(tmp, tmp));
+    for (int i = 0; i < 3; i++)
+        tmp[i] = tip_m[i] - hip_m[i];
+    double d_m = unit3(tmp, axis);
+    /* the plane: the wrist's side off the motion's own axis */
+    double along = inner3(side, axis);
+    for (int i = 0; i < 3; i++)
+        side[i] -= axis[i] * along;
+    for (int i = 0; i < 3; i++)
+        tmp[i] = tip[i] - top[i];
+    double scale = sqrt(inner3(tmp, tmp));
+    scale /= np_maximum(d_m, 1e-300);
+    r1 *= scale;
+    r1 = np_minimum(r1, up);
+    r2 *= scale;
+    r2 = np_minimum(r2, di);
+    two_sphere(top, tip, r1, r2, side, fold);
+    double p = land_u * (1.0 - land_at);
+    p += land_at;
+    if (!landing)
+        p = progress;
+    p *= M_PI;
+    p = sin(p);
+    p = p * p;
+    for (int i = 0; i < 3; i++) {
+        fold[i] -= w[i];
+        fold[i] *= p;
+        w[i] = fold[i] + w[i];
+    }
+}
+
 /* ---- k_place */
 
 enum {
@@ -333,6 +398,8 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
             for (int i = 0; i < 3; i++)
                 tip[i] = top[i] + limb * dir[i];
             two_sphere(top, tip, up * s[0], di * s[1], pw, w);
+            if (change) /* its wrist plane is a blend */
+                blended_wrist(top, dir, pw, w);
             leg_put(wrist, leg, c, C, w);
             leg_put(ext, leg, c, C, tip);
             leg_put(moved, leg, c, C, tip);
@@ -356,7 +423,8 @@ fail:
 enum {
     A_ROOT, A_BODY, A_SHOULDER, A_WRIST, A_EXT, A_MOVED, A_FOOT, A_PLANTED, A_TIP_GROUND,
     A_DROP, A_DROP_V, A_REACH2, A_REACH_MAX, A_UPPER, A_LENGTHS, A_GIRDLES, A_RIGID,
-    A_PLANE_UPPER, A_PLANE_DISTAL, A_PLANE_LEG_W, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
+    A_PLANE_UPPER, A_PLANE_DISTAL, A_PLANE_LEG_W, A_DISTAL, A_PLANNED, A_PROGRESS, A_LANDING,
+    A_LAND_U, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
 };
 
 /* Adaptation._lower_girdles for character c: the drop the stance legs need follows
@@ -433,15 +501,17 @@ static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
 
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
- *             plane_distal, plane_leg world, elbow, phalanx, clamped), dt, C[, binding]):
+ *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
+ *             and land_u, elbow, phalanx, clamped), dt, C, contacts.LAND_AT[, binding]):
  * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
 PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *arrays, *binding = NULL;
-    double dt;
+    double dt, land_at;
     Py_ssize_t C; /* the characters (every array's size is checked against it) */
-    if (!PyArg_ParseTuple(args, "O!dn|O", &PyTuple_Type, &arrays, &dt, &C, &binding))
+    if (!PyArg_ParseTuple(args, "O!dnd|O", &PyTuple_Type, &arrays, &dt, &C, &land_at,
+                          &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != A_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel legs_after: %d arrays expected",
@@ -471,11 +541,22 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(plane_upper, const double, &v, arrays, A_PLANE_UPPER, 'd', 12 * C, 0);
     VIEW(plane_distal, const double, &v, arrays, A_PLANE_DISTAL, 'd', 12 * C, 0);
     VIEW(plane_leg, const double, &v, arrays, A_PLANE_LEG_W, 'd', 12 * C, 0);
+    VIEW(distal, const double, &v, arrays, A_DISTAL, 'd', 4 * C, 0);
+    VIEW(planned, const char, &v, arrays, A_PLANNED, '?', 4 * C, 0);
+    VIEW(progress, const double, &v, arrays, A_PROGRESS, 'd', 4 * C, 0);
+    VIEW(landing, const char, &v, arrays, A_LANDING, '?', 4 * C, 0);
+    VIEW(land_u, const double, &v, arrays, A_LAND_U, 'd', 4 * C, 0);
     VIEW(elbow, double, &v, arrays, A_ELBOW, 'd', 12 * C, 1);
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c = 0; c < C; c++) {
+        /* the motion's hips and wrists, for the planned swings' fold */
+        double hip_m[4][3], wrist_m[4][3];
+        for (int leg = 0; leg < 4; leg++) {
+            leg_get(shoulder, leg, c, C, hip_m[leg]);
+            leg_get(wrist, leg, c, C, wrist_m[leg]);
+        }
         /* the wrist follows its tip (the contacts moved it); a planted foot keeps its posture */
         for (int leg = 0; leg < 4; leg++)
             for (int i = 0; i < 3; i++) {
@@ -501,6 +582,13 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
                 lift = 0.0;
             tip[1] += lift;
             w[1] += lift;
+            if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
+                double tip_m[3];
+                leg_get(moved, leg, c, C, tip_m);
+                planned_fold(hip_m[leg], wrist_m[leg], tip_m, top, tip, AT2(upper, leg, c, C),
+                             AT2(distal, leg, c, C), AT2(progress, leg, c, C),
+                             AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
+            }
             /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
             for (int i = 0; i < 3; i++)
                 d[i] = w[i] - top[i];

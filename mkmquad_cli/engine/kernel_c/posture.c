@@ -1,6 +1,7 @@
 /* Stage: the normalized posture (kernel.h), the twin of `Crowd._posture` with what it calls:
  * engine/sampling.py (`_frames`, `_lerp`, `_root_and_frames`, `_sample`, `_advance`) and
- * engine/blending.py (`_blend_gait_change`, `_blend_actions`, `_plane_heights`).
+ * engine/blending.py (`_blend_gait_change`, `_blend_actions`, `_plane_heights`,
+ * `_coherence`).
  *
  * The bank is read frame-major (`engine.kernel.posture_bank` packs it once per crowd): one
  * frame's channels are one row, so a character's sample reads two adjacent rows instead of
@@ -179,6 +180,23 @@ static void weigh_planes(double *legs, double h[3][4])
 
 enum { LEG_SCALARS = 1 * 12 };
 
+/* |plane_leg| of a sample's leg (blending._length) */
+static inline double plane_length(const double *legs, int leg)
+{
+    double p[3];
+    for (int comp = 0; comp < 3; comp++)
+        p[comp] = legs[(PLANE0 * 3 + comp) * 4 + leg];
+    return sqrt(inner3(p, p));
+}
+
+/* blending._coherence: the blended wrist planes divided by the blend of their lengths */
+static void coherence(double *legs, const double whole[4])
+{
+    for (int comp = 0; comp < 3; comp++)
+        for (int leg = 0; leg < 4; leg++)
+            legs[(PLANE0 * 3 + comp) * 4 + leg] /= np_maximum(whole[leg], 1e-300);
+}
+
 /* The crowd's state and outputs (the tuple's arrays, see k_posture). */
 typedef struct {
     Py_ssize_t C, K;
@@ -223,10 +241,16 @@ static void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_s
     plane_heights(L, b.legs + LEG_SCALARS, hb);
     weigh_planes(a->legs, ha);
     weigh_planes(b.legs, hb);
+    double whole[4]; /* keep·|h_a p_a| + w·|h_b p_b| of the wrists' planes */
+    for (int leg = 0; leg < 4; leg++) {
+        double x = plane_length(a->legs, leg) * keep;
+        whole[leg] = x + plane_length(b.legs, leg) * w;
+    }
     for (int i = 0; i < LEG_VALUES; i++) {
         a->legs[i] *= keep;
         a->legs[i] += b.legs[i] * w;
     }
+    coherence(a->legs, whole);
     for (int leg = 0; leg < 4; leg++) {
         a->support[leg] = b.support[leg];
         a->tt[leg] = b.tt[leg];
@@ -259,6 +283,9 @@ static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
         best[leg] = W(0, 1 + leg);
     for (int i = 0; i < LEG_VALUES; i++)
         a->legs[i] *= best[i % 4];
+    double whole[4]; /* Σ w·|h p| of the wrists' planes */
+    for (int leg = 0; leg < 4; leg++)
+        whole[leg] = plane_length(a->legs, leg);
     for (Py_ssize_t k = 0; k < S->K; k++) {
         int64_t m = S->extra_motion[k * C + c];
         if (m < 0)
@@ -274,8 +301,12 @@ static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
         v[3] += (s.root[1] - ground_of(B, m)) * wk;
         for (int i = 0; i < 9; i++)
             a->body[i] += s.body[i] * wk;
-        for (int i = 0; i < LEG_VALUES; i++)
-            a->legs[i] += s.legs[i] * W(k + 1, 1 + i % 4);
+        for (int i = 0; i < LEG_VALUES; i++) {
+            s.legs[i] *= W(k + 1, 1 + i % 4);
+            a->legs[i] += s.legs[i];
+        }
+        for (int leg = 0; leg < 4; leg++)
+            whole[leg] += plane_length(s.legs, leg);
         /* a leg's support from the action that weighs most on it */
         for (int leg = 0; leg < 4; leg++) {
             double wl = W(k + 1, 1 + leg);
@@ -286,6 +317,7 @@ static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
             best[leg] = np_maximum(best[leg], wl);
         }
     }
+    coherence(a->legs, whole);
 #undef W
 }
 

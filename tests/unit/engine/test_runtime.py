@@ -278,3 +278,81 @@ def test_a_gait_change_across_a_straight_leg_does_not_swing_the_wrist(bodies):
     alone = max(wrist_jumps(0, False).max(), wrist_jumps(1, False).max())
     around = wrist_jumps(0, True)[30 - 8:30 + 14]  # the flips at 30 and 36 frames in
     assert around.max() <= 2.0 * alone, (around.max(axis=0), alone)
+
+
+def _leg_jumps(bank, bodies, a, b, phases=6, steps=120):
+    """The largest velocity change (leg lengths/s) of any leg joint below the girdle, per body,
+    of ``bodies`` playing motion ``a`` from ``phases`` phases of it, changed to motion ``b`` half
+    a second in (its first frame, blended over 0.5 s; None: no change)."""
+    c = len(bodies) * phases
+    crowd = Crowd.of(bank, [t for t in bodies for _ in range(phases)], Flat(),
+                     motion=np.full(c, a))
+    crowd.phase[:] = np.tile(np.arange(phases) * bank.length[a] / phases, len(bodies))
+    poses = []
+    for k in range(steps):
+        if b is not None and k == 30:
+            for i in range(c):
+                crowd.change_gait(i, b, k / FPS, 0, 0.0, 0.5)
+        p = crowd.step(k / FPS)
+        poses.append(np.stack([p.elbow, p.wrist, p.phalanx, p.extremity]))
+    x = np.array(poses)  # (T, joint, 3, leg, C)
+    jump = np.linalg.norm(x[2:] - 2 * x[1:-1] + x[:-2], axis=2) * FPS
+    jump /= (crowd.upper + crowd.distal).mean(axis=0)
+    return jump.max(axis=(0, 1, 2)).reshape(len(bodies), phases).max(axis=1)
+
+
+@pytest.mark.parametrize("change", [("walk", "trot"), ("trot", "gallop"), ("gallop", "trot")])
+def test_gait_changes_at_any_phase_move_no_leg_joint_more_than_the_motions_do(bodies, change):
+    """Changes begun at six phases of the old gait, on the three bodies: no elbow, wrist,
+    phalanx joint or tip changes its velocity between frames by more than twice the most the
+    two motions show played alone by that body (issue 19). Before, a blend of wrists on
+    opposite sides of their leg's axis turned the wrist round it in a few frames (walk → trot:
+    2.3 times, the dog-sized body's wrist)."""
+    from testdata import SAMPLES
+
+    from mkmquad_cli.io.s4d import read_s4d
+
+    scenes = SAMPLES / "scenarios"
+    files = {"walk": "walk_loop.s4d", "trot": "trot_loop.s4d", "gallop": "rotary_gallop_loop.s4d"}
+    bank = MotionBank.of({k: read_s4d(scenes / files[k]) for k in change})
+    alone = np.maximum(_leg_jumps(bank, bodies, 0, None), _leg_jumps(bank, bodies, 1, None))
+    changed = _leg_jumps(bank, bodies, 0, 1)
+    assert (changed <= 2.0 * alone).all(), (changed, alone)
+
+
+def test_a_planned_swing_folds_its_leg_as_the_motion_does(trot_loop, bodies):
+    """`Adaptation._planned_fold`: mid-swing (weight 1) the wrist makes with the hip and tip,
+    as they now are, the motion's leg triangle scaled by |tip − hip| / the motion's (its sides at
+    most the segments' lengths), on the motion's side of the leg; at lift-off and touchdown
+    (weight 0) the wrist is left where the translation with the tip put it."""
+    crowd = Crowd.of(MotionBank.of({"trot": trot_loop[0]}), [bodies[0]], Flat())
+    shape = (4, 1)
+    hip_m = np.zeros((3,) + shape)
+    wrist_m = np.zeros((3,) + shape)
+    wrist_m[0], wrist_m[1] = 0.05, -0.2  # the motion's knee-forward fold
+    tip_m = np.zeros((3,) + shape)
+    tip_m[1] = -0.4
+    hip = hip_m.copy()
+    hip[1] = -0.1  # the girdle lowered
+    tip = tip_m.copy()
+    tip[0] = -0.05  # the tip held back
+    start = np.full((3,) + shape, 9.0)
+    c = crowd.contacts
+    c.planned[:] = True
+    c.landing[:] = False
+    for progress, weight in ((0.0, 0.0), (0.5, 1.0)):
+        c.progress[:] = progress
+        wrist = start.copy()
+        crowd._planned_fold(crowd._ws.sub("test"), np.stack([hip_m, wrist_m, tip_m]), hip,
+                            wrist, tip, np.ones(shape, bool))
+        if weight == 0.0:
+            assert (wrist == start).all()
+            continue
+        k = np.linalg.norm(tip - hip, axis=0) / 0.4
+        r1 = np.minimum(np.hypot(0.05, 0.2) * k, crowd.upper)
+        r2 = np.minimum(np.hypot(0.05, 0.2) * k, crowd.distal)
+        assert np.linalg.norm(wrist - hip, axis=0) == pytest.approx(r1, rel=1e-9)
+        assert np.linalg.norm(tip - wrist, axis=0) == pytest.approx(r2, rel=1e-9)
+        axis = (tip - hip) / np.linalg.norm(tip - hip, axis=0)
+        off = (wrist - hip) - np.sum((wrist - hip) * axis, axis=0) * axis
+        assert (off[0] > 0).all()  # forward of the leg's axis, as the motion's
