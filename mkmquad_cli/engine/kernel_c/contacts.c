@@ -58,16 +58,11 @@ static inline double min_jerk(double s)
  * leg is stretched. */
 static int lifts(const Feet *f, Py_ssize_t k, double clear_m)
 {
+    if (!f->planted[k]) /* (every rule is of planted feet) */
+        return 0;
     const Py_ssize_t N = f->N;
     const double *ext = f->ext, *fp = f->footprint;
-    int lifting = clear_m > f->contact[k];
-    double gap = ext[k] - fp[k];
-    gap *= gap;
-    double gap_z = ext[2 * N + k] - fp[2 * N + k];
-    gap += gap_z * gap_z;
-    lifting |= gap > f->leave2[k];
-    lifting |= f->down_s[k] >= f->min_stance && f->prev_stance[k];
-    lifting &= f->planted[k] && !f->stance[k];
+    int stretched = 0;
     if (f->shoulder != NULL) {
         const double *sh = f->shoulder;
         double r[3];
@@ -77,8 +72,17 @@ static int lifts(const Feet *f, Py_ssize_t k, double clear_m)
         }
         double d2 = r[0] + r[1];
         d2 += r[2];
-        lifting |= d2 > f->stretch2[k] && f->planted[k];
+        stretched = d2 > f->stretch2[k];
     }
+    if (stretched || f->stance[k])
+        return stretched;
+    int lifting = clear_m > f->contact[k];
+    double gap = ext[k] - fp[k];
+    gap *= gap;
+    double gap_z = ext[2 * N + k] - fp[2 * N + k];
+    gap += gap_z * gap_z;
+    lifting |= gap > f->leave2[k];
+    lifting |= f->down_s[k] >= f->min_stance && f->prev_stance[k];
     return lifting;
 }
 
@@ -238,9 +242,12 @@ static void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         begin_swing(f, k, c, tip_v, clear_m);
     const int swinging = !f->planted[k];
     const int free = !f->landing[k] && swinging; /* swinging on the plan, not landing */
-    double s = f->progress[k] + (free ? f->rate[k] * f->dt : 0.0);
-    s = np_minimum(s, 1.0);
-    f->progress[k] = s;
+    double s = f->progress[k];
+    if (free) { /* (the others' s += 0: unchanged) */
+        s += f->rate[k] * f->dt;
+        s = np_minimum(s, 1.0);
+        f->progress[k] = s;
+    }
     double height = 0.0, ground = 0.0;
     if (swinging) {
         double out[3];
@@ -364,8 +371,8 @@ PyObject *k_contacts(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c = 0; c < f.C; c++)
-        for (Py_ssize_t leg = 0; leg < 4; leg++)
+    for (Py_ssize_t leg = 0; leg < 4; leg++) /* (an array row after another: fewer streams) */
+        for (Py_ssize_t c = 0; c < f.C; c++)
             foot_step(&f, leg, c);
     Py_END_ALLOW_THREADS
     views_release(&v);
