@@ -14,7 +14,6 @@ Run:  python benchmarks/bench_kernel_contacts.py [--rounds 3] [--sizes 1,100,100
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import time
 
@@ -22,13 +21,17 @@ import numpy as np
 from bench_engine import Run, fmt, kit, scene, stats
 
 from mkmquad_cli.core.workspace import Workspace
+from mkmquad_cli.engine.contacts import FootContacts
 
 
 def timed(crowd, record: dict) -> None:
     """Each contacts update of ``crowd`` runs by numpy and, on a twin, compiled; their times
     appended to ``record``."""
     fn = crowd.contacts
-    fc = copy.deepcopy(fn)  # (its state tuple holds its own copies: deepcopy's memo)
+    fc = FootContacts(len(crowd.size), crowd.upper + crowd.distal)
+    for mine, theirs in zip(fc._state, fn._state, strict=True):
+        mine[...] = theirs
+    fc.started = fn.started
     update, k, spec, ws = fn.update, crowd.kernel, crowd._terrain_spec, Workspace()
     clock = time.perf_counter
 

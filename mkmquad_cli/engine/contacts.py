@@ -93,8 +93,10 @@ class FootContacts:
         self.prev = np.zeros((3,) + shape)  # last frame's tips, and their heights
         self.prev_h = np.zeros(shape)
         self.started = False
-        # the state arrays as the compiled twin reads them (they are updated in place)
+        # the state arrays as the compiled twin reads them (they are updated in place), and
+        # its binding (made by the first compiled call: it keeps their buffers between calls)
         self._state = tuple(getattr(self, name) for name in self._STATE)
+        self._binding = None
 
     #: The state arrays, in the order kernel_c/contacts.c reads them.
     _STATE = ("planted", "footprint", "progress", "rate", "clear", "contact", "clear_planned",
@@ -120,8 +122,10 @@ class FootContacts:
         shape = stance.shape
         if kernel is not None:
             ground = ws("tip_ground", shape)
-            kernel.contacts(self._state, ext, stance, swing_s, base, changing, shoulder, ground,
-                            dt, self.started, spec, _KERNEL_CONSTANTS)
+            if self._binding is None:
+                self._binding = kernel.binding()
+            kernel.contacts(self._state + (ext, stance, swing_s, base, changing, shoulder, ground),
+                            dt, self.started, spec, _KERNEL_CONSTANTS, self._binding)
             self.tip_ground = ground
             self.started = True
             return self.planted

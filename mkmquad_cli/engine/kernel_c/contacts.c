@@ -4,17 +4,17 @@
  * (kernel.h). The numpy code's `count()` and `warm` gates only skip work or allocate its
  * workspace: here they are the per-foot conditions themselves.
  *
- * Called as contacts(state, ext, stance, swing_s, base, changing, shoulder, tip_ground, dt,
- * started, terrain_spec, constants) with
- *   state       FootContacts' arrays, in the order of FootContacts._STATE (contacts.py)
+ * Called as contacts(arrays, dt, started, terrain_spec, constants[, binding]) with arrays
+ * the tuple of
+ *   FootContacts' arrays, in the order of FootContacts._STATE (contacts.py), then
  *   ext         (3, 4, C) the motion's tips, moved in place to the contacts' tips
  *   stance      (4, C) bool, the motion's support flags; swing_s (4, C) its time to touchdown
  *   base        (C,) the terrain under each root; changing (C,) bool, planned swings
  *   shoulder    (3, 4, C) or None (no stretched-leg rule)
  *   tip_ground  (4, C) out: the terrain under every tip
- *   constants   contacts.py's (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER,
- *               LAND_MIN_S, LAND_MAX_S)
- * Returns None; the caller returns FootContacts.planted. */
+ * constants contacts.py's (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S,
+ * LAND_MAX_S), binding one from `binding()` (kernel.h) that keeps the buffers for the next
+ * call. Returns None; the caller returns FootContacts.planted. */
 #include "kernel.h"
 
 /* FootContacts' arrays (the order of FootContacts._STATE) and the call's inputs. */
@@ -292,16 +292,13 @@ static void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     f->prev_h[k] = height;
 }
 
+/* the state's arrays, then the call's (their first item) */
 #define STATE_ITEMS 22
+#define ITEMS (STATE_ITEMS + 7)
 
-/* The state tuple's arrays into f (the order of FootContacts._STATE); 0 with an error set. */
+/* The state's arrays into f (the order of FootContacts._STATE); 0 with an error set. */
 static int state_of(Views *v, PyObject *state, Feet *f)
 {
-    if (!PyTuple_Check(state) || PyTuple_GET_SIZE(state) != STATE_ITEMS) {
-        PyErr_Format(PyExc_TypeError, "engine kernel contacts: the state is a tuple of %d "
-                     "arrays", STATE_ITEMS);
-        return 0;
-    }
     const Py_ssize_t n = f->N, n3 = 3 * f->N;
 #define GET(field, i, kind, items, w)                                                      \
     if ((f->field = view(v, state, i, kind, items, w)) == NULL)                            \
@@ -332,41 +329,46 @@ static int state_of(Views *v, PyObject *state, Feet *f)
     return 1;
 }
 
-/* The call's arrays (args 1…7) into f; 0 with an error set. */
-static int inputs_of(Views *v, PyObject *args, Feet *f)
+/* The call's arrays (after the state's) into f; 0 with an error set. */
+static int inputs_of(Views *v, PyObject *arrays, Feet *f)
 {
-    const Py_ssize_t C = f->C, n = f->N, n3 = 3 * f->N;
-    if ((f->ext = view(v, args, 1, 'd', n3, 1)) == NULL ||
-        (f->stance = view(v, args, 2, '?', n, 0)) == NULL ||
-        (f->swing_s = view(v, args, 3, 'd', n, 0)) == NULL ||
-        (f->base = view(v, args, 4, 'd', C, 0)) == NULL ||
-        (f->changing = view(v, args, 5, '?', C, 0)) == NULL)
+    const Py_ssize_t C = f->C, n = f->N, n3 = 3 * f->N, i = STATE_ITEMS;
+    if ((f->ext = view(v, arrays, i, 'd', n3, 1)) == NULL ||
+        (f->stance = view(v, arrays, i + 1, '?', n, 0)) == NULL ||
+        (f->swing_s = view(v, arrays, i + 2, 'd', n, 0)) == NULL ||
+        (f->base = view(v, arrays, i + 3, 'd', C, 0)) == NULL ||
+        (f->changing = view(v, arrays, i + 4, '?', C, 0)) == NULL)
         return 0;
     f->shoulder = NULL;
-    if (PyTuple_GET_ITEM(args, 6) != Py_None &&
-        (f->shoulder = view(v, args, 6, 'd', n3, 0)) == NULL)
+    if (PyTuple_GET_ITEM(arrays, i + 5) != Py_None &&
+        (f->shoulder = view(v, arrays, i + 5, 'd', n3, 0)) == NULL)
         return 0;
-    return (f->tip_ground = view(v, args, 7, 'd', n, 1)) != NULL;
+    return (f->tip_ground = view(v, arrays, i + 6, 'd', n, 1)) != NULL;
 }
 
 PyObject *k_contacts(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *a[8], *spec; /* the state tuple and the arrays (read by state_of, inputs_of) */
+    PyObject *arrays, *spec, *binding = NULL;
     Feet f;
     memset(&f, 0, sizeof f);
-    if (!PyArg_ParseTuple(args, "OOOOOOOOdpO(ddddddd)", &a[0], &a[1], &a[2], &a[3], &a[4],
-                          &a[5], &a[6], &a[7], &f.dt, &f.started, &spec,
-                          &f.min_stance, &f.min_swing, &f.rise, &f.land_at, &f.ask_after,
-                          &f.land_min, &f.land_max))
+    if (!PyArg_ParseTuple(args, "O!dpO(ddddddd)|O", &PyTuple_Type, &arrays, &f.dt, &f.started,
+                          &spec, &f.min_stance, &f.min_swing, &f.rise, &f.land_at,
+                          &f.ask_after, &f.land_min, &f.land_max, &binding))
         return NULL;
-    f.C = PyObject_Size(a[4]); /* base: (C,) */
+    if (PyTuple_GET_SIZE(arrays) != ITEMS) {
+        PyErr_Format(PyExc_TypeError, "engine kernel contacts: a tuple of %d arrays, not %zd",
+                     ITEMS, PyTuple_GET_SIZE(arrays));
+        return NULL;
+    }
+    f.C = PyObject_Size(PyTuple_GET_ITEM(arrays, STATE_ITEMS + 3)); /* base: (C,) */
     if (f.C < 0)
         return NULL;
     f.N = 4 * f.C;
     f.dt_v = f.dt < 1e-9 ? 1e-9 : f.dt; /* Python's max(dt, 1e-9) */
     Views v = {.n = 0, .stage = "contacts"};
-    if (!state_of(&v, a[0], &f) || !inputs_of(&v, args, &f) || !terrain_of(&v, spec, &f.T)) {
+    if (!views_bind(&v, binding) || !state_of(&v, arrays, &f) || !inputs_of(&v, arrays, &f)
+        || !terrain_of(&v, spec, &f.T)) {
         views_release(&v);
         return NULL;
     }

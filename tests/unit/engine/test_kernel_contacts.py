@@ -132,16 +132,23 @@ def test_a_wrong_call_is_a_python_error():
     c = 3
     fc = FootContacts(c, np.ones((4, c)))
     spec, k = kernel.terrain_spec(terrains()["flat"]), kernel.load()
-    ext, stance = np.zeros((3, 4, c)), np.zeros((4, c), bool)
-    args = [fc._state, ext, stance, np.zeros((4, c)), np.zeros(c), np.zeros(c, bool), None,
-            np.zeros((4, c)), DT, False, spec, (0.1, 0.15, 0.15, 0.7, 0.5, 0.1, 0.25)]
-    k.contacts(*args)
-    for i, bad in ((1, np.zeros((3, 4, c + 1))), (2, np.zeros((4, c))), (6, np.zeros((3, 4))),
-                   (7, np.zeros((4, c))[:, ::-1]), (0, fc._state[:-1])):
-        wrong = list(args)
-        wrong[i] = bad
-        with pytest.raises((ValueError, TypeError)):
-            k.contacts(*wrong)
+    arrays = fc._state + (np.zeros((3, 4, c)), np.zeros((4, c), bool), np.zeros((4, c)),
+                          np.zeros(c), np.zeros(c, bool), None, np.zeros((4, c)))
+    rest = (DT, False, spec, (0.1, 0.15, 0.15, 0.7, 0.5, 0.1, 0.25))
+    binding = k.binding()
+    k.contacts(arrays, *rest)
+    k.contacts(arrays, *rest, binding)
+    n = len(fc._state)
+    for i, bad in ((n, np.zeros((3, 4, c + 1))), (n + 1, np.zeros((4, c))),
+                   (n + 5, np.zeros((3, 4))), (n + 6, np.zeros((4, c))[:, ::-1]),
+                   (0, np.zeros((4, c))), (2, np.zeros((4, c), bool)), (2, "x")):
+        wrong = arrays[:i] + (bad,) + arrays[i + 1:]
+        for b in (None, binding):  # (a bound array replaced by a wrong one too)
+            with pytest.raises((ValueError, TypeError)):
+                k.contacts(wrong, *rest, b)
+    with pytest.raises(TypeError):
+        k.contacts(arrays[:-1], *rest)
+    k.contacts(arrays, *rest, binding)  # (the binding still serves)
 
 
 def _compared_run(count, terrain, actions, steps, seed=0):
