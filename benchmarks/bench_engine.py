@@ -178,6 +178,8 @@ def bench(sizes, rounds: int) -> None:
     peers = PEERS if kernel is not None else ("numpy",)
     print(f"compiled step: {'_mkmquad_engine ' + kernel.__file__ if kernel else 'NOT BUILT'}"
           f"; {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
+    for p in peers:  # warm-up: the transition plans' caches, the first workspaces
+        measure(sc, 12, 40, seed=rounds, compiled=p == "compiled")
     res = {(n, p): [] for n in sizes for p in peers}
     apart = dict.fromkeys(sizes, 0.0)
     for r in range(rounds):
@@ -251,6 +253,13 @@ def profile(n: int, steps: int, compiled: bool, top: int = 25) -> None:
         pose = run.crowd.step(t)
         prof.disable()
         run.feet[run.f - 1], run.clamped[run.f - 1] = pose.extremity, pose.clamped
+    st = pstats.Stats(prof)
+    total = sum(v[2] for v in st.stats.values())
+    print(f"the step: {total / steps * 1e3:.3f} ms per step under the profiler; own time, "
+          "share of the step:")
+    for (file, line, func), v in sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:12]:
+        where = func if file == "~" else f"{Path(file).name}:{line}({func})"
+        print(f"  {v[2] / total:6.1%}  {v[2] / steps * 1e3:8.3f} ms  {where}")
     for key in ("tottime", "cumulative"):
         print(f"\n== the step, by {key}")
         pstats.Stats(prof).sort_stats(key).print_stats(top)

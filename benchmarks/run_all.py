@@ -42,9 +42,10 @@ BENCHMARKS = {
                        ["--files", "12", "--rounds", "2"]),
     "bench_track.py": ("video propagation vs decoding the same video, alternated (needs the "
                        "shared data)", [], []),
-    "bench_engine.py": ("the engine's full step (mixed bodies, a height map, a gait change "
-                         "each, an action on a quarter, metrics on) for 1 to 10,000 "
-                         "characters; targets <= 1.6 us per character-step at 10,000, one "
+    "bench_engine.py": ("the engine's full path (mixed bodies, a height map, a gait change "
+                         "each, an action on a quarter, the metrics on) for 1 to 10,000 "
+                         "characters, the compiled step against the numpy reference in the "
+                         "same run; targets <= 1.6 us per character-step at 10,000, one "
                          "character <= 0.2 ms", [], []),
     "bench_analyze.py": ("analyze on the sample (CPU, fresh processes) against detect on the "
                          "same file, alternated; analyze's steps in process", [], ["--rounds", "2"]),
