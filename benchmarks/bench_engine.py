@@ -157,7 +157,8 @@ def measure(sc, count: int, steps: int, seed: int, compiled: bool) -> dict:
     t0 = time.perf_counter()
     run.metrics()
     metrics_s = (time.perf_counter() - t0) / steps
-    return {"step": float(np.mean(run.step_s)), "metrics": metrics_s,
+    return {"step": float(np.mean(run.step_s)), "median_step": float(np.median(run.step_s)),
+            "metrics": metrics_s,
             "commands": run.command_s / steps, "changes": len(run.transitions),
             "per_change": run.command_s / max(len(run.transitions), 1),
             "bytes": run.bytes_per_char, "feet": run.feet}
@@ -172,7 +173,7 @@ def fmt(s: tuple, scale: float, digits: int) -> str:
     return f"{s[0] * scale:.{digits}f} ({s[1] * scale:.{digits}f}-{s[2] * scale:.{digits}f})"
 
 
-def bench(sizes, rounds: int) -> None:
+def bench(sizes, rounds: int, steps: int) -> None:
     sc = scene(kit())
     kernel = sc.k.Crowd.of(sc.bank, sc.targets[:1], sc.terrain).kernel
     peers = PEERS if kernel is not None else ("numpy",)
@@ -184,7 +185,6 @@ def bench(sizes, rounds: int) -> None:
     apart = dict.fromkeys(sizes, 0.0)
     for r in range(rounds):
         for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated
-            steps = max(40, min(60, 400_000 // n))
             feet = {}
             for p in peers if r % 2 == 0 else peers[::-1]:
                 m = measure(sc, n, steps, seed=r, compiled=p == "compiled")
@@ -197,16 +197,18 @@ def bench(sizes, rounds: int) -> None:
     summary: dict = {"rounds": rounds, "compiled": kernel is not None}
     for p in peers:
         print(f"\n{p} step:")
-        print(f"{'chars':>6} {'step ms':>22} {'step us/char-step':>22} {'full us/char-step':>24} "
-              f"{'chars/core@60Hz':>15} {'metrics us/c-s':>14} {'commands us/c-s':>15} "
-              f"{'ms/change':>9} {'kB/char':>7}")
+        print(f"{'chars':>6} {'step ms (mean)':>22} {'median':>7} {'step us/char-step':>22} "
+              f"{'full us/char-step':>24} {'chars/core@60Hz':>15} {'metrics us/c-s':>14} "
+              f"{'commands us/c-s':>15} {'ms/change':>9} {'kB/char':>7}")
         for n in sizes:
             rs = res[n, p]
             step = stats([x["step"] for x in rs])
             full = stats([x["step"] + x["metrics"] for x in rs])
             met = stats([x["metrics"] for x in rs])
             com = stats([x["commands"] for x in rs])
-            print(f"{n:6d} {fmt(step, 1e3, 3):>22} {fmt(step, 1e6 / n, 2):>22} "
+            print(f"{n:6d} {fmt(step, 1e3, 3):>22} "
+                  f"{np.median([x['median_step'] for x in rs]) * 1e3:7.3f} "
+                  f"{fmt(step, 1e6 / n, 2):>22} "
                   f"{fmt(full, 1e6 / n, 2):>24} {n * BUDGET / full[0]:15.0f} "
                   f"{met[0] * 1e6 / n:14.3f} {com[0] * 1e6 / n:15.3f} "
                   f"{np.median([x['per_change'] for x in rs]) * 1e3:9.3f} "
@@ -220,13 +222,13 @@ def bench(sizes, rounds: int) -> None:
                                    "chars_core_60hz": round(n * BUDGET / full[0]),
                                    "kb_char": round(rs[0]["bytes"] / 1e3, 1)}
     if len(peers) == 2:
-        print("\nnumpy step / compiled step (medians), and the feet of the two (max |difference|,"
-              " m):")
+        print("\nnumpy step / compiled step (per round, median (min-max)), and the feet of the "
+              "two (max |difference|, m):")
         for n in sizes:
-            ratio = (np.median([x["step"] for x in res[n, "numpy"]])
-                     / np.median([x["step"] for x in res[n, "compiled"]]))
-            print(f"{n:6d} {ratio:8.2f}x   feet apart {apart[n]:.3g}")
-            summary[str(n)].update(numpy_over_compiled=round(float(ratio), 2),
+            ratio = stats([a["step"] / b["step"] for a, b in zip(res[n, "numpy"],
+                                                                 res[n, "compiled"], strict=True)])
+            print(f"{n:6d} {fmt(ratio, 1, 2)}x   feet apart {apart[n]:.3g}")
+            summary[str(n)].update(numpy_over_compiled=round(ratio[0], 2),
                                    feet_apart=float(f"{apart[n]:.3g}"))
     one = summary.get("1", {}).get("ms_full")
     big = summary.get("10000", {}).get("us_char_step")
@@ -303,7 +305,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--sizes", default="1,100,1000,10000")
     ap.add_argument("--against", type=Path, help="another checkout to time this one against")
-    ap.add_argument("--steps", type=int, default=60, help="steps with --against and --profile")
+    ap.add_argument("--steps", type=int, default=60, help="steps timed per run (1 s at 60 Hz)")
     ap.add_argument("--profile", type=int, metavar="N", help="cProfile the step at N characters")
     ap.add_argument("--numpy", action="store_true",
                     help="--profile and --against: the numpy step (crowd.kernel = None)")
@@ -313,7 +315,7 @@ def main() -> None:
         return profile(a.profile, a.steps, not a.numpy)
     if a.against is not None:
         return against(a.against, sizes, a.steps, not a.numpy)
-    bench(sizes, a.rounds)
+    bench(sizes, a.rounds, a.steps)
 
 
 if __name__ == "__main__":
