@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.workspace import Workspace
+from . import kernel as _kernel
 
 CONTACT_LEGLEN = 0.02
 SKATE_LEGLEN_PER_FRAME = 0.001
@@ -76,13 +77,15 @@ CHUNK = 1 << 14
 
 def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
                   chars=(), windows: np.ndarray | None = None,
-                  chunk: int = CHUNK) -> tuple[dict, dict]:
+                  chunk: int = CHUNK, kernel="auto") -> tuple[dict, dict]:
     """`foot_figures` of every character of a crowd at once, feet ``tips`` (F, 3, 4, C) and
     leg lengths ``legs`` (4, C), and of the windows ``windows`` (F, T) (frame masks) of the
     characters ``chars`` (T,): per figure of FIGURES an array (C,) over all frames and one
     (T,) over the windows. The same arithmetic as `foot_figures` in the same order (the pop's
     root and division by ``dt`` taken of the largest squared second difference: monotonic, so
-    the same maximum), in passes over a few characters at a time (``chunk`` feet-frames)."""
+    the same maximum), in passes over a few characters at a time (``chunk`` feet-frames).
+    With the compiled engine (``kernel``: `engine.kernel.load()` by default, None for numpy)
+    and a terrain it knows, its twin (kernel_c/quality.c) computes the same bits."""
     f, c = tips.shape[0], tips.shape[-1]
     chars = np.asarray(chars, np.int64).reshape(-1)
     windows = np.zeros((f, 0), bool) if windows is None else np.asarray(windows, bool)
@@ -90,6 +93,11 @@ def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
     part = {k: np.zeros(len(chars)) for k in FIGURES}
     if f == 0:
         return whole, part
+    kernel = _kernel.load() if kernel == "auto" else kernel
+    # (a module built before quality.c has no twin)
+    spec = None if getattr(kernel, "quality", None) is None else _kernel.terrain_spec(ground)
+    if spec is not None:
+        return _compiled(kernel, spec, tips, legs, dt, chars, windows)
     order = np.argsort(chars, kind="stable")
     step = max(1, chunk // max(4 * f, 1))
     ws = Workspace()
@@ -102,6 +110,20 @@ def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
             whole[k][a:b] = w[k]
             part[k][mine] = p[k]
     return whole, part
+
+
+def _compiled(kernel, spec, tips, legs, dt, chars, windows) -> tuple[dict, dict]:
+    """`crowd_figures` by the compiled twin: the transitions sorted by character."""
+    f, c = tips.shape[0], tips.shape[-1]
+    order = np.argsort(chars, kind="stable")
+    first = np.searchsorted(chars[order], np.arange(c + 1)).astype(np.int64)
+    whole, part = np.zeros((len(FIGURES), c)), np.zeros((len(FIGURES), len(chars)))
+    kernel.quality((np.ascontiguousarray(tips, float), np.ascontiguousarray(legs, float), first,
+                    np.ascontiguousarray(windows[:, order]), whole, part), f, c, len(chars),
+                   float(dt), (CONTACT_LEGLEN, SKATE_LEGLEN_PER_FRAME), spec)
+    out = np.empty_like(part)
+    out[:, order] = part
+    return dict(zip(FIGURES, whole, strict=True)), dict(zip(FIGURES, out, strict=True))
 
 
 def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace) -> tuple[dict, dict]:
@@ -164,11 +186,12 @@ def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace) -> tuple[dict, 
 
 
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
-            names, transitions=(), settle_s: float = 0.5) -> dict:
+            names, transitions=(), settle_s: float = 0.5, kernel="auto") -> dict:
     """Per character (tips (F, 3, 4, C), legs (4, C), clamped (F, 4, C)) the figures over the
     whole run and over each of its transitions (from the command to the end of the change
-    plus ``settle_s``); ``worst`` over everything. One pass over the crowd (`crowd_figures`):
-    the figures of `foot_figures` character by character."""
+    plus ``settle_s``); ``worst`` over everything. One pass over the crowd (`crowd_figures`,
+    compiled or, with ``kernel=None``, numpy): the figures of `foot_figures` character by
+    character."""
     f = tips.shape[0]
     t = np.arange(f) * dt
     out = {"contact_leglen": CONTACT_LEGLEN, "skate_leglen_per_frame": SKATE_LEGLEN_PER_FRAME,
@@ -184,7 +207,7 @@ def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.n
     ends = [tr["switch_s"] + tr["blend_s"] + settle_s for tr in trs]
     windows = ((t[:, None] >= np.array([tr["at_s"] for tr in trs], float) - 1e-9)
                & (t[:, None] <= np.array(ends, float) + 1e-9))  # (F, T)
-    whole, part = crowd_figures(tips, legs, ground, dt, chars, windows)
+    whole, part = crowd_figures(tips, legs, ground, dt, chars, windows, kernel=kernel)
     per_frame = clamped.sum(axis=1)  # (F, C)
     whole["clamped_frames"] = per_frame.sum(axis=0)
     part["clamped_frames"] = (per_frame[:, chars] * windows).sum(axis=0)

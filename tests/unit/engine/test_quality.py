@@ -1,23 +1,27 @@
 """The foot metrics of a crowd in one pass (`engine.quality.quality`, vectorized over the
-characters) give the figures `foot_figures` gives character by character: on the recorded runs
-of every sample scenario (as `animate --metrics` reports them) and of a crowd of the
-benchmark's scene through gait changes on every terrain kind, equal to 1e-12."""
+characters in numpy, or by its compiled twin kernel_c/quality.c) give the figures
+`foot_figures` gives character by character: on the recorded runs of every sample scenario (as
+`animate --metrics` reports them) and of a crowd of the benchmark's scene through gait changes
+on every terrain kind, equal to 1e-12; the compiled and the numpy pass give the same bits."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from engine_twins import Twins
+from engine_twins import Twins, needs_kernel
 from testdata import SAMPLES
 from tiers import tiered
 
 from mkmquad_cli.core.limbs import LIMBS
+from mkmquad_cli.engine import kernel as engine_kernel
 from mkmquad_cli.engine.quality import crowd_figures, foot_figures, quality
 from mkmquad_cli.engine.scenario import read_scenario
 from mkmquad_cli.engine.terrain import Flat, HeightMap, Slope, terrain_from
 from mkmquad_cli.pipelines.animate import animate, metrics
 
 SCENARIOS = sorted(p.name for p in (SAMPLES / "scenarios").glob("*.toml"))
+#: quality's two passes: the compiled twin (where built) and numpy's
+PASSES = [pytest.param("auto", id="compiled", marks=needs_kernel), pytest.param(None, id="numpy")]
 
 
 def reference(tips, legs, ground, dt, clamped, names, transitions=(), settle_s=0.5) -> dict:
@@ -79,11 +83,12 @@ def crowd_runs():
     return runs
 
 
+@pytest.mark.parametrize("kernel", PASSES)
 @pytest.mark.parametrize("kind", ["heightmap", "slope", "flat"])
-def test_a_crowd_through_gait_changes_has_the_per_character_figures(crowd_runs, kind):
+def test_a_crowd_through_gait_changes_has_the_per_character_figures(crowd_runs, kind, kernel):
     tips, legs, ground, clamped, names, trs = crowd_runs[kind]
     assert len(trs) == 30 and clamped.dtype == bool
-    got = quality(tips, legs, ground, 1 / 60, clamped, names, trs)
+    got = quality(tips, legs, ground, 1 / 60, clamped, names, trs, kernel=kernel)
     same(got, reference(tips, legs, ground, 1 / 60, clamped, names, trs))
     # the figures are not all zero: the comparison compares something
     figs = got["characters"].values()
@@ -95,16 +100,18 @@ def test_the_figures_do_not_depend_on_the_pass_size(crowd_runs):
     tips, legs, ground, clamped, names, trs = crowd_runs["heightmap"]
     chars = np.arange(0, 30, 2)
     windows = np.random.default_rng(0).random((len(tips), len(chars))) < 0.5
-    one = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=1)
+    one = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=1, kernel=None)
     for chunk in (4 * 150 * 7, 1 << 30):
-        other = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=chunk)
+        other = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, chunk=chunk,
+                              kernel=None)
         for a, b in zip(one, other, strict=True):
             for k in a:
                 assert np.array_equal(a[k], b[k]), (chunk, k)
 
 
+@pytest.mark.parametrize("kernel", PASSES)
 @pytest.mark.parametrize("frames", [1, 2, 3, 7])
-def test_short_runs_and_random_feet(frames):
+def test_short_runs_and_random_feet(frames, kernel):
     """Runs shorter than the second difference, feet under and over a slope, duplicate names
     and a transition of a character not in the crowd (the reference's behaviour)."""
     rng = np.random.default_rng(frames)
@@ -117,21 +124,23 @@ def test_short_runs_and_random_feet(frames):
             "from_gait": "walk", "to_gait": "trot"} for n, a in
            (("a", 0.0), ("c", 0.03), ("z", 0.0), ("a", 0.05))]
     ground = Slope(10.0, 30.0, 0.01)
-    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs),
+    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs, kernel=kernel),
          reference(tips, legs, ground, 1 / 60, clamped, names, trs))
 
 
-def test_no_frame_has_no_figure():
+@pytest.mark.parametrize("kernel", PASSES)
+def test_no_frame_has_no_figure(kernel):
     """(`foot_figures` cannot take a run of no frame.)"""
     q = quality(np.zeros((0, 3, 4, 2)), np.ones((4, 2)), Flat(), 0.1, np.zeros((0, 4, 2), bool),
-                ["a", "b"])
+                ["a", "b"], kernel=kernel)
     assert q["worst"] == {"slide_leglen": 0.0, "skating_frames": 0, "pop_leglen_s": 0.0,
                           "penetration_leglen": 0.0, "clamped_frames": 0}
 
 
-def test_no_character():
+@pytest.mark.parametrize("kernel", PASSES)
+def test_no_character(kernel):
     tips, legs, clamped = np.zeros((10, 3, 4, 0)), np.zeros((4, 0)), np.zeros((10, 4, 0), bool)
-    assert quality(tips, legs, Flat(), 0.1, clamped, []) == reference(
+    assert quality(tips, legs, Flat(), 0.1, clamped, [], kernel=kernel) == reference(
         tips, legs, Flat(), 0.1, clamped, [])
 
 
@@ -148,7 +157,8 @@ def test_animate_metrics_report_the_per_character_figures(name):
     assert len(got["transitions"]) == len(an.transitions) > 0
 
 
-def test_a_heightmap_crowd_of_several_passes():
+@pytest.mark.parametrize("kernel", PASSES)
+def test_a_heightmap_crowd_of_several_passes(kernel):
     """A crowd larger than one pass (CHUNK) over a height map, every foot near the ground."""
     rng = np.random.default_rng(5)
     f, c = 40, 700
@@ -163,5 +173,40 @@ def test_a_heightmap_crowd_of_several_passes():
     names = [f"c{i}" for i in range(c)]
     trs = [{"character": f"c{i}", "at_s": 0.1, "switch_s": 0.2, "blend_s": 0.1,
             "from_gait": "trot", "to_gait": "walk"} for i in range(0, c, 3)]
-    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs),
+    same(quality(tips, legs, ground, 1 / 60, clamped, names, trs, kernel=kernel),
          reference(tips, legs, ground, 1 / 60, clamped, names, trs))
+
+
+@needs_kernel
+@pytest.mark.parametrize("kind", ["heightmap", "slope", "flat"])
+def test_the_compiled_pass_gives_numpys_bits(crowd_runs, kind):
+    """The compiled twin and numpy's pass: every figure the same bits, over all frames and
+    over windows of every shape (random masks, several per character, out-of-crowd ones),
+    on the recorded crowd and on feet at random, some NaN."""
+    tips, legs, ground, clamped, names, trs = crowd_runs[kind]
+    rng = np.random.default_rng(1)
+    chars = np.array([3, 0, 29, 3, 17, 31, -1, 5, 5, 5])
+    windows = rng.random((len(tips), len(chars))) < 0.6
+    noisy = tips + rng.normal(0, 0.01, tips.shape)
+    noisy[7, 1, 2, 4] = np.nan
+    for feet in (tips, noisy):
+        c = crowd_figures(feet, legs, ground, 1 / 60, chars, windows, kernel=engine_kernel.load())
+        n = crowd_figures(feet, legs, ground, 1 / 60, chars, windows, kernel=None)
+        for a, b in zip(c, n, strict=True):
+            for k in a:
+                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@needs_kernel
+def test_a_wrong_call_of_the_compiled_pass_is_an_exception():
+    k = engine_kernel.load()
+    spec, lim = engine_kernel.terrain_spec(Flat()), (0.02, 0.001)
+    ok = (np.zeros((5, 3, 4, 2)), np.ones((4, 2)), np.zeros(3, np.int64),
+          np.zeros((5, 0), bool), np.zeros((4, 2)), np.zeros((4, 0)))
+    k.quality(ok, 5, 2, 0, 0.1, lim, spec)
+    with pytest.raises(ValueError):
+        k.quality(ok, 6, 2, 0, 0.1, lim, spec)  # more frames than the tips hold
+    with pytest.raises(ValueError):
+        k.quality(ok[:4] + (np.zeros((4, 2), np.float32),) + ok[5:], 5, 2, 0, 0.1, lim, spec)
+    with pytest.raises(ValueError):
+        k.quality(ok[:2] + (np.array([0, 2, 1]),) + ok[3:], 5, 2, 0, 0.1, lim, spec)  # falling
