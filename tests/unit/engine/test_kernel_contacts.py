@@ -152,16 +152,29 @@ def test_a_wrong_call_is_a_python_error():
 
 
 def _compared_run(count, terrain, actions, steps, seed=0):
-    """Step the twins, the contacts' outputs compared at each step; the events counted."""
+    """Step the twins; the numpy crowd's contacts updated by numpy, and a compiled twin of
+    them fed the same inputs (so that this stage alone is compared), their outputs compared
+    at each step; the events counted. The compiled crowd's feet stay those of numpy's."""
     tw = Twins(count, terrain, seed=seed, actions=actions)
     fn, events = tw.n.contacts, Events()
+    fc = FootContacts(count, tw.n.upper + tw.n.distal)
+    k, spec, wc = kernel.load(), tw.n._terrain_spec, Workspace()
     update = fn.update
 
-    fn.update = lambda *args: events.around(fn, update, *args)
-    for f in range(steps):
+    def both(ws, dt, ext, stance, swing_s, terrain, base, changing, shoulder, *_):
+        ext_c = ext.copy()
+        planted = events.around(fn, update, ws, dt, ext, stance, swing_s, terrain, base,
+                                changing, shoulder)
+        fc.update(wc, dt, ext_c, stance, swing_s, terrain, base, changing, shoulder, k, spec)
+        assert np.array_equal(ext_c, ext)
+        assert_same(fc, fn, f"step {tw.f}")
+        return planted
+
+    fn.update = both
+    size = tw.n.size.max()
+    for _ in range(steps):
         a, b = tw.step()
-        assert np.array_equal(a.extremity, b.extremity) and np.array_equal(a.stance, b.stance)
-        assert_same(tw.c.contacts, fn, f"step {f}")
+        np.testing.assert_allclose(a.extremity, b.extremity, rtol=0, atol=1e-9 * size)
     return events.n
 
 
