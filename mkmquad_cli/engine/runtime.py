@@ -224,10 +224,9 @@ class Crowd(Sampling, Blending, Adaptation):
         k = self._posture_kernel
         if k is None:
             k = self._posture_kernel = _PostureKernel(self)
-        if self._weights_stale:  # the Φ weights after a command (as `_blend_actions` does)
-            on = np.greater_equal(self.extra_motion, 0, out=k.on)
-            if count(on):
-                self._action_weights(k.ws, on)
+        if self._weights_stale:  # the Φ weights after a command (`_blend_actions`'s; they
+            # are computed even with no action on, unlike numpy's, so that this runs once)
+            self._action_weights(k.ws, np.greater_equal(self.extra_motion, 0, out=k.on))
         self.kernel.posture((k.frames, k.motions, self.motion, self.phase, self.rate,
                              self.next_motion, self.next_phase, self.blend_from, self.blend_to,
                              self.extra_motion, self.extra_phase, self.lengths, self.upper,

@@ -166,6 +166,8 @@ static inline void views_release(Views *v)
 /* np.remainder (Python's modulo: the sign of the divisor; npy_divmod's) */
 static inline double np_remainder(double a, double b)
 {
+    if (a > 0.0 && a < b) /* fmod's result, without its call */
+        return a;
     double mod = fmod(a, b);
     if (b == 0.0)
         return mod;

@@ -15,6 +15,17 @@
  */
 #include "kernel.h"
 
+/* The character loop is one function (everything below inlined into it), built twice: for
+ * AVX2 (floor in one instruction, wider vectors; no FMA: -ffp-contract=off) and for any x86-64,
+ * picked at load time. The same operations either way, so the same bits. */
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define INLINE static inline __attribute__((always_inline))
+#define CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define INLINE static inline
+#define CLONES
+#endif
+
 /* A bank frame's row (engine.kernel.posture_bank): root, body (3x3, row-major), the leg
  * channels (engine.bank._LEG_CHANNELS, each (3 components, 4 legs)), frames to touchdown and
  * support (0 or 1) per leg. */
@@ -46,7 +57,7 @@ typedef struct {
 } Sample;
 
 /* Sampling._frames, for one character */
-static void frames_at(const Bank *B, int64_t motion, double phase, Frames *out)
+INLINE void frames_at(const Bank *B, int64_t motion, double phase, Frames *out)
 {
     const double *mo = B->motions + np_clip_index(motion, B->n_motions) * M_ROW;
     double n = mo[M_LENGTH];
@@ -74,7 +85,7 @@ static void frames_at(const Bank *B, int64_t motion, double phase, Frames *out)
 }
 
 /* Sampling._lerp of the row entries [from, from + n) */
-static inline void lerp(const Frames *F, int from, int n, double *out)
+INLINE void lerp(const Frames *F, int from, int n, double *out)
 {
     for (int i = 0; i < n; i++) {
         double x = F->a[from + i] * F->one_minus_w;
@@ -84,7 +95,7 @@ static inline void lerp(const Frames *F, int from, int n, double *out)
 }
 
 /* Sampling._root_and_frames: the root with its cycles' displacement */
-static void root_at(const Bank *B, int64_t motion, double phase, Frames *F, double root[3])
+INLINE void root_at(const Bank *B, int64_t motion, double phase, Frames *F, double root[3])
 {
     frames_at(B, motion, phase, F);
     lerp(F, F_ROOT, 3, root);
@@ -93,7 +104,7 @@ static void root_at(const Bank *B, int64_t motion, double phase, Frames *F, doub
 }
 
 /* Sampling._sample */
-static void sample_at(const Bank *B, int64_t motion, double phase, Sample *s)
+INLINE void sample_at(const Bank *B, int64_t motion, double phase, Sample *s)
 {
     Frames F;
     root_at(B, motion, phase, &F, s->root);
@@ -106,7 +117,7 @@ static void sample_at(const Bank *B, int64_t motion, double phase, Sample *s)
 }
 
 /* Sampling._advance: phase + fps[motion]·dt·rate */
-static inline double advanced(const Bank *B, int64_t motion, double phase, double dt, double rate)
+INLINE double advanced(const Bank *B, int64_t motion, double phase, double dt, double rate)
 {
     double step = B->motions[np_clip_index(motion, B->n_motions) * M_ROW + M_FPS];
     step *= dt;
@@ -115,14 +126,14 @@ static inline double advanced(const Bank *B, int64_t motion, double phase, doubl
 }
 
 /* The ground height of a motion (bank.ground, clipped index) */
-static inline double ground_of(const Bank *B, int64_t motion)
+INLINE double ground_of(const Bank *B, int64_t motion)
 {
     return B->motions[np_clip_index(motion, B->n_motions) * M_ROW + M_GROUND];
 }
 
 /* One motion's step for one character: its phase advanced by dt, its sample there, and the
  * root's move over the step (root - the root before) */
-static void step_motion(const Bank *B, int64_t motion, double *phase, double dt, double rate,
+INLINE void step_motion(const Bank *B, int64_t motion, double *phase, double dt, double rate,
                         Sample *s, double moved[3])
 {
     Frames F;
@@ -141,7 +152,7 @@ typedef struct {
 
 /* Blending._plane_heights: per plane channel and leg, the height of the joint the plane
  * places over its axis, from a sample's leg scalars (legs[LEG_SCALARS]) */
-static void plane_heights(const Legs *L, const double *scalars, double h[3][4])
+INLINE void plane_heights(const Legs *L, const double *scalars, double h[3][4])
 {
     for (int leg = 0; leg < 4; leg++) {
         double s0 = np_minimum(scalars[0 * 4 + leg], 1.0);
@@ -170,7 +181,7 @@ static void plane_heights(const Legs *L, const double *scalars, double h[3][4])
 }
 
 /* the plane channels of a sample's legs weighted by their joints' heights */
-static void weigh_planes(double *legs, double h[3][4])
+INLINE void weigh_planes(double *legs, double h[3][4])
 {
     for (int i = 0; i < 3; i++)
         for (int comp = 0; comp < 3; comp++)
@@ -208,9 +219,22 @@ typedef struct {
     char *stance;
 } Crowd;
 
+/* character c's legs */
+INLINE void legs_of(const Crowd *S, Py_ssize_t c, Legs *L)
+{
+    Py_ssize_t C = S->C;
+    for (int seg = 0; seg < 4; seg++)
+        for (int leg = 0; leg < 4; leg++)
+            L->l[seg][leg] = AT3(S->lengths, seg, leg, 4, c, C);
+    for (int leg = 0; leg < 4; leg++) {
+        L->upper[leg] = AT2(S->upper, leg, c, C);
+        L->distal[leg] = AT2(S->distal, leg, c, C);
+    }
+}
+
 /* Blending._blend_gait_change for a character that is blending (a is its posture, in place;
  * velocity and height in v[0..3]) */
-static void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
+INLINE void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
                               double t, double dt, Sample *a, double v[4])
 {
     int64_t incoming = S->next_motion[c];
@@ -265,7 +289,7 @@ static void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_s
 }
 
 /* Blending._blend_actions for a character with an action on (a, v in place) */
-static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
+INLINE void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize_t c,
                           double dt, Sample *a, double v[4])
 {
     Py_ssize_t C = S->C;
@@ -321,8 +345,25 @@ static void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
 #undef W
 }
 
+/* Outputs of TILE characters, written to the crowd's arrays together: a character's 81
+ * values go to 81 rows, and written one by one each row's cache line is evicted (by the bank's
+ * reads) before the next characters fill it. */
+enum { TILE = 16 };
+typedef struct {
+    double out[O_ROWS][TILE];
+    char stance[4][TILE];
+} Tile;
+
+/* Where a character's outputs go: row i at out[i * stride] (the crowd's arrays, or a tile). */
+typedef struct {
+    double *out;
+    char *stance;
+    Py_ssize_t stride;
+} Column;
+
 /* Crowd._posture for character c */
-static void posture_of(const Bank *B, const Crowd *S, Py_ssize_t c, double t, double dt)
+INLINE void posture_of(const Bank *B, const Crowd *S, Py_ssize_t c, double t, double dt,
+                       Column o)
 {
     Py_ssize_t C = S->C;
     int64_t motion = S->motion[c];
@@ -330,37 +371,57 @@ static void posture_of(const Bank *B, const Crowd *S, Py_ssize_t c, double t, do
     double v[4]; /* this step's move of the root, and the height over the motion's ground */
     step_motion(B, motion, &S->phase[c], dt, S->rate[c], &a, v);
     v[3] = a.root[1] - ground_of(B, motion);
-    Legs L;
-    for (int seg = 0; seg < 4; seg++)
-        for (int leg = 0; leg < 4; leg++)
-            L.l[seg][leg] = AT3(S->lengths, seg, leg, 4, c, C);
-    for (int leg = 0; leg < 4; leg++) {
-        L.upper[leg] = AT2(S->upper, leg, c, C);
-        L.distal[leg] = AT2(S->distal, leg, c, C);
-    }
     int blending = isfinite(S->blend_from[c]) && t >= S->blend_from[c];
+    int acting = 0;
+    for (Py_ssize_t k = 0; k < S->K; k++)
+        acting |= S->extra_motion[k * C + c] >= 0;
+    Legs L; /* read only by the blends (24 arrays: most characters skip them) */
+    if (blending || acting)
+        legs_of(S, c, &L);
     if (blending)
         blend_gait_change(B, S, &L, c, t, dt, &a, v);
     if (S->next_motion[c] >= 0 && !blending) { /* a pending change's motion runs on */
         int64_t incoming = S->next_motion[c];
         S->next_phase[c] = advanced(B, incoming, S->next_phase[c], dt, S->rate[c]);
     }
-    int acting = 0;
-    for (Py_ssize_t k = 0; k < S->K; k++)
-        acting |= S->extra_motion[k * C + c] >= 0;
     if (acting)
         blend_actions(B, S, &L, c, dt, &a, v);
-    double *out = S->out;
     for (int i = 0; i < 4; i++)
-        AT2(out, O_VELOCITY + i, c, C) = v[i]; /* velocity, then height */
+        o.out[(O_VELOCITY + i) * o.stride] = v[i]; /* velocity, then height */
     for (int i = 0; i < 9; i++)
-        AT2(out, O_BODY + i, c, C) = a.body[i];
+        o.out[(O_BODY + i) * o.stride] = a.body[i];
     for (int i = 0; i < LEG_VALUES; i++)
-        AT2(out, O_LEGS + i, c, C) = a.legs[i];
+        o.out[(O_LEGS + i) * o.stride] = a.legs[i];
     for (int leg = 0; leg < 4; leg++) {
-        AT2(out, O_TT + leg, c, C) = a.tt[leg];
-        AT2(S->stance, leg, c, C) = a.support[leg];
+        o.out[(O_TT + leg) * o.stride] = a.tt[leg];
+        o.stance[leg * o.stride] = a.support[leg];
     }
+}
+
+/* a full tile's characters from c0 into the crowd's outputs, row by row */
+INLINE void flush_tile(const Crowd *S, const Tile *T, Py_ssize_t c0)
+{
+    for (int i = 0; i < O_ROWS; i++)
+        for (int j = 0; j < TILE; j++) /* a constant count: unrolled, vector stores */
+            AT2(S->out, i, c0 + j, S->C) = T->out[i][j];
+    for (int leg = 0; leg < 4; leg++)
+        for (int j = 0; j < TILE; j++)
+            AT2(S->stance, leg, c0 + j, S->C) = T->stance[leg][j];
+}
+
+/* every character: TILE by TILE through a tile, the rest (and small crowds, whose output
+ * rows are close) straight into the outputs */
+CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double dt)
+{
+    Tile T;
+    Py_ssize_t c = 0;
+    for (; S->C >= 8 * TILE && c + TILE <= S->C; c += TILE) {
+        for (int j = 0; j < TILE; j++)
+            posture_of(B, S, c + j, t, dt, (Column){&T.out[0][j], &T.stance[0][j], TILE});
+        flush_tile(S, &T, c);
+    }
+    for (; c < S->C; c++)
+        posture_of(B, S, c, t, dt, (Column){S->out + c, S->stance + c, S->C});
 }
 
 /* posture(arrays, t, dt, C, K, N, M): arrays = (frames (N, 80), motions (M, 7), motion,
@@ -380,7 +441,9 @@ PyObject *k_posture(PyObject *self, PyObject *args)
                         "N, M >= 1 expected");
         return NULL;
     }
-    Views V = {.stage = "posture"};
+    Views V; /* not zeroed: its buffers are filled one by one (8 kB a call otherwise) */
+    V.n = 0;
+    V.stage = "posture";
     Bank B = {.n_frames = N, .n_motions = M};
     Crowd S = {.C = C, .K = K};
     int ok = (B.frames = view(&V, arrays, 0, 'd', N * F_ROW, 0))
@@ -402,8 +465,7 @@ PyObject *k_posture(PyObject *self, PyObject *args)
         && (S.stance = view(&V, arrays, 16, '?', 4 * C, 1));
     if (ok) {
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t c = 0; c < C; c++)
-            posture_of(&B, &S, c, t, dt);
+        posture_all(&B, &S, t, dt);
         Py_END_ALLOW_THREADS
     }
     views_release(&V);
