@@ -230,15 +230,18 @@ class Crowd(Sampling, Blending, Adaptation):
         self.kernel.posture((k.frames, k.motions, self.motion, self.phase, self.rate,
                              self.next_motion, self.next_phase, self.blend_from, self.blend_to,
                              self.extra_motion, self.extra_phase, self.lengths, self.upper,
-                             self.distal, k.weights, k.out, k.stance), t, dt, *k.sizes)
+                             self.distal, k.weights, k.out, k.stance), t, dt, *k.sizes,
+                            k.binding)
         return k.result
 
 
 class _PostureKernel:
     """What the compiled posture stage of one crowd reuses from step to step: the bank packed
-    for it (`engine.kernel.posture_bank`), its outputs, the Φ weights' array."""
+    for it (`engine.kernel.posture_bank`), its outputs, the Φ weights' array, the binding of
+    its buffers."""
 
-    __slots__ = ("frames", "motions", "on", "out", "result", "sizes", "stance", "weights", "ws")
+    __slots__ = ("binding", "frames", "motions", "on", "out", "result", "sizes", "stance",
+                 "weights", "ws")
 
     def __init__(self, crowd: Crowd):
         c = len(crowd.phase)
@@ -250,3 +253,4 @@ class _PostureKernel:
         self.on = ws("extra_on", crowd.extra_motion.shape, bool)
         self.out, self.stance, self.result = _kernel.posture_outputs(ws.sub("kernel"), c)
         self.sizes = (c, k_max, len(self.frames), len(self.motions))
+        self.binding = crowd.kernel.binding()  # the buffers kept from step to step

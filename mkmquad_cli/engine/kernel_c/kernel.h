@@ -44,11 +44,19 @@ typedef struct {
 
 /* The buffers a stage call holds (released together at its end). */
 typedef struct {
-    Py_buffer b[MAX_VIEWS];
+    Py_buffer b[MAX_VIEWS]; /* first (views_init) */
     int n;
     const char *stage;
     Binding *bind; /* or NULL */
 } Views;
+
+/* A stage call's Views, empty: every field but the buffers zeroed (they are filled one by one;
+ * `Views v = {...}` clears all 96 of them, ~8 kB, at every call) */
+static inline void views_init(Views *v, const char *stage)
+{
+    memset((char *)v + sizeof v->b, 0, sizeof *v - sizeof v->b);
+    v->stage = stage;
+}
 
 /* Export `o` into b as a C-contiguous array of `items` elements of `kind` ('d' float64, 'q'
  * int64, '?' bool), writable if asked; 0 with a Python error set (b released) otherwise. */

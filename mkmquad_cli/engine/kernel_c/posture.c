@@ -424,29 +424,31 @@ CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double d
         posture_of(B, S, c, t, dt, (Column){S->out + c, S->stance + c, S->C});
 }
 
-/* posture(arrays, t, dt, C, K, N, M): arrays = (frames (N, 80), motions (M, 7), motion,
+/* posture(arrays, t, dt, C, K, N, M[, binding]): arrays = (frames (N, 80), motions (M, 7), motion,
  * phase, rate, next_motion, next_phase, blend_from, blend_to (C each), extra_motion,
  * extra_phase (K, C), lengths (4, 4, C), upper, distal (4, C), weights (K + 1, 5, C),
- * out (77, C), stance (4, C) bool). */
+ * out (77, C), stance (4, C) bool); a binding from `binding()` keeps their buffers for the
+ * next call. */
 PyObject *k_posture(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *arrays;
+    PyObject *arrays, *binding = NULL;
     double t, dt;
     Py_ssize_t C, K, N, M;
-    if (!PyArg_ParseTuple(args, "O!ddnnnn", &PyTuple_Type, &arrays, &t, &dt, &C, &K, &N, &M))
+    if (!PyArg_ParseTuple(args, "O!ddnnnn|O", &PyTuple_Type, &arrays, &t, &dt, &C, &K, &N, &M,
+                          &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != 17 || C < 0 || K < 0 || N < 1 || M < 1) {
         PyErr_SetString(PyExc_ValueError, "engine kernel posture: 17 arrays, C, K >= 0 and "
                         "N, M >= 1 expected");
         return NULL;
     }
-    Views V; /* not zeroed: its buffers are filled one by one (8 kB a call otherwise) */
-    V.n = 0;
-    V.stage = "posture";
+    Views V;
+    views_init(&V, "posture");
     Bank B = {.n_frames = N, .n_motions = M};
     Crowd S = {.C = C, .K = K};
-    int ok = (B.frames = view(&V, arrays, 0, 'd', N * F_ROW, 0))
+    int ok = views_bind(&V, binding)
+        && (B.frames = view(&V, arrays, 0, 'd', N * F_ROW, 0))
         && (B.motions = view(&V, arrays, 1, 'd', M * M_ROW, 0))
         && (S.motion = view(&V, arrays, 2, 'q', C, 1))
         && (S.phase = view(&V, arrays, 3, 'd', C, 1))

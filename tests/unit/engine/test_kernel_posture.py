@@ -125,3 +125,11 @@ def test_a_wrong_call_is_an_exception():
         kernel.posture(good[:-1], 0.1, 0.01, *k.sizes)
     with pytest.raises(ValueError):  # the bank's frames are read only: a smaller N is caught
         kernel.posture(good, 0.1, 0.01, k.sizes[0], k.sizes[1], k.sizes[2] + 1, k.sizes[3])
+    # with the crowd's binding (its buffers kept): a changed item is checked again
+    kernel.posture(good, 0.1, 0.01, *k.sizes, k.binding)
+    with pytest.raises(ValueError, match="array 3"):
+        kernel.posture(good[:3] + (np.zeros(3),) + good[4:], 0.1, 0.01, *k.sizes, k.binding)
+    with pytest.raises(ValueError):
+        kernel.posture(good, 0.1, 0.01, k.sizes[0], k.sizes[1], k.sizes[2] + 1, k.sizes[3],
+                       k.binding)
+    kernel.posture(good, 0.1, 0.01, *k.sizes, k.binding)
