@@ -27,7 +27,8 @@ top entries of the steps alone (their own time, then cumulative), then of the me
 ``--against CHECKOUT`` times this tree against another checkout (its `mkmquad_cli` imported
 under another name in the same process): the same scene in both, the two crowds stepped in
 turn, each step's order alternated; it prints the ratio of their median step times, of their
-metrics on their recorded feet (alternated, 5 times each) and how far apart their feet are.
+metrics on their recorded feet (this tree's compiled twin and numpy pass against the other's
+`quality`, alternated, 5 times each) and how far apart their feet are.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import importlib
+import inspect
 import json
 import os
 import pstats
@@ -92,6 +94,7 @@ class Run:
             sc.bank, [sc.targets[i % 3] for i in range(count)], sc.terrain,
             position=np.stack([rng.uniform(0, 50, count), np.zeros(count),
                                rng.uniform(0, 50, count)]))
+        self.compiled = compiled
         if not compiled:
             crowd.kernel = None
         crowd.pattern[:] = [(2, 3, 1)[i % 3] for i in range(count)]
@@ -132,13 +135,17 @@ class Run:
         self.step_s.append(time.perf_counter() - t0)
         self.feet[self.f - 1], self.clamped[self.f - 1] = pose.extremity, pose.clamped
 
-    def metrics(self) -> dict:
+    def metrics(self, compiled: bool | None = None) -> dict:
         """`animate --metrics`'s foot figures of the recorded feet (per character and per
-        transition)."""
-        crowd = self.crowd
-        return self.sc.k.quality(self.feet[:self.f], crowd.upper + crowd.distal,
-                                 self.sc.terrain, BUDGET, self.clamped[:self.f],
-                                 [str(i) for i in range(self.count)], self.transitions)
+        transition): by the compiled twin with the compiled step, else numpy's pass (a
+        checkout whose `quality` has no choice: its own)."""
+        crowd, quality = self.crowd, self.sc.k.quality
+        compiled = self.compiled if compiled is None else compiled
+        kw = {} if "kernel" not in inspect.signature(quality).parameters else (
+            {} if compiled else {"kernel": None})
+        return quality(self.feet[:self.f], crowd.upper + crowd.distal, self.sc.terrain, BUDGET,
+                       self.clamped[:self.f], [str(i) for i in range(self.count)],
+                       self.transitions, **kw)
 
     @property
     def bytes_per_char(self) -> float:
@@ -278,25 +285,26 @@ def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
     sys.path.insert(0, str(tmp))
     scenes = {"this": scene(kit()), "other": scene(kit("mkmquad_against"))}
     print(f"{'chars':>6} {'this ms/step':>12} {'other ms/step':>13} {'speed-up':>8} "
-          f"{'this metrics ms':>15} {'other metrics ms':>16} {'speed-up':>8} "
-          f"{'feet apart (max)':>16}")
+          f"{'metrics ms: this compiled':>25} {'this numpy':>10} {'other':>9} "
+          f"{'speed-ups':>13} {'feet apart (max)':>16}")
     for n in sizes:
         runs = {name: Run(sc, n, 0, steps, compiled) for name, sc in scenes.items()}
         for f in range(steps):
             for name in list(runs) if f % 2 else list(runs)[::-1]:
                 runs[name].step()
         a, b = (np.median(runs[x].step_s) for x in runs)
-        met = {x: [] for x in runs}
+        # the metrics of each tree on its own recorded feet, alternated: this tree's compiled
+        # twin and numpy pass, the other's quality()
+        met = {("this", True): [], ("this", False): [], ("other", None): []}
         for r in range(5):
-            for x in list(runs) if r % 2 else list(runs)[::-1]:
-                if runs[x].sc.k.quality is not None:
-                    t0 = time.perf_counter()
-                    runs[x].metrics()
-                    met[x].append(time.perf_counter() - t0)
-        ma, mb = (np.median(met[x]) if met[x] else np.nan for x in runs)
+            for who, comp in list(met) if r % 2 else list(met)[::-1]:
+                t0 = time.perf_counter()
+                runs[who].metrics(comp)
+                met[who, comp].append(time.perf_counter() - t0)
+        mc, mn, mo = (float(np.median(v)) for v in met.values())
         apart = float(np.abs(runs["this"].feet - runs["other"].feet).max())
-        print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {ma * 1e3:15.2f} "
-              f"{mb * 1e3:16.2f} {mb / ma:8.2f} {apart:16.3g}")
+        print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {mc * 1e3:25.2f} "
+              f"{mn * 1e3:10.2f} {mo * 1e3:9.2f} {mo / mc:6.1f} {mo / mn:6.1f} {apart:16.3g}")
     shutil.rmtree(tmp, ignore_errors=True)
 
 
