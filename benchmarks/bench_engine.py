@@ -11,7 +11,9 @@ Run:  python benchmarks/bench_engine.py [--rounds 3] [--sizes 1,100,1000,10000]
 
 Two peers in the same run: the compiled step (`Crowd.kernel`, the extension `_mkmquad_engine`)
 and the numpy reference step (``crowd.kernel = None``), on the same scene with the same seeds,
-their order alternated from round to round (and the sizes' order too). Per size, the median
+their order alternated from round to round (and the sizes' order too). Times are CPU time (what
+one core does: the step runs on one thread, and CPU time counts none of the other processes
+of a shared machine), the step's wall time beside it. Per size, the median
 and the spread (min–max) over rounds of: the step alone (ms per step), the full path (the step
 plus the metrics on the recorded feet, per step: µs per character-step and the characters one
 core steps at 60 Hz, N × budget / time), the metrics alone, the gait commands (planned between
@@ -112,27 +114,31 @@ class Run:
         self.feet = np.empty((steps, 3, 4, count))
         self.clamped = np.empty((steps, 4, count), bool)
         self.f = 0
-        self.step_s: list = []
-        self.command_s = 0.0
+        self.step_s: list = []  # wall
+        self.step_cpu: list = []
+        self.command_s = 0.0  # CPU
         crowd.step(0.0)  # warm-up: the workspace is allocated by the first steps
 
     def commands(self, t: float) -> None:
         k, sc = self.sc.k, self.sc
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         while self.done < self.count and self.switch_at[self.order[self.done]] <= t:
             i = int(self.order[self.done])
             k.apply(k.Command(t, str(i), "gait", NAMES[self.target[i]]), i, t, self.crowd,
                     sc.bank, NAMES, sc.gaits, self.started, self.transitions)
             self.done += 1
-        self.command_s += time.perf_counter() - t0
+        self.command_s += time.process_time() - t0
 
     def step(self) -> None:
         self.f += 1
         t = self.f / FPS
         self.commands(t)
+        c0 = time.process_time()
         t0 = time.perf_counter()
         pose = self.crowd.step(t)
-        self.step_s.append(time.perf_counter() - t0)
+        t1 = time.perf_counter()
+        self.step_cpu.append(time.process_time() - c0 - CLOCK_S)
+        self.step_s.append(t1 - t0)
         self.feet[self.f - 1], self.clamped[self.f - 1] = pose.extremity, pose.clamped
 
     def metrics(self, compiled: bool | None = None) -> dict:
@@ -156,16 +162,34 @@ class Run:
         return (crowd.workspace_bytes + state) / self.count
 
 
+def clock_s(n: int = 2000) -> float:
+    """What `Run.step`'s CPU bracket costs by itself (process_time is a system call, ~1 us:
+    subtracted from each step's CPU time)."""
+    spent = []
+    for _ in range(n):
+        c0 = time.process_time()
+        time.perf_counter()
+        time.perf_counter()
+        spent.append(time.process_time() - c0)
+    return float(np.median(spent))
+
+
+CLOCK_S = 0.0
+
+
 def measure(sc, count: int, steps: int, seed: int, compiled: bool) -> dict:
-    """One timed run: per step, the step alone, the metrics and the commands (seconds)."""
+    """One timed run, seconds per step: the step alone (CPU, and wall), the metrics (CPU and
+    wall) and the commands (CPU)."""
     run = Run(sc, count, seed, steps, compiled)
     for _ in range(steps):
         run.step()
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     run.metrics()
-    metrics_s = (time.perf_counter() - t0) / steps
-    return {"step": float(np.mean(run.step_s)), "median_step": float(np.median(run.step_s)),
-            "metrics": metrics_s,
+    metrics_wall = (time.perf_counter() - t0) / steps
+    metrics_s = (time.process_time() - c0) / steps
+    return {"step": float(np.mean(run.step_cpu)), "wall": float(np.mean(run.step_s)),
+            "median_wall": float(np.median(run.step_s)), "metrics": metrics_s,
+            "metrics_wall": metrics_wall,
             "commands": run.command_s / steps, "changes": len(run.transitions),
             "per_change": run.command_s / max(len(run.transitions), 1),
             "bytes": run.bytes_per_char, "feet": run.feet}
@@ -181,6 +205,8 @@ def fmt(s: tuple, scale: float, digits: int) -> str:
 
 
 def bench(sizes, rounds: int, steps: int) -> None:
+    global CLOCK_S
+    CLOCK_S = clock_s()
     sc = scene(kit())
     kernel = sc.k.Crowd.of(sc.bank, sc.targets[:1], sc.terrain).kernel
     peers = PEERS if kernel is not None else ("numpy",)
@@ -200,13 +226,15 @@ def bench(sizes, rounds: int, steps: int) -> None:
             if len(feet) == 2:
                 apart[n] = max(apart[n], float(np.abs(feet["compiled"] - feet["numpy"]).max()))
     print(f"load average {os.getloadavg()[0]:.1f} at the end; {rounds} rounds, median "
-          f"(min-max) over rounds")
+          f"(min-max) over rounds; CPU time (one core's work: the step is one thread; "
+          f"{CLOCK_S * 1e6:.2f} us of clock per step taken off) but the wall columns")
     summary: dict = {"rounds": rounds, "compiled": kernel is not None}
     for p in peers:
         print(f"\n{p} step:")
-        print(f"{'chars':>6} {'step ms (mean)':>22} {'median':>7} {'step us/char-step':>22} "
-              f"{'full us/char-step':>24} {'chars/core@60Hz':>15} {'metrics us/c-s':>14} "
-              f"{'commands us/c-s':>15} {'ms/change':>9} {'kB/char':>7}")
+        print(f"{'chars':>6} {'step ms':>22} {'wall: mean':>10} {'median':>7} "
+              f"{'step us/char-step':>22} {'full us/char-step':>24} {'chars/core@60Hz':>15} "
+              f"{'metrics us/c-s':>14} {'commands us/c-s':>15} {'ms/change':>9} "
+              f"{'kB/char':>7}")
         for n in sizes:
             rs = res[n, p]
             step = stats([x["step"] for x in rs])
@@ -214,7 +242,8 @@ def bench(sizes, rounds: int, steps: int) -> None:
             met = stats([x["metrics"] for x in rs])
             com = stats([x["commands"] for x in rs])
             print(f"{n:6d} {fmt(step, 1e3, 3):>22} "
-                  f"{np.median([x['median_step'] for x in rs]) * 1e3:7.3f} "
+                  f"{np.median([x['wall'] for x in rs]) * 1e3:10.3f} "
+                  f"{np.median([x['median_wall'] for x in rs]) * 1e3:7.3f} "
                   f"{fmt(step, 1e6 / n, 2):>22} "
                   f"{fmt(full, 1e6 / n, 2):>24} {n * BUDGET / full[0]:15.0f} "
                   f"{met[0] * 1e6 / n:14.3f} {com[0] * 1e6 / n:15.3f} "
@@ -222,6 +251,8 @@ def bench(sizes, rounds: int, steps: int) -> None:
                   f"{rs[0]['bytes'] / 1e3:7.1f}")
             if p == peers[0]:
                 summary[str(n)] = {"ms_step": round(step[0] * 1e3, 3),
+                                   "ms_step_wall": round(float(np.median(
+                                       [x["wall"] for x in rs])) * 1e3, 3),
                                    "ms_full": round(full[0] * 1e3, 3),
                                    "us_char_step": round(full[0] / n * 1e6, 2),
                                    "us_char_step_alone": round(step[0] / n * 1e6, 2),
