@@ -15,10 +15,7 @@ import argparse
 import time
 
 import numpy as np
-from bench_engine import FPS, NAMES, kit, scene, setup
-
-from mkmquad_cli.engine.scenario import Command
-from mkmquad_cli.pipelines.animate import _apply
+from bench_engine import Run, kit, scene
 
 
 def timed(crowd, record: list) -> None:
@@ -50,33 +47,17 @@ def timed(crowd, record: list) -> None:
     crowd._place, crowd._legs, crowd.contacts.update = place_t, legs_t, update_t
 
 
-def one_round(n: int, steps: int, parts, seed: int) -> dict:
-    bank, gaits, targets, terrain = parts
-    runs = {}
+def one_round(n: int, steps: int, sc, seed: int) -> dict:
+    runs, records = {}, {}
     for name in ("c", "numpy"):
-        crowd, started, switch_at, target = setup(n, bank, gaits, targets, terrain, seed)
-        if name == "numpy":
-            crowd.kernel = None
-        elif crowd.kernel is None:
+        run = runs[name] = Run(sc, n, seed, steps, compiled=name == "c")
+        if name == "c" and run.crowd.kernel is None:
             raise SystemExit("the compiled engine kernel _mkmquad_engine is not built")
-        crowd.step(0.0)  # warm-up: the workspace is allocated by the first steps
-        record: list = []
-        timed(crowd, record)
-        runs[name] = (crowd, started, switch_at, target, np.argsort(switch_at, kind="stable"),
-                      [0], [], record)
-    for f in range(1, steps + 1):
-        t = f / FPS
+        timed(run.crowd, records.setdefault(name, []))
+    for f in range(steps):
         for name in list(runs) if f % 2 else list(runs)[::-1]:
-            crowd, started, switch_at, target, order, done, trs, _ = runs[name]
-            i = done[0]
-            while i < n and switch_at[order[i]] <= t:
-                c = int(order[i])
-                _apply(Command(t, str(c), "gait", NAMES[target[c]]), c, t, crowd, bank, NAMES,
-                       gaits, started, trs)
-                i += 1
-            done[0] = i
-            crowd.step(t)
-    return {name: float(np.median(r[-1])) for name, r in runs.items()}
+            runs[name].step()
+    return {name: float(np.median(r)) for name, r in records.items()}
 
 
 def main() -> None:
@@ -86,11 +67,11 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=40)
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
-    parts = scene(kit())
+    sc = scene(kit())
     res = {n: [] for n in sizes}
     for r in range(a.rounds):
         for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated
-            res[n].append(one_round(n, a.steps, parts, seed=r))
+            res[n].append(one_round(n, a.steps, sc, seed=r))
     print(f"{'chars':>6} {'C us/step med (min-max)':>26} {'numpy us/step med (min-max)':>30} "
           f"{'C ns/char':>9} {'numpy ns/char':>13} {'speed-up':>8}")
     for n in sizes:
