@@ -30,18 +30,17 @@ static inline void leg_put(double *A, int leg, Py_ssize_t c, Py_ssize_t C, const
         LEG(A, i, leg, c, C) = a[i];
 }
 
-/* character c's girdles (shoulders, hips) in the world: body r · rest girdles + root */
-static void place_girdles(const double r[9], const double *girdles, const double *root,
-                          Py_ssize_t c, Py_ssize_t C, double *shoulder)
+/* leg `leg` of character c's girdles (a shoulder or hip) in the world: body · rest girdle + root */
+static void girdle_at(const double *body, const double *girdles, const double *root, int leg,
+                      Py_ssize_t c, Py_ssize_t C, double *shoulder)
 {
-    for (int leg = 0; leg < 4; leg++) {
-        double g[3], o[3];
-        leg_get(girdles, leg, c, C, g);
-        rotate3(r, g, o);
-        for (int i = 0; i < 3; i++)
-            o[i] += AT2(root, i, c, C);
-        leg_put(shoulder, leg, c, C, o);
-    }
+    double r[9], g[3], o[3];
+    frame_at(body, c, C, r);
+    leg_get(girdles, leg, c, C, g);
+    rotate3(r, g, o);
+    for (int i = 0; i < 3; i++)
+        o[i] += AT2(root, i, c, C);
+    leg_put(shoulder, leg, c, C, o);
 }
 
 /* leg_geometry.half_plane(axis, plane, plane): plane's part perpendicular to the unit axis,
@@ -262,7 +261,7 @@ PyObject *k_place(PyObject *self, PyObject *args)
     VIEW(base, double, &v, arrays, P_BASE, 'd', C, 1);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c = 0; c < C; c++) {
-        double b0[3], b1[3], f[3], up[3], frame[9], h[9], r[9], s[3], moved[3];
+        double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3];
         for (int i = 0; i < 3; i++) {
             b0[i] = AT3(blended, i, 0, 3, c, C);
             b1[i] = AT3(blended, i, 1, 3, c, C);
@@ -299,10 +298,12 @@ PyObject *k_place(PyObject *self, PyObject *args)
             double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
             rotate3(h, col, o);
             for (int i = 0; i < 3; i++)
-                AT3(body, i, k, 3, c, C) = r[i * 3 + k] = o[i];
+                AT3(body, i, k, 3, c, C) = o[i];
         }
-        place_girdles(r, girdles, root, c, C, shoulder);
     }
+    for (int leg = 0; leg < 4; leg++) /* (each array row in order: fewer memory streams) */
+        for (Py_ssize_t c = 0; c < C; c++)
+            girdle_at(body, girdles, root, leg, c, C, shoulder);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
@@ -368,18 +369,18 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
     VIEW(changing, char, &v, arrays, B_CHANGING, '?', C, 1);
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c = 0; c < C; c++) {
-        double r[9];
-        frame_at(body, c, C, r);
-        /* the time to each foot's next touchdown, at the character's rate */
-        int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
-        double rate_c = np_maximum(fps[m] * rate[c], 1e-9);
         /* the posture is changing: a gait change blending (from its switch on) or actions */
         int change = isfinite(blend_from[c]) && blend_from[c] <= t;
         for (Py_ssize_t k = 0; k < E; k++)
             change |= AT2(extra, k, c, C) >= 0;
         changing[c] = (char)change;
-        for (int leg = 0; leg < 4; leg++) {
-            double s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3], w[3], ft[3], sf[3];
+    }
+    /* leg by leg, then character by character: each array row in order (fewer memory streams
+     * than the four legs of a character at once) */
+    for (int leg = 0; leg < 4; leg++)
+        for (Py_ssize_t c = 0; c < C; c++) {
+            double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3], w[3], ft[3], sf[3];
+            frame_at(body, c, C, r);
             for (int i = 0; i < 3; i++)
                 s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
             if (AT2(rigid, leg, c, C))
@@ -398,7 +399,7 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
             for (int i = 0; i < 3; i++)
                 tip[i] = top[i] + limb * dir[i];
             two_sphere(top, tip, up * s[0], di * s[1], pw, w);
-            if (change) /* its wrist plane is a blend */
+            if (changing[c]) /* its wrist plane is a blend */
                 blended_wrist(top, dir, pw, w);
             leg_put(wrist, leg, c, C, w);
             leg_put(ext, leg, c, C, tip);
@@ -407,9 +408,11 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
                 ft[i] = tip[i] - w[i];
             stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
             leg_put(foot, leg, c, C, sf);
+            /* the time to the foot's next touchdown, at the character's rate */
+            int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
+            double rate_c = np_maximum(fps[m] * rate[c], 1e-9);
             AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
         }
-    }
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
@@ -429,15 +432,15 @@ enum {
 
 /* Adaptation._lower_girdles for character c: the drop the stance legs need follows
  * (_follow_drop); a dropping body comes down rigidly, the hind girdle by translation and the
- * fore one by a pitch about the hind girdle (root, body and shoulders in place).
+ * fore one by a pitch about the hind girdle (root and body in place; the caller then puts
+ * the shoulders of a character that dropped on its body: girdle_at).
  *
  * numpy moves the whole crowd when any character drops; here a character that does not drop
  * is left as it is. numpy's identity turn gives it back its root as hind + (root − hind) and
  * its shoulders from that root: the same to rounding (~1e-16 of the body's place). */
 static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body,
-                          double *shoulder, const double *wrist, const char *planted,
-                          const double *reach2, const double *girdles, double *drop,
-                          double *drop_v, double dt)
+                          const double *shoulder, const double *wrist, const char *planted,
+                          const double *reach2, double *drop, double *drop_v, double dt)
 {
     double need[4];
     for (int leg = 0; leg < 4; leg++) {
@@ -462,7 +465,7 @@ static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
     double fore_drop = AT2(drop, 0, c, C), hind_drop = AT2(drop, 1, c, C);
     if (!(fore_drop > 0.0) && !(hind_drop > 0.0))
         return;
-    double hind[3], fore[3], trunk[3], axis[3], r[9];
+    double hind[3], fore[3], trunk[3], axis[3];
     for (int i = 0; i < 3; i++) {
         hind[i] = LEG(shoulder, i, 2, c, C) + LEG(shoulder, i, 3, c, C);
         hind[i] *= 0.5;
@@ -495,8 +498,7 @@ static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
         for (int i = 0; i < 3; i++)
             AT3(body, i, k, 3, c, C) = column[i];
     }
-    frame_at(body, c, C, r);
-    place_girdles(r, girdles, root, c, C, shoulder);
+    /* (its shoulders from the body: girdle_at, leg by leg, after every character's drop) */
 }
 
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
@@ -550,29 +552,41 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c = 0; c < C; c++) {
-        /* the motion's hips and wrists, for the planned swings' fold */
-        double hip_m[4][3], wrist_m[4][3];
-        for (int leg = 0; leg < 4; leg++) {
-            leg_get(shoulder, leg, c, C, hip_m[leg]);
-            leg_get(wrist, leg, c, C, wrist_m[leg]);
-        }
-        /* the wrist follows its tip (the contacts moved it); a planted foot keeps its posture */
-        for (int leg = 0; leg < 4; leg++)
+    /* leg by leg, then character by character where the legs are apart (each array row in
+     * order: fewer memory streams); the girdles, which join a character's legs, between */
+    for (int leg = 0; leg < 4; leg++)
+        for (Py_ssize_t c = 0; c < C; c++) {
+            int stance = AT2(planted, leg, c, C);
+            if (AT2(planned, leg, c, C) && !stance) {
+                /* the motion's hip and wrist, for the planned swing's fold, kept meanwhile in
+                 * the elbow and phalanx outputs (written last) */
+                double a[3];
+                leg_get(shoulder, leg, c, C, a);
+                leg_put(elbow, leg, c, C, a);
+                leg_get(wrist, leg, c, C, a);
+                leg_put(phalanx, leg, c, C, a);
+            }
+            /* the wrist follows its tip (the contacts moved it); a planted foot keeps its
+             * posture */
             for (int i = 0; i < 3; i++) {
                 double tip = LEG(ext, i, leg, c, C);
                 double w = LEG(wrist, i, leg, c, C) + (tip - LEG(moved, i, leg, c, C));
-                if (AT2(planted, leg, c, C))
+                if (stance)
                     w = tip - LEG(foot, i, leg, c, C);
                 LEG(wrist, i, leg, c, C) = w;
             }
-        lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, girdles, drop, drop_v,
-                      dt);
-        double r[9];
-        frame_at(body, c, C, r);
-        for (int leg = 0; leg < 4; leg++) {
-            double top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
+        }
+    for (Py_ssize_t c = 0; c < C; c++)
+        lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, drop, drop_v, dt);
+    for (int leg = 0; leg < 4; leg++)
+        for (Py_ssize_t c = 0; c < C; c++)
+            if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
+                girdle_at(body, girdles, root, leg, c, C, shoulder);
+    for (int leg = 0; leg < 4; leg++)
+        for (Py_ssize_t c = 0; c < C; c++) {
+            double r[9], top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
             int stance = AT2(planted, leg, c, C);
+            frame_at(body, c, C, r);
             leg_get(shoulder, leg, c, C, top);
             leg_get(wrist, leg, c, C, w);
             leg_get(ext, leg, c, C, tip);
@@ -583,9 +597,11 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
             tip[1] += lift;
             w[1] += lift;
             if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
-                double tip_m[3];
+                double hip_m[3], wrist_m[3], tip_m[3];
+                leg_get(elbow, leg, c, C, hip_m);
+                leg_get(phalanx, leg, c, C, wrist_m);
                 leg_get(moved, leg, c, C, tip_m);
-                planned_fold(hip_m[leg], wrist_m[leg], tip_m, top, tip, AT2(upper, leg, c, C),
+                planned_fold(hip_m, wrist_m, tip_m, top, tip, AT2(upper, leg, c, C),
                              AT2(distal, leg, c, C), AT2(progress, leg, c, C),
                              AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
             }
@@ -617,7 +633,6 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
             leg_put(phalanx, leg, c, C, ph);
             AT2(clamped, leg, c, C) = (char)(clamp && stance);
         }
-    }
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
