@@ -41,7 +41,7 @@ typedef struct {
 } Feet;
 
 /* _min_jerk: m(s) = s³ (10 − 15 s + 6 s²) in numpy's order */
-static inline double min_jerk(double s)
+INLINE double min_jerk(double s)
 {
     double out = s * 6.0;
     out -= 15.0;
@@ -56,7 +56,7 @@ static inline double min_jerk(double s)
 /* Whether the planted foot k lifts this frame (the motion's tip ext, its height clear_m over
  * the root's terrain): its support ended after MIN_STANCE_S or its tip left the ground, or its
  * leg is stretched. */
-static int lifts(const Feet *f, Py_ssize_t k, double clear_m)
+INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
 {
     if (!f->planted[k]) /* (every rule is of planted feet) */
         return 0;
@@ -87,7 +87,7 @@ static int lifts(const Feet *f, Py_ssize_t k, double clear_m)
 }
 
 /* _stretch: a planned swing lasts long enough for its travel (its duration returned). */
-static double stretch(const Feet *f, Py_ssize_t k, const double tip_v[3], double duration)
+INLINE double stretch(const Feet *f, Py_ssize_t k, const double tip_v[3], double duration)
 {
     const Py_ssize_t N = f->N;
     const double *ext = f->ext, *fp = f->footprint;
@@ -103,7 +103,7 @@ static double stretch(const Feet *f, Py_ssize_t k, const double tip_v[3], double
 }
 
 /* The lift-off of foot k (of character c): its swing's progress, rate, kind and start gap. */
-static void begin_swing(Feet *f, Py_ssize_t k, Py_ssize_t c, const double tip_v[3],
+INLINE void begin_swing(Feet *f, Py_ssize_t k, Py_ssize_t c, const double tip_v[3],
                         double clear_m)
 {
     const Py_ssize_t N = f->N;
@@ -125,7 +125,7 @@ static void begin_swing(Feet *f, Py_ssize_t k, Py_ssize_t c, const double tip_v[
 
 /* _swing: the swing tip of foot k at progress s into out, its height over the terrain and
  * the terrain under it. */
-static void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, double out[3],
+INLINE void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, double out[3],
                       double *height, double *ground)
 {
     const Py_ssize_t N = f->N;
@@ -163,7 +163,7 @@ static void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, doubl
 }
 
 /* _land: foot k's planned landing advanced by a frame; its tip into out, height and ground. */
-static void land_tip(Feet *f, Py_ssize_t k, double out[3], double *height, double *ground)
+INLINE void land_tip(Feet *f, Py_ssize_t k, double out[3], double *height, double *ground)
 {
     const Py_ssize_t N = f->N;
     double u = f->land_u[k] + f->land_rate[k] * f->dt;
@@ -208,7 +208,7 @@ static void land_tip(Feet *f, Py_ssize_t k, double out[3], double *height, doubl
 
 /* _begin_landing for foot k: from its tip now (ext, height) and its velocity since the last
  * frame, over the swing's remaining time. */
-static void begin_landing(Feet *f, Py_ssize_t k, double height)
+INLINE void begin_landing(Feet *f, Py_ssize_t k, double height)
 {
     const Py_ssize_t N = f->N;
     const double *ext = f->ext;
@@ -227,7 +227,7 @@ static void begin_landing(Feet *f, Py_ssize_t k, double height)
 }
 
 /* FootContacts.update for foot `leg` of character c. */
-static void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
+INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
 {
     const Py_ssize_t N = f->N, k = leg * f->C + c;
     double *ext = f->ext;
@@ -290,6 +290,15 @@ static void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     for (int i = 0; i < 3; i++)
         f->prev[i * N + k] = ext[i * N + k];
     f->prev_h[k] = height;
+}
+
+/* Every foot of the crowd (one function, everything inlined, built for AVX2 and for any x86-64,
+ * picked at load time: the same operations either way, so the same bits). */
+CLONES static void feet_all(Feet *f)
+{
+    for (Py_ssize_t leg = 0; leg < 4; leg++) /* (an array row after another: fewer streams) */
+        for (Py_ssize_t c = 0; c < f->C; c++)
+            foot_step(f, leg, c);
 }
 
 /* the state's arrays, then the call's (their first item) */
@@ -373,9 +382,7 @@ PyObject *k_contacts(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t leg = 0; leg < 4; leg++) /* (an array row after another: fewer streams) */
-        for (Py_ssize_t c = 0; c < f.C; c++)
-            foot_step(&f, leg, c);
+    feet_all(&f);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;

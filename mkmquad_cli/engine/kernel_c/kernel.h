@@ -22,6 +22,17 @@
 #include <stdint.h>
 #include <string.h>
 
+/* A stage's character loop as one function: INLINE forces its helpers into it, CLONES builds
+ * it for AVX2 (floor in one instruction, wider vectors; no FMA: -ffp-contract=off) and for any
+ * x86-64, picked at load time (the same operations either way, so the same bits). */
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define INLINE static inline __attribute__((always_inline))
+#define CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define INLINE static inline
+#define CLONES
+#endif
+
 /* ---- arrays from Python */
 
 #define MAX_VIEWS 96

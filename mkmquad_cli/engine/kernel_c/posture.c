@@ -17,14 +17,8 @@
 
 /* The character loop is one function (everything below inlined into it), built twice: for
  * AVX2 (floor in one instruction, wider vectors; no FMA: -ffp-contract=off) and for any x86-64,
- * picked at load time. The same operations either way, so the same bits. */
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-#define INLINE static inline __attribute__((always_inline))
-#define CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define INLINE static inline
-#define CLONES
-#endif
+ * picked at load time (kernel.h's INLINE, CLONES). The same operations either way, so the
+ * same bits. */
 
 /* A bank frame's row (engine.kernel.posture_bank): root, body (3x3, row-major), the leg
  * channels (engine.bank._LEG_CHANNELS, each (3 components, 4 legs)), frames to touchdown and
