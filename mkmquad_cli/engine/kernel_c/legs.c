@@ -16,6 +16,9 @@
 #define REACH_TOLERANCE 1e-9
 /* engine/adaptation.GIRDLE_OMEGA */
 #define GIRDLE_OMEGA 20.0
+/* The characters go by blocks of this many: each pass over a block's rows finds them in cache
+ * (~300 kB of arrays a block) from the pass before. */
+#define BLOCK 128
 
 /* v (3, 4, C) of leg `leg` of character c into a[3] (and back) */
 static inline void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
@@ -260,50 +263,53 @@ PyObject *k_place(PyObject *self, PyObject *args)
     VIEW(shoulder, double, &v, arrays, P_SHOULDER, 'd', 12 * C, 1);
     VIEW(base, double, &v, arrays, P_BASE, 'd', C, 1);
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c = 0; c < C; c++) {
-        double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3];
-        for (int i = 0; i < 3; i++) {
-            b0[i] = AT3(blended, i, 0, 3, c, C);
-            b1[i] = AT3(blended, i, 1, 3, c, C);
-        }
-        /* the blended frame made orthonormal: forward, up ⟂ forward, right = forward × up */
-        unit3(b0, f);
-        double along = inner3(b1, f);
-        for (int i = 0; i < 3; i++)
-            up[i] = b1[i] - along * f[i];
-        unit3(up, up);
-        double right[3];
-        cross3(f, up, right);
-        for (int i = 0; i < 3; i++) {
-            frame[i * 3 + 0] = f[i];
-            frame[i * 3 + 1] = up[i];
-            frame[i * 3 + 2] = right[i];
-        }
-        /* the root integrated from the velocity in the heading's frame, on the ground plane */
-        frame_at(heading, c, C, h);
-        for (int i = 0; i < 3; i++)
-            s[i] = AT2(vel, i, c, C) * size[c];
-        rotate3(h, s, moved);
-        moved[1] = 0.0;
-        for (int i = 0; i < 3; i++)
-            AT2(position, i, c, C) += moved[i];
-        double x = AT2(position, 0, c, C), z = AT2(position, 2, c, C);
-        double ground = terrain_at(&T, x, z);
-        base[c] = ground;
-        AT2(root, 0, c, C) = x;
-        AT2(root, 1, c, C) = ground + height[c] * size[c];
-        AT2(root, 2, c, C) = z;
-        /* body = heading · frame; the girdles = body · rest girdles + root */
-        for (int k = 0; k < 3; k++) {
-            double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
-            rotate3(h, col, o);
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
+        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
+        for (Py_ssize_t c = c0; c < c1; c++) {
+            double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3];
+            for (int i = 0; i < 3; i++) {
+                b0[i] = AT3(blended, i, 0, 3, c, C);
+                b1[i] = AT3(blended, i, 1, 3, c, C);
+            }
+            /* the blended frame made orthonormal: forward, up ⟂ forward, right = forward × up */
+            unit3(b0, f);
+            double along = inner3(b1, f);
             for (int i = 0; i < 3; i++)
-                AT3(body, i, k, 3, c, C) = o[i];
+                up[i] = b1[i] - along * f[i];
+            unit3(up, up);
+            double right[3];
+            cross3(f, up, right);
+            for (int i = 0; i < 3; i++) {
+                frame[i * 3 + 0] = f[i];
+                frame[i * 3 + 1] = up[i];
+                frame[i * 3 + 2] = right[i];
+            }
+            /* the root integrated from the velocity in the heading's frame, on the ground plane */
+            frame_at(heading, c, C, h);
+            for (int i = 0; i < 3; i++)
+                s[i] = AT2(vel, i, c, C) * size[c];
+            rotate3(h, s, moved);
+            moved[1] = 0.0;
+            for (int i = 0; i < 3; i++)
+                AT2(position, i, c, C) += moved[i];
+            double x = AT2(position, 0, c, C), z = AT2(position, 2, c, C);
+            double ground = terrain_at(&T, x, z);
+            base[c] = ground;
+            AT2(root, 0, c, C) = x;
+            AT2(root, 1, c, C) = ground + height[c] * size[c];
+            AT2(root, 2, c, C) = z;
+            /* body = heading · frame; the girdles = body · rest girdles + root */
+            for (int k = 0; k < 3; k++) {
+                double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
+                rotate3(h, col, o);
+                for (int i = 0; i < 3; i++)
+                    AT3(body, i, k, 3, c, C) = o[i];
+            }
         }
+        for (int leg = 0; leg < 4; leg++) /* (each array row in order: fewer memory streams) */
+            for (Py_ssize_t c = c0; c < c1; c++)
+                girdle_at(body, girdles, root, leg, c, C, shoulder);
     }
-    for (int leg = 0; leg < 4; leg++) /* (each array row in order: fewer memory streams) */
-        for (Py_ssize_t c = 0; c < C; c++)
-            girdle_at(body, girdles, root, leg, c, C, shoulder);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
@@ -368,51 +374,54 @@ PyObject *k_legs_before(PyObject *self, PyObject *args)
     VIEW(swing_s, double, &v, arrays, B_SWING_S, 'd', 4 * C, 1);
     VIEW(changing, char, &v, arrays, B_CHANGING, '?', C, 1);
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c = 0; c < C; c++) {
-        /* the posture is changing: a gait change blending (from its switch on) or actions */
-        int change = isfinite(blend_from[c]) && blend_from[c] <= t;
-        for (Py_ssize_t k = 0; k < E; k++)
-            change |= AT2(extra, k, c, C) >= 0;
-        changing[c] = (char)change;
-    }
-    /* leg by leg, then character by character: each array row in order (fewer memory streams
-     * than the four legs of a character at once) */
-    for (int leg = 0; leg < 4; leg++)
-        for (Py_ssize_t c = 0; c < C; c++) {
-            double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3], w[3], ft[3], sf[3];
-            frame_at(body, c, C, r);
-            for (int i = 0; i < 3; i++)
-                s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
-            if (AT2(rigid, leg, c, C))
-                s[1] = 1.0;
-            leg_get(leg_direction, leg, c, C, d);
-            rotate3(r, d, dir);
-            unit3(dir, dir);
-            leg_get(plane_leg, leg, c, C, pl);
-            rotate3(r, pl, pw);
-            leg_put(plane_w, leg, c, C, pw);
-            /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
-            double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
-            double limb = up + di;
-            limb *= s[2];
-            leg_get(shoulder, leg, c, C, top);
-            for (int i = 0; i < 3; i++)
-                tip[i] = top[i] + limb * dir[i];
-            two_sphere(top, tip, up * s[0], di * s[1], pw, w);
-            if (changing[c]) /* its wrist plane is a blend */
-                blended_wrist(top, dir, pw, w);
-            leg_put(wrist, leg, c, C, w);
-            leg_put(ext, leg, c, C, tip);
-            leg_put(moved, leg, c, C, tip);
-            for (int i = 0; i < 3; i++)
-                ft[i] = tip[i] - w[i];
-            stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
-            leg_put(foot, leg, c, C, sf);
-            /* the time to the foot's next touchdown, at the character's rate */
-            int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
-            double rate_c = np_maximum(fps[m] * rate[c], 1e-9);
-            AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
+        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
+        for (Py_ssize_t c = c0; c < c1; c++) {
+            /* the posture is changing: a gait change blending (from its switch on) or actions */
+            int change = isfinite(blend_from[c]) && blend_from[c] <= t;
+            for (Py_ssize_t k = 0; k < E; k++)
+                change |= AT2(extra, k, c, C) >= 0;
+            changing[c] = (char)change;
         }
+        /* leg by leg, then character by character: each array row in order (fewer memory streams
+         * than the four legs of a character at once) */
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++) {
+                double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3], w[3], ft[3], sf[3];
+                frame_at(body, c, C, r);
+                for (int i = 0; i < 3; i++)
+                    s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
+                if (AT2(rigid, leg, c, C))
+                    s[1] = 1.0;
+                leg_get(leg_direction, leg, c, C, d);
+                rotate3(r, d, dir);
+                unit3(dir, dir);
+                leg_get(plane_leg, leg, c, C, pl);
+                rotate3(r, pl, pw);
+                leg_put(plane_w, leg, c, C, pw);
+                /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
+                double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
+                double limb = up + di;
+                limb *= s[2];
+                leg_get(shoulder, leg, c, C, top);
+                for (int i = 0; i < 3; i++)
+                    tip[i] = top[i] + limb * dir[i];
+                two_sphere(top, tip, up * s[0], di * s[1], pw, w);
+                if (changing[c]) /* its wrist plane is a blend */
+                    blended_wrist(top, dir, pw, w);
+                leg_put(wrist, leg, c, C, w);
+                leg_put(ext, leg, c, C, tip);
+                leg_put(moved, leg, c, C, tip);
+                for (int i = 0; i < 3; i++)
+                    ft[i] = tip[i] - w[i];
+                stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
+                leg_put(foot, leg, c, C, sf);
+                /* the time to the foot's next touchdown, at the character's rate */
+                int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
+                double rate_c = np_maximum(fps[m] * rate[c], 1e-9);
+                AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
+            }
+    }
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
@@ -552,87 +561,90 @@ PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
     Py_BEGIN_ALLOW_THREADS
-    /* leg by leg, then character by character where the legs are apart (each array row in
-     * order: fewer memory streams); the girdles, which join a character's legs, between */
-    for (int leg = 0; leg < 4; leg++)
-        for (Py_ssize_t c = 0; c < C; c++) {
-            int stance = AT2(planted, leg, c, C);
-            if (AT2(planned, leg, c, C) && !stance) {
-                /* the motion's hip and wrist, for the planned swing's fold, kept meanwhile in
-                 * the elbow and phalanx outputs (written last) */
-                double a[3];
-                leg_get(shoulder, leg, c, C, a);
-                leg_put(elbow, leg, c, C, a);
-                leg_get(wrist, leg, c, C, a);
-                leg_put(phalanx, leg, c, C, a);
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
+        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
+        /* leg by leg, then character by character where the legs are apart (each array row in
+         * order: fewer memory streams); the girdles, which join a character's legs, between */
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++) {
+                int stance = AT2(planted, leg, c, C);
+                if (AT2(planned, leg, c, C) && !stance) {
+                    /* the motion's hip and wrist, for the planned swing's fold, kept meanwhile in
+                     * the elbow and phalanx outputs (written last) */
+                    double a[3];
+                    leg_get(shoulder, leg, c, C, a);
+                    leg_put(elbow, leg, c, C, a);
+                    leg_get(wrist, leg, c, C, a);
+                    leg_put(phalanx, leg, c, C, a);
+                }
+                /* the wrist follows its tip (the contacts moved it); a planted foot keeps its
+                 * posture */
+                for (int i = 0; i < 3; i++) {
+                    double tip = LEG(ext, i, leg, c, C);
+                    double w = LEG(wrist, i, leg, c, C) + (tip - LEG(moved, i, leg, c, C));
+                    if (stance)
+                        w = tip - LEG(foot, i, leg, c, C);
+                    LEG(wrist, i, leg, c, C) = w;
+                }
             }
-            /* the wrist follows its tip (the contacts moved it); a planted foot keeps its
-             * posture */
-            for (int i = 0; i < 3; i++) {
-                double tip = LEG(ext, i, leg, c, C);
-                double w = LEG(wrist, i, leg, c, C) + (tip - LEG(moved, i, leg, c, C));
+        for (Py_ssize_t c = c0; c < c1; c++)
+            lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, drop, drop_v, dt);
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++)
+                if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
+                    girdle_at(body, girdles, root, leg, c, C, shoulder);
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++) {
+                double r[9], top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
+                int stance = AT2(planted, leg, c, C);
+                frame_at(body, c, C, r);
+                leg_get(shoulder, leg, c, C, top);
+                leg_get(wrist, leg, c, C, w);
+                leg_get(ext, leg, c, C, tip);
+                /* a swing foot stays above the terrain */
+                double lift = np_maximum(AT2(tip_ground, leg, c, C) - tip[1], 0.0);
                 if (stance)
-                    w = tip - LEG(foot, i, leg, c, C);
-                LEG(wrist, i, leg, c, C) = w;
-            }
-        }
-    for (Py_ssize_t c = 0; c < C; c++)
-        lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, drop, drop_v, dt);
-    for (int leg = 0; leg < 4; leg++)
-        for (Py_ssize_t c = 0; c < C; c++)
-            if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
-                girdle_at(body, girdles, root, leg, c, C, shoulder);
-    for (int leg = 0; leg < 4; leg++)
-        for (Py_ssize_t c = 0; c < C; c++) {
-            double r[9], top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
-            int stance = AT2(planted, leg, c, C);
-            frame_at(body, c, C, r);
-            leg_get(shoulder, leg, c, C, top);
-            leg_get(wrist, leg, c, C, w);
-            leg_get(ext, leg, c, C, tip);
-            /* a swing foot stays above the terrain */
-            double lift = np_maximum(AT2(tip_ground, leg, c, C) - tip[1], 0.0);
-            if (stance)
-                lift = 0.0;
-            tip[1] += lift;
-            w[1] += lift;
-            if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
-                double hip_m[3], wrist_m[3], tip_m[3];
-                leg_get(elbow, leg, c, C, hip_m);
-                leg_get(phalanx, leg, c, C, wrist_m);
-                leg_get(moved, leg, c, C, tip_m);
-                planned_fold(hip_m, wrist_m, tip_m, top, tip, AT2(upper, leg, c, C),
-                             AT2(distal, leg, c, C), AT2(progress, leg, c, C),
-                             AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
-            }
-            /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
-            for (int i = 0; i < 3; i++)
-                d[i] = w[i] - top[i];
-            double dist = unit3(d, u);
-            int clamp = dist > AT2(reach_max, leg, c, C);
-            if (clamp)
+                    lift = 0.0;
+                tip[1] += lift;
+                w[1] += lift;
+                if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
+                    double hip_m[3], wrist_m[3], tip_m[3];
+                    leg_get(elbow, leg, c, C, hip_m);
+                    leg_get(phalanx, leg, c, C, wrist_m);
+                    leg_get(moved, leg, c, C, tip_m);
+                    planned_fold(hip_m, wrist_m, tip_m, top, tip, AT2(upper, leg, c, C),
+                                 AT2(distal, leg, c, C), AT2(progress, leg, c, C),
+                                 AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
+                }
+                /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
                 for (int i = 0; i < 3; i++)
-                    w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
-            /* the elbow and the phalanx joint by two spheres in their half-planes */
-            leg_get(plane_upper, leg, c, C, e);
-            rotate3(r, e, pu);
-            clamp |= two_sphere(top, w, AT3(lengths, 0, leg, 4, c, C),
-                                AT3(lengths, 1, leg, 4, c, C), pu, e);
-            leg_get(plane_distal, leg, c, C, ph);
-            rotate3(r, ph, pd);
-            if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
-                leg_get(plane_leg, leg, c, C, pd);
-            two_sphere(w, tip, AT3(lengths, 2, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C), pd,
-                       ph);
-            if (AT2(rigid, leg, c, C))
-                for (int i = 0; i < 3; i++)
-                    ph[i] = tip[i];
-            leg_put(ext, leg, c, C, tip);
-            leg_put(wrist, leg, c, C, w);
-            leg_put(elbow, leg, c, C, e);
-            leg_put(phalanx, leg, c, C, ph);
-            AT2(clamped, leg, c, C) = (char)(clamp && stance);
-        }
+                    d[i] = w[i] - top[i];
+                double dist = unit3(d, u);
+                int clamp = dist > AT2(reach_max, leg, c, C);
+                if (clamp)
+                    for (int i = 0; i < 3; i++)
+                        w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
+                /* the elbow and the phalanx joint by two spheres in their half-planes */
+                leg_get(plane_upper, leg, c, C, e);
+                rotate3(r, e, pu);
+                clamp |= two_sphere(top, w, AT3(lengths, 0, leg, 4, c, C),
+                                    AT3(lengths, 1, leg, 4, c, C), pu, e);
+                leg_get(plane_distal, leg, c, C, ph);
+                rotate3(r, ph, pd);
+                if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
+                    leg_get(plane_leg, leg, c, C, pd);
+                two_sphere(w, tip, AT3(lengths, 2, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C), pd,
+                           ph);
+                if (AT2(rigid, leg, c, C))
+                    for (int i = 0; i < 3; i++)
+                        ph[i] = tip[i];
+                leg_put(ext, leg, c, C, tip);
+                leg_put(wrist, leg, c, C, w);
+                leg_put(elbow, leg, c, C, e);
+                leg_put(phalanx, leg, c, C, ph);
+                AT2(clamped, leg, c, C) = (char)(clamp && stance);
+            }
+    }
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
