@@ -58,8 +58,6 @@ INLINE double min_jerk(double s)
  * leg is stretched. */
 INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
 {
-    if (!f->planted[k]) /* (every rule is of planted feet) */
-        return 0;
     const Py_ssize_t N = f->N;
     const double *ext = f->ext, *fp = f->footprint;
     int stretched = 0;
@@ -130,14 +128,7 @@ INLINE void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, doubl
 {
     const Py_ssize_t N = f->N;
     const double *ext = f->ext;
-    double m = min_jerk(s);
-    double keep = 1.0 - m;
-    for (int i = 0; i < 3; i += 2) { /* following: ext + (1 − m) · offset */
-        out[i] = f->offset[i * N + k] * keep;
-        out[i] += ext[i * N + k];
-    }
-    double h = ext[N + k] - f->base[c];
-    h += f->offset[N + k] * keep;
+    double h;
     if (f->planned[k]) { /* planned: (1 − m') · footprint + m' · ext */
         double u = s - f->rise;
         u /= f->land_at - f->rise;
@@ -151,6 +142,15 @@ INLINE void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, doubl
         }
         h = ext[N + k] - f->base[c];
         h *= mp;
+    } else { /* following: ext + (1 − m) · offset */
+        double m = min_jerk(s);
+        double keep = 1.0 - m;
+        for (int i = 0; i < 3; i += 2) {
+            out[i] = f->offset[i * N + k] * keep;
+            out[i] += ext[i * N + k];
+        }
+        h = ext[N + k] - f->base[c];
+        h += f->offset[N + k] * keep;
     }
     double arc = s * M_PI;
     arc = sin(arc);
@@ -226,6 +226,21 @@ INLINE void begin_landing(Feet *f, Py_ssize_t k, double height)
     f->landing[k] = 1;
 }
 
+/* A planted foot k that stays (the end of update for it): on its footprint. */
+INLINE void stay(Feet *f, Py_ssize_t k, int stance)
+{
+    const Py_ssize_t N = f->N;
+    f->prev_stance[k] = (char)stance;
+    f->down_s[k] += f->dt;
+    for (int i = 0; i < 3; i++) {
+        double at = f->footprint[i * N + k];
+        f->ext[i * N + k] = at;
+        f->prev[i * N + k] = at;
+    }
+    f->tip_ground[k] = f->footprint[N + k];
+    f->prev_h[k] = 0.0;
+}
+
 /* FootContacts.update for foot `leg` of character c. */
 INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
 {
@@ -238,25 +253,27 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         tip_v[i] = ext[i * N + k] - f->prev_tip[i * N + k];
         f->prev_tip[i * N + k] = ext[i * N + k];
     }
-    if (lifts(f, k, clear_m))
+    if (f->planted[k]) {
+        if (!lifts(f, k, clear_m)) { /* (a planted foot neither touches nor lands) */
+            stay(f, k, stance);
+            return;
+        }
         begin_swing(f, k, c, tip_v, clear_m);
-    const int swinging = !f->planted[k];
-    const int free = !f->landing[k] && swinging; /* swinging on the plan, not landing */
+    }
+    /* swinging */
+    const int free = !f->landing[k]; /* swinging on the plan, not landing */
     double s = f->progress[k];
     if (free) { /* (the others' s += 0: unchanged) */
         s += f->rate[k] * f->dt;
         s = np_minimum(s, 1.0);
         f->progress[k] = s;
     }
-    double height = 0.0, ground = 0.0;
-    if (swinging) {
-        double out[3];
-        swing_tip(f, k, c, s, out, &height, &ground);
-        if (f->landing[k])
-            land_tip(f, k, out, &height, &ground);
-        for (int i = 0; i < 3; i++)
-            ext[i * N + k] = out[i];
-    }
+    double height, ground, out[3];
+    swing_tip(f, k, c, s, out, &height, &ground);
+    if (!free)
+        land_tip(f, k, out, &height, &ground);
+    for (int i = 0; i < 3; i++)
+        ext[i * N + k] = out[i];
     const double contact = f->contact[k];
     /* touchdown on the plan: the swing done, the tip low, the motion down or touching */
     int touch = (clear_m <= contact || stance) && s >= 1.0 - 1e-9 && height <= contact && free;
@@ -267,7 +284,7 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         begin_landing(f, k, height);
     touch |= f->land_u[k] >= 1.0 - 1e-9 && f->landing[k]; /* landings that are over */
     if (!f->started) /* the first frame: the motion's supports are down */
-        touch |= swinging && stance;
+        touch |= stance;
     if (touch) {
         f->footprint[k] = ext[k];
         f->footprint[N + k] = ground;
@@ -278,13 +295,10 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     }
     f->prev_stance[k] = (char)stance;
     f->down_s[k] += f->dt;
-    if (touch)
+    if (touch) { /* on its new footprint */
         f->down_s[k] = 0.0;
-    if (f->planted[k]) {
-        for (int i = 0; i < 3; i++)
-            ext[i * N + k] = f->footprint[i * N + k];
+        ext[N + k] = ground;
         height = 0.0;
-        ground = f->footprint[N + k];
     }
     f->tip_ground[k] = ground;
     for (int i = 0; i < 3; i++)
