@@ -310,11 +310,15 @@ def profile(n: int, steps: int, compiled: bool, top: int = 25) -> None:
 
 
 def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
-    """This tree's step and metrics against ``checkout``'s, in one process, alternated."""
+    """This tree's step and metrics against ``checkout``'s, in one process, alternated (CPU
+    times)."""
+    global CLOCK_S
+    CLOCK_S = clock_s()
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(Path(checkout) / "mkmquad_cli", tmp / "mkmquad_against")
     sys.path.insert(0, str(tmp))
     scenes = {"this": scene(kit()), "other": scene(kit("mkmquad_against"))}
+    print(f"load average {os.getloadavg()[0]:.1f}; CPU times")
     print(f"{'chars':>6} {'this ms/step':>12} {'other ms/step':>13} {'speed-up':>8} "
           f"{'metrics ms: this compiled':>25} {'this numpy':>10} {'other':>9} "
           f"{'speed-ups':>13} {'feet apart (max)':>16}")
@@ -323,15 +327,15 @@ def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
         for f in range(steps):
             for name in list(runs) if f % 2 else list(runs)[::-1]:
                 runs[name].step()
-        a, b = (np.median(runs[x].step_s) for x in runs)
+        a, b = (np.median(runs[x].step_cpu) for x in runs)
         # the metrics of each tree on its own recorded feet, alternated: this tree's compiled
         # twin and numpy pass, the other's quality()
         met = {("this", True): [], ("this", False): [], ("other", None): []}
         for r in range(5):
             for who, comp in list(met) if r % 2 else list(met)[::-1]:
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 runs[who].metrics(comp)
-                met[who, comp].append(time.perf_counter() - t0)
+                met[who, comp].append(time.process_time() - t0)
         mc, mn, mo = (float(np.median(v)) for v in met.values())
         apart = float(np.abs(runs["this"].feet - runs["other"].feet).max())
         print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {mc * 1e3:25.2f} "
