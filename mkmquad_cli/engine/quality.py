@@ -185,6 +185,18 @@ def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace) -> tuple[dict, 
     return whole, part
 
 
+def _columns(figures: dict) -> list[list]:
+    """`crowd_figures`' arrays (and clamped_frames) as lists of Python numbers."""
+    return [list(map(kind, figures[k].tolist()))
+            for k, kind in {**FIGURES, "clamped_frames": int}.items()]
+
+
+def _report(slide, skating, pop, penetration, clamped) -> dict:
+    """One character's (or window's) figures as the report gives them (FIGURES' order)."""
+    return {"slide_leglen": slide, "skating_frames": skating, "pop_leglen_s": pop,
+            "penetration_leglen": penetration, "clamped_frames": clamped}
+
+
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
             names, transitions=(), settle_s: float = 0.5, kernel="auto") -> dict:
     """Per character (tips (F, 3, 4, C), legs (4, C), clamped (F, 4, C)) the figures over the
@@ -200,27 +212,27 @@ def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.n
     for c, name in enumerate(names):
         index.setdefault(name, []).append(c)
     # each character's transitions, characters in order, each one's in the order given
-    pairs = sorted((c, k) for k, tr in enumerate(transitions)
-                   for c in index.get(tr["character"], ()))
-    trs = [transitions[k] for _, k in pairs]
+    pairs = [(c, k) for k, tr in enumerate(transitions) for c in index.get(tr["character"], ())]
     chars = np.array([c for c, _ in pairs], np.int64)
+    by_char = np.argsort(chars, kind="stable")
+    chars = chars[by_char]
+    trs = [transitions[pairs[i][1]] for i in by_char.tolist()]
     ends = [tr["switch_s"] + tr["blend_s"] + settle_s for tr in trs]
     windows = ((t[:, None] >= np.array([tr["at_s"] for tr in trs], float) - 1e-9)
                & (t[:, None] <= np.array(ends, float) + 1e-9))  # (F, T)
     whole, part = crowd_figures(tips, legs, ground, dt, chars, windows, kernel=kernel)
-    per_frame = clamped.sum(axis=1)  # (F, C)
+    per_frame = clamped.sum(axis=1)  # (F, C) legs clamped
     whole["clamped_frames"] = per_frame.sum(axis=0)
     part["clamped_frames"] = (per_frame[:, chars] * windows).sum(axis=0)
-    kinds = {**FIGURES, "clamped_frames": int}
-    rows = [dict(zip(kinds, fig, strict=True)) for fig in zip(
-        *(map(kind, whole[k].tolist()) for k, kind in kinds.items()), strict=True)]
-    for name, fig in zip(names, rows, strict=True):
-        out["characters"][name] = fig
-    windowed = zip(*(map(kind, part[k].tolist()) for k, kind in kinds.items()), strict=True)
-    for tr, end, fig in zip(trs, ends, windowed, strict=True):
-        out["transitions"].append({"character": tr["character"], "from": tr["from_gait"],
-                                   "to": tr["to_gait"], "from_s": tr["at_s"],
-                                   "to_s": float(end), **dict(zip(kinds, fig, strict=True))})
+    # the report: a dict per character and per transition (its Python is most of the cost at
+    # one character, a third at 10,000)
+    characters = out["characters"]
+    for name, *fig in zip(names, *_columns(whole), strict=True):
+        characters[name] = _report(*fig)
+    out["transitions"] = [{"character": tr["character"], "from": tr["from_gait"],
+                           "to": tr["to_gait"], "from_s": tr["at_s"], "to_s": float(end),
+                           **_report(*fig)}
+                          for tr, end, *fig in zip(trs, ends, *_columns(part), strict=True)]
     figs = list(out["characters"].values())
     out["worst"] = {k: max(fg[k] for fg in figs) for k in figs[0]} if figs else {}
     return out
