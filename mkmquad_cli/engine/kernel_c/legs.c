@@ -21,20 +21,20 @@
 #define BLOCK 128
 
 /* v (3, 4, C) of leg `leg` of character c into a[3] (and back) */
-static inline void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
+INLINE void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
 {
     for (int i = 0; i < 3; i++)
         a[i] = LEG(A, i, leg, c, C);
 }
 
-static inline void leg_put(double *A, int leg, Py_ssize_t c, Py_ssize_t C, const double a[3])
+INLINE void leg_put(double *A, int leg, Py_ssize_t c, Py_ssize_t C, const double a[3])
 {
     for (int i = 0; i < 3; i++)
         LEG(A, i, leg, c, C) = a[i];
 }
 
 /* leg `leg` of character c's girdles (a shoulder or hip) in the world: body · rest girdle + root */
-static void girdle_at(const double *body, const double *girdles, const double *root, int leg,
+INLINE void girdle_at(const double *body, const double *girdles, const double *root, int leg,
                       Py_ssize_t c, Py_ssize_t C, double *shoulder)
 {
     double r[9], g[3], o[3];
@@ -49,7 +49,7 @@ static void girdle_at(const double *body, const double *girdles, const double *r
 /* leg_geometry.half_plane(axis, plane, plane): plane's part perpendicular to the unit axis,
  * normalized. Its straight-leg fallback (plane along the axis) takes the same vector's
  * perpendicular part again, so it gives these same bits and is not repeated. */
-static void half_plane(const double axis[3], const double plane[3], double u[3])
+INLINE void half_plane(const double axis[3], const double plane[3], double u[3])
 {
     double along = inner3(plane, axis), perp[3];
     for (int i = 0; i < 3; i++)
@@ -60,7 +60,7 @@ static void half_plane(const double axis[3], const double plane[3], double u[3])
 /* leg_geometry.two_sphere: the middle joint at r1 from top and r2 from bottom in the
  * half-plane `plane` into out; returns whether it was clamped (then on the axis, dividing it
  * r1 : r2; numpy does that when any joint of the crowd is clamped, on the clamped ones only) */
-static int two_sphere(const double top[3], const double bottom[3], double r1, double r2,
+INLINE int two_sphere(const double top[3], const double bottom[3], double r1, double r2,
                       const double plane[3], double out[3])
 {
     double axis[3], a[3];
@@ -92,7 +92,7 @@ static int two_sphere(const double top[3], const double bottom[3], double r1, do
 /* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
  * `pattern` (0 keeps the motion's: numpy's early return when no character has a pattern
  * gives the same bits as its masks for one that has none) */
-static void stance_foot(int64_t pattern, double raised_min, const double foot[3], double out[3])
+INLINE void stance_foot(int64_t pattern, double raised_min, const double foot[3], double out[3])
 {
     for (int i = 0; i < 3; i++)
         out[i] = foot[i];
@@ -121,7 +121,7 @@ static void stance_foot(int64_t pattern, double raised_min, const double foot[3]
 }
 
 /* adaptation._turn: v turned in place about the unit axis by the angle of (cos, sin) */
-static void turn(double v[3], const double axis[3], double cos, double sin)
+INLINE void turn(double v[3], const double axis[3], double cos, double sin)
 {
     double along = inner3(axis, v), side[3];
     along *= 1.0 - cos;
@@ -135,7 +135,7 @@ static void turn(double v[3], const double axis[3], double cos, double sin)
 
 /* Adaptation._follow_drop for one character: its drop x[0..1] (fore, hind, at stride C in the
  * crowd's state) and rate v follow the need */
-static void follow_drop(const double need[2], double *x, double *v, Py_ssize_t C, double dt)
+INLINE void follow_drop(const double need[2], double *x, double *v, Py_ssize_t C, double dt)
 {
     for (int g = 0; g < 2; g++) {
         double *xg = x + g * C, *vg = v + g * C;
@@ -165,7 +165,7 @@ static void follow_drop(const double need[2], double *x, double *v, Py_ssize_t C
 /* Adaptation._blended_wrist for one leg of a character whose posture is a blend: the wrist w
  * (in place) brought nearer the leg's axis (shoulder top, unit direction dir) by the blend's
  * coherence q = |plane_leg| (pw, blending._coherence): its height over the axis times q */
-static void blended_wrist(const double top[3], const double dir[3], const double pw[3],
+INLINE void blended_wrist(const double top[3], const double dir[3], const double pw[3],
                           double w[3])
 {
     double off[3];
@@ -185,7 +185,7 @@ static void blended_wrist(const double top[3], const double dir[3], const double
  * wrist_m, tip_m) scaled onto the hip top and tip as they now are (sides at most up, di),
  * mixed into the wrist w (in place) by sin²(π p), p the swing's progress (land_at +
  * (1 − land_at)·land_u while landing) */
-static void planned_fold(const double hip_m[3], const double wrist_m[3], const double tip_m[3],
+INLINE void planned_fold(const double hip_m[3], const double wrist_m[3], const double tip_m[3],
                          const double top[3], const double tip[3], double up, double di,
                          double progress, int landing, double land_u, double land_at,
                          double w[3])
@@ -237,7 +237,7 @@ enum {
 /* place((velocity, height, blended body, heading, size, girdles, position,
  *        root, body, girdles out, base), terrain spec[, binding]): Adaptation._place (position
  *        in place; a binding from `binding()` keeps the buffers for the next call) */
-PyObject *k_place(PyObject *self, PyObject *args)
+CLONES PyObject *k_place(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *arrays, *spec, *binding = NULL;
@@ -331,7 +331,7 @@ enum {
  *              upper, distal, raised_min, pattern, bank fps, motion, rate, blend_from,
  *              extra_motion, wrist, ext, stance foot, moved tip, plane_leg world, swing_s,
  *              changing), t[, binding]): Adaptation._legs up to the contacts */
-PyObject *k_legs_before(PyObject *self, PyObject *args)
+CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *arrays, *binding = NULL;
@@ -447,7 +447,7 @@ enum {
  * numpy moves the whole crowd when any character drops; here a character that does not drop
  * is left as it is. numpy's identity turn gives it back its root as hind + (root − hind) and
  * its shoulders from that root: the same to rounding (~1e-16 of the body's place). */
-static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body,
+INLINE void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body,
                           const double *shoulder, const double *wrist, const char *planted,
                           const double *reach2, double *drop, double *drop_v, double dt)
 {
@@ -515,7 +515,7 @@ static void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
  *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
  *             and land_u, elbow, phalanx, clamped), dt, C, contacts.LAND_AT[, binding]):
  * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
-PyObject *k_legs_after(PyObject *self, PyObject *args)
+CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *arrays, *binding = NULL;
