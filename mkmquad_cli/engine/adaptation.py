@@ -14,6 +14,10 @@ from .contacts import LAND_AT
 
 #: A raised joint of a planted foot stands at least this high (leg lengths) over the tip.
 RAISED_MIN_LEGLEN = 0.08
+#: A foot whose stance posture is not the motion's (`_stance_foot`) takes it over this time
+#: after touchdown (seconds), and gives it back over this share of its swing after lift-off.
+FOOT_EASE_S = 0.1
+FOOT_RELEASE = 0.25
 #: The girdles' drop returns to what the stance legs need as a critically damped follower of
 #: this angular frequency (rad/s): settled in ~5/ω, a velocity change per frame of at most
 #: ~(ω² x + 2ω v)·dt.
@@ -187,6 +191,8 @@ class Adaptation:
         np.subtract(ext, moved, out=moved)
         wrist += moved
         stance = planted
+        if count(self.pattern):  # stance postures that are not the motion's: eased
+            foot = self._eased_foot(ws.sub("ease"), ws("foot", vec), foot, planted, wrist)
         np.copyto(wrist, np.subtract(ext, foot, out=foot), where=stance)
         self._lower_girdles(ws.sub("girdles"), root, body, shoulder, wrist, ext, stance)
         # Swing feet stay above the terrain: lift = where(stance, 0, -min(ext_y − ground, 0)).
@@ -233,7 +239,8 @@ class Adaptation:
                       self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,
                       legs["plane_upper"], legs["plane_distal"], plane_leg, self.distal,
                       self.contacts.planned, self.contacts.progress, self.contacts.landing,
-                      self.contacts.land_u) + after, self._dt, len(self.size), LAND_AT,
+                      self.contacts.land_u, self.pattern, self.contacts.down_s) + after,
+                     self._dt, len(self.size), LAND_AT,
                      bind[2])
         return CrowdPose(root, body, shoulder, after[0], wrist, after[1], ext, planted,
                          after[2])
@@ -258,6 +265,37 @@ class Adaptation:
         bind = tuple(self.kernel.binding() for _ in range(3))
         self._kernel_outputs = (place, before, after, bind)
         return self._kernel_outputs
+
+    def _eased_foot(self, ws, motion_foot, stance_foot, planted, wrist) -> np.ndarray:
+        """The stance posture (`_stance_foot`) eased in and out: the wrist-to-tip vector a
+        foot keeps is the motion's plus β (the posture's − the motion's), β rising by a
+        smoothstep over FOOT_EASE_S after touchdown and falling back over the first
+        FOOT_RELEASE of its swing; a swinging wrist (``wrist``, translated with its tip, in
+        place) moves by −β (the posture's − the motion's). Returns the planted feet's vectors
+        (in ``stance_foot``'s array). Applied at once, the posture moved the wrist in one
+        frame at every touchdown and lift-off (a bear's own walk: its hocks, 20–23 leg
+        lengths/s at its knees)."""
+        c = self.contacts
+        shape = planted.shape
+        # β = where(planted, m(down_s / FOOT_EASE_S), 1 − m(progress / FOOT_RELEASE)),
+        # m the smoothstep 3u² − 2u³ of u clipped to 0…1
+        u = np.divide(c.down_s, FOOT_EASE_S, out=ws("u", shape))
+        away = np.divide(c.progress, FOOT_RELEASE, out=ws("away", shape))
+        np.copyto(u, away, where=np.logical_not(planted, out=ws("swinging", shape, bool)))
+        np.clip(u, 0.0, 1.0, out=u)
+        beta = np.multiply(u, -2.0, out=ws("beta", shape))
+        beta += 3.0
+        beta *= u
+        beta *= u
+        np.subtract(1.0, beta, out=away)
+        np.copyto(beta, away, where=np.logical_not(planted, out=ws("swinging", shape, bool)))
+        shift = np.subtract(stance_foot, motion_foot, out=ws("shift", stance_foot.shape))
+        apply(np.multiply, shift, beta, shift)
+        np.subtract(wrist, shift, out=ws("moved", wrist.shape))
+        np.copyto(wrist, ws("moved", wrist.shape),
+                  where=np.broadcast_to(np.logical_not(planted, out=ws("swinging", shape, bool)),
+                                        wrist.shape))
+        return np.add(motion_foot, shift, out=stance_foot)
 
     def _blended_wrist(self, ws, shoulder, leg_dir, plane_leg, wrist, where) -> None:
         """Where the posture is a blend (``where`` (C,)), the wrist brought nearer its leg's axis

@@ -15,6 +15,7 @@ from mkmquad_cli.cli.app import app
 from mkmquad_cli.core.kinematics import forward_kinematics
 from mkmquad_cli.core.limbs import LIMBS
 from mkmquad_cli.detect.limb_map import find_limb_map
+from mkmquad_cli.engine.adaptation import FOOT_EASE_S
 from mkmquad_cli.engine.scenario import read_scenario
 from mkmquad_cli.engine.terrain import terrain_from
 from mkmquad_cli.gait.params import GaitParams
@@ -73,11 +74,12 @@ def test_herd_feet_planted_on_the_meadow_and_the_bvh_is_the_runtime_posture():
             down = an.stance[:, j, c]
             x = ext[down, :, j, c]
             assert np.abs(x[:, 1] - terrain(x[:, 0], x[:, 2])).max() <= 0.01 * leg.full
-        # Each body stands in its own posture: the bear's metapodials flat on the meadow, the
-        # horse's and the dog's raised.
+        # Each body stands in its own posture once it has taken it (FOOT_EASE_S after
+        # touchdown): the bear's metapodials flat on the meadow, the horse's and the dog's raised.
         wrist = an.joints["wrist"]
         for j, leg in enumerate(legs):
-            down = an.stance[:, j, c] & ~an.clamped[:, j, c]
+            down = an.stance[:, j, c] & ~an.clamped[:, j, c] & _down_for(an.stance[:, j, c],
+                                                                         FOOT_EASE_S * sc.fps)
             w = wrist[down, :, j, c]
             lift = (w[:, 1] - terrain(w[:, 0], w[:, 2])) / leg.full
             if an.names[c] == "bear":
@@ -89,6 +91,15 @@ def test_herd_feet_planted_on_the_meadow_and_the_bvh_is_the_runtime_posture():
         tips = pos[:, [leg.joints[4] for leg in legs]]
         np.testing.assert_allclose(tips, ext[:, :, :, c].transpose(0, 2, 1),
                                    atol=1e-6 * target.generic.body_size)
+
+
+def _down_for(down: np.ndarray, frames: float) -> np.ndarray:
+    """The frames of a foot's support flags ``down`` (F,) that come ``frames`` or more after
+    their run's first frame."""
+    run = np.zeros(len(down))
+    for f in range(1, len(down)):
+        run[f] = run[f - 1] + 1 if down[f] and down[f - 1] else 0
+    return run >= frames - 1e-9
 
 
 def test_animate_errors_are_one_line(tmp_path):

@@ -16,6 +16,9 @@
 #define REACH_TOLERANCE 1e-9
 /* engine/adaptation.GIRDLE_OMEGA */
 #define GIRDLE_OMEGA 20.0
+/* engine/adaptation.FOOT_EASE_S, FOOT_RELEASE */
+#define FOOT_EASE_S 0.1
+#define FOOT_RELEASE 0.25
 /* The characters go by blocks of this many: each pass over a block's rows finds them in cache
  * (~300 kB of arrays a block) from the pass before. */
 #define BLOCK 128
@@ -436,8 +439,21 @@ enum {
     A_ROOT, A_BODY, A_SHOULDER, A_WRIST, A_EXT, A_MOVED, A_FOOT, A_PLANTED, A_TIP_GROUND,
     A_DROP, A_DROP_V, A_REACH2, A_REACH_MAX, A_UPPER, A_LENGTHS, A_GIRDLES, A_RIGID,
     A_PLANE_UPPER, A_PLANE_DISTAL, A_PLANE_LEG_W, A_DISTAL, A_PLANNED, A_PROGRESS, A_LANDING,
-    A_LAND_U, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
+    A_LAND_U, A_PATTERN, A_DOWN_S, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
 };
+
+/* Adaptation._eased_foot's weight β of a foot's stance posture: a smoothstep over FOOT_EASE_S
+ * after touchdown (down_s) while planted, falling back over FOOT_RELEASE of the swing */
+INLINE double foot_weight(int planted, double down_s, double progress)
+{
+    double u = planted ? down_s / FOOT_EASE_S : progress / FOOT_RELEASE;
+    u = clip(u, 0.0, 1.0);
+    double beta = u * -2.0;
+    beta += 3.0;
+    beta *= u;
+    beta *= u;
+    return planted ? beta : 1.0 - beta;
+}
 
 /* Adaptation._lower_girdles for character c: the drop the stance legs need follows
  * (_follow_drop); a dropping body comes down rigidly, the hind girdle by translation and the
@@ -513,7 +529,8 @@ INLINE void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
  *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
- *             and land_u, elbow, phalanx, clamped), dt, C, contacts.LAND_AT[, binding]):
+ *             and land_u, pattern, the contacts' down_s, elbow, phalanx, clamped), dt, C,
+ *             contacts.LAND_AT[, binding]):
  * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
 CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
@@ -557,6 +574,8 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(progress, const double, &v, arrays, A_PROGRESS, 'd', 4 * C, 0);
     VIEW(landing, const char, &v, arrays, A_LANDING, '?', 4 * C, 0);
     VIEW(land_u, const double, &v, arrays, A_LAND_U, 'd', 4 * C, 0);
+    VIEW(pattern, const int64_t, &v, arrays, A_PATTERN, 'q', C, 0);
+    VIEW(down_s, const double, &v, arrays, A_DOWN_S, 'd', 4 * C, 0);
     VIEW(elbow, double, &v, arrays, A_ELBOW, 'd', 12 * C, 1);
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
@@ -578,12 +597,26 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                     leg_put(phalanx, leg, c, C, a);
                 }
                 /* the wrist follows its tip (the contacts moved it); a planted foot keeps its
-                 * posture */
+                 * posture, eased in after touchdown and out after lift-off where it is not the
+                 * motion's (numpy eases when any character has a pattern: for one without, by
+                 * a shift of 0) */
+                int eased = pattern[c] != 0;
+                double beta = 0.0;
+                if (eased)
+                    beta = foot_weight(stance, AT2(down_s, leg, c, C), AT2(progress, leg, c, C));
                 for (int i = 0; i < 3; i++) {
-                    double tip = LEG(ext, i, leg, c, C);
-                    double w = LEG(wrist, i, leg, c, C) + (tip - LEG(moved, i, leg, c, C));
+                    double tip = LEG(ext, i, leg, c, C), tip_m = LEG(moved, i, leg, c, C);
+                    double w_m = LEG(wrist, i, leg, c, C);
+                    double w = w_m + (tip - tip_m);
+                    double ft = LEG(foot, i, leg, c, C);
+                    if (eased) {
+                        double shift = ft - (tip_m - w_m);
+                        shift *= beta;
+                        w -= shift;
+                        ft = (tip_m - w_m) + shift;
+                    }
                     if (stance)
-                        w = tip - LEG(foot, i, leg, c, C);
+                        w = tip - ft;
                     LEG(wrist, i, leg, c, C) = w;
                 }
             }

@@ -111,9 +111,9 @@ def test_a_wrong_call_is_an_exception():
     with pytest.raises(ValueError, match="arrays expected"):
         k.place(good[:5], crowd._terrain_spec)
     with pytest.raises(ValueError, match="characters"):
-        k.legs_after((None,) * 28, 0.0, -3, 0.7)
+        k.legs_after((None,) * 30, 0.0, -3, 0.7)
     with pytest.raises(ValueError, match="legs_after: array 0"):
-        k.legs_after((None,) * 28, 0.0, 2, 0.7)
+        k.legs_after((None,) * 30, 0.0, 2, 0.7)
 
 
 def test_a_binding_follows_arrays_that_change():

@@ -356,3 +356,24 @@ def test_a_planned_swing_folds_its_leg_as_the_motion_does(trot_loop, bodies):
         axis = (tip - hip) / np.linalg.norm(tip - hip, axis=0)
         off = (wrist - hip) - np.sum((wrist - hip) * axis, axis=0) * axis
         assert (off[0] > 0).all()  # forward of the leg's axis, as the motion's
+
+
+@pytest.mark.parametrize("pattern", [1, 2, 3])
+def test_a_stance_posture_is_taken_without_a_jump(trot_loop, bodies, pattern):
+    """A foot whose stance posture is not the motion's (plantigrade: laid flat; digitigrade,
+    unguligrade: raised) takes it over after touchdown and gives it back after lift-off
+    (`Adaptation._eased_foot`): no leg joint changes its velocity by more than twice what the
+    same body shows keeping the motion's own feet. Applied at once, a laid-flat foot moved the
+    wrist in one frame at every touchdown (22.5 leg lengths/s here, 4.2 times; a bear's own
+    walk 20-23 at its knees)."""
+    loop, _ = trot_loop
+
+    def jumps(p):
+        crowd = Crowd.of(MotionBank.of({"trot": loop}), bodies, Flat())
+        crowd.pattern[:] = p
+        x = np.array([np.stack([q.elbow, q.wrist, q.phalanx]) for q in
+                      (crowd.step(k / FPS) for k in range(240))])
+        jump = np.linalg.norm(x[2:] - 2 * x[1:-1] + x[:-2], axis=2) * FPS
+        return (jump / (crowd.upper + crowd.distal).mean(axis=0)).max(axis=(0, 1, 2))
+
+    assert (jumps(pattern) <= 2.0 * jumps(0)).all(), (jumps(pattern), jumps(0))
