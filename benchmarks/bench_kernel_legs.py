@@ -3,7 +3,8 @@ they call), compiled (engine/kernel_c/legs.c) against numpy, on bench_engine's f
 
 Two crowds of the same scene, one stepping with the compiled stages and one with numpy's,
 stepped in turn (the order alternated every step); each step's time in `_place` plus `_legs`
-less the time in `contacts.update` is recorded. Prints, per size, the median (and min–max over
+less the time in `contacts.update` is recorded, in CPU time (`time.process_time`, its own cost
+taken off, as bench_engine does). Prints, per size, the median (and min–max over
 rounds of the per-round medians) of both, per step and per character-step, and their ratio.
 
 Run:  python benchmarks/bench_kernel_legs.py [--rounds 3] [--sizes 1,100,1000,10000] [--steps 40]
@@ -15,13 +16,15 @@ import argparse
 import time
 
 import numpy as np
-from bench_engine import Run, kit, scene
+from bench_engine import Run, clock_s, kit, scene
+
+CLOCK = [0.0]
 
 
 def timed(crowd, record: list) -> None:
     """Record into ``record`` each step's time in the two stages less the contacts'."""
     place, legs, update = crowd._place, crowd._legs, crowd.contacts.update
-    clock = time.perf_counter
+    clock = time.process_time  # CPU time: the machine is shared
     inside = [0.0]
 
     def place_t(*a):
@@ -34,7 +37,7 @@ def timed(crowd, record: list) -> None:
         t0 = clock()
         out = legs(*a)
         inside[0] += clock() - t0
-        record.append(inside[0])
+        record.append(inside[0] - CLOCK[0])  # (three brackets: about one clock's cost)
         inside[0] = 0.0
         return out
 
@@ -68,6 +71,7 @@ def main() -> None:
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     sc = scene(kit())
+    CLOCK[0] = clock_s()
     res = {n: [] for n in sizes}
     for r in range(a.rounds):
         for n in sizes if r % 2 == 0 else sizes[::-1]:  # alternated

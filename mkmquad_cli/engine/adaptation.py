@@ -224,16 +224,16 @@ class Adaptation:
 
     def _legs_compiled(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """`_legs` by the compiled stages (engine/kernel_c/legs.c) around the contacts."""
-        _, before, after, bind = self._kernel_outputs or self._compiled_outputs()
+        _, before, after, bind, contacts_ws = self._kernel_outputs or self._compiled_outputs()
         wrist, ext, foot, moved, plane_leg, swing_s, changing = before
         k = self.kernel
         k.legs_before((body, shoulder, legs["leg_scalars"], legs["leg_direction"],
                        legs["plane_leg"], legs["to_touchdown"], self._rigid, self.upper,
                        self.distal, self._raised_min, self.pattern, self.bank.fps, self.motion,
                        self.rate, self.blend_from, self.extra_motion) + before, self.t, bind[1])
-        planted = self.contacts.update(self._ws.sub("legs").sub("contacts"), self._dt, ext,
-                                       stance, swing_s, self.terrain, self._base, changing,
-                                       shoulder, k, self._terrain_spec)
+        planted = self.contacts.update(contacts_ws, self._dt, ext, stance, swing_s,
+                                       self.terrain, self._base, changing, shoulder, k,
+                                       self._terrain_spec)
         k.legs_after((root, body, shoulder, wrist, ext, moved, foot, planted,
                       self.contacts.tip_ground, self._drop, self._drop_v, self._reach2,
                       self._reach_max, self.upper, self.lengths, self.girdles, self._rigid,
@@ -248,7 +248,8 @@ class Adaptation:
     def _compiled_outputs(self) -> tuple:
         """The workspace arrays the compiled stages write, the ones numpy's stages return
         (taken once: the workspace hands out the same arrays at every step), and a binding
-        per stage (the kernel keeps the buffers of the arrays that come back)."""
+        per stage (the kernel keeps the buffers of the arrays that come back); the contacts'
+        workspace."""
         c = len(self.size)
         vec, shape = (3, 4, c), (4, c)
         ws, legs = self._ws.sub("place"), self._ws.sub("legs")
@@ -263,7 +264,7 @@ class Adaptation:
                   legs("plane_leg", vec), legs("swing_s", shape), legs("changing", (c,), bool))
         after = (joint("elbow"), joint("phalanx"), legs("clamped", shape, bool))
         bind = tuple(self.kernel.binding() for _ in range(3))
-        self._kernel_outputs = (place, before, after, bind)
+        self._kernel_outputs = (place, before, after, bind, legs.sub("contacts"))
         return self._kernel_outputs
 
     def _eased_foot(self, ws, motion_foot, stance_foot, planted, wrist) -> np.ndarray:
