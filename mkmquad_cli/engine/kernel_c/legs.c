@@ -652,11 +652,13 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                 /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
                 for (int i = 0; i < 3; i++)
                     d[i] = w[i] - top[i];
-                double dist = unit3(d, u);
+                double dist = sqrt(inner3(d, d));
                 int clamp = dist > AT2(reach_max, leg, c, C);
-                if (clamp)
+                if (clamp) { /* (numpy's unit() direction: used only here) */
+                    unit3(d, u);
                     for (int i = 0; i < 3; i++)
                         w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
+                }
                 /* the elbow and the phalanx joint by two spheres in their half-planes */
                 leg_get(plane_upper, leg, c, C, e);
                 rotate3(r, e, pu);
