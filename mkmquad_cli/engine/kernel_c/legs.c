@@ -92,6 +92,100 @@ INLINE int two_sphere(const double top[3], const double bottom[3], double r1, do
     return clamped;
 }
 
+/* Two independent two_sphere()s side by side (x[i][k]: component i of the k-th), each with
+ * two_sphere's arithmetic, so that their square roots and divisions overlap and, with SSE2,
+ * go two in one instruction (correctly rounded per element: the same bits). The elbow's and
+ * the phalanx joint's: neither waits on the other. */
+#if defined(__SSE2__) && defined(__GNUC__)
+typedef double pair __attribute__((vector_size(16)));
+typedef long long pair_mask __attribute__((vector_size(16)));
+static inline pair pair_of(double a, double b)
+{
+    pair p = {a, b};
+    return p;
+}
+/* where m: a, else b */
+static inline pair pick(pair_mask m, pair a, pair b)
+{
+    return (pair)(((pair_mask)a & m) | ((pair_mask)b & ~m));
+}
+static inline pair pair_sqrt(pair x)
+{
+    return __builtin_ia32_sqrtpd(x);
+}
+static inline pair pair_maximum(pair a, pair b) /* np_maximum */
+{
+    return pick((a >= b) | (a != a), a, b);
+}
+#define PAIRS 1
+#endif
+
+INLINE void two_sphere2(const double top[3][2], const double bottom[3][2], const double r1[2],
+                        const double r2[2], const double plane[3][2], double out[3][2],
+                        int clamped[2])
+{
+#ifdef PAIRS
+    pair t[3], a[3], axis[3], perp[3], pl[3];
+    const pair zero = pair_of(0.0, 0.0), one = pair_of(1.0, 1.0);
+    for (int i = 0; i < 3; i++) {
+        t[i] = pair_of(top[i][0], top[i][1]);
+        a[i] = pair_of(bottom[i][0], bottom[i][1]) - t[i];
+        pl[i] = pair_of(plane[i][0], plane[i][1]);
+    }
+    pair s = a[0] * a[0];
+    s += a[1] * a[1];
+    pair d = pair_sqrt(s + a[2] * a[2]);
+    pair q = pick(d > zero, d, one);
+    for (int i = 0; i < 3; i++)
+        axis[i] = a[i] / q;
+    pair R1 = pair_of(r1[0], r1[1]), R2 = pair_of(r2[0], r2[1]);
+    pair rr1 = R1 * R1, term = R2 * R2;
+    pair z = d * d;
+    z += rr1 - term;
+    z /= q * pair_of(2.0, 2.0);
+    pair y2 = rr1 - z * z;
+    pair_mask cl = (y2 < pair_maximum(rr1, pair_of(1e-300, 1e-300)) * -REACH_TOLERANCE)
+                   | (d <= zero);
+    clamped[0] = cl[0] != 0;
+    clamped[1] = cl[1] != 0;
+    if (clamped[0] | clamped[1]) {
+        pair ratio = pair_maximum(R1 + R2, pair_of(1e-300, 1e-300));
+        ratio = R1 / ratio;
+        z = pick(cl, d * ratio, z);
+        y2 = pick(cl, zero, y2);
+    }
+    pair y = pair_sqrt(pair_maximum(y2, zero));
+    s = pl[0] * axis[0]; /* half_plane */
+    s += pl[1] * axis[1];
+    pair along = s + pl[2] * axis[2];
+    for (int i = 0; i < 3; i++)
+        perp[i] = pl[i] - along * axis[i];
+    s = perp[0] * perp[0];
+    s += perp[1] * perp[1];
+    pair n = pair_sqrt(s + perp[2] * perp[2]);
+    n = pick(n > zero, n, one);
+    for (int i = 0; i < 3; i++) {
+        pair p = perp[i] / n * y;
+        p += axis[i] * z;
+        p += t[i];
+        out[i][0] = p[0];
+        out[i][1] = p[1];
+    }
+#else
+    for (int k = 0; k < 2; k++) {
+        double tk[3], bk[3], pk[3], ok[3];
+        for (int i = 0; i < 3; i++) {
+            tk[i] = top[i][k];
+            bk[i] = bottom[i][k];
+            pk[i] = plane[i][k];
+        }
+        clamped[k] = two_sphere(tk, bk, r1[k], r2[k], pk, ok);
+        for (int i = 0; i < 3; i++)
+            out[i][k] = ok[i];
+    }
+#endif
+}
+
 /* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
  * `pattern` (0 keeps the motion's: numpy's early return when no character has a pattern
  * gives the same bits as its masks for one that has none) */
@@ -662,14 +756,24 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                 /* the elbow and the phalanx joint by two spheres in their half-planes */
                 leg_get(plane_upper, leg, c, C, e);
                 rotate3(r, e, pu);
-                clamp |= two_sphere(top, w, AT3(lengths, 0, leg, 4, c, C),
-                                    AT3(lengths, 1, leg, 4, c, C), pu, e);
                 leg_get(plane_distal, leg, c, C, ph);
                 rotate3(r, ph, pd);
                 if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
                     leg_get(plane_leg, leg, c, C, pd);
-                two_sphere(w, tip, AT3(lengths, 2, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C), pd,
-                           ph);
+                double tops[3][2], bottoms[3][2], planes[3][2], joints[3][2];
+                double r1[2] = {AT3(lengths, 0, leg, 4, c, C), AT3(lengths, 2, leg, 4, c, C)};
+                double r2[2] = {AT3(lengths, 1, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C)};
+                int met[2];
+                for (int i = 0; i < 3; i++) { /* the elbow (k = 0) and the phalanx joint (k = 1) */
+                    tops[i][0] = top[i], bottoms[i][0] = w[i], planes[i][0] = pu[i];
+                    tops[i][1] = w[i], bottoms[i][1] = tip[i], planes[i][1] = pd[i];
+                }
+                two_sphere2(tops, bottoms, r1, r2, planes, joints, met);
+                clamp |= met[0];
+                for (int i = 0; i < 3; i++) {
+                    e[i] = joints[i][0];
+                    ph[i] = joints[i][1];
+                }
                 if (AT2(rigid, leg, c, C))
                     for (int i = 0; i < 3; i++)
                         ph[i] = tip[i];
