@@ -772,35 +772,43 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                     for (int i = 0; i < 3; i++)
                         w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
                 }
-                /* the elbow and the phalanx joint by two spheres in their half-planes */
+                /* the half-planes of the elbow and the phalanx joint (kept meanwhile in
+                 * their outputs) */
                 leg_get(plane_upper, leg, c, C, e);
                 rotate3(r, e, pu);
                 leg_get(plane_distal, leg, c, C, ph);
                 rotate3(r, ph, pd);
                 if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
                     leg_get(plane_leg, leg, c, C, pd);
+                leg_put(ext, leg, c, C, tip);
+                leg_put(wrist, leg, c, C, w);
+                leg_put(elbow, leg, c, C, pu);
+                leg_put(phalanx, leg, c, C, pd);
+                AT2(clamped, leg, c, C) = (char)clamp;
+            }
+        /* the joints by two spheres, in a pass of their own: one leg's solve after another
+         * (their chains of roots and divisions overlap) */
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++) {
                 double tops[3][2], bottoms[3][2], planes[3][2], joints[3][2];
                 double r1[2] = {AT3(lengths, 0, leg, 4, c, C), AT3(lengths, 2, leg, 4, c, C)};
                 double r2[2] = {AT3(lengths, 1, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C)};
                 int met[2];
                 for (int i = 0; i < 3; i++) { /* the elbow (k = 0) and the phalanx joint (k = 1) */
-                    tops[i][0] = top[i], bottoms[i][0] = w[i], planes[i][0] = pu[i];
-                    tops[i][1] = w[i], bottoms[i][1] = tip[i], planes[i][1] = pd[i];
+                    double w = LEG(wrist, i, leg, c, C);
+                    tops[i][0] = LEG(shoulder, i, leg, c, C), bottoms[i][0] = w;
+                    planes[i][0] = LEG(elbow, i, leg, c, C);
+                    tops[i][1] = w, bottoms[i][1] = LEG(ext, i, leg, c, C);
+                    planes[i][1] = LEG(phalanx, i, leg, c, C);
                 }
                 two_sphere2(tops, bottoms, r1, r2, planes, joints, met);
-                clamp |= met[0];
+                int rigid_leg = AT2(rigid, leg, c, C);
                 for (int i = 0; i < 3; i++) {
-                    e[i] = joints[i][0];
-                    ph[i] = joints[i][1];
+                    LEG(elbow, i, leg, c, C) = joints[i][0];
+                    LEG(phalanx, i, leg, c, C) = rigid_leg ? bottoms[i][1] : joints[i][1];
                 }
-                if (AT2(rigid, leg, c, C))
-                    for (int i = 0; i < 3; i++)
-                        ph[i] = tip[i];
-                leg_put(ext, leg, c, C, tip);
-                leg_put(wrist, leg, c, C, w);
-                leg_put(elbow, leg, c, C, e);
-                leg_put(phalanx, leg, c, C, ph);
-                AT2(clamped, leg, c, C) = (char)(clamp && stance);
+                int clamp = AT2(clamped, leg, c, C) | met[0];
+                AT2(clamped, leg, c, C) = (char)(clamp && AT2(planted, leg, c, C));
             }
     }
     Py_END_ALLOW_THREADS
