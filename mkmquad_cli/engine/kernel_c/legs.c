@@ -481,54 +481,67 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
             changing[c] = (char)change;
         }
         /* leg by leg, then character by character: each array row in order (fewer memory
-         * streams than the four legs of a character at once); two characters at a time, their
-         * wrists' two spheres side by side (two_sphere2) */
+         * streams than the four legs of a character at once). First the leg's direction, tip
+         * and wrist plane (the direction and the radii kept meanwhile in the wrist and foot
+         * outputs), then the wrists, two characters' side by side (two_sphere2), and the feet */
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++) {
+                double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3];
+                frame_at(body, c, C, r);
+                for (int i = 0; i < 3; i++)
+                    s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
+                if (AT2(rigid, leg, c, C))
+                    s[1] = 1.0;
+                leg_get(leg_direction, leg, c, C, d);
+                rotate3(r, d, dir);
+                unit3(dir, dir);
+                leg_get(plane_leg, leg, c, C, pl);
+                rotate3(r, pl, pw);
+                leg_put(plane_w, leg, c, C, pw);
+                /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
+                double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
+                double limb = up + di;
+                limb *= s[2];
+                leg_get(shoulder, leg, c, C, top);
+                for (int i = 0; i < 3; i++)
+                    tip[i] = top[i] + limb * dir[i];
+                leg_put(ext, leg, c, C, tip);
+                leg_put(moved, leg, c, C, tip);
+                leg_put(wrist, leg, c, C, dir);
+                LEG(foot, 0, leg, c, C) = up * s[0];
+                LEG(foot, 1, leg, c, C) = di * s[1];
+            }
         for (int leg = 0; leg < 4; leg++)
             for (Py_ssize_t c2 = c0; c2 < c1; c2 += 2) {
-                double dir[2][3], pw[2][3], top[2][3], tip[2][3];
-                double tops[3][2], tips[3][2], planes[3][2], wrists[3][2], r1[2], r2[2];
+                double dir[2][3], tops[3][2], tips[3][2], planes[3][2], wrists[3][2];
+                double r1[2], r2[2];
                 int met[2], n = c2 + 1 < c1 ? 2 : 1; /* (a last odd one is solved twice) */
                 for (int k = 0; k < 2; k++) {
                     const Py_ssize_t c = k < n ? c2 + k : c2;
-                    double r[9], s[3], d[3], pl[3];
-                    frame_at(body, c, C, r);
-                    for (int i = 0; i < 3; i++)
-                        s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
-                    if (AT2(rigid, leg, c, C))
-                        s[1] = 1.0;
-                    leg_get(leg_direction, leg, c, C, d);
-                    rotate3(r, d, dir[k]);
-                    unit3(dir[k], dir[k]);
-                    leg_get(plane_leg, leg, c, C, pl);
-                    rotate3(r, pl, pw[k]);
-                    /* wrist_from_scalars: the tip on the leg direction, the wrist by two
-                     * spheres */
-                    double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
-                    double limb = up + di;
-                    limb *= s[2];
-                    leg_get(shoulder, leg, c, C, top[k]);
-                    for (int i = 0; i < 3; i++)
-                        tip[k][i] = top[k][i] + limb * dir[k][i];
-                    r1[k] = up * s[0];
-                    r2[k] = di * s[1];
                     for (int i = 0; i < 3; i++) {
-                        tops[i][k] = top[k][i];
-                        tips[i][k] = tip[k][i];
-                        planes[i][k] = pw[k][i];
+                        tops[i][k] = LEG(shoulder, i, leg, c, C);
+                        tips[i][k] = LEG(ext, i, leg, c, C);
+                        planes[i][k] = LEG(plane_w, i, leg, c, C);
+                        dir[k][i] = LEG(wrist, i, leg, c, C);
                     }
+                    r1[k] = LEG(foot, 0, leg, c, C);
+                    r2[k] = LEG(foot, 1, leg, c, C);
                 }
                 two_sphere2(tops, tips, r1, r2, planes, wrists, met);
                 for (int k = 0; k < n; k++) {
                     const Py_ssize_t c = c2 + k;
-                    double w[3] = {wrists[0][k], wrists[1][k], wrists[2][k]}, ft[3], sf[3];
+                    double w[3], top[3], tip[3], pw[3], ft[3], sf[3];
+                    for (int i = 0; i < 3; i++) {
+                        w[i] = wrists[i][k];
+                        top[i] = tops[i][k];
+                        tip[i] = tips[i][k];
+                        pw[i] = planes[i][k];
+                    }
                     if (changing[c]) /* its wrist plane is a blend */
-                        blended_wrist(top[k], dir[k], pw[k], w);
-                    leg_put(plane_w, leg, c, C, pw[k]);
+                        blended_wrist(top, dir[k], pw, w);
                     leg_put(wrist, leg, c, C, w);
-                    leg_put(ext, leg, c, C, tip[k]);
-                    leg_put(moved, leg, c, C, tip[k]);
                     for (int i = 0; i < 3; i++)
-                        ft[i] = tip[k][i] - w[i];
+                        ft[i] = tip[i] - w[i];
                     stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
                     leg_put(foot, leg, c, C, sf);
                     /* the time to the foot's next touchdown, at the character's rate */
