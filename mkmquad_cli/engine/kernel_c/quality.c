@@ -67,10 +67,39 @@ static inline double second_difference2(double now[3][4], double before[3][4],
 }
 
 /* Character c's figures (tips (F, 3, 4, C), legs (4, C)) over all frames and its windows. */
-/* quality.CONTACT_LEGLEN and SKATE_LEGLEN_PER_FRAME (from Python) */
+/* quality.CONTACT_LEGLEN and SKATE_LEGLEN_PER_FRAME (from Python), and the skate limit's
+ * square widened both ways by far more than rounding (see `moved`) */
 typedef struct {
-    double contact, skate;
+    double contact, skate, skate2_below, skate2_above;
 } Limits;
+
+/* The largest slide of frame i that can change a figure: the least of the character's
+ * figure so far and its windows' that hold frame i (a NaN figure no slide changes). */
+static inline double slide_bar(const double *whole, Py_ssize_t c, Py_ssize_t C,
+                               const double *part, const char *windows, Py_ssize_t i,
+                               Py_ssize_t t0, Py_ssize_t t1, Py_ssize_t T)
+{
+    double bar = AT2(whole, SLIDE, c, C);
+    bar = bar == bar ? bar : INFINITY;
+    for (Py_ssize_t t = t0; t < t1; t++) {
+        double w = AT2(part, SLIDE, t, T);
+        if (windows[i * T + t] && w == w && w < bar)
+            bar = w;
+    }
+    return bar;
+}
+
+/* hypot(dx, dz) > skate, exactly: the plain square decides where it is clearly on one side
+ * (its error is ~1e-16 of it), hypot itself (libm's, as numpy's) near the limit. */
+static inline int moved(double dx, double dz, const Limits *lim)
+{
+    double s2 = dx * dx + dz * dz;
+    if (s2 > lim->skate2_above)
+        return 1;
+    if (s2 < lim->skate2_below)
+        return 0;
+    return hypot(dx, dz) > lim->skate;
+}
 
 static void character(const double *tips, const double *legs, const Terrain *ground,
                       const Limits *lim, Py_ssize_t f, double dt, Py_ssize_t c, Py_ssize_t C,
@@ -88,6 +117,10 @@ static void character(const double *tips, const double *legs, const Terrain *gro
     for (Py_ssize_t i = 0; i < f; i++) {
         double(*now)[4] = p[i % 3], (*before)[4] = p[(i + 2) % 3], (*first)[4] = p[(i + 1) % 3];
         double slide = 0.0, skating = 0.0, lowest = 0.0;
+        /* a foot's slide clearly under the bar cannot change a figure: its hypot is skipped
+         * (and the frame's worst foot still gives the same figures) */
+        double bar = slide_bar(whole, c, C, part, windows, i, t0, t1, T);
+        double bar2 = bar * bar * (1.0 - 1e-9);
         for (int j = 0; j < 4; j++) {
             double leg = AT2(legs, j, c, C);
             const double *tip = &tips[(i * 12 + j) * C + c]; /* x; y, z 4 C and 8 C on */
@@ -101,11 +134,11 @@ static void character(const double *tips, const double *legs, const Terrain *gro
                 anchor[0][j] = now[0][j];
                 anchor[1][j] = now[2][j];
             }
-            slide = np_maximum(slide, down ? hypot(now[0][j] - anchor[0][j],
-                                                   now[2][j] - anchor[1][j]) : 0.0);
+            double dx = now[0][j] - anchor[0][j], dz = now[2][j] - anchor[1][j];
+            if (down && !(dx * dx + dz * dz < bar2))
+                slide = np_maximum(slide, hypot(dx, dz));
             if (i >= 1 && down && down_before[j]
-                && hypot(now[0][j] - before[0][j], now[2][j] - before[2][j])
-                       > lim->skate)
+                && moved(now[0][j] - before[0][j], now[2][j] - before[2][j], lim))
                 skating += 1.0;
             down_before[j] = down;
         }
@@ -134,6 +167,8 @@ PyObject *k_quality(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "O!nnnd(dd)O!", &PyTuple_Type, &arrays, &f, &C, &T, &dt,
                           &lim.contact, &lim.skate, &PyTuple_Type, &spec))
         return NULL;
+    lim.skate2_below = lim.skate * lim.skate * (1.0 - 1e-9);
+    lim.skate2_above = lim.skate * lim.skate * (1.0 + 1e-9);
     Views v = {.n = 0, .stage = "quality"};
     Terrain ground;
     if (f < 0 || C < 0 || T < 0 || PyTuple_Size(arrays) != 6) {

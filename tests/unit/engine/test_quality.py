@@ -210,3 +210,26 @@ def test_a_wrong_call_of_the_compiled_pass_is_an_exception():
         k.quality(ok[:4] + (np.zeros((4, 2), np.float32),) + ok[5:], 5, 2, 0, 0.1, lim, spec)
     with pytest.raises(ValueError):
         k.quality(ok[:2] + (np.array([0, 2, 1]),) + ok[3:], 5, 2, 0, 0.1, lim, spec)  # falling
+
+
+@needs_kernel
+def test_the_compiled_pass_decides_the_skate_limit_and_the_largest_slide_as_numpy():
+    """Feet moving within 1e-15 of the skate limit per frame, and slides that tie (the
+    compiled pass skips the roots it can decide without: the same bits)."""
+    rng = np.random.default_rng(7)
+    f, c = 50, 40
+    legs = rng.uniform(0.4, 1.2, (4, c))
+    step = legs * 0.001 * (1 + rng.choice([-2e-15, -1e-16, 0.0, 1e-16, 2e-15], (f, 4, c)))
+    tips = np.zeros((f, 3, 4, c))
+    tips[:, 0] = np.cumsum(step, axis=0)
+    tips[:, 2] = np.where(rng.random((f, 4, c)) < 0.1, 0.0, tips[:, 0] * 0.0)
+    tips[::7, 1] = 0.5  # lifted now and then: new down runs
+    tips[:, 0, :, ::5] = np.round(tips[:, 0, :, ::5], 4)  # repeated slides (ties)
+    chars = np.arange(0, c, 3)
+    windows = rng.random((f, len(chars))) < 0.7
+    a = crowd_figures(tips, legs, Flat(), 1 / 60, chars, windows, kernel=engine_kernel.load())
+    b = crowd_figures(tips, legs, Flat(), 1 / 60, chars, windows, kernel=None)
+    assert 0 < a[0]["skating_frames"].sum() < 4 * (f - 1) * c
+    for x, y in zip(a, b, strict=True):
+        for k in x:
+            np.testing.assert_array_equal(x[k], y[k], err_msg=k)
