@@ -131,11 +131,12 @@ def test_motion_points_carries_topology():
     assert pts.fps == pytest.approx(60, rel=1e-5)
 
 
-def test_both_kernels_agree_on_positions_and_rotations():
+def test_both_kernels_agree_on_positions_and_rotations(kernel):
     from mkmquad_cli.core.kinematics import _compiled, forward_kinematics_frames
 
-    if _compiled() is None:
-        pytest.skip("the compiled FK kernel _mkmquad_fk is not built here")
+    if kernel == "numpy":
+        pytest.skip("compares both kernels itself: it runs under the compiled param")
+    assert _compiled() is not None  # the fixture skipped the compiled param where not built
     m = read_bvh(DOG_SAMPLE)
     asked = [4, 0, 4, 2]  # unsorted, one twice
     pc, rc = forward_kinematics_frames(m.skeleton, m.values, asked, kernel="c")
