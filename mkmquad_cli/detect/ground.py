@@ -149,8 +149,7 @@ def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str
     for k, own, r in zip(present, blocks, rows, strict=True):
         means[k] = r.mean(axis=0)
         centred[own] -= means[k]
-    evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
-    dirs = evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
+    dirs = _spread_dirs(centred, leg_length)
     # Coordinates along the measurable directions, about each foot's mean (the levels absorb
     # the offsets: a well-conditioned system however far the walk is from the origin).
     proj = centred @ dirs.T
@@ -171,7 +170,8 @@ def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str
             if not new_keep[own].any():  # meaningless): keep its better half
                 r = np.abs(resid[own] - centre)
                 new_keep[own] = r <= np.median(r)
-        if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep):
+        if new_keep.sum() < design.shape[1] + 1 or np.array_equal(new_keep, keep) or \
+                not _spreads(proj[new_keep], foot_idx[new_keep], len(feet), leg_length):
             break
         keep = new_keep
     d = len(dirs)
@@ -187,6 +187,28 @@ def _fit_plane(samples: dict[str, tuple[np.ndarray, np.ndarray]], feet: list[str
             levels[f] = fallback
     tilt = float(np.degrees(np.arctan(np.linalg.norm(slope))))
     return PlaneGround(up, axes, slope, levels, tilt)
+
+
+def _spread_dirs(centred: np.ndarray, leg_length: float) -> np.ndarray:
+    """The horizontal directions (rows) along which ``centred`` (each foot's samples about its
+    own mean) spread at least ``MIN_SPREAD_LEGLEN`` (about four standard deviations)."""
+    evals, evecs = np.linalg.eigh(centred.T @ centred / max(len(centred), 1))
+    return evecs[:, 4 * np.sqrt(np.maximum(evals, 0)) >= MIN_SPREAD_LEGLEN * leg_length].T
+
+
+def _spreads(proj: np.ndarray, foot_idx: np.ndarray, n_feet: int, leg_length: float) -> bool:
+    """Whether samples kept by the robust fit (``proj``: along the fitted directions) still
+    spread along every one of them, each foot about its own kept mean. The outlier band is
+    tight on a noiseless motion (a retargeted one): when most of a foot's samples are one
+    standing pose, the band can keep only those, and a tilt along which they do not spread is
+    then undetermined (normal equations singular to rounding, solved to any plane at all)."""
+    if not proj.shape[1]:
+        return True
+    counts = np.bincount(foot_idx, minlength=n_feet)
+    means = np.zeros((n_feet, proj.shape[1]))
+    np.add.at(means, foot_idx, proj)
+    means /= np.maximum(counts, 1)[:, None]
+    return len(_spread_dirs(proj - means[foot_idx], leg_length)) == proj.shape[1]
 
 
 def _least_squares(design: np.ndarray, h: np.ndarray) -> np.ndarray:

@@ -235,11 +235,9 @@ def test_mirrored_names_stop_the_retarget_unless_limbs_are_given(tmp):
 #: Pairs whose written BVH is right by every other measure here (sides, planted feet, speed)
 #: but whose gaits `detect`/`classify` read differently: findings for detection, not
 #: retargeting, kept as strict xfails so that a fix shows.
-DETECT_MISREADS = {
-    ("dog_D1_010", "toml_dog"): "D1_010 sits for 400 frames before it gallops; on this body the "
-                                "ground fit tilts its plane by 67 degrees and finds no steady "
-                                "stride",
-}
+#: (D1_010 onto the bundled dog was one, the ground fit tilted by 67 degrees, until the robust
+#: fit kept only samples that still spread along the tilt it fits: `detect.ground._spreads`.)
+DETECT_MISREADS: dict[tuple[str, str], str] = {}
 
 PAIRS = [pytest.param(m, t, marks=[pytest.mark.xfail(strict=True, reason=DETECT_MISREADS[m, t])]
                       if (m, t) in DETECT_MISREADS else []) for m in sorted(MOTIONS)

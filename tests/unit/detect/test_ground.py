@@ -65,3 +65,26 @@ def test_horizontal_axes_are_orthonormal_and_level():
         axes = horizontal_axes(up)
         np.testing.assert_allclose(axes @ axes.T, np.eye(2), atol=1e-12)
         np.testing.assert_allclose(axes @ up, 0.0, atol=1e-12)
+
+
+def test_feet_that_mostly_stand_still_keep_the_tilt_their_steps_measure():
+    """A noiseless standing pose for most samples, then steps with a little noise (a retargeted
+    motion: D1_010 sits for 400 frames, then gallops). The outlier band is the standing
+    samples' (rounding only), so the robust fit would keep those alone, which do not spread
+    along the walk: the tilt is then undetermined and the normal equations singular to rounding
+    (solved to any plane: 54 degrees on D1_010 onto the synthetic digitigrade body). The fit
+    keeps the last set of samples that still spreads."""
+    rng = np.random.default_rng(1)
+    slope = np.array([0.0, 0.02])
+    samples = {}
+    for j, (foot, level) in enumerate(LEVELS.items()):
+        stand = np.tile([15.0 * (j % 2), 0.0], (340, 1))
+        walk = np.stack([15.0 * (j % 2) + rng.normal(0, 20, 80), np.linspace(0, 600, 80)], axis=1)
+        across = np.concatenate([stand, walk])
+        h = across @ slope + level
+        h[340:] += rng.normal(0, 0.2, 80)
+        samples[foot] = (h, across, np.zeros(len(h)))
+    g = fit_ground_plane(samples, UP, 50.0, select=False)
+    np.testing.assert_allclose(g.slope, slope, atol=2e-3)  # (67 degrees without the rule)
+    for foot, level in LEVELS.items():
+        assert abs(g.levels[foot] - level) < 0.01, foot
