@@ -47,6 +47,13 @@ ACCEL_LEGLEN = 100.0
 #: A planted foot farther than this share of its leg's length from its shoulder or hip lifts
 #: (a step), whatever the support flag: the leg would otherwise be stretched past its length.
 STRETCH = 0.98
+#: A planted foot the motion has left this far behind (its tip this far from the footprint,
+#: leg lengths; a blend moved the support) steps to it by a planned swing, even while the
+#: motion still supports it (after MIN_STANCE_S): the body would otherwise travel away from
+#: the footprint and the girdle come down to let the leg reach. A step lands on the plan
+#: only (the motion's tip, down or touching), never by a planned landing: if the motion lifts
+#: the foot meanwhile, the step goes on as the motion's own swing.
+STEP_LEGLEN = 0.25
 #: A support that ends after lasting this long lifts the foot at once (seconds).
 MIN_STANCE_S = 0.1
 #: A swing lasts at least this long (seconds).
@@ -61,8 +68,11 @@ ASK_AFTER = 0.5
 #: A planned swing's least clearance at mid-swing (leg lengths).
 PLANNED_CLEARANCE_LEGLEN = 0.15
 
+#: (the step's gap² over leave²)
+_STEP2 = (STEP_LEGLEN / LEAVE_LEGLEN) ** 2
 #: The constants the compiled twin reads (kernel_c/contacts.c), in its order.
-_KERNEL_CONSTANTS = (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S, LAND_MAX_S)
+_KERNEL_CONSTANTS = (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S, LAND_MAX_S,
+                     _STEP2)
 
 
 class FootContacts:
@@ -92,6 +102,7 @@ class FootContacts:
         self.offset = np.zeros((3,) + shape)  # a following swing's start: footprint − tip
         self.prev = np.zeros((3,) + shape)  # last frame's tips, and their heights
         self.prev_h = np.zeros(shape)
+        self.stepped = np.zeros(shape, bool)  # the swing under way is a step
         self.started = False
         # the state arrays as the compiled twin reads them (they are updated in place), and
         # its binding (made by the first compiled call: it keeps their buffers between calls)
@@ -102,7 +113,7 @@ class FootContacts:
     _STATE = ("planted", "footprint", "progress", "rate", "clear", "contact", "clear_planned",
               "leave2", "stretch2", "landing", "land_from", "land_v", "land_u", "land_rate",
               "prev_stance", "down_s", "prev_tip", "accel", "planned", "offset", "prev",
-              "prev_h")
+              "prev_h", "stepped")
 
     def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
                swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray,
@@ -154,6 +165,14 @@ class FootContacts:
         lifting |= settled
         lifting &= planted
         lifting &= np.logical_not(stance, out=ws("up", shape, bool))
+        # ... or, still supported, the motion has left it STEP_LEGLEN behind: a planned step
+        # stepping = planted & stance & down_s ≥ MIN_STANCE_S & gap² > leave² (STEP/LEAVE)²
+        behind = np.multiply(self.leave2, _STEP2, out=ws("behind", shape))
+        stepping = np.greater(gap, behind, out=ws("stepping", shape, bool))
+        stepping &= np.greater_equal(self.down_s, MIN_STANCE_S, out=settled)
+        stepping &= stance
+        stepping &= planted
+        lifting |= stepping
         if shoulder is not None:  # a leg stretched to its length steps, whatever the flag
             reach = np.subtract(self.footprint, shoulder, out=ws("reach", ext.shape))
             np.multiply(reach, reach, out=reach)
@@ -166,6 +185,8 @@ class FootContacts:
             np.copyto(s, 0.0, where=lifting)
             r = np.maximum(swing_s, MIN_SWING_S, out=ws("swing_s", shape))
             np.copyto(self.planned, np.broadcast_to(changing, shape), where=lifting)
+            self.planned |= stepping
+            np.copyto(self.stepped, stepping, where=lifting)
             if warm or count(self.planned):
                 self._stretch(ws.sub("stretch"), dt, ext, tip_v, r)
             np.divide(1.0, r, out=r)
@@ -208,6 +229,7 @@ class FootContacts:
         late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
         late &= self.planned
         late &= free
+        late &= np.logical_not(self.stepped, out=ws("not_step", shape, bool))
         ask |= late
         ask &= np.logical_not(touch, out=ws("not_touch", shape, bool))
         if warm:  # nothing to land yet: the branch runs on an empty mask

@@ -13,7 +13,7 @@
  *   shoulder    (3, 4, C) or None (no stretched-leg rule)
  *   tip_ground  (4, C) out: the terrain under every tip
  * constants contacts.py's (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S,
- * LAND_MAX_S), binding one from `binding()` (kernel.h) that keeps the buffers for the next
+ * LAND_MAX_S, _STEP2), binding one from `binding()` (kernel.h) that keeps the buffers for the next
  * call. Returns None; the caller returns FootContacts.planted. */
 #include "kernel.h"
 
@@ -29,6 +29,7 @@ typedef struct {
     const double *accel;
     char *planned;
     double *offset, *prev, *prev_h;
+    char *stepped;
     /* inputs and outputs of the call */
     double *ext, *tip_ground;
     const char *stance, *changing;
@@ -36,7 +37,7 @@ typedef struct {
     Py_ssize_t C, N; /* characters, and N = 4 C (the stride of a (3, 4, C) component) */
     double dt, dt_v; /* the step, and max(dt, 1e-9) (the velocities' divisor) */
     int started;
-    double min_stance, min_swing, rise, land_at, ask_after, land_min, land_max;
+    double min_stance, min_swing, rise, land_at, ask_after, land_min, land_max, step2;
     Terrain T;
 } Feet;
 
@@ -55,7 +56,8 @@ INLINE double min_jerk(double s)
 
 /* Whether the planted foot k lifts this frame (the motion's tip ext, its height clear_m over
  * the root's terrain): its support ended after MIN_STANCE_S or its tip left the ground, or its
- * leg is stretched. */
+ * leg is stretched (1); or, still supported, the motion has left it STEP_LEGLEN behind (2: a
+ * planned step). */
 INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
 {
     const Py_ssize_t N = f->N;
@@ -72,13 +74,15 @@ INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
         d2 += r[2];
         stretched = d2 > f->stretch2[k];
     }
-    if (stretched || f->stance[k])
-        return stretched;
-    int lifting = clear_m > f->contact[k];
     double gap = ext[k] - fp[k];
     gap *= gap;
     double gap_z = ext[2 * N + k] - fp[2 * N + k];
     gap += gap_z * gap_z;
+    if (f->stance[k] && f->down_s[k] >= f->min_stance && gap > f->leave2[k] * f->step2)
+        return 2;
+    if (stretched || f->stance[k])
+        return stretched;
+    int lifting = clear_m > f->contact[k];
     lifting |= gap > f->leave2[k];
     lifting |= f->down_s[k] >= f->min_stance && f->prev_stance[k];
     return lifting;
@@ -100,14 +104,16 @@ INLINE double stretch(const Feet *f, Py_ssize_t k, const double tip_v[3], double
     return np_maximum(duration, d);
 }
 
-/* The lift-off of foot k (of character c): its swing's progress, rate, kind and start gap. */
+/* The lift-off of foot k (of character c): its swing's progress, rate, kind (planned during a
+ * change or for a step) and start gap. */
 INLINE void begin_swing(Feet *f, Py_ssize_t k, Py_ssize_t c, const double tip_v[3],
-                        double clear_m)
+                        double clear_m, int step)
 {
     const Py_ssize_t N = f->N;
     f->progress[k] = 0.0;
     double r = np_maximum(f->swing_s[k], f->min_swing);
-    f->planned[k] = f->changing[c];
+    f->planned[k] = f->changing[c] || step;
+    f->stepped[k] = (char)step;
     if (f->planned[k])
         r = stretch(f, k, tip_v, r);
     f->rate[k] = 1.0 / r;
@@ -254,11 +260,12 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         f->prev_tip[i * N + k] = ext[i * N + k];
     }
     if (f->planted[k]) {
-        if (!lifts(f, k, clear_m)) { /* (a planted foot neither touches nor lands) */
+        const int lifting = lifts(f, k, clear_m);
+        if (!lifting) { /* (a planted foot neither touches nor lands) */
             stay(f, k, stance);
             return;
         }
-        begin_swing(f, k, c, tip_v, clear_m);
+        begin_swing(f, k, c, tip_v, clear_m, lifting == 2);
     }
     /* swinging */
     const int free = !f->landing[k]; /* swinging on the plan, not landing */
@@ -279,7 +286,7 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     int touch = (clear_m <= contact || stance) && s >= 1.0 - 1e-9 && height <= contact && free;
     /* the motion puts down a foot its plan cannot land now, or a planned swing is late */
     int ask = free && stance && !f->planned[k] && s >= f->ask_after;
-    ask |= s >= f->land_at && f->planned[k] && free;
+    ask |= s >= f->land_at && f->planned[k] && free && !f->stepped[k]; /* (a step: on plan) */
     if (ask && !touch)
         begin_landing(f, k, height);
     touch |= f->land_u[k] >= 1.0 - 1e-9 && f->landing[k]; /* landings that are over */
@@ -316,7 +323,7 @@ CLONES static void feet_all(Feet *f)
 }
 
 /* the state's arrays, then the call's (their first item) */
-#define STATE_ITEMS 22
+#define STATE_ITEMS 23
 #define ITEMS (STATE_ITEMS + 7)
 
 /* The state's arrays into f (the order of FootContacts._STATE); 0 with an error set. */
@@ -348,6 +355,7 @@ static int state_of(Views *v, PyObject *state, Feet *f)
     GET(offset, 19, 'd', n3, 1)
     GET(prev, 20, 'd', n3, 1)
     GET(prev_h, 21, 'd', n, 1)
+    GET(stepped, 22, '?', n, 1)
 #undef GET
     return 1;
 }
@@ -375,9 +383,9 @@ PyObject *k_contacts(PyObject *self, PyObject *args)
     PyObject *arrays, *spec, *binding = NULL;
     Feet f;
     memset(&f, 0, sizeof f);
-    if (!PyArg_ParseTuple(args, "O!dpO(ddddddd)|O", &PyTuple_Type, &arrays, &f.dt, &f.started,
+    if (!PyArg_ParseTuple(args, "O!dpO(dddddddd)|O", &PyTuple_Type, &arrays, &f.dt, &f.started,
                           &spec, &f.min_stance, &f.min_swing, &f.rise, &f.land_at,
-                          &f.ask_after, &f.land_min, &f.land_max, &binding))
+                          &f.ask_after, &f.land_min, &f.land_max, &f.step2, &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != ITEMS) {
         PyErr_Format(PyExc_TypeError, "engine kernel contacts: a tuple of %d arrays, not %zd",

@@ -12,7 +12,7 @@ from engine_twins import Twins, needs_kernel, terrains
 
 from mkmquad_cli.core.workspace import Workspace
 from mkmquad_cli.engine import kernel
-from mkmquad_cli.engine.contacts import MIN_STANCE_S, FootContacts
+from mkmquad_cli.engine.contacts import _KERNEL_CONSTANTS, _STEP2, MIN_STANCE_S, FootContacts
 
 pytestmark = needs_kernel
 DT = 1.0 / 60.0
@@ -26,12 +26,18 @@ def assert_same(fc: FootContacts, fn: FootContacts, what: str) -> None:
     assert fc.started == fn.started
 
 
+def far_step(fn: FootContacts, ext) -> np.ndarray:
+    """The feet the motion has left STEP_LEGLEN behind (before the update)."""
+    gap = (ext[0] - fn.footprint[0]) ** 2 + (ext[2] - fn.footprint[2]) ** 2
+    return gap > fn.leave2 * _STEP2
+
+
 class Events:
     """What the numpy side's feet did at each call (counted over a run)."""
 
-    KINDS = ("lift high", "lift far", "lift settled", "lift stretched", "planned swing",
+    KINDS = ("lift high", "lift far", "lift settled", "lift stretched", "step", "planned swing",
              "following swing", "planned landing", "following landing", "landing over",
-             "touchdown on the plan", "first frame")
+             "touchdown on the plan", "step on the plan", "first frame")
 
     def __init__(self):
         self.n = dict.fromkeys(self.KINDS, 0)
@@ -45,6 +51,8 @@ class Events:
         far = (ext[0] - fn.footprint[0]) ** 2 + (ext[2] - fn.footprint[2]) ** 2 > fn.leave2
         settled = (fn.down_s >= MIN_STANCE_S) & fn.prev_stance
         stretched = ((fn.footprint - shoulder) ** 2).sum(axis=0) > fn.stretch2
+        behind = far_step(fn, ext) & (fn.down_s >= MIN_STANCE_S)
+        stepped = fn.stepped.copy()
         out = update(*args)
         lifted = planted & ~fn.planted
         up = lifted & ~stance
@@ -52,7 +60,8 @@ class Events:
         n["lift high"] += np.sum(up & high)
         n["lift far"] += np.sum(up & far & ~high)
         n["lift settled"] += np.sum(up & settled & ~high & ~far)
-        n["lift stretched"] += np.sum(lifted & stretched & stance)  # no other rule lifts these
+        n["lift stretched"] += np.sum(lifted & stretched & stance & ~behind)
+        n["step"] += np.sum(lifted & stance & behind)
         n["planned swing"] += np.sum(lifted & fn.planned)
         n["following swing"] += np.sum(lifted & ~fn.planned)
         begun = ~landing & fn.landing
@@ -64,6 +73,7 @@ class Events:
         else:
             n["landing over"] += np.sum(down & landing)
             n["touchdown on the plan"] += np.sum(down & ~landing)
+            n["step on the plan"] += np.sum(down & stepped)
         return out
 
 
@@ -134,7 +144,7 @@ def test_a_wrong_call_is_a_python_error():
     spec, k = kernel.terrain_spec(terrains()["flat"]), kernel.load()
     arrays = fc._state + (np.zeros((3, 4, c)), np.zeros((4, c), bool), np.zeros((4, c)),
                           np.zeros(c), np.zeros(c, bool), None, np.zeros((4, c)))
-    rest = (DT, False, spec, (0.1, 0.15, 0.15, 0.7, 0.5, 0.1, 0.25))
+    rest = (DT, False, spec, _KERNEL_CONSTANTS)
     binding = k.binding()
     k.contacts(arrays, *rest)
     k.contacts(arrays, *rest, binding)
@@ -184,5 +194,6 @@ def test_the_compiled_contacts_step_the_crowd_as_numpy(name, count, actions):
     n = _compared_run(count, name, actions, 160, seed=count)
     if count == 1:  # (its one motion changes, or not)
         assert n["first frame"] and n["touchdown on the plan"] and n["landing over"], n
-    else:  # every branch but the stretched leg (the hand-made inputs reach it)
-        assert all(v for kind, v in n.items() if kind != "lift stretched"), n
+    else:  # every branch but the stretched leg and the far tip (the hand-made inputs reach
+        # them; a step takes most of the far ones while the motion still supports the foot)
+        assert all(v for kind, v in n.items() if kind not in ("lift stretched", "lift far")), n
