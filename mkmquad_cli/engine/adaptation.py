@@ -278,17 +278,24 @@ class Adaptation:
         lengths/s at its knees)."""
         c = self.contacts
         shape = planted.shape
-        # β = where(planted, m(down_s / FOOT_EASE_S), 1 − m(progress / FOOT_RELEASE)),
-        # m the smoothstep 3u² − 2u³ of u clipped to 0…1
+        # β = where(planted, m(down_s / FOOT_EASE_S), min(1 − m(progress / FOOT_RELEASE),
+        # m(down_s / FOOT_EASE_S))), m the smoothstep 3u² − 2u³ of u clipped to 0…1: down_s
+        # counts on through the swing, so a stance shorter than FOOT_EASE_S releases from the
+        # β it reached, not from 1 (a one-frame stance jumped a dog's elbow 19.4 leg lengths/s)
         u = np.divide(c.down_s, FOOT_EASE_S, out=ws("u", shape))
-        away = np.divide(c.progress, FOOT_RELEASE, out=ws("away", shape))
-        np.copyto(u, away, where=np.logical_not(planted, out=ws("swinging", shape, bool)))
         np.clip(u, 0.0, 1.0, out=u)
         beta = np.multiply(u, -2.0, out=ws("beta", shape))
         beta += 3.0
         beta *= u
         beta *= u
-        np.subtract(1.0, beta, out=away)
+        u = np.divide(c.progress, FOOT_RELEASE, out=u)
+        np.clip(u, 0.0, 1.0, out=u)
+        away = np.multiply(u, -2.0, out=ws("away", shape))
+        away += 3.0
+        away *= u
+        away *= u
+        np.subtract(1.0, away, out=away)
+        np.minimum(away, beta, out=away)
         np.copyto(beta, away, where=np.logical_not(planted, out=ws("swinging", shape, bool)))
         shift = np.subtract(stance_foot, motion_foot, out=ws("shift", stance_foot.shape))
         apply(np.multiply, shift, beta, shift)

@@ -568,17 +568,24 @@ enum {
     A_LAND_U, A_PATTERN, A_DOWN_S, A_ELBOW, A_PHALANX, A_CLAMPED, A_N
 };
 
+/* 3u² − 2u³ of u clipped to 0…1, in numpy's order */
+INLINE double smoothstep01(double u)
+{
+    u = clip(u, 0.0, 1.0);
+    double m = u * -2.0;
+    m += 3.0;
+    m *= u;
+    m *= u;
+    return m;
+}
+
 /* Adaptation._eased_foot's weight β of a foot's stance posture: a smoothstep over FOOT_EASE_S
- * after touchdown (down_s) while planted, falling back over FOOT_RELEASE of the swing */
+ * after touchdown (down_s) while planted, falling back over FOOT_RELEASE of the swing from the
+ * β its stance reached (down_s counts on through the swing) */
 INLINE double foot_weight(int planted, double down_s, double progress)
 {
-    double u = planted ? down_s / FOOT_EASE_S : progress / FOOT_RELEASE;
-    u = clip(u, 0.0, 1.0);
-    double beta = u * -2.0;
-    beta += 3.0;
-    beta *= u;
-    beta *= u;
-    return planted ? beta : 1.0 - beta;
+    double beta = smoothstep01(down_s / FOOT_EASE_S);
+    return planted ? beta : np_minimum(1.0 - smoothstep01(progress / FOOT_RELEASE), beta);
 }
 
 /* Adaptation._lower_girdles for character c: the drop the stance legs need follows
