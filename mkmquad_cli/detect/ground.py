@@ -214,11 +214,12 @@ def _spreads(proj: np.ndarray, foot_idx: np.ndarray, n_feet: int, leg_length: fl
 def _least_squares(design: np.ndarray, h: np.ndarray) -> np.ndarray:
     """Least-squares coefficients by the normal equations (a few unknowns, thousands of rows:
     several times cheaper than the SVD of ``lstsq``, and the columns are centred); ``lstsq``
-    where they are singular (a foot without samples leaves its column empty)."""
-    try:
-        coef = np.linalg.solve(design.T @ design, design.T @ h)
+    where they are singular or nearly so (a foot without samples leaves its column empty;
+    samples that do not spread along a fitted tilt leave it undetermined: `solve` would then
+    return any tilt without raising, where ``lstsq`` leaves that direction level)."""
+    normal = design.T @ design
+    if np.linalg.cond(normal) < 1e12:
+        coef = np.linalg.solve(normal, design.T @ h)
         if np.isfinite(coef).all():
             return coef
-    except np.linalg.LinAlgError:
-        pass
     return np.linalg.lstsq(design, h, rcond=None)[0]

@@ -88,3 +88,16 @@ def test_feet_that_mostly_stand_still_keep_the_tilt_their_steps_measure():
     np.testing.assert_allclose(g.slope, slope, atol=2e-3)  # (67 degrees without the rule)
     for foot, level in LEVELS.items():
         assert abs(g.levels[foot] - level) < 0.01, foot
+
+
+def test_a_nearly_undetermined_tilt_is_solved_without_the_normal_equations():
+    """Two tilt columns that the samples barely tell apart (condition number ~1e7, ~1e14 for
+    the normal equations): `solve` on those returns a tilt 6% off without raising (the way a
+    ground fit once tilted its plane by 54°); the fit recovers the exact coefficients."""
+    from mkmquad_cli.detect.ground import _least_squares
+
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=400)
+    design = np.stack([u, u + 1e-7 * rng.normal(size=400), np.ones(400)], 1)
+    true = np.array([0.3, -0.2, 0.05])
+    np.testing.assert_allclose(_least_squares(design, design @ true), true, atol=1e-6)
