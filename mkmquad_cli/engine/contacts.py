@@ -54,6 +54,8 @@ STRETCH = 0.98
 #: only (the motion's tip, down or touching), never by a planned landing: if the motion lifts
 #: the foot meanwhile, the step goes on as the motion's own swing.
 STEP_LEGLEN = 0.25
+#: ... or will be within this time (seconds), its tip going on at its last frame's velocity.
+STEP_AHEAD_S = 0.05
 #: A support that ends after lasting this long lifts the foot at once (seconds).
 MIN_STANCE_S = 0.1
 #: A swing lasts at least this long (seconds).
@@ -72,7 +74,7 @@ PLANNED_CLEARANCE_LEGLEN = 0.15
 _STEP2 = (STEP_LEGLEN / LEAVE_LEGLEN) ** 2
 #: The constants the compiled twin reads (kernel_c/contacts.c), in its order.
 _KERNEL_CONSTANTS = (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S, LAND_MAX_S,
-                     _STEP2)
+                     _STEP2, STEP_AHEAD_S)
 
 
 class FootContacts:
@@ -165,10 +167,22 @@ class FootContacts:
         lifting |= settled
         lifting &= planted
         lifting &= np.logical_not(stance, out=ws("up", shape, bool))
-        # ... or, still supported, the motion has left it STEP_LEGLEN behind: a planned step
-        # stepping = planted & stance & down_s ≥ MIN_STANCE_S & gap² > leave² (STEP/LEAVE)²
+        # ... or, still supported, the motion has left it STEP_LEGLEN behind, or will within
+        # STEP_AHEAD_S: a planned step. ahead² = |ext + tip_v · STEP_AHEAD_S / dt − footprint|²
+        # (ground plane); stepping = planted & stance & down_s ≥ MIN_STANCE_S &
+        # max(ahead², gap²) > leave² (STEP/LEAVE)²
+        frames = STEP_AHEAD_S / max(dt, 1e-9)
+        ahead = ws("ahead", shape)
+        along = ws("along", shape)
+        for i, term in ((0, ahead), (2, along)):
+            np.multiply(tip_v[i], frames, out=term)
+            term += ext[i]
+            term -= self.footprint[i]
+            term *= term
+        ahead += along
+        np.maximum(ahead, gap, out=ahead)
         behind = np.multiply(self.leave2, _STEP2, out=ws("behind", shape))
-        stepping = np.greater(gap, behind, out=ws("stepping", shape, bool))
+        stepping = np.greater(ahead, behind, out=ws("stepping", shape, bool))
         stepping &= np.greater_equal(self.down_s, MIN_STANCE_S, out=settled)
         stepping &= stance
         stepping &= planted

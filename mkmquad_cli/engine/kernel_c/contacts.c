@@ -13,7 +13,7 @@
  *   shoulder    (3, 4, C) or None (no stretched-leg rule)
  *   tip_ground  (4, C) out: the terrain under every tip
  * constants contacts.py's (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S,
- * LAND_MAX_S, _STEP2), binding one from `binding()` (kernel.h) that keeps the buffers for the
+ * LAND_MAX_S, _STEP2, STEP_AHEAD_S), binding one from `binding()` (kernel.h) that keeps the buffers for the
  * next call. Returns None; the caller returns FootContacts.planted. */
 #include "kernel.h"
 
@@ -37,7 +37,7 @@ typedef struct {
     Py_ssize_t C, N; /* characters, and N = 4 C (the stride of a (3, 4, C) component) */
     double dt, dt_v; /* the step, and max(dt, 1e-9) (the velocities' divisor) */
     int started;
-    double min_stance, min_swing, rise, land_at, ask_after, land_min, land_max, step2;
+    double min_stance, min_swing, rise, land_at, ask_after, land_min, land_max, step2, step_ahead;
     Terrain T;
 } Feet;
 
@@ -56,9 +56,9 @@ INLINE double min_jerk(double s)
 
 /* Whether the planted foot k lifts this frame (the motion's tip ext, its height clear_m over
  * the root's terrain): its support ended after MIN_STANCE_S or its tip left the ground, or its
- * leg is stretched (1); or, still supported, the motion has left it STEP_LEGLEN behind (2: a
- * planned step). */
-INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
+ * leg is stretched (1); or, still supported, the motion has left it STEP_LEGLEN behind or will
+ * within STEP_AHEAD_S at the tip's velocity tip_v (× dt) (2: a planned step). */
+INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m, const double tip_v[3])
 {
     const Py_ssize_t N = f->N;
     const double *ext = f->ext, *fp = f->footprint;
@@ -78,8 +78,19 @@ INLINE int lifts(const Feet *f, Py_ssize_t k, double clear_m)
     gap *= gap;
     double gap_z = ext[2 * N + k] - fp[2 * N + k];
     gap += gap_z * gap_z;
-    if (f->stance[k] && f->down_s[k] >= f->min_stance && gap > f->leave2[k] * f->step2)
-        return 2;
+    if (f->stance[k] && f->down_s[k] >= f->min_stance) {
+        const double frames = f->step_ahead / f->dt_v;
+        double ahead[3];
+        for (int i = 0; i < 3; i += 2) {
+            ahead[i] = tip_v[i] * frames;
+            ahead[i] += ext[i * N + k];
+            ahead[i] -= fp[i * N + k];
+            ahead[i] *= ahead[i];
+        }
+        double a2 = ahead[0] + ahead[2];
+        if (np_maximum(a2, gap) > f->leave2[k] * f->step2)
+            return 2;
+    }
     if (stretched || f->stance[k])
         return stretched;
     int lifting = clear_m > f->contact[k];
@@ -260,7 +271,7 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         f->prev_tip[i * N + k] = ext[i * N + k];
     }
     if (f->planted[k]) {
-        const int lifting = lifts(f, k, clear_m);
+        const int lifting = lifts(f, k, clear_m, tip_v);
         if (!lifting) { /* (a planted foot neither touches nor lands) */
             stay(f, k, stance);
             return;
@@ -383,9 +394,10 @@ PyObject *k_contacts(PyObject *self, PyObject *args)
     PyObject *arrays, *spec, *binding = NULL;
     Feet f;
     memset(&f, 0, sizeof f);
-    if (!PyArg_ParseTuple(args, "O!dpO(dddddddd)|O", &PyTuple_Type, &arrays, &f.dt, &f.started,
+    if (!PyArg_ParseTuple(args, "O!dpO(ddddddddd)|O", &PyTuple_Type, &arrays, &f.dt, &f.started,
                           &spec, &f.min_stance, &f.min_swing, &f.rise, &f.land_at,
-                          &f.ask_after, &f.land_min, &f.land_max, &f.step2, &binding))
+                          &f.ask_after, &f.land_min, &f.land_max, &f.step2, &f.step_ahead,
+                          &binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != ITEMS) {
         PyErr_Format(PyExc_TypeError, "engine kernel contacts: a tuple of %d arrays, not %zd",

@@ -12,7 +12,13 @@ from engine_twins import Twins, needs_kernel, terrains
 
 from mkmquad_cli.core.workspace import Workspace
 from mkmquad_cli.engine import kernel
-from mkmquad_cli.engine.contacts import _KERNEL_CONSTANTS, _STEP2, MIN_STANCE_S, FootContacts
+from mkmquad_cli.engine.contacts import (
+    _KERNEL_CONSTANTS,
+    _STEP2,
+    MIN_STANCE_S,
+    STEP_AHEAD_S,
+    FootContacts,
+)
 
 pytestmark = needs_kernel
 DT = 1.0 / 60.0
@@ -26,10 +32,12 @@ def assert_same(fc: FootContacts, fn: FootContacts, what: str) -> None:
     assert fc.started == fn.started
 
 
-def far_step(fn: FootContacts, ext) -> np.ndarray:
-    """The feet the motion has left STEP_LEGLEN behind (before the update)."""
-    gap = (ext[0] - fn.footprint[0]) ** 2 + (ext[2] - fn.footprint[2]) ** 2
-    return gap > fn.leave2 * _STEP2
+def far_step(fn: FootContacts, ext, dt) -> np.ndarray:
+    """The feet the motion has left STEP_LEGLEN behind, or will within STEP_AHEAD_S (before
+    the update)."""
+    ahead = ext + (ext - fn.prev_tip) * (STEP_AHEAD_S / max(dt, 1e-9))
+    gap = [(p[0] - fn.footprint[0]) ** 2 + (p[2] - fn.footprint[2]) ** 2 for p in (ext, ahead)]
+    return np.maximum(*gap) > fn.leave2 * _STEP2
 
 
 class Events:
@@ -51,7 +59,7 @@ class Events:
         far = (ext[0] - fn.footprint[0]) ** 2 + (ext[2] - fn.footprint[2]) ** 2 > fn.leave2
         settled = (fn.down_s >= MIN_STANCE_S) & fn.prev_stance
         stretched = ((fn.footprint - shoulder) ** 2).sum(axis=0) > fn.stretch2
-        behind = far_step(fn, ext) & (fn.down_s >= MIN_STANCE_S)
+        behind = far_step(fn, ext, args[1]) & (fn.down_s >= MIN_STANCE_S)
         stepped = fn.stepped.copy()
         out = update(*args)
         lifted = planted & ~fn.planted
