@@ -13,8 +13,8 @@
  *   shoulder    (3, 4, C) or None (no stretched-leg rule)
  *   tip_ground  (4, C) out: the terrain under every tip
  * constants contacts.py's (MIN_STANCE_S, MIN_SWING_S, RISE, LAND_AT, ASK_AFTER, LAND_MIN_S,
- * LAND_MAX_S, _STEP2, STEP_AHEAD_S), binding one from `binding()` (kernel.h) that keeps the buffers for the
- * next call. Returns None; the caller returns FootContacts.planted. */
+ * LAND_MAX_S, _STEP2, STEP_AHEAD_S), binding one from `binding()` (kernel.h) that keeps the
+ * buffers for the next call. Returns None; the caller returns FootContacts.planted. */
 #include "kernel.h"
 
 /* FootContacts' arrays (the order of FootContacts._STATE) and the call's inputs. */
