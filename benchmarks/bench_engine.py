@@ -112,6 +112,7 @@ class Run:
         self.transitions: list = []
         self.done = 0
         self.feet = np.empty((steps, 3, 4, count))
+        self.ground = np.empty((steps, 4, count))  # the terrain under each tip (the contacts')
         self.clamped = np.empty((steps, 4, count), bool)
         self.f = 0
         self.step_s: list = []  # wall
@@ -140,6 +141,7 @@ class Run:
         self.step_cpu.append(time.process_time() - c0 - CLOCK_S)
         self.step_s.append(t1 - t0)
         self.feet[self.f - 1], self.clamped[self.f - 1] = pose.extremity, pose.clamped
+        self.ground[self.f - 1] = self.crowd.contacts.tip_ground
 
     def metrics(self, compiled: bool | None = None) -> dict:
         """`animate --metrics`'s foot figures of the recorded feet (per character and per
@@ -147,8 +149,10 @@ class Run:
         checkout whose `quality` has no choice: its own)."""
         crowd, quality = self.crowd, self.sc.k.quality
         compiled = self.compiled if compiled is None else compiled
-        kw = {} if "kernel" not in inspect.signature(quality).parameters else (
-            {} if compiled else {"kernel": None})
+        params = inspect.signature(quality).parameters
+        kw = {} if "kernel" not in params else ({} if compiled else {"kernel": None})
+        if "heights" in params:  # the terrain under the tips, as the step found it
+            kw["heights"] = self.ground[:self.f]
         return quality(self.feet[:self.f], crowd.upper + crowd.distal, self.sc.terrain, BUDGET,
                        self.clamped[:self.f], [str(i) for i in range(self.count)],
                        self.transitions, **kw)
@@ -293,6 +297,7 @@ def profile(n: int, steps: int, compiled: bool, top: int = 25) -> None:
         pose = run.crowd.step(t)
         prof.disable()
         run.feet[run.f - 1], run.clamped[run.f - 1] = pose.extremity, pose.clamped
+        run.ground[run.f - 1] = run.crowd.contacts.tip_ground
     st = pstats.Stats(prof)
     total = sum(v[2] for v in st.stats.values())
     print(f"the step: {total / steps * 1e3:.3f} ms per step under the profiler; own time, "

@@ -77,7 +77,8 @@ CHUNK = 1 << 14
 
 def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
                   chars=(), windows: np.ndarray | None = None,
-                  chunk: int = CHUNK, kernel="auto") -> tuple[dict, dict]:
+                  chunk: int = CHUNK, kernel="auto", heights: np.ndarray | None = None
+                  ) -> tuple[dict, dict]:
     """`foot_figures` of every character of a crowd at once, feet ``tips`` (F, 3, 4, C) and
     leg lengths ``legs`` (4, C), and of the windows ``windows`` (F, T) (frame masks) of the
     characters ``chars`` (T,): per figure of FIGURES an array (C,) over all frames and one
@@ -85,7 +86,11 @@ def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
     root and division by ``dt`` taken of the largest squared second difference: monotonic, so
     the same maximum), in passes over a few characters at a time (``chunk`` feet-frames).
     With the compiled engine (``kernel``: `engine.kernel.load()` by default, None for numpy)
-    and a terrain it knows, its twin (kernel_c/quality.c) computes the same bits."""
+    and a terrain it knows, its twin (kernel_c/quality.c) computes the same bits. ``heights``
+    (F, 4, C), when given, is the terrain's height under every tip (the run's own: the engine's
+    contacts know it, `FootContacts.tip_ground`), used instead of looking ``ground`` up: the
+    same figures where it is the same terrain (the caller's promise; a test checks the
+    engine's)."""
     f, c = tips.shape[0], tips.shape[-1]
     chars = np.asarray(chars, np.int64).reshape(-1)
     windows = np.zeros((f, 0), bool) if windows is None else np.asarray(windows, bool)
@@ -96,8 +101,12 @@ def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
     kernel = _kernel.load() if kernel == "auto" else kernel
     # (a module built before quality.c has no twin)
     spec = None if getattr(kernel, "quality", None) is None else _kernel.terrain_spec(ground)
+    if heights is not None:
+        heights = np.ascontiguousarray(heights, float)
+        if heights.shape != (f, 4, c):
+            raise ValueError(f"heights must be of shape {(f, 4, c)}, not {heights.shape}")
     if spec is not None:
-        return _compiled(kernel, spec, tips, legs, dt, chars, windows)
+        return _compiled(kernel, spec, tips, legs, dt, chars, windows, heights)
     order = np.argsort(chars, kind="stable")
     step = max(1, chunk // max(4 * f, 1))
     ws = Workspace()
@@ -105,35 +114,38 @@ def crowd_figures(tips: np.ndarray, legs: np.ndarray, ground, dt: float,
         b = min(a + step, c)
         mine = order[slice(*np.searchsorted(chars[order], [a, b]))]
         w, p = _pass(tips[..., a:b], legs[:, a:b], ground, dt, chars[mine] - a,
-                     windows[:, mine], ws)
+                     windows[:, mine], ws, None if heights is None else heights[..., a:b])
         for k in FIGURES:
             whole[k][a:b] = w[k]
             part[k][mine] = p[k]
     return whole, part
 
 
-def _compiled(kernel, spec, tips, legs, dt, chars, windows) -> tuple[dict, dict]:
+def _compiled(kernel, spec, tips, legs, dt, chars, windows, heights=None
+              ) -> tuple[dict, dict]:
     """`crowd_figures` by the compiled twin: the transitions sorted by character."""
     f, c = tips.shape[0], tips.shape[-1]
     order = np.argsort(chars, kind="stable")
     first = np.searchsorted(chars[order], np.arange(c + 1)).astype(np.int64)
     whole, part = np.zeros((len(FIGURES), c)), np.zeros((len(FIGURES), len(chars)))
     kernel.quality((np.ascontiguousarray(tips, float), np.ascontiguousarray(legs, float), first,
-                    np.ascontiguousarray(windows[:, order]), whole, part), f, c, len(chars),
+                    np.ascontiguousarray(windows[:, order]), whole, part)
+                   + (() if heights is None else (heights,)), f, c, len(chars),
                    float(dt), (CONTACT_LEGLEN, SKATE_LEGLEN_PER_FRAME), spec)
     out = np.empty_like(part)
     out[:, order] = part
     return dict(zip(FIGURES, whole, strict=True)), dict(zip(FIGURES, out, strict=True))
 
 
-def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace) -> tuple[dict, dict]:
+def _pass(tips, legs, ground, dt, chars, windows, ws: Workspace, heights=None
+          ) -> tuple[dict, dict]:
     """`crowd_figures` of a few characters (tips (F, 3, 4, n)) and of their windows: each
     figure per frame and foot, its worst foot per frame, then over the frames."""
     f, n = tips.shape[0], tips.shape[-1]
     shape, legs = (f, 4, n), np.ascontiguousarray(legs)
     p = np.divide(tips, legs, out=ws("p", tips.shape))  # leg lengths
-    h = np.subtract(tips[:, 1], ground(tips[:, 0], tips[:, 2], ws.sub("ground")),
-                    out=ws("h", shape))
+    under = ground(tips[:, 0], tips[:, 2], ws.sub("ground")) if heights is None else heights
+    h = np.subtract(tips[:, 1], under, out=ws("h", shape))
     h /= legs
     down = np.less_equal(h, CONTACT_LEGLEN, out=ws("down", shape, bool))
     # the first frame of the current down run, per frame and foot, and the tip there (x and z:
@@ -198,12 +210,14 @@ def _report(slide, skating, pop, penetration, clamped) -> dict:
 
 
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
-            names, transitions=(), settle_s: float = 0.5, kernel="auto") -> dict:
+            names, transitions=(), settle_s: float = 0.5, kernel="auto",
+            heights: np.ndarray | None = None) -> dict:
     """Per character (tips (F, 3, 4, C), legs (4, C), clamped (F, 4, C)) the figures over the
     whole run and over each of its transitions (from the command to the end of the change
     plus ``settle_s``); ``worst`` over everything. One pass over the crowd (`crowd_figures`,
     compiled or, with ``kernel=None``, numpy): the figures of `foot_figures` character by
-    character."""
+    character. ``heights`` (F, 4, C): the terrain under every tip, if the caller has it
+    (`crowd_figures`)."""
     f = tips.shape[0]
     t = np.arange(f) * dt
     out = {"contact_leglen": CONTACT_LEGLEN, "skate_leglen_per_frame": SKATE_LEGLEN_PER_FRAME,
@@ -220,7 +234,8 @@ def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.n
     ends = [tr["switch_s"] + tr["blend_s"] + settle_s for tr in trs]
     windows = ((t[:, None] >= np.array([tr["at_s"] for tr in trs], float) - 1e-9)
                & (t[:, None] <= np.array(ends, float) + 1e-9))  # (F, T)
-    whole, part = crowd_figures(tips, legs, ground, dt, chars, windows, kernel=kernel)
+    whole, part = crowd_figures(tips, legs, ground, dt, chars, windows, kernel=kernel,
+                                heights=heights)
     per_frame = clamped.sum(axis=1)  # (F, C) legs clamped
     whole["clamped_frames"] = per_frame.sum(axis=0)
     part["clamped_frames"] = (per_frame[:, chars] * windows).sum(axis=0)

@@ -102,7 +102,7 @@ static inline int moved(double dx, double dz, const Limits *lim)
 }
 
 static void character(const double *tips, const double *legs, const Terrain *ground,
-                      const Limits *lim, Py_ssize_t f, double dt, Py_ssize_t c, Py_ssize_t C,
+                      const double *heights, const Limits *lim, Py_ssize_t f, double dt, Py_ssize_t c, Py_ssize_t C,
                       double *whole, double *part, const char *windows, Py_ssize_t t0,
                       Py_ssize_t t1, Py_ssize_t T)
 {
@@ -126,7 +126,10 @@ static void character(const double *tips, const double *legs, const Terrain *gro
             const double *tip = &tips[(i * 12 + j) * C + c]; /* x; y, z 4 C and 8 C on */
             for (int k = 0; k < 3; k++)
                 now[k][j] = tip[k * 4 * C] / leg;
-            double h = tip[4 * C] - terrain_at(ground, tip[0], tip[8 * C]);
+            /* the terrain under the tip: given (the run's own), or looked up */
+            double under = heights != NULL ? heights[(i * 4 + j) * C + c]
+                                           : terrain_at(ground, tip[0], tip[8 * C]);
+            double h = tip[4 * C] - under;
             h /= leg;
             lowest = j == 0 ? h : np_minimum(lowest, h);
             int down = h <= lim->contact;
@@ -152,11 +155,11 @@ static void character(const double *tips, const double *legs, const Terrain *gro
         finish(part, t, T, dt);
 }
 
-/* quality((tips, legs, first, windows, whole, part), F, C, T, dt, (contact, skate),
- * terrain_spec): tips
- * (F, 3, 4, C), legs (4, C), the transitions sorted by character (character c's are
- * first[c] … first[c + 1] - 1, first (C + 1,)), their frame masks windows (F, T); writes
- * whole (4, C) and part (4, T), FIGURES' rows. */
+/* quality((tips, legs, first, windows, whole, part[, heights]), F, C, T, dt, (contact, skate),
+ * terrain_spec): tips (F, 3, 4, C), legs (4, C), the transitions sorted by character
+ * (character c's are first[c] … first[c + 1] - 1, first (C + 1,)), their frame masks windows
+ * (F, T), and optionally the terrain's height under every tip (F, 4, C; else the terrain is
+ * looked up); writes whole (4, C) and part (4, T), FIGURES' rows. */
 PyObject *k_quality(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -171,8 +174,9 @@ PyObject *k_quality(PyObject *self, PyObject *args)
     lim.skate2_above = lim.skate * lim.skate * (1.0 + 1e-9);
     Views v = {.n = 0, .stage = "quality"};
     Terrain ground;
-    if (f < 0 || C < 0 || T < 0 || PyTuple_Size(arrays) != 6) {
-        PyErr_SetString(PyExc_ValueError, "engine kernel quality: 6 arrays and sizes >= 0");
+    Py_ssize_t n_arrays = PyTuple_Size(arrays);
+    if (f < 0 || C < 0 || T < 0 || (n_arrays != 6 && n_arrays != 7)) {
+        PyErr_SetString(PyExc_ValueError, "engine kernel quality: 6 or 7 arrays and sizes >= 0");
         return NULL;
     }
     VIEW(tips, const double, &v, arrays, 0, 'd', f * 12 * C, 0);
@@ -181,6 +185,9 @@ PyObject *k_quality(PyObject *self, PyObject *args)
     VIEW(windows, const char, &v, arrays, 3, '?', f * T, 0);
     VIEW(whole, double, &v, arrays, 4, 'd', FIGURES * C, 1);
     VIEW(part, double, &v, arrays, 5, 'd', FIGURES * T, 1);
+    const double *heights = NULL; /* (F, 4, C): the terrain under each tip, when given */
+    if (n_arrays == 7 && (heights = view(&v, arrays, 6, 'd', f * 4 * C, 0)) == NULL)
+        goto fail;
     if (!terrain_of(&v, spec, &ground))
         goto fail;
     for (Py_ssize_t c = 0; c < C; c++)
@@ -191,7 +198,7 @@ PyObject *k_quality(PyObject *self, PyObject *args)
         }
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c = 0; c < C; c++)
-        character(tips, legs, &ground, &lim, f, dt, c, C, whole, part, windows, first[c],
+        character(tips, legs, &ground, heights, &lim, f, dt, c, C, whole, part, windows, first[c],
                   first[c + 1], T);
     Py_END_ALLOW_THREADS
     views_release(&v);

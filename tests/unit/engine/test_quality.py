@@ -83,6 +83,45 @@ def crowd_runs():
     return runs
 
 
+@pytest.fixture(scope="module")
+def grounds():
+    """Per terrain kind: the benchmark's scene stepped compiled, its tips and the terrain under
+    them as the step's contacts found it (`FootContacts.tip_ground`), 150 steps."""
+    runs = {}
+    for kind in ("heightmap", "slope", "flat"):
+        tw = Twins(30, kind, seed=4)
+        tips, under = [], []
+        for _ in range(150):
+            tips.append(tw.step()[0].extremity)
+            under.append(tw.c.contacts.tip_ground.copy())
+        runs[kind] = np.stack(tips), np.stack(under), tw.c
+    return runs
+
+
+@pytest.mark.parametrize("kernel", PASSES)
+@pytest.mark.parametrize("kind", ["heightmap", "slope", "flat"])
+def test_the_runs_own_heights_under_the_tips_give_the_same_figures(grounds, kind, kernel):
+    """The step's contacts know the terrain under every tip: it is the terrain looked up at the
+    tips the step outputs (the same bits), so figures from it are the figures."""
+    tips, under, crowd = grounds[kind]
+    np.testing.assert_array_equal(under, crowd.terrain(tips[:, 0], tips[:, 2]))
+    legs, names = crowd.upper + crowd.distal, [str(i) for i in range(30)]
+    clamped = np.zeros((len(tips), 4, 30), bool)
+    looked_up = quality(tips, legs, crowd.terrain, 1 / 60, clamped, names, kernel=kernel)
+    given = quality(tips, legs, crowd.terrain, 1 / 60, clamped, names, kernel=kernel,
+                    heights=under)
+    same(given, looked_up)
+    assert looked_up["worst"]["slide_leglen"] > 0  # feet were down: the figures say something
+    # given heights are what is read: with the ground a leg length lower no foot is down
+    raised = quality(tips, legs, crowd.terrain, 1 / 60, clamped, names, kernel=kernel,
+                     heights=under - legs)
+    assert raised["worst"]["penetration_leglen"] == 0.0
+    assert raised["worst"]["slide_leglen"] == 0.0 and raised["worst"]["skating_frames"] == 0
+    with pytest.raises(ValueError, match="heights must be of shape"):
+        quality(tips, legs, crowd.terrain, 1 / 60, clamped, names, kernel=kernel,
+                heights=under[1:])
+
+
 @pytest.mark.parametrize("kernel", PASSES)
 @pytest.mark.parametrize("kind", ["heightmap", "slope", "flat"])
 def test_a_crowd_through_gait_changes_has_the_per_character_figures(crowd_runs, kind, kernel):
