@@ -143,15 +143,16 @@ class Run:
         self.feet[self.f - 1], self.clamped[self.f - 1] = pose.extremity, pose.clamped
         self.ground[self.f - 1] = self.crowd.contacts.tip_ground
 
-    def metrics(self, compiled: bool | None = None) -> dict:
+    def metrics(self, compiled: bool | None = None, heights: bool = True) -> dict:
         """`animate --metrics`'s foot figures of the recorded feet (per character and per
         transition): by the compiled twin with the compiled step, else numpy's pass (a
-        checkout whose `quality` has no choice: its own)."""
+        checkout whose `quality` has no choice: its own); with ``heights``, from the terrain
+        under the tips as the step found it (where `quality` takes it)."""
         crowd, quality = self.crowd, self.sc.k.quality
         compiled = self.compiled if compiled is None else compiled
         params = inspect.signature(quality).parameters
         kw = {} if "kernel" not in params else ({} if compiled else {"kernel": None})
-        if "heights" in params:  # the terrain under the tips, as the step found it
+        if heights and "heights" in params:  # the terrain under the tips, as the step found it
             kw["heights"] = self.ground[:self.f]
         return quality(self.feet[:self.f], crowd.upper + crowd.distal, self.sc.terrain, BUDGET,
                        self.clamped[:self.f], [str(i) for i in range(self.count)],
@@ -323,6 +324,9 @@ def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
     shutil.copytree(Path(checkout) / "mkmquad_cli", tmp / "mkmquad_against")
     sys.path.insert(0, str(tmp))
     scenes = {"this": scene(kit()), "other": scene(kit("mkmquad_against"))}
+    # both trees' metrics get the same inputs: the step's terrain heights only if both take them
+    same_inputs = all("heights" in inspect.signature(sc.k.quality).parameters
+                      for sc in scenes.values())
     print(f"load average {os.getloadavg()[0]:.1f}; CPU times")
     print(f"{'chars':>6} {'this ms/step':>12} {'other ms/step':>13} {'speed-up':>8} "
           f"{'metrics ms: this compiled':>25} {'this numpy':>10} {'other':>9} "
@@ -339,7 +343,7 @@ def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
         for r in range(5):
             for who, comp in list(met) if r % 2 else list(met)[::-1]:
                 t0 = time.process_time()
-                runs[who].metrics(comp)
+                runs[who].metrics(comp, heights=same_inputs)
                 met[who, comp].append(time.process_time() - t0)
         mc, mn, mo = (float(np.median(v)) for v in met.values())
         apart = float(np.abs(runs["this"].feet - runs["other"].feet).max())
