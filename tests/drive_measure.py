@@ -132,8 +132,10 @@ def ramp_report(path: Path, hip: float, metres: float = 1.0) -> RampReport:
     up = strides[:peak + 1]  # the way up: speed rising, the duty factor must not
     for a, b in zip(up, up[1:], strict=False):
         ba, bb = a.duty_hind, b.duty_hind
+        # (by more than a frame's worth of the stride: a duty factor is counted in frames,
+        # a 21-frame gallop stride's in steps of 4.8 points)
         if a.gait == b.gait and ba is not None and bb is not None and b.speed > a.speed \
-                and bb > ba + 3.0:  # 3 points of stride (%): about a frame's worth
+                and bb > ba + 100.0 / max(b.end - b.start, 1):
             rep.duty_rises.append((a.gait, bb - ba))
     for s in strides:
         bands = LAG_BANDS.get(s.gait)

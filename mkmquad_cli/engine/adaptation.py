@@ -216,8 +216,9 @@ class Adaptation:
         # distal part follows its tip: wrist += (tip − the motion's tip).
         moved = ws("moved_tip", vec)
         moved[...] = ext
-        fps = np.take(self.bank.fps, self.motion, out=ws("fps", (shape[1],)), mode="clip")
-        fps *= np.maximum(self.rate, SWING_RATE_FLOOR, out=ws("swing_rate", (shape[1],)))
+        motion, rate = self._swing_clock(ws.sub("clock"))
+        fps = np.take(self.bank.fps, motion, out=ws("fps", (shape[1],)), mode="clip")
+        fps *= np.maximum(rate, SWING_RATE_FLOOR, out=ws("swing_rate", (shape[1],)))
         np.maximum(fps, 1e-9, out=fps)
         swing_s = apply(np.divide, legs["to_touchdown"], fps, ws("swing_s", shape))
         # the ground each foot's motion stands on, under its tip (`engine.ground`, `stance`)
@@ -284,15 +285,34 @@ class Adaptation:
         np.minimum(s[2], 1.0, out=s[2])
         return shifted
 
+    def _swing_clock(self, ws) -> tuple[np.ndarray, np.ndarray]:
+        """The motion and playback rate (C,) whose frames the legs' ``to_touchdown`` counts:
+        during a gait change's blend the incoming motion's (its supports and times to
+        touchdown are the legs', `blending`), else the character's own. (Timed by the outgoing
+        motion's rate, a dog's swing lifted in a walk-cycle switch was planned 0.23 s where
+        its motion swung 0.28 s, and landed 0.15 m short of the motion's footfall.)"""
+        c = len(self.motion)
+        blending = np.isfinite(self.blend_from, out=ws("blending", (c,), bool))
+        blending &= np.less_equal(self.blend_from, self.t, out=ws("begun", (c,), bool))
+        motion = ws("motion", (c,), np.int64)
+        motion[...] = self.motion
+        rate = ws("rate", (c,))
+        rate[...] = self.rate
+        if count(blending):
+            np.copyto(motion, self.next_motion, where=blending)
+            np.copyto(rate, self.next_rate, where=blending)
+        return motion, rate
+
     def _legs_compiled(self, root, body, shoulder, legs, stance) -> CrowdPose:
         """`_legs` by the compiled stages (engine/kernel_c/legs.c) around the contacts."""
         _, before, after, bind, contacts_ws = self._kernel_outputs or self._compiled_outputs()
         wrist, ext, foot, moved, plane_leg, swing_s, changing, _ = before
         k = self.kernel
+        clock = self._swing_clock(self._ws.sub("legs").sub("clock"))
         k.legs_before((self._leg_frame, shoulder, legs["leg_scalars"], legs["leg_direction"],
                        legs["plane_leg"], legs["to_touchdown"], self._rigid, self.upper,
-                       self.distal, self._raised_min, self.pattern, self.bank.fps, self.motion,
-                       self.rate, self.blend_from, self.extra_motion, legs["girdle_shift"],
+                       self.distal, self._raised_min, self.pattern, self.bank.fps, *clock,
+                       self.blend_from, self.extra_motion, legs["girdle_shift"],
                        self.size, self._stance_ground, self._heading, self._ground) + before,
                       self.t, bind[1])
         planted = self.contacts.update(contacts_ws, self._dt, ext, stance, swing_s,

@@ -73,8 +73,8 @@ MIN_SWING_S = 0.15
 #: The times above are for legs this long (metres: the cat's) and longer; a shorter leg's are
 #: shorter by √(leg / TIME_LEG_M) (`FootContacts.set_leg_metres`).
 TIME_LEG_M = 0.25
-#: The share of a planned swing at its start where the tip only rises, and the progress at
-#: which it begins its landing.
+#: The share of a planned swing at its start where the tip only rises, and the progress from
+#: which it lands by plan where its motion's foot is down or far from coming down (`_touch_down`).
 RISE = 0.15
 LAND_AT = 0.7
 #: A support flag that comes on before this share of a following swing is done (a flicker
@@ -453,8 +453,17 @@ class FootContacts:
         ask &= np.logical_not(self.planned, out=ws("following", shape, bool))
         ask &= np.greater_equal(s, ASK_AFTER, out=ws("half", shape, bool))
         ask &= np.less_equal(tip_v[1], 0.0, out=ws("not_rising", shape, bool))  # (no lift)
-        # A planned swing lands by plan from LAND_AT of its progress, still high.
+        # A planned swing lands by plan from LAND_AT of its progress, still high, where the
+        # motion's foot is down or is to come down more than LAND_MAX_S after the plan's end;
+        # else it swings on to the motion's footfall (landing from LAND_AT, a horse's hind
+        # hoof in a trot -> gallop change came down 0.55 m short of it and stepped again).
+        # late = s ≥ LAND_AT & (stance | swing_s > (1 − s) / max(rate, 1e-9) + land_max)
         late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
+        after = np.subtract(1.0, s, out=ws("plan_left", shape))
+        after /= np.maximum(self.rate, 1e-9, out=ws("plan_rate", shape))
+        after += self.land_max
+        later = np.greater(job.swing_s, after, out=ws("motion_later", shape, bool))
+        late &= np.logical_or(later, stance, out=later)
         late &= self.planned
         late &= free
         late &= np.logical_not(self.stepped, out=ws("not_step", shape, bool))
@@ -585,8 +594,9 @@ class FootContacts:
 
     def _skim(self, ws, dt, out, s, height, ground) -> None:
         """No skid into contact (in place on the swing tips ``out`` and their ``height``):
-        in the second half of a swing that ends on the motion's tip (following, or a step),
-        the tip keeps SKIM_CONTACTS contact heights × m(v / SKIM_LEGLEN_S) over the ground, v its
+        in the second half of a swing (they end on the motion's tip: following, a step, or
+        planned and not landing by plan; a landing's tip is `_land`'s), the tip keeps
+        SKIM_CONTACTS contact heights × m(v / SKIM_LEGLEN_S) over the ground, v its
         ground-plane speed since the last frame, m the smoothstep of it clipped to 0…1."""
         shape = s.shape
         dx = np.subtract(out[0], self.prev[0], out=ws("dx", shape))
@@ -603,8 +613,6 @@ class FootContacts:
         skim *= self.contact
         skim *= SKIM_CONTACTS
         late = np.greater_equal(s, 0.5, out=ws("late", shape, bool))
-        late &= np.logical_or(np.logical_not(self.planned, out=ws("following", shape, bool)),
-                              self.stepped, out=ws("ends", shape, bool))
         np.copyto(height, np.maximum(height, skim, out=skim), where=late)
         np.add(ground, height, out=ws("y", shape))
         np.copyto(out[1], ws("y", shape), where=late)

@@ -60,17 +60,10 @@ def _run(tmp_path, text: str, name: str = "scene"):
 #: Where a ramp's first change up is read (Fr): the issue's walk -> trot band; a graviportal's
 #: walk -> amble about the model's 0.25 (docs/locomotion.md).
 UP_BAND = {("walk", "trot"): (0.3, 0.6), ("walk", "amble"): (0.15, 0.35)}
-DOG_RAMP = ("the dog's walk -> trot reads at Fr 0.29 (the engine changes at 0.50): a loop switch "
-            "within the walk (its Fr 0.034 cycle to the 0.1 one at 4.07 s) gives its left hind an "
-            "extra 9-frame stance (touchdown 260, lift-off 269, touchdown 275), and classify reads "
-            "four strides with no gait from Fr 0.11 to 0.45, the change measured in that gap's "
-            "middle")
-
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [
-    "cat", pytest.param("dog", marks=pytest.mark.xfail(strict=True, reason=DOG_RAMP)),
-    "horse", "bear", "elephant", "sauropod"])
+    "cat", "dog", "horse", "bear", "elephant", "sauropod"])
 def test_a_speed_ramp_reads_the_models_gaits_in_order(tmp_path, name):
     spec, path = _body(tmp_path, name)
     cls, hip = spec.locomotion_class, spec.hip_height

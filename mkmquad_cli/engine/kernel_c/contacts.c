@@ -230,13 +230,13 @@ INLINE void swing_tip(const Feet *f, Py_ssize_t k, Py_ssize_t c, double s, doubl
     *height = h;
 }
 
-/* _skim: in the second half of a swing that ends on the motion's tip (following, or a step),
+/* _skim: in the second half of a swing (it ends on the motion's tip, or lands by land_tip after),
  * foot k's tip (out, at progress s, its height and the ground under it) keeps SKIM_CONTACTS
  * contact heights × the smoothstep of its ground-plane speed over SKIM_LEGLEN_S */
 INLINE void skim(const Feet *f, Py_ssize_t k, double s, double out[3], double *height,
                  double ground)
 {
-    if (!(s >= 0.5) || (f->planned[k] && !f->stepped[k]))
+    if (!(s >= 0.5))
         return;
     const Py_ssize_t N = f->N;
     double dx = out[0] - f->prev[k], dz = out[2] - f->prev[2 * N + k];
@@ -394,7 +394,11 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     touch = touch && touch_h <= contact && free;
     /* the motion puts down a foot its plan cannot land now, or a planned swing is late */
     int ask = free && stance && !f->planned[k] && s >= f->ask_after && tip_v[1] <= 0.0;
-    ask |= s >= f->land_at && f->planned[k] && free && !f->stepped[k]; /* (a step: on plan) */
+    /* (a planned swing lands by plan only where its motion's foot is down or comes down more
+     * than land_max after the plan's end; a step lands on the plan) */
+    const double after = (1.0 - s) / np_maximum(f->rate[k], 1e-9) + f->land_max[k];
+    ask |= s >= f->land_at && (f->swing_s[k] > after || stance) && f->planned[k] && free
+           && !f->stepped[k];
     ask |= s >= 1.0 - 1e-9 && f->stepped[k] && free && stance; /* a step over, its tip high */
     if (ask && !touch && f->started) /* (the first frame lands nothing: its supports touch) */
         begin_landing(f, k, height);

@@ -815,8 +815,9 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
                         ft[i] = tip[i] - w[i];
                     stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
                     leg_put(foot, leg, c, C, sf);
-                    /* the time to the foot's next touchdown, at the character's rate, no
-                     * less than SWING_RATE_FLOOR of its motion's own (adaptation.py) */
+                    /* the time to the foot's next touchdown, at the rate of the motion it
+                     * counts in (motion and rate: adaptation._swing_clock's), no less than
+                     * SWING_RATE_FLOOR of that motion's own (adaptation.py) */
                     int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
                     double rate_c = np_maximum(fps[m] * np_maximum(rate[c], 0.25), 1e-9);
                     AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;

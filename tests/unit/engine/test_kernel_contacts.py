@@ -266,11 +266,14 @@ def _compared_run(count, terrain, actions, steps, seed=0):
 @pytest.mark.parametrize("count,actions", [(1, False), (1, True), (30, True), (30, False)])
 def test_the_compiled_contacts_step_the_crowd_as_numpy(name, count, actions):
     n = _compared_run(count, name, actions, 160, seed=count)
-    if count == 1:  # (its one motion changes, or not)
-        assert n["first frame"] and n["touchdown on the plan"] and n["landing over"], n
-    else:  # every branch but the stretched leg, the far tip, the late flag and the step over
-        # with its tip high (the hand-made inputs reach them: the synthetic loops' flags end
-        # as their tips lift, and their stances stand on the ground; a step takes most of the
-        # far ones while the motion still supports the foot)
-        rare = ("lift stretched", "lift far", "lift raised", "step over, landing")
+    if count == 1:  # (its one motion changes, or not: with actions, no landing)
+        assert n["first frame"] and n["touchdown on the plan"], n
+        assert actions or n["landing over"], n
+    else:  # every branch but the stretched leg, the far tip, the late flag, the step over
+        # with its tip high and the planned landing (the hand-made inputs reach them: the
+        # synthetic loops' flags end as their tips lift, and their stances stand on the
+        # ground; a step takes most of the far ones while the motion still supports the foot;
+        # a planned swing of theirs swings on to its motion's footfall, which comes soon)
+        rare = ("lift stretched", "lift far", "lift raised", "step over, landing",
+                "planned landing")
         assert all(v for kind, v in n.items() if kind not in rare), n
