@@ -33,11 +33,13 @@ def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np
 def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarray],
             known: np.ndarray, fps: float, p: SupportParams,
             measured: np.ndarray | None = None,
-            bridge: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+            bridge: Callable[[np.ndarray], np.ndarray] | None = None,
+            glide: np.ndarray | None = None) -> np.ndarray:
     """Stance mask from normalized height (leg lengths) and speed (leg lengths/s), with the
     enter and exit speed thresholds of every frame (`speed_thresholds`); ``measured``: frames
     where the foot's extremity itself has a sample (None: all); ``bridge``: joins the parts of
-    one support split by unknown samples (`bridge_unknown`), so that it is refined as one."""
+    one support split by unknown samples (`bridge_unknown`), so that it is refined as one;
+    ``glide``: the speed along the ground (leg lengths/s; None: no `roll`)."""
     s_enter, s_exit = thresholds
     # (an unknown sample, NaN, compares False: never enters nor keeps)
     enter = (h < p.height_enter_leglen) & (s < s_enter)
@@ -50,6 +52,8 @@ def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.n
         stance = _refine(stance if bridge is None else bridge(stance), h, s, s_exit, known, p,
                          measured)
         stance = settle(stance, h, s, s_enter, known, fps, p)
+        if glide is not None:
+            stance = roll(stance, h, s, glide, thresholds, known, fps, p)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
@@ -162,6 +166,38 @@ def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray
         moving[r[~grow]] = False
         moving &= lo > limit
     return iv.cover(lo, b, n)
+
+
+def roll(stance: np.ndarray, h: np.ndarray, s: np.ndarray, glide: np.ndarray,
+         thresholds: tuple[np.ndarray, np.ndarray], known: np.ndarray, fps: float,
+         p: SupportParams) -> np.ndarray:
+    """Lift-off is where the foot leaves its footprint, not where its tip leaves its level: a
+    tip that rises while it stays in place along the ground (slower along it than
+    ``settle_speed`` of the enter speed threshold) is a foot pivoting on what is still down (a
+    digitigrade paw leaving a stand: its metapodial inclines, and the tip, a point behind the
+    toes of a toe-less skeleton, rises up to 2.5 cm in place). Each contact's end moves forward
+    over such samples that the hysteresis holds (under the exit height and speed), at most
+    ``settle_max_s``, never into the next contact."""
+    a, b = iv.runs(stance)
+    if not len(a):
+        return stance
+    n = len(stance)
+    s_enter, s_exit = thresholds
+    with np.errstate(invalid="ignore"):
+        ok = known & (h < p.height_exit_leglen) & (s < s_exit) & \
+            (glide < p.settle_speed * s_enter)
+    next_start = np.concatenate([a[1:], [n]])
+    limit = np.minimum(next_start, b + int(round(p.settle_max_s * fps)))
+    hi = b.copy()
+    moving = hi < limit
+    rid = np.arange(len(a))
+    while moving.any():  # forwards, all contacts one frame per step
+        r = rid[moving]
+        grow = ok[hi[r]]
+        hi[r[grow]] += 1
+        moving[r[~grow]] = False
+        moving &= hi < limit
+    return iv.cover(a, hi, n)
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,

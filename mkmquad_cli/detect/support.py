@@ -262,6 +262,9 @@ def detect_support(points: Points, limb_map: LimbMap,
     if all(len(v[0]) >= 3 for v in stance_samples.values()):
         ground = fit_ground_plane(stance_samples, up, mean_leg, select=False)
 
+    # Where no digits' joint is tracked (a toe-less skeleton, one marker per hoof) the lowest
+    # part of the foot is not seen, and the tip may rise while it is down (`contacts.roll`).
+    glide = _glide(vel, belt, ground, leg) if dims == 3 else speed_leg  # along the ground
     limbs: dict[str, LimbSupport] = {}
     runs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for k in LIMBS:
@@ -271,7 +274,8 @@ def detect_support(points: Points, limb_map: LimbMap,
         measured = None if complete else np.isfinite(tip[k]).all(axis=1)
         bridge = partial(bridge_unknown, known=known, tip=tip[k], leg=leg[k], p=params, fps=fps)
         stance = bridge(stance_mask(h / leg[k], speed_leg[k], thresholds, known, fps, params,
-                                measured, bridge))
+                                measured, bridge,
+                                glide[k] if roles[k].phalanx is None else None))
         stance = fill_non_steps(stance, known, tip[k], leg[k], belt, params, fps)
         names = [points.names[i] for i in foot_idx[k]]
         point = names[int(np.argmax(np.bincount(lowest[k][stance], minlength=len(names))))] \
@@ -300,6 +304,15 @@ def detect_support(points: Points, limb_map: LimbMap,
         treadmill=treadmill, warnings=warnings, point_kind=point_kind, point_basis=point_basis,
         pattern_reason=reason,
     )
+
+
+def _glide(vel: np.ndarray, belt: np.ndarray, ground: PlaneGround, leg: dict) -> dict:
+    """Each limb's lowest point's speed along the ground (relative to the belt; leg lengths/s):
+    its velocity less the part along the ground's normal."""
+    normal = ground.normal / np.linalg.norm(ground.normal)
+    v = vel - belt[:, None]  # (4, dims, F)
+    flat = v - normal[None, :, None] * np.einsum("d,ldf->lf", normal, v)[:, None, :]
+    return {k: norm(flat[j]) / leg[k] for j, k in enumerate(LIMBS)}
 
 
 def pattern_reason(pattern: str, basis: str, limbs) -> str:
