@@ -45,10 +45,11 @@ def test_named_case_within_half_a_frame_of_its_label(clip, limb, event, frame, w
 
 
 @pytest.mark.parametrize("clip,limbs", [("D1_007", "LF RF LH RH"), ("D1_001", "LF RF LH RH"),
-                                        ("D1_010", "LF RF")])
+                                        ("D1_009", "LF RF LH RH"), ("D1_010", "LF RF")])
 def test_stance_f1_at_least_097(clip, limbs):
-    """Where the target of issue 30.4 is met (docs/accuracy.md says where it is not: the hind
-    paws' heel roll at lift-off, D1_009's first step from standing)."""
+    """Where the target of issue 30.4 is met (docs/accuracy.md says where it is not: D1_010's
+    hind paws, whose gallop stances of 6-8 frames disagree with the labels by one frame at an
+    end, within the labels' own resolution)."""
     t, sup = support(clip)
     for k in limbs.split():
         lt = t["limbs"][k]
@@ -56,3 +57,18 @@ def test_stance_f1_at_least_097(clip, limbs):
         f1 = accuracy.stance_f1([tuple(iv) for iv in lt["stance"]], sup.limbs[k].stance,
                                 t["frames"], (min(events), max(events)))
         assert f1 >= 0.97, (clip, k, f1)
+
+
+#: The first lift-off of a hind paw leaving a stand or a sit (its labelled frame): the tip rises
+#: 1.5-2.5 cm in place before the paw moves (`contacts.roll`); the stance ended where it left its
+#: level, 5-13 frames early.
+FIRST_STEPS = [("D1_009", "LH", 185), ("D1_009", "RH", 165), ("D1_010", "LH", 386),
+               ("D1_010", "RH", 385)]
+
+
+@pytest.mark.parametrize("clip,limb,lift_off", FIRST_STEPS)
+def test_a_paw_leaving_a_stand_lifts_off_where_it_moves(clip, limb, lift_off):
+    t, sup = support(clip)
+    assert lift_off in t["limbs"][limb]["lift_off"]
+    ends = np.array([b for _, b in sup.limbs[limb].stance])
+    assert np.min(np.abs(ends - lift_off)) <= 2  # the labels' doubt on first steps: +-2 frames

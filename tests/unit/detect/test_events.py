@@ -150,3 +150,64 @@ def test_a_short_contact_does_not_grow_into_the_end_of_the_fall():
     stance = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams())
     # 0.0352 (frame 17) is the fall; the ground is reached between 18 (0.0087) and 19
     assert np.flatnonzero(stance)[0] >= 18
+
+
+def _leaving_a_stand(glide_in_place: float):
+    """A paw standing still (frames 0-169), whose tip then rises 0.4 -> 2 cm over 13 frames
+    (leg 44.8 cm) before it moves off (frame 183): D1_009 LH 172-185 in leg lengths. Speeds in
+    leg lengths/s: the 3-D speed (the rise) and the speed along the ground (``glide``)."""
+    n = 200
+    rng = np.random.default_rng(0)
+    h = rng.normal(0.0, 0.0003, n)
+    h[170:183] = np.linspace(0.01, 0.046, 13)
+    h[183:] = 0.055 + 0.02 * np.arange(n - 183)
+    s = np.full(n, 0.05)
+    s[170:183] = 0.2
+    s[183:] = 3.0
+    glide = np.full(n, 0.03)
+    glide[170:183] = glide_in_place
+    glide[183:] = 2.9
+    return h, s, glide
+
+
+def test_a_tip_rising_in_place_is_still_down():
+    # A toe-less paw leaving a stand: the tip rises while the digits, not in the skeleton, are
+    # down; the refinement trimmed the contact where the tip left its level (frame 30), 13
+    # frames before the paw moves (the label's toe-off: D1_009 LH 172 against 185).
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    h, s, glide = _leaving_a_stand(0.05)
+    n = len(h)
+    thresholds = (np.full(n, 0.6), np.full(n, 1.0))
+    known = np.ones(n, bool)
+    plain = stance_mask(h, s, thresholds, known, 60.0, SupportParams())
+    rolled = stance_mask(h, s, thresholds, known, 60.0, SupportParams(), glide=glide)
+    assert np.flatnonzero(plain)[-1] == 169
+    assert np.flatnonzero(rolled)[-1] == 182
+
+
+def test_a_tip_rising_as_it_moves_along_the_ground_is_lifting():
+    # The same rise, the tip moving along the ground at half the enter speed or more: lifting.
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    h, s, glide = _leaving_a_stand(0.3)
+    n = len(h)
+    thresholds = (np.full(n, 0.6), np.full(n, 1.0))
+    rolled = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams(), glide=glide)
+    assert np.flatnonzero(rolled)[-1] == 169
+
+
+def test_a_tip_rising_in_place_above_the_exit_height_is_off():
+    # In place but higher than the hysteresis holds (0.08 leg lengths): not a pivot on the toes.
+    from mkmquad_cli.detect.contacts import stance_mask
+    from mkmquad_cli.detect.params import SupportParams
+
+    h, s, glide = _leaving_a_stand(0.05)
+    h[170:183] = np.linspace(0.01, 0.13, 13)
+    n = len(h)
+    thresholds = (np.full(n, 0.6), np.full(n, 1.0))
+    rolled = stance_mask(h, s, thresholds, np.ones(n, bool), 60.0, SupportParams(), glide=glide)
+    last = np.flatnonzero(rolled)[-1]
+    assert h[last] < 0.08 <= h[last + 1]
