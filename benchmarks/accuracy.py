@@ -62,6 +62,77 @@ def stance_f1(true_ivs, found_ivs, n: int, window: tuple[int, int] | None = None
     return float(2 * (t & d).sum() / denom) if denom else 1.0
 
 
+def _mask(ivs, n: int) -> np.ndarray:
+    m = np.zeros(n, bool)
+    for a, b in ivs:
+        m[a:b] = True
+    return m
+
+
+def f1_within(true_ivs, found_ivs, n: int, window, frames: int = 1) -> float:
+    """Stance F1 with each labelled touchdown and lift-off free to move by up to ``frames``
+    towards the detection (the labels' own uncertainty): the best F1 labels within their
+    stated resolution could give. Each labelled stance is moved on its own (stances are
+    separated by swings longer than two frames); an end at the clip's edge stays."""
+    found = _mask(found_ivs, n)
+    moved = []
+    for a, b in true_ivs:
+        best = None
+        for da in range(-frames, frames + 1):
+            for db in range(-frames, frames + 1):
+                aa, bb = (a + da if a > 0 else a), (b + db if b < n else b)
+                lo, hi = max(0, min(a, aa) - 1), min(n, max(b, bb) + 1)
+                cost = int((_mask([(aa, bb)], n)[lo:hi] != found[lo:hi]).sum())
+                if best is None or cost < best[0]:
+                    best = (cost, aa, bb)
+        moved.append(best[1:])
+    return stance_f1(moved, found_ivs, n, window)
+
+
+def near_crossings(true_ivs, found_ivs, true_t, n: int, window, half: float = 0.5):
+    """The frames where detection and labels disagree, and how many of them lie within
+    ``half`` a frame of a labelled sub-frame crossing (a frame is in stance when it comes at or
+    after the touchdown crossing and before the lift-off's: a crossing moved past it by less
+    than ``half`` a frame, 8 ms at 60 fps, would turn it)."""
+    t = np.sort(np.asarray(true_t, float))
+    off = np.flatnonzero((_mask(true_ivs, n) != _mask(found_ivs, n))[window[0]:window[1]])
+    off = off + window[0]
+    near = sum(1 for f in off if len(t) and np.min(np.abs(t - f)) < half)
+    return len(off), near
+
+
+def label_rule_variants(clip: str, data: Path) -> dict[str, tuple[float, float]]:
+    """How far the hand labels' own rule (tests/data/truth/label.py, independent of mkmquad_cli)
+    moves when its arbitrary constants do: per limb, the min and max stance F1 against the
+    labels of the rule with its speed fraction at 10/15/20% of the swing's peak and its touchdown
+    band at 0.5/1/1.5 cm (the labels: 15%, 1 cm), over the window of the labelled events."""
+    import importlib.util
+    import os
+
+    os.environ.setdefault("MKMQUAD_TEST_DATA", str(data))
+    spec = importlib.util.spec_from_file_location("truth_label", TRUTH / "label.py")
+    label = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(label)
+    t = tomllib.loads((TRUTH / f"{clip}.toml").read_text())
+    n, lt = t["frames"], t["limbs"]
+    events = [x for k in LIMBS for x in lt[k]["touchdown_subframe"] + lt[k]["lift_off_subframe"]]
+    window = (int(np.floor(min(events))), int(np.ceil(max(events))) + 1)
+    scores: dict[str, list[float]] = {k: [] for k in LIMBS}
+    band = label.BAND["cm"]
+    try:
+        for frac in (0.10, 0.15, 0.20):
+            for label.BAND["cm"] in (0.5, 1.0, 1.5):
+                if (frac, label.BAND["cm"]) == (0.15, 1.0):
+                    continue  # the labels' own constants
+                found = label.candidates(clip, frac)[0]
+                for k in LIMBS:
+                    scores[k].append(stance_f1([tuple(iv) for iv in lt[k]["stance"]],
+                                               [(c["td"], c["lo"]) for c in found[k]], n, window))
+    finally:
+        label.BAND["cm"] = band
+    return {k: (min(v), max(v)) for k, v in scores.items()}
+
+
 def event_errors(true_t, found_t, reach: float) -> tuple[list[float], int]:
     """Signed errors (frames) of the found event nearest each true one within ``reach``
     frames, and the number of true events with none."""
@@ -221,6 +292,17 @@ def real_case(clip: str, data: Path) -> dict | None:
         return None, None
 
     row = score(det, ga, true_ivs, true_td, true_lo, t["frames"], t["fps"], expected_gait)
+    n = t["frames"]
+    events = [x for k in LIMBS for x in list(true_td[k]) + list(true_lo[k])]
+    window = (int(np.floor(min(events))), int(np.ceil(max(events))) + 1)
+    row["resolution"] = {}
+    for k in LIMBS:
+        found = det.support.limbs[k].stance
+        later = [(a, b + 1 if b < n else b) for a, b in true_ivs[k]]
+        row["resolution"][k] = (
+            row["f1"][k], f1_within(true_ivs[k], found, n, window),
+            stance_f1(true_ivs[k], later, n, window),
+            *near_crossings(true_ivs[k], found, list(true_td[k]) + list(true_lo[k]), n, window))
     # strides lost: true LH strides inside a labelled gait segment without a steady stride
     lh = np.asarray(true_td["LH"])
     inside = [a for a, b in zip(lh[:-1], lh[1:], strict=True)
@@ -353,17 +435,37 @@ def run(fast: bool, data: Path) -> list[str]:
         groups.append((f"≥30 fps, noise {noise:g}°", pool(sel), None))
     lines += table(groups)
     lines += ["", "## Real clips (hand labels, tests/data/truth)", ""]
-    real = []
+    real, rows_real = [], []
     for clip in REAL:
         r = real_case(clip, data)
         if r is None:
             lines.append(f"- {clip}: data not found under {data}, skipped")
             continue
         real.append((clip, pool([r]), r["fps"]))
+        rows_real.append((clip, r))
         lines.append(f"- {clip}: posture {r['pattern']}, bouts {r['bouts']}, stance F1 per limb "
                      + ", ".join(f"{k} {v:.3f}" for k, v in r["f1"].items())
                      + f"; steady strides without gait or reason: {r['steady_blank']}")
     lines += [""] + table(real)
+    lines += ["", "### Within the labels' resolution (dogs)", "",
+              "Stance F1 per limb; the same with each labelled event free to move by one frame "
+              "towards the detection (the labels' stated uncertainty is ±1 frame on gallop "
+              "events, ±2 on hind lift-offs); the labels against themselves with every lift-off "
+              "one frame later (what one frame at one end of every stance costs); the frames "
+              "where detection and labels disagree, and how many of them lie within half a "
+              "frame of their labelled sub-frame crossing; the labels' own rule with its "
+              "constants moved (`label_rule_variants`: speed fraction 10/15/20%, band "
+              "0.5/1/1.5 cm) against the labels, min–max.", "",
+              "| clip | limb | stance F1 | labels ±1 frame | labels, lift-offs +1 frame | "
+              "frames off (within ½ frame of the label's crossing) | label rule's variants |",
+              "|---|---|---|---|---|---|---|"]
+    for clip, r in rows_real:
+        if clip.startswith("D1_"):
+            variants = label_rule_variants(clip, data)
+            for k, (f1, within, later, off, near) in r["resolution"].items():
+                lo, hi = variants[k]
+                lines.append(f"| {clip} | {k} | {f1:.3f} | {within:.3f} | {later:.3f} | "
+                             f"{off} ({near}) | {lo:.3f}–{hi:.3f} |")
     lines += ["", "### Named cases (single labelled events, each scored on its own)", ""]
     lines += named_cases(data)
     return lines

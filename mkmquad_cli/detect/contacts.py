@@ -1,5 +1,6 @@
 """Contacts of one limb: hysteresis on height and speed, then each contact's ends refined to
-where the foot reaches and leaves its contact level; unknown gaps bridged, non-steps merged."""
+where the foot reaches and leaves its contact level (a settling paw down from its landing, a tip
+rising in place still down); unknown gaps bridged, non-steps merged."""
 
 from __future__ import annotations
 
@@ -156,16 +157,7 @@ def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray
             (sinking_next <= p.settle_sink_leglen_s)
     prev_end = np.concatenate([[0], b[:-1]])
     limit = np.maximum(prev_end, a - int(round(p.settle_max_s * fps)))
-    lo = a.copy()
-    moving = lo > limit
-    rid = np.arange(len(a))
-    while moving.any():  # backwards, all contacts one frame per step
-        r = rid[moving]
-        grow = ok[lo[r] - 1]
-        lo[r[grow]] -= 1
-        moving[r[~grow]] = False
-        moving &= lo > limit
-    return iv.cover(lo, b, n)
+    return iv.cover(_extend(a, ok, limit, -1), b, n)
 
 
 def roll(stance: np.ndarray, h: np.ndarray, s: np.ndarray, glide: np.ndarray,
@@ -188,16 +180,22 @@ def roll(stance: np.ndarray, h: np.ndarray, s: np.ndarray, glide: np.ndarray,
             (glide < p.settle_speed * s_enter)
     next_start = np.concatenate([a[1:], [n]])
     limit = np.minimum(next_start, b + int(round(p.settle_max_s * fps)))
-    hi = b.copy()
-    moving = hi < limit
-    rid = np.arange(len(a))
-    while moving.any():  # forwards, all contacts one frame per step
+    return iv.cover(a, _extend(b, ok, limit, +1), n)
+
+
+def _extend(edge: np.ndarray, ok: np.ndarray, limit: np.ndarray, step: int) -> np.ndarray:
+    """Each contact's start (``step`` -1, backwards) or half-open end (+1, forwards) moved over
+    the samples where ``ok`` holds, up to its ``limit``: all contacts one frame per step."""
+    edge = edge.copy()
+    moving = (limit - edge) * step > 0
+    rid = np.arange(len(edge))
+    while moving.any():
         r = rid[moving]
-        grow = ok[hi[r]]
-        hi[r[grow]] += 1
+        grow = ok[edge[r] - 1] if step < 0 else ok[edge[r]]
+        edge[r[grow]] += step
         moving[r[~grow]] = False
-        moving &= hi < limit
-    return iv.cover(a, hi, n)
+        moving &= (limit - edge) * step > 0
+    return edge
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,

@@ -43,3 +43,15 @@ def test_touchdown_at_240_fps_is_where_the_foot_meets_the_ground():
     assert np.percentile(clean["td"], 90) <= 0.3, np.percentile(clean["td"], 90)
     every = accuracy.pool([r for _, r in rows])  # the target: p95 within a frame at every rate
     assert np.percentile(every["td"], 95) <= 1.0 and np.median(every["td"]) <= 0.5
+
+
+def test_the_labels_resolution_scores_by_hand():
+    # A stance [10, 20) labelled, [11, 21) detected: 9 frames shared of 10 + 10 (F1 0.9); with
+    # each labelled end free to move a frame the two agree; the crossings 10.4 and 20.2 lie
+    # within half a frame of the frames off (10 and 20), 9.4 and 19.3 do not.
+    n, window = 40, (0, 40)
+    assert accuracy.stance_f1([(10, 20)], [(11, 21)], n, window) == pytest.approx(0.9)
+    assert accuracy.f1_within([(10, 20)], [(11, 21)], n, window) == 1.0
+    assert accuracy.f1_within([(10, 20)], [(12, 21)], n, window) == pytest.approx(18 / 19)
+    assert accuracy.near_crossings([(10, 20)], [(11, 21)], [10.4, 20.2], n, window) == (2, 2)
+    assert accuracy.near_crossings([(10, 20)], [(11, 21)], [9.4, 19.3], n, window) == (2, 0)
