@@ -1,5 +1,6 @@
 """Contacts of one limb: hysteresis on height and speed, then each contact's ends refined to
-where the foot reaches and leaves its contact level; unknown gaps bridged, non-steps merged."""
+where the foot reaches and leaves its contact level (a settling paw down from its landing, a tip
+rising in place still down); unknown gaps bridged, non-steps merged."""
 
 from __future__ import annotations
 
@@ -33,11 +34,13 @@ def speed_thresholds(body: np.ndarray, p: SupportParams) -> tuple[np.ndarray, np
 def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.ndarray],
             known: np.ndarray, fps: float, p: SupportParams,
             measured: np.ndarray | None = None,
-            bridge: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+            bridge: Callable[[np.ndarray], np.ndarray] | None = None,
+            glide: np.ndarray | None = None) -> np.ndarray:
     """Stance mask from normalized height (leg lengths) and speed (leg lengths/s), with the
     enter and exit speed thresholds of every frame (`speed_thresholds`); ``measured``: frames
     where the foot's extremity itself has a sample (None: all); ``bridge``: joins the parts of
-    one support split by unknown samples (`bridge_unknown`), so that it is refined as one."""
+    one support split by unknown samples (`bridge_unknown`), so that it is refined as one;
+    ``glide``: the speed along the ground (leg lengths/s; None: no `roll`)."""
     s_enter, s_exit = thresholds
     # (an unknown sample, NaN, compares False: never enters nor keeps)
     enter = (h < p.height_enter_leglen) & (s < s_enter)
@@ -50,6 +53,8 @@ def stance_mask(h: np.ndarray, s: np.ndarray, thresholds: tuple[np.ndarray, np.n
         stance = _refine(stance if bridge is None else bridge(stance), h, s, s_exit, known, p,
                          measured)
         stance = settle(stance, h, s, s_enter, known, fps, p)
+        if glide is not None:
+            stance = roll(stance, h, s, glide, thresholds, known, fps, p)
     stance = iv.fill_gaps(stance, known, min_swing - 1)
     stance = iv.drop_short(stance, int(np.ceil(p.min_stance_s * fps)))
     return stance & known
@@ -152,16 +157,45 @@ def settle(stance: np.ndarray, h: np.ndarray, s: np.ndarray, s_enter: np.ndarray
             (sinking_next <= p.settle_sink_leglen_s)
     prev_end = np.concatenate([[0], b[:-1]])
     limit = np.maximum(prev_end, a - int(round(p.settle_max_s * fps)))
-    lo = a.copy()
-    moving = lo > limit
-    rid = np.arange(len(a))
-    while moving.any():  # backwards, all contacts one frame per step
+    return iv.cover(_extend(a, ok, limit, -1), b, n)
+
+
+def roll(stance: np.ndarray, h: np.ndarray, s: np.ndarray, glide: np.ndarray,
+         thresholds: tuple[np.ndarray, np.ndarray], known: np.ndarray, fps: float,
+         p: SupportParams) -> np.ndarray:
+    """Lift-off is where the foot leaves its footprint, not where its tip leaves its level: a
+    tip that rises while it stays in place along the ground (slower along it than
+    ``settle_speed`` of the enter speed threshold) is a foot pivoting on what is still down (a
+    digitigrade paw leaving a stand: its metapodial inclines, and the tip, a point behind the
+    toes of a toe-less skeleton, rises up to 2.5 cm in place). Each contact's end moves forward
+    over such samples that the hysteresis holds (under the exit height and speed), at most
+    ``settle_max_s``, never into the next contact."""
+    a, b = iv.runs(stance)
+    if not len(a):
+        return stance
+    n = len(stance)
+    s_enter, s_exit = thresholds
+    with np.errstate(invalid="ignore"):
+        ok = known & (h < p.height_exit_leglen) & (s < s_exit) & \
+            (glide < p.settle_speed * s_enter)
+    next_start = np.concatenate([a[1:], [n]])
+    limit = np.minimum(next_start, b + int(round(p.settle_max_s * fps)))
+    return iv.cover(a, _extend(b, ok, limit, +1), n)
+
+
+def _extend(edge: np.ndarray, ok: np.ndarray, limit: np.ndarray, step: int) -> np.ndarray:
+    """Each contact's start (``step`` -1, backwards) or half-open end (+1, forwards) moved over
+    the samples where ``ok`` holds, up to its ``limit``: all contacts one frame per step."""
+    edge = edge.copy()
+    moving = (limit - edge) * step > 0
+    rid = np.arange(len(edge))
+    while moving.any():
         r = rid[moving]
-        grow = ok[lo[r] - 1]
-        lo[r[grow]] -= 1
+        grow = ok[edge[r] - 1] if step < 0 else ok[edge[r]]
+        edge[r[grow]] += step
         moving[r[~grow]] = False
-        moving &= lo > limit
-    return iv.cover(lo, b, n)
+        moving &= (limit - edge) * step > 0
+    return edge
 
 
 def _impact(h: np.ndarray, lo: np.ndarray, first: np.ndarray, last: np.ndarray,
