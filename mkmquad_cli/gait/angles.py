@@ -61,18 +61,28 @@ def bout_angle_curves(points: Points, limb_map: LimbMap, ga: GaitAnalysis) -> li
     return out
 
 
+CURVE_COLUMNS = ("bout", "gait", "limb", "joint", "percent", "mean_deg", "sd_deg")
+
+
+def curves_rows(curves: list[AngleCurves]) -> list[tuple]:
+    """`curves_frame`'s rows (tuples of `CURVE_COLUMNS`), without pandas."""
+    rows = []
+    percent = PERCENT.tolist()
+    for c in curves:
+        for limb, joints in c.curves.items():
+            for joint, (mean, sd) in joints.items():
+                rows.extend(zip([c.bout] * len(percent), [c.gait] * len(percent),
+                                [limb] * len(percent), [joint] * len(percent), percent,
+                                np.asarray(mean, float).tolist(), np.asarray(sd, float).tolist(),
+                                strict=True))
+    return rows
+
+
 def curves_frame(curves: list[AngleCurves]):
     """Long table: bout, gait, limb, joint, percent, mean_deg, sd_deg."""
     import pandas as pd
 
-    rows = []
-    for c in curves:
-        for limb, joints in c.curves.items():
-            for joint, (mean, sd) in joints.items():
-                for p, m, d in zip(PERCENT, mean, sd, strict=True):
-                    rows.append((c.bout, c.gait, limb, joint, p, m, d))
-    return pd.DataFrame(rows, columns=["bout", "gait", "limb", "joint", "percent", "mean_deg",
-                                       "sd_deg"])
+    return pd.DataFrame(curves_rows(curves), columns=list(CURVE_COLUMNS))
 
 
 #: Joint-name keywords to anatomical joints, tried in order (first match wins): the angle at a

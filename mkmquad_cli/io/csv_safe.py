@@ -14,6 +14,9 @@ exactly a number (``-1.5``, ``+3e-2``). mkmquad's own table reader removes the q
 
 from __future__ import annotations
 
+import csv
+import math
+import numbers
 import re
 
 #: OWASP's list: the characters that make a spreadsheet read a cell as a formula.
@@ -56,3 +59,39 @@ def safe_frame(df):
 def to_csv(df, f, **kwargs) -> None:
     """``df.to_csv(f, index=False, **kwargs)`` with `safe_frame`'s cells."""
     safe_frame(df).to_csv(f, index=False, **kwargs)
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def _column_text(values: list, float_format: str | None) -> list[str]:
+    """A column's cells as pandas' ``to_csv`` writes them: a column of numbers with a float or
+    a blank among them is a float column (each cell by ``float_format``, else its shortest
+    repr: an int there reads 12.0); numbers alone, ints; anything else as text (`csv_text`),
+    blank where missing."""
+    present = [v for v in values if not _missing(v)]
+    if all(_is_number(v) for v in present):
+        if len(present) < len(values) or any(not isinstance(v, numbers.Integral)
+                                              for v in present):
+            fmt = (lambda v: float_format % v) if float_format else (lambda v: repr(float(v)))
+            return ["" if _missing(v) else fmt(v) for v in values]
+        return [str(int(v)) for v in values]
+    return ["" if _missing(v) else csv_text(v) if isinstance(v, str) else str(v)
+            for v in values]
+
+
+def write_rows(f, columns, rows, float_format: str | None = None) -> None:
+    """Rows (tuples in the order of ``columns``) as the CSV `to_csv` writes from the same
+    table in pandas, byte for byte (its type per column, ``float_format``, blanks, quoting,
+    `csv_text`'s cells), without pandas: a command that only writes tables need not import
+    it (0.4 s)."""
+    cols = list(zip(*rows, strict=True)) if rows else [() for _ in columns]
+    text = [_column_text(list(c), float_format) for c in cols]
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow([csv_text(c) for c in columns])
+    w.writerows(zip(*text, strict=True))

@@ -5,14 +5,15 @@ definition (`COLUMNS`: the list docs/gaits.md defines, checked by a test)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import NamedTuple
-
-import pandas as pd
+from typing import TYPE_CHECKING, NamedTuple
 
 from ..core.gait_types import GaitAnalysis
 from ..core.limbs import LIMBS
 from .atomic import atomic_write
-from .csv_safe import to_csv
+from .csv_safe import write_rows
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Floats in the tables carry 10 significant digits: what the data hold (a BVH frame time has
 #: 6-7), without the binary tails (3.4333401999999995 is written 3.4333402).
@@ -114,6 +115,8 @@ def unit_of(kind: str, length_unit: str | None) -> str:
 def to_metres(frame: pd.DataFrame, length_unit: str | None) -> tuple[pd.DataFrame, str]:
     """``frame`` with its lengths and speeds in metres (and m/s) where ``length_unit`` is a
     length, and the unit its lengths are now in (the data's own where it is not: px)."""
+    import pandas as pd
+
     from ..core.units import UNIT_TO_M
 
     scale = UNIT_TO_M.get(length_unit or "")
@@ -133,6 +136,14 @@ def _events_text(events: list[dict]) -> str | None:
 def stride_frame(ga: GaitAnalysis, individual: str | None = None) -> pd.DataFrame:
     """One row per stride, the columns of `COLUMNS` in order; with ``individual`` (one animal of
     a multi-animal file) a first column names it, as in the support table."""
+    import pandas as pd
+
+    columns, rows = stride_rows(ga, individual)
+    return pd.DataFrame(rows, columns=columns)
+
+
+def stride_rows(ga: GaitAnalysis, individual: str | None = None) -> tuple[list[str], list[tuple]]:
+    """`stride_frame`'s column names and rows (tuples), without pandas."""
     bout_of = {}
     for b_i, b in enumerate(ga.bouts):
         for s_i in range(b.first_stride, b.first_stride + b.strides):
@@ -168,11 +179,10 @@ def stride_frame(ga: GaitAnalysis, individual: str | None = None) -> pd.DataFram
                              ("step_width", s.step_width), ("overreach", s.overreach)):
             for key, v in values.items():
                 row[f"{name}_{key}"] = v
-        rows.append(row)
-    frame = pd.DataFrame(rows, columns=list(NAMES))
-    if individual is not None:
-        frame.insert(0, "individual", individual)
-    return frame
+        rows.append(tuple(row.get(n) for n in NAMES))
+    if individual is None:
+        return list(NAMES), rows
+    return ["individual", *NAMES], [(individual, *r) for r in rows]
 
 
 def with_individual(doc: dict, individual: str | None) -> dict:
@@ -220,7 +230,7 @@ def write_stride_table(ga: GaitAnalysis, path: str | Path, units: str | None = N
                        individual: str | None = None) -> None:
     """The table and ``<name>.units.json`` beside it (the unit of every column: lengths in
     ``units``, the data's length unit); with ``individual``, its first column."""
-    frame = stride_frame(ga, individual)
+    columns, rows = stride_rows(ga, individual)
     with atomic_write(path, "w", newline="") as f:
-        to_csv(frame, f, float_format=FLOAT_FORMAT)
-    write_units(path, stride_units(frame.columns, units), length_unit=units or "unknown")
+        write_rows(f, columns, rows, float_format=FLOAT_FORMAT)
+    write_units(path, stride_units(columns, units), length_unit=units or "unknown")

@@ -10,14 +10,17 @@ file gives; without them the frames are the events), so a footfall table from an
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..core.errors import TrackFormatError
 from ..core.limbs import LIMBS
 from .atomic import atomic_write
-from .csv_safe import to_csv
+from .csv_safe import write_rows
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 COLUMNS = ("limb", "start_frame", "end_frame", "start_s", "end_s")
 EVENT_COLUMNS = ("touchdown_s", "lift_off_s")
@@ -26,19 +29,29 @@ EVENT_COLUMNS = ("touchdown_s", "lift_off_s")
 Events = dict[str, tuple[np.ndarray, np.ndarray]]
 
 
+def support_rows(intervals: dict[str, list[tuple[int, int]]], fps: float,
+                 events: Events | None = None) -> tuple[list[str], list[tuple]]:
+    """The support table's column names and rows (tuples), without pandas."""
+    rows = [(k, a, b, a / fps, b / fps) for k in LIMBS for a, b in intervals.get(k, [])]
+    if events is None:
+        return list(COLUMNS), rows
+    cols = []
+    for j in range(len(EVENT_COLUMNS)):
+        t = [np.asarray(events[k][j], float) if k in events else
+             np.full(len(intervals.get(k, [])), np.nan) for k in LIMBS]
+        vals = np.concatenate(t) if t else np.zeros(0)
+        if len(vals) != len(rows):
+            raise ValueError("one touchdown and one lift-off per support are needed")
+        cols.append(np.round(vals / fps, 6).tolist())
+    return [*COLUMNS, *EVENT_COLUMNS], [(*r, *e) for r, *e in zip(rows, *cols, strict=True)]
+
+
 def support_frame(intervals: dict[str, list[tuple[int, int]]], fps: float,
                   events: Events | None = None) -> pd.DataFrame:
-    rows = [(k, a, b, a / fps, b / fps) for k in LIMBS for a, b in intervals.get(k, [])]
-    df = pd.DataFrame(rows, columns=list(COLUMNS))
-    if events is not None:
-        for j, col in enumerate(EVENT_COLUMNS):
-            t = [np.asarray(events[k][j], float) if k in events else
-                 np.full(len(intervals.get(k, [])), np.nan) for k in LIMBS]
-            vals = np.concatenate(t) if t else np.zeros(0)
-            if len(vals) != len(df):
-                raise ValueError("one touchdown and one lift-off per support are needed")
-            df[col] = np.round(vals / fps, 6)
-    return df
+    import pandas as pd
+
+    columns, rows = support_rows(intervals, fps, events)
+    return pd.DataFrame(rows, columns=columns)
 
 
 def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
@@ -48,19 +61,21 @@ def write_support_table(intervals: dict[str, list[tuple[int, int]]], fps: float,
     multi-animal file) a first column names it, the key a movement dataset's ``individuals``
     joins on (with the times); with ``events`` the continuous touchdown and lift-off columns
     (seconds; blank where NaN)."""
-    df = support_frame(intervals, fps, events)
+    columns, rows = support_rows(intervals, fps, events)
     if individual is not None:
-        df.insert(0, "individual", individual)
+        columns, rows = ["individual", *columns], [(individual, *r) for r in rows]
     with atomic_write(path, "w", newline="") as f:
-        to_csv(df, f)
+        write_rows(f, columns, rows)
     from .stride_table import write_units
 
     write_units(path, {c: "frame" if c.endswith("_frame") else "s" if c.endswith("_s") else ""
-                       for c in df.columns}, fps=fps)
+                       for c in columns}, fps=fps)
 
 
 def read_support_table(path: str | Path) -> tuple[dict[str, list[tuple[int, int]]], float | None]:
     """Intervals per limb and the frame rate implied by the table (None if it has no times)."""
+    import pandas as pd
+
     path = Path(path)
     try:
         df = pd.read_csv(path)
@@ -97,6 +112,8 @@ def read_support_events(path: str | Path, fps: float) -> Events | None:
     """The table's continuous touchdown and lift-off per limb, in frames at ``fps``, in the
     order of `read_support_table`'s intervals (NaN where blank); None when the table has no
     event columns (a footfall table from another tool: its frames are the events)."""
+    import pandas as pd
+
     df = pd.read_csv(Path(path))
     if not all(c in df.columns for c in EVENT_COLUMNS):
         return None

@@ -108,8 +108,8 @@ def _write_json(path: Path, obj) -> None:
 def draw_figures(a: Analysis, progress) -> tuple[dict, dict, dict]:
     """Every figure that has something to show: {file: caption}, the ones left out
     {file: why}, and the clickable points of the gait graph {file: [(stride, x, y)]}."""
-    from ..gait.angles import anatomical_names, bout_angle_curves, curves_frame
-    from ..io.csv_safe import to_csv
+    from ..gait.angles import CURVE_COLUMNS, anatomical_names, bout_angle_curves, curves_rows
+    from ..io.csv_safe import write_rows
     from ..plot import detector_view, footfall_diagram, gait_graph, joint_angle_plot, support_strip
 
     sup, ga, out, lm = a.detection.support, a.gait, a.outdir, a.detection.limb_map
@@ -140,7 +140,7 @@ def draw_figures(a: Analysis, progress) -> tuple[dict, dict, dict]:
     curves = bout_angle_curves(a.source.points, lm, ga)
     names = {k: anatomical_names(lm.limbs[k].chain, k) for k in LIMBS}
     with atomic_write(out / "joint_angles.csv", newline="") as f:
-        to_csv(curves_frame(curves), f)
+        write_rows(f, CURVE_COLUMNS, curves_rows(curves))
     if not ga.bouts:
         omitted["joint_angles.png"] = "no bout: joint angles are averaged over a bout's strides."
     elif not any(len(lm.limbs[k].chain) >= 3 for k in LIMBS):
