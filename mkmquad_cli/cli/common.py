@@ -54,6 +54,16 @@ class OneLineErrors(TyperGroup):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
+def freeze_imports() -> None:
+    """Put every object alive now (the imported modules': they live as long as the process)
+    out of the garbage collector's sight (`gc.freeze`): each full collection walks every
+    tracked object, and with matplotlib imported analyze's two cost ~0.1-0.15 s of CPU for
+    nothing to free. Objects made later are collected as before."""
+    import gc
+
+    gc.freeze()
+
+
 def announce(points) -> dict:
     """Each warning a reading left (a default taken, an option the data contradict:
     docs/conventions.md) on stderr, loudly; returns what a JSON report carries of it."""

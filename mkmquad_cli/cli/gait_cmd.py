@@ -12,7 +12,7 @@ from ..core.limbs import LIMBS
 from ..detect.params import SupportParams
 from ..io.registry import FORMATS
 from ..pipelines.load import InputOptions, limb_map_of, open_input
-from .common import announce, handle_errors, print_json
+from .common import announce, freeze_imports, handle_errors, print_json
 from .detect_cmd import OverlayOpt, VideoOpt, draw_overlay
 from .habits import detail, is_stream, note, steps
 from .options import DETECTION, INPUTS, InputFile, JsonOpt, OptionSet, takes
@@ -190,8 +190,12 @@ def analyze(
     """
     from dataclasses import replace
 
+    # What analyze imports (it always draws), then out of the collector's sight.
+    from ..pipelines import report, viewer  # noqa: F401
     from ..pipelines.analyze import REPORT_FORMATS, STEPS, run_analyze
+    from ..plot import sticks  # noqa: F401
 
+    freeze_imports()
     formats: list[str] = []
     for value in report_formats or []:
         for v in (x.strip().lower() for x in value.split(",") if x.strip()):
