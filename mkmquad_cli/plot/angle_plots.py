@@ -33,12 +33,35 @@ def bout_stance(ga: GaitAnalysis, bout: int, limb: str) -> tuple[float, float] |
     return m_on, m_on + 100.0 * m_duty
 
 
-def _shade(ax, span, colour, alpha, y0=0.0, y1=1.0, label=None):
+def _shade_rects(span, y0=0.0, y1=1.0) -> list[np.ndarray]:
+    """The stance ``span`` (% of stride, its lift-off may pass 100: wrapped to the start) as
+    rectangles from ``y0`` to ``y1`` (axes fraction)."""
     on, off = span
-    tr = ax.get_xaxis_transform()
     pieces = [(on, min(off, 100.0))] + ([(0.0, off - 100.0)] if off > 100.0 else [])
-    ax.broken_barh([(a, b - a) for a, b in pieces], (y0, y1 - y0), transform=tr,
-                   facecolor=colour, alpha=alpha, lw=0, label=label)
+    return [np.array([(a, y0), (a, y1), (b, y1), (b, y0)]) for a, b in pieces]
+
+
+def _band_polygons(x, lo, hi) -> list[np.ndarray]:
+    """The band between ``lo`` and ``hi`` as fill_between draws it: a polygon per run of
+    finite values."""
+    ok = np.isfinite(lo) & np.isfinite(hi)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    return [np.concatenate([np.column_stack([x[a:b], lo[a:b]]),
+                            np.column_stack([x[a:b], hi[a:b]])[::-1]])
+            for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a > 1]
+
+
+def _add_polygons(ax, polygons, colours, transform=None) -> None:
+    """One collection for many filled polygons (each its own RGBA colour, no edge), drawn in
+    order: what one broken_barh or fill_between per polygon drew, at a fraction of the artists
+    (fill_between's lone polygon also got a hairline edge of its own colour at lw=0: a band's
+    rim was up to 20/255 darker)."""
+    from matplotlib.collections import PolyCollection
+
+    if polygons:
+        ax.add_collection(PolyCollection(polygons, facecolors=colours, edgecolors="none",
+                                         linewidths=0, transform=transform or ax.transData),
+                          autolim=transform is None)
 
 
 @styled
@@ -58,21 +81,29 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
     fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.06)
     longest = max(range(len(curves)), key=lambda i: curves[i].strides)
     seen_joints: dict[str, str] = {}
+    from matplotlib.colors import to_rgba
+
     for ax, limb in zip(axes.ravel(), ("LF", "RF", "LH", "RH"), strict=True):
         for c_i, c in enumerate(curves):
-            if ga is not None:
-                span = bout_stance(ga, c.bout, limb)
-                if span is not None:
-                    if c_i == longest:
-                        _shade(ax, span, "0.5", 0.12)
-                    _shade(ax, span, "0.25", 0.55, 0.0 + 0.025 * c_i, 0.02 + 0.025 * c_i)
+            # Per bout, in the order they were drawn one artist each: its stance (the longest
+            # bout's shaded, a bar at the bottom), then a band per joint, then the lines.
+            span = bout_stance(ga, c.bout, limb) if ga is not None else None
+            if span is not None:
+                shade = _shade_rects(span) if c_i == longest else []
+                bar = _shade_rects(span, 0.025 * c_i, 0.02 + 0.025 * c_i)
+                _add_polygons(ax, shade + bar, [to_rgba("0.5", 0.12)] * len(shade)
+                              + [to_rgba("0.25", 0.55)] * len(bar), ax.get_xaxis_transform())
+            bands, colours = [], []
             for j_i, (joint, (mean, sd)) in enumerate(c.curves.get(limb, {}).items()):
                 anat = names.get(limb, {}).get(joint, joint)
                 colour = JOINT_COLOURS.get(anat, plt.get_cmap("tab10")(5 + j_i % 5))
                 seen_joints.setdefault(anat, colour)
                 x = np.linspace(0, 100, len(mean))
                 ax.plot(x, mean, STYLES[c_i % 4], color=colour, lw=1.3)
-                ax.fill_between(x, mean - sd, mean + sd, color=colour, alpha=0.12, lw=0)
+                pieces = _band_polygons(x, mean - sd, mean + sd)
+                bands += pieces
+                colours += [to_rgba(colour, 0.12)] * len(pieces)
+            _add_polygons(ax, bands, colours)
         ax.set_title(f"{limb} ({'fore' if limb.endswith('F') else 'hind'} limb)", fontsize=9,
                      loc="left")
         if limb.startswith("L"):

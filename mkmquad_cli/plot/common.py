@@ -64,19 +64,20 @@ def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
 
 def _write_png(fig, path, dpi: int) -> None:
     """One Agg draw at ``dpi``, then a palette PNG (256 colours, fast octree)."""
-    import numpy as np
     from PIL import Image
     from PIL.PngImagePlugin import PngInfo
 
     fig.set_dpi(dpi)
     fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())
-    img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
+    w, h = fig.canvas.get_width_height(physical=True)
+    # RGBA to RGB by PIL (a third of the time of a numpy copy of the strided channels)
+    img = Image.frombuffer("RGBA", (w, h), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    img = img.convert("RGB")
     pal = img.quantize(256, method=Image.Quantize.FASTOCTREE)
     # The octree averages each bucket: the background's entry gets its exact colour back.
     colours = pal.getpalette()
     at = 3 * pal.getpixel((0, 0))
-    colours[at:at + 3] = [int(v) for v in rgba[0, 0, :3]]
+    colours[at:at + 3] = img.getpixel((0, 0))
     pal.putpalette(colours)
     info = PngInfo()
     info.add_text("Software", "mkmquad")
