@@ -58,10 +58,14 @@ def freeze_imports() -> None:
     """Put every object alive now (the imported modules': they live as long as the process)
     out of the garbage collector's sight (`gc.freeze`): each full collection walks every
     tracked object, and with matplotlib imported analyze's two cost ~0.1-0.15 s of CPU for
-    nothing to free. Objects made later are collected as before."""
+    nothing to free. Objects made later are collected as before. Only in the command's own
+    process (`guard.one_shot`): in a test or a notebook, a frozen cycle would never be freed."""
     import gc
 
-    gc.freeze()
+    from . import guard
+
+    if guard.one_shot:
+        gc.freeze()
 
 
 def announce(points) -> dict:

@@ -23,20 +23,32 @@ from ..core.process import die_with_parent
 #: Signals that mean "the process crashed", not "it was asked to stop".
 CRASHES = {signal.SIGSEGV, signal.SIGBUS, signal.SIGILL, signal.SIGFPE, signal.SIGABRT}
 
+#: True in the process that runs one command and ends (the forked child, or this process with
+#: MKMQUAD_NO_FORK): what it holds never needs collecting (`common.freeze_imports`). False
+#: where a command is called in a longer-lived process (tests, a notebook).
+one_shot = False
+
 
 def _exit_on_term(signum, frame):
     raise SystemExit(128 + signum)  # unwinds: the atomic writers remove their temp files
 
 
 def run_guarded(command: Callable[[], None], argv: list[str] | None = None) -> None:
+    global one_shot
     argv = sys.argv if argv is None else argv
     signal.signal(signal.SIGTERM, _exit_on_term)
+    one_shot = True
     if os.environ.get("MKMQUAD_NO_FORK") or not hasattr(os, "fork"):
         command()
         return
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
+    # The collector in the child then never touches what the parent imported (copy-on-write
+    # pages stay shared): the gc module's own advice for fork without exec.
+    import gc
+
+    gc.freeze()
     pid = os.fork()
     if pid == 0:  # the child: the command itself
         die_with_parent(parent)
