@@ -11,6 +11,9 @@ against) and the imports alone of what analyze imports (the CLI, matplotlib, the
 report pipelines: the floor under any analyze); with --against, the same analyze run from
 another checkout (e.g. /work/main) for a ratio. Then one in-process run prints where analyze's own time
 goes (detect, classify, each figure, the report pages), its imports excluded.
+Each checkout's modules are compiled to bytecode first, as an install does (numpy, pandas and
+matplotlib are): with PYTHONDONTWRITEBYTECODE set, a worktree's ~90 modules would otherwise be
+compiled again in every process (~0.17 s of CPU that no user pays).
 Figures: each is laid out once (fixed margins, no tight_layout, no bbox_inches="tight") and
 written as a palette PNG (plot/common.py).
 """
@@ -36,6 +39,13 @@ BARE = "import numpy, pandas, matplotlib.pyplot"
 NO_PANDAS = "import numpy, matplotlib.pyplot"
 IMPORTS = ("import mkmquad_cli.cli.app, matplotlib.pyplot, mkmquad_cli.pipelines.analyze, "
            "mkmquad_cli.pipelines.report, mkmquad_cli.pipelines.viewer, mkmquad_cli.plot")
+
+
+def compile_bytecode(root: Path) -> None:
+    """``root``'s package compiled to ``__pycache__`` (what ``pip install`` does)."""
+    import compileall
+
+    compileall.compile_dir(root / "mkmquad_cli", quiet=1)
 
 
 def child_cpu(args: list[str], root: Path = ROOT, module: bool = True) -> float:
@@ -106,6 +116,9 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--against", type=Path, help="another checkout: its analyze, alternated")
     args = ap.parse_args()
+    for root in (ROOT, args.against):
+        if root is not None:
+            compile_bytecode(root)
     with tempfile.TemporaryDirectory() as tmp:
         det, ana, imp, bare, nopd, other = [], [], [], [], [], []
         for r in range(args.rounds):
@@ -126,10 +139,13 @@ def main() -> None:
         for name, v in rows:
             print(f"  {name:20s} min {min(v):6.2f} s  median {statistics.median(v):6.2f} s  "
                   f"spread {max(v) - min(v):5.2f} s")
+        per_round = [a / b for a, b in zip(ana, bare, strict=True)]
         print(f"  analyze / bare imports of numpy, pandas, pyplot: {min(ana) / min(bare):.2f}x "
-              f"(min over min; target <= 1.5); its own imports alone "
+              f"min over min, {statistics.median(per_round):.2f}x the median of the rounds' "
+              f"ratios ({min(per_round):.2f}-{max(per_round):.2f}; target <= 1.5); its own "
+              "imports alone "
               f"{min(imp) / min(bare):.2f}x; pandas' import {min(bare) - min(nopd):.2f} s "
-              "(analyze's tables are written by pandas)")
+              "(in the peer only: analyze writes its tables without pandas)")
         print(f"  analyze / detect: {min(ana) / min(det):.2f}x; analyze's own work "
               f"past its imports: {min(ana) - min(imp):.2f} s")
         if other:
@@ -151,6 +167,8 @@ def main() -> None:
             "bare_imports_cpu_s": round(min(bare), 2),
             "pandas_import_cpu_s": round(min(bare) - min(nopd), 2),
             "analyze_over_bare_imports": round(min(ana) / min(bare), 2),
+            "analyze_over_bare_median": round(statistics.median(per_round), 2),
+            "analyze_over_bare_range": [round(min(per_round), 2), round(max(per_round), 2)],
             "own_imports_over_bare": round(min(imp) / min(bare), 2),
             "detect_cpu_s": round(min(det), 2), "analyze_over_detect": round(min(ana) / min(det), 2),
             "figures_share": round(figs / total, 2),
