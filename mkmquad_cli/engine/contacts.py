@@ -248,6 +248,23 @@ class FootContacts:
                            ("step_ahead", STEP_AHEAD_S)):
             np.multiply(k, base, out=getattr(self, name))  # in place: the job holds them
 
+    def put_down(self, legs: np.ndarray, who: int) -> None:
+        """Character ``who``'s feet ``legs`` (4,) that are in the air but no higher than the
+        contact height (one just lifted) are planted again where they are: a settle holds
+        their legs in stance (`Drive._begin_settle`). State only, between steps: both twins
+        read it."""
+        k = legs & ~self.planted[:, who] & (self.prev_h[:, who] <= self.contact[:, who])
+        if not k.any():
+            return
+        for i in (0, 2):
+            self.footprint[i, k, who] = self.prev[i, k, who]
+        self.footprint[1, k, who] = self.prev[1, k, who] - self.prev_h[k, who]
+        self.planted[k, who] = True
+        self.landing[k, who] = self.planned[k, who] = self.stepped[k, who] = False
+        self.progress[k, who] = 1.0
+        self.down_s[k, who] = self.min_stance[k, who]  # (settled: its stance went on)
+        self.reach2[k, who] = np.inf
+
     def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
                swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray,
                shoulder: np.ndarray | None = None, kernel=None, spec=None) -> np.ndarray:

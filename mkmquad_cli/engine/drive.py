@@ -366,7 +366,7 @@ class Drive(DriveStep):
         frames, n = self._local(ws, c.motion, ph)
         td, lo, ntd, ok = self._stride_at(ws, c.motion, frames, n)
         swinging = ok & (frames[None] >= lo)
-        self.hold[...] = ph
+        self.hold[...] = ph - _past_stance(frames[None], lo, ok & ~swinging)
         land = ph + (ntd - frames[None])
         np.copyto(self.hold, land, where=swinging)
         self.mode[...] = HELD
@@ -487,14 +487,24 @@ class Drive(DriveStep):
         td, lo, ntd, ok = (a[:, 0] for a in self._stride_at(ws.sub("here"), m, frames, n))
         at = frames[0] + lead
         swinging = ok & (at >= lo)
-        self.hold[:, i] = ph[0] + lead
+        self.hold[:, i] = ph[0] + lead - _past_stance(at, lo, ok & ~swinging)
         self.mode[:, i] = np.where(swinging, LANDING, HELD)
+        crowd.contacts.put_down(~swinging, i)  # (a held leg's foot that has only just lifted)
         # a landing leg's pace: the loop's swing frames over the model's swing time
         fps = crowd.bank.fps[m[0]]
         bm = self._duty[0][:, i]
         self.own_rate[:, i] = fps * max(crowd.rate[i], 1e-3) * (1 - bl) / np.maximum(1 - bm,
                                                                                        1e-3)
         self._land_at[:, i] = ph[0] + (ntd - frames[0])
+
+
+def _past_stance(at: np.ndarray, lo: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """How far the ``held`` legs' frames ``at`` are past their stance's last frame (lift-off
+    ``lo`` − 1; 0 elsewhere): a leg held there samples its motion between the stance's last
+    frame and the swing's first, its support the nearest frame's. (Held at 0.54 of that frame,
+    a stopping horse's hind hoof stood 9 mm up, flagged in swing, its swing frozen with the
+    trunk's timing: 0.7 s to stand.)"""
+    return np.where(held, np.maximum(at - (lo - 1.0), 0.0), 0.0)
 
 
 def _yaw_of(heading: np.ndarray) -> np.ndarray:

@@ -91,16 +91,10 @@ def test_the_real_dogs_steady_run_sets_the_stops_bound():
     assert 0.6 <= _steady_run_g() <= 0.7  # 0.645 g: the bound the stops are held to
 
 
-HORSE_STOP = ("a trotting horse stops from Fr 1 on four planted hooves in 1.33 s: 0.6 s to the "
-              "slowest walk's speed, then a hind hoof held late in its stance is stretched and "
-              "steps to the held motion's tip, behind it, more than once (0.7 s); dynamic "
-              "similarity would give a dog's 1 s as 1.5 s at a horse's size")
-
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name, froude", [
-    ("dog", 0.15), ("dog", 1.0), ("cat", 1.0),
-    pytest.param("horse", 1.0, marks=pytest.mark.xfail(strict=True, reason=HORSE_STOP))])
+    ("dog", 0.15), ("dog", 1.0), ("cat", 1.0), ("horse", 1.0)])
 def test_a_stop_stands_on_four_planted_paws_within_a_second(tmp_path, name, froude):
     spec, path = _body(tmp_path, name)
     _, bvh = _run(tmp_path, stop_scene(path, float(speed_at(froude, spec.hip_height))))

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from testdata import SAMPLES
 
-from mkmquad_cli.engine.drive import HELD, LoopTiming, _strides
+from mkmquad_cli.engine.contacts import FootContacts
+from mkmquad_cli.engine.drive import HELD, LoopTiming, _past_stance, _strides
 from mkmquad_cli.engine.scenario import read_scenario
 from mkmquad_cli.gait.locomotion import froude
 from mkmquad_cli.pipelines.animate import animate
@@ -204,3 +205,24 @@ morphology = "{body}"
     tips, legs, _ = feet(bvh)
     down = tips[..., 1] <= 0.001 * legs  # (F, 4): on the ground
     assert np.all(down.mean(axis=0) >= 0.5), down.mean(axis=0)  # a walk's duty factor
+
+
+def test_a_leg_held_at_its_lift_off_is_held_on_its_stances_last_frame():
+    # the nearest frame's support: 48.54 samples frame 49, the swing's first (lift-off 49)
+    at, lo = np.array([48.54, 48.2, 47.0, 60.0]), np.array([49.0, 49.0, 49.0, 49.0])
+    held = np.array([True, True, True, False])
+    np.testing.assert_allclose(_past_stance(at, lo, held), [0.54, 0.2, 0.0, 0.0])
+
+
+def test_a_settle_puts_back_down_a_foot_only_just_lifted():
+    feet = FootContacts(2, np.ones((4, 2)))
+    feet.planted[:] = True
+    feet.planted[1, 1] = feet.planted[2, 1] = feet.planted[3, 1] = False
+    feet.prev[:, :, 1] = [[0.3, 0.4, 0.5, 0.6], [0.0, 0.025, 0.2, 0.01], [1.0, 1.0, 1.0, 1.0]]
+    feet.prev_h[:, 1] = [0.0, 0.005, 0.2, 0.01]  # over a terrain 0.02 below the second
+    feet.put_down(np.array([True, True, True, False]), 1)
+    # the foot 5 mm up is planted where it is, on the terrain; 0.2 up (in a swing) is not,
+    # nor one whose leg the settle does not hold; the other character is untouched
+    assert feet.planted[:, 1].tolist() == [True, True, False, False]
+    np.testing.assert_allclose(feet.footprint[:, 1, 1], [0.4, 0.02, 1.0])
+    assert feet.planted[:, 0].all() and feet.down_s[1, 1] == feet.min_stance[1, 1]
