@@ -178,12 +178,15 @@ MAX_SLOPE_DEG = 25.0
 MAX_STEP_LEGLEN = 0.5
 
 
-def beyond_reach(terrain, name: str, leg: float) -> tuple[list[str], list[str]]:
+def beyond_reach(terrain, name: str, leg: float,
+                 rises: dict | None = None) -> tuple[list[str], list[str]]:
     """What of ``terrain`` a body of leg length ``leg`` (``name``'s) cannot walk: (errors,
     warnings). A `Slope` steeper than MAX_SLOPE_DEG is an error (the trunk would not follow
     it: the legs would pass through the ground or hang off it); a `HeightMap` rising more than
     MAX_STEP_LEGLEN leg lengths within GROUND_WINDOW leg lengths, a warning (its feet may not
-    reach)."""
+    reach). ``rises`` (a dict kept across the calls on one terrain) keeps the map's rise per
+    window: a crowd's bodies share a few windows, and one window's filters take ~1.5 ms on a
+    200 x 200 map."""
     from .terrain import HeightMap, Slope
 
     if isinstance(terrain, Slope):
@@ -194,14 +197,22 @@ def beyond_reach(terrain, name: str, leg: float) -> tuple[list[str], list[str]]:
         return [], []
     if not isinstance(terrain, HeightMap):
         return [], []
-    from scipy.ndimage import maximum_filter, minimum_filter
-
     reach = GROUND_WINDOW * leg
     size = 2 * max(1, int(round(reach / terrain.cell))) + 1
-    h = np.asarray(terrain.heights, float)
-    rise = float((maximum_filter(h, size) - minimum_filter(h, size)).max())
+    rises = {} if rises is None else rises
+    if size not in rises:
+        rises[size] = _map_rise(terrain, size)
+    rise = rises[size]
     if rise > MAX_STEP_LEGLEN * leg:
         return [], [f"terrain: a rise of {rise:.3g} within {reach:.3g} ({rise / leg:.2f} of "
                     f"{name}'s leg length, at most {MAX_STEP_LEGLEN:g}): its feet may not "
                     "reach"]
     return [], []
+
+
+def _map_rise(terrain, size: int) -> float:
+    """The largest rise of a `HeightMap` within a window of ``size`` × ``size`` cells."""
+    from scipy.ndimage import maximum_filter, minimum_filter
+
+    h = np.asarray(terrain.heights, float)
+    return float((maximum_filter(h, size) - minimum_filter(h, size)).max())

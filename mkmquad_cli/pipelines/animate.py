@@ -184,10 +184,10 @@ def _terrain_reach(terrain, chars, targets) -> list[str]:
     a slope beyond it, warnings (for --metrics) for steps beyond its legs."""
     from ..engine.ground import beyond_reach
 
-    warnings = []
+    warnings, rises = [], {}  # the map's rise per window, found once (a crowd shares a few)
     for name, target in zip(chars, targets, strict=True):
         leg = float(np.mean([target.generic.legs[k].full for k in LIMBS]))
-        errors, more = beyond_reach(terrain, name, leg)
+        errors, more = beyond_reach(terrain, name, leg, rises)
         if errors:
             raise ScenarioError(errors[0])
         warnings += more
