@@ -373,6 +373,13 @@ static inline double clip(double x, double lo, double hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* fmin(a, b) for a b that is never NaN, inline (glibc's fmin is a call: 24 per character in
+ * place): minsd's choice, b where a is NaN or equal to it */
+static inline double min_of(double a, double b)
+{
+    return a < b ? a : b;
+}
+
 static inline double terrain_at(const Terrain *T, double x, double z)
 {
     if (T->kind == 0)
@@ -385,10 +392,10 @@ static inline double terrain_at(const Terrain *T, double x, double z)
     }
     Py_ssize_t rows = T->rows, cols = T->cols;
     double fu = clip(x / T->cell, 0.0, (double)cols - 1.0);
-    double c0 = fmin(floor(fu), (double)(cols - 2));
+    double c0 = min_of(floor(fu), (double)(cols - 2));
     fu -= c0;
     double fv = clip(z / T->cell, 0.0, (double)rows - 1.0);
-    double r0 = fmin(floor(fv), (double)(rows - 2));
+    double r0 = min_of(floor(fv), (double)(rows - 2));
     fv -= r0;
     double index = r0 * (double)cols + c0;
     /* numpy casts a NaN index to INT64_MIN and `take(mode="clip")` clips it to 0 */
