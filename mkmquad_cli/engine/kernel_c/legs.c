@@ -424,12 +424,12 @@ INLINE void lower_rigidly(Py_ssize_t c, Py_ssize_t C, double *root, double *body
     }
 }
 
-/* Ground._girdle_grounds and _follow_ground for character c: the terrain under each girdle
- * joint (sh, x and z) averaged along the heading (into hd: x, z), ¼ at −w, ½, ¼ at +w (w =
- * window), and its slope along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
-INLINE void girdle_grounds(const Terrain *T, const double r[9], const double sh[4][3],
-                           const double *window, double *gnd, double *gnd_v, double *hd,
-                           Py_ssize_t c, Py_ssize_t C, double dt, const double moved[2])
+/* Ground._girdle_grounds for character c: its heading on the ground (into hd: x, z, and f)
+ * and the terrain under each girdle joint (sh, x and z) at −w, 0 and +w along it (w = window)
+ * into h[leg][0..2] */
+INLINE void girdle_heights(const Terrain *T, const double r[9], const double sh[4][3],
+                           const double *window, double *hd, Py_ssize_t c, Py_ssize_t C,
+                           double f[2], double h[4][3])
 {
     double f0 = r[0], f1 = r[6];
     double n = f0 * f0;
@@ -439,33 +439,46 @@ INLINE void girdle_grounds(const Terrain *T, const double r[9], const double sh[
     f1 /= n;
     AT2(hd, 0, c, C) = f0;
     AT2(hd, 1, c, C) = f1;
+    f[0] = f0;
+    f[1] = f1;
     for (int leg = 0; leg < 4; leg++) {
         double gx = sh[leg][0], gz = sh[leg][2];
         double w = AT2(window, leg, c, C);
-        double g = terrain_at(T, gx, gz) * 0.5, slope = 0.0;
+        h[leg][1] = terrain_at(T, gx, gz);
         for (int sign = -1; sign <= 1; sign += 2) {
             double x = w * f0, z = w * f1;
             x *= (double)sign;
             x += gx;
             z *= (double)sign;
             z += gz;
-            double h = terrain_at(T, x, z);
-            if (sign > 0)
-                slope += h;
-            else
-                slope -= h;
-            h *= 0.25;
-            g += h;
+            h[leg][sign + 1] = terrain_at(T, x, z);
         }
+    }
+}
+
+/* Ground._girdle_grounds (from girdle_heights' h and f) and _follow_ground for character c:
+ * each girdle joint's ground averaged along the heading, ¼ at −w, ½, ¼ at +w, and its slope
+ * along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
+INLINE void follow_grounds(const double h[4][3], const double f[2], const double *window,
+                           double *gnd, double *gnd_v, Py_ssize_t c, Py_ssize_t C, double dt,
+                           const double moved[2])
+{
+    double speed = 0.0;
+    if (dt > 0.0) { /* the body's speed along its heading */
+        speed = moved[0] * f[0];
+        speed += moved[1] * f[1];
+        speed /= dt;
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        double w = AT2(window, leg, c, C);
+        double g = h[leg][1] * 0.5, slope = 0.0;
+        slope -= h[leg][0];
+        g += h[leg][0] * 0.25;
+        slope += h[leg][2];
+        g += h[leg][2] * 0.25;
         slope /= w;
         slope *= 0.5;
         const double raw[2] = {g, slope};
-        double speed = 0.0;
-        if (dt > 0.0) { /* the body's speed along its heading */
-            speed = moved[0] * f0;
-            speed += moved[1] * f1;
-            speed /= dt;
-        }
         const double rate[2] = {slope * speed, 0.0}; /* the ground's rate; the slope's 0 */
         for (int r = 0; r < 2; r++) {
             double *x = &AT3(gnd, r, leg, 4, c, C), *v = &AT3(gnd_v, r, leg, 4, c, C);
@@ -518,6 +531,145 @@ enum {
     P_ROOT, P_BODY, P_SHOULDER, P_BASE, P_STANCE_GROUND, P_LEG_FRAME, P_HEADING_FLAT, P_N
 };
 
+/* place's arrays (the tuple's, by name) */
+typedef struct {
+    const double *vel, *height, *blended, *heading, *size, *girdles, *level, *window, *width;
+    double *position, *gnd, *gnd_v, *root, *body, *shoulder, *base, *stance_ground, *leg_frame,
+        *hd;
+    Py_ssize_t C;
+} Place;
+
+/* Adaptation._place up to the ground for character c: the blended frame made orthonormal,
+ * the root integrated from the velocity (position in place; its x, z move into mv), the body
+ * (heading · frame) and its girdles in t (x, z on the root's; the rest girdles into g) */
+INLINE void place_trunk(const Place *P, Py_ssize_t c, Trunk *t, double g[4][3], double mv[2])
+{
+    const Py_ssize_t C = P->C;
+    double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3], right[3];
+    for (int i = 0; i < 3; i++) {
+        b0[i] = AT3(P->blended, i, 0, 3, c, C);
+        b1[i] = AT3(P->blended, i, 1, 3, c, C);
+    }
+    /* forward, up ⟂ forward, right = forward × up */
+    unit3(b0, f);
+    double along = inner3(b1, f);
+    for (int i = 0; i < 3; i++)
+        up[i] = b1[i] - along * f[i];
+    unit3(up, up);
+    cross3(f, up, right);
+    for (int i = 0; i < 3; i++) {
+        frame[i * 3 + 0] = f[i];
+        frame[i * 3 + 1] = up[i];
+        frame[i * 3 + 2] = right[i];
+    }
+    /* the root from the velocity in the heading's frame, on the ground plane */
+    frame_at(P->heading, c, C, h);
+    for (int i = 0; i < 3; i++)
+        s[i] = AT2(P->vel, i, c, C) * P->size[c];
+    rotate3(h, s, moved);
+    moved[1] = 0.0;
+    for (int i = 0; i < 3; i++)
+        AT2(P->position, i, c, C) += moved[i];
+    mv[0] = moved[0];
+    mv[1] = moved[2];
+    for (int i = 0; i < 3; i++)
+        t->root[i] = AT2(P->position, i, c, C);
+    for (int k = 0; k < 3; k++) {
+        double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
+        rotate3(h, col, o);
+        for (int i = 0; i < 3; i++)
+            t->r[i * 3 + k] = o[i];
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        leg_get(P->girdles, leg, c, C, g[leg]);
+        rotate3(t->r, g[leg], t->sh[leg]);
+        t->sh[leg][0] += t->root[0];
+        t->sh[leg][2] += t->root[2];
+    }
+}
+
+/* Adaptation._place from the ground on for character c (t, g from place_trunk, the girdles'
+ * ground followed): the root over the hind girdle's ground, the trunk rolled with it (base
+ * and the ground under the girdles into gd) */
+INLINE void place_roll(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                       double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    for (int leg = 0; leg < 4; leg++)
+        gd[leg] = AT3(P->gnd, 0, leg, 4, c, C);
+    double b = gd[2] + gd[3];
+    b *= 0.5;
+    P->base[c] = b;
+    t->root[1] = b + P->height[c] * P->size[c];
+    for (int leg = 0; leg < 4; leg++)
+        t->sh[leg][1] += t->root[1];
+    const double wd[2] = {AT2(P->width, 0, c, C), AT2(P->width, 1, c, C)};
+    trunk_roll(t, gd, wd);
+    trunk_girdles(t, g);
+}
+
+/* then the fore girdle to its ground by a pitch about the hind one: the legs' frame */
+INLINE void place_pitch(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                        const double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    double rise = gd[0] + gd[1];
+    rise *= 0.5;
+    rise -= P->base[c];
+    if (rise != 0.0) { /* (level: numpy's identity turn keeps every value) */
+        trunk_lower(t, -rise, 0.0);
+        trunk_girdles(t, g);
+    }
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            AT3(P->leg_frame, i, k, 3, c, C) = t->r[i * 3 + k];
+}
+
+/* then the girdles down to the body's stance levels: the outputs */
+INLINE void place_stance(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                         const double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    trunk_lower(t, AT2(P->level, 0, c, C), AT2(P->level, 1, c, C));
+    trunk_girdles(t, g);
+    for (int i = 0; i < 3; i++) {
+        AT2(P->root, i, c, C) = t->root[i];
+        for (int k = 0; k < 3; k++)
+            AT3(P->body, i, k, 3, c, C) = t->r[i * 3 + k];
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        leg_put(P->shoulder, leg, c, C, t->sh[leg]);
+        AT2(P->stance_ground, leg, c, C) = gd[leg] + AT2(P->level, 2 + leg, c, C);
+    }
+}
+
+/* Every character, a block at a time, in passes over the block (each pass's characters are
+ * independent: their chains of roots, divisions and lookups overlap, where one character's
+ * whole place is one long chain): the trunks, the terrain under their girdles, the grounds
+ * followed, the roll, the pitch, the stance. */
+INLINE void place_all(const Place *P, const Terrain *T, double dt)
+{
+    for (Py_ssize_t c0 = 0; c0 < P->C; c0 += BLOCK) {
+        const Py_ssize_t c1 = c0 + BLOCK < P->C ? c0 + BLOCK : P->C;
+        Trunk t[BLOCK];
+        double g[BLOCK][4][3], mv[BLOCK][2], h[BLOCK][4][3], f[BLOCK][2], gd[BLOCK][4];
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_trunk(P, c, &t[c - c0], g[c - c0], mv[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            girdle_heights(T, t[c - c0].r, t[c - c0].sh, P->window, P->hd, c, P->C, f[c - c0],
+                           h[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            follow_grounds(h[c - c0], f[c - c0], P->window, P->gnd, P->gnd_v, c, P->C, dt,
+                           mv[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_roll(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_pitch(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_stance(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+    }
+}
+
 /* place((velocity, height, blended body, heading, size, girdles, position, stance levels,
  *        ground window, girdle widths, ground and its rate (the girdles' ground state),
  *        root, body, girdles out, base, stance ground, leg frame, heading on the ground),
@@ -534,121 +686,37 @@ CLONES PyObject *k_place(PyObject *self, PyObject *args)
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != P_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel place: %d arrays expected", P_N);
-    Views v = {.stage = "place"};
+    Views v;
+    views_init(&v, "place");
     Terrain T;
     Py_ssize_t C = length_of(arrays, P_SIZE);
     if (C < 0 || !sizes_ok("place", C, 1) || !views_bind(&v, binding)
         || !terrain_of(&v, spec, &T))
         goto fail;
-    VIEW(vel, const double, &v, arrays, P_VELOCITY, 'd', 3 * C, 0);
-    VIEW(height, const double, &v, arrays, P_HEIGHT, 'd', C, 0);
-    VIEW(blended, const double, &v, arrays, P_FRAME, 'd', 9 * C, 0);
-    VIEW(heading, const double, &v, arrays, P_HEADING, 'd', 9 * C, 0);
-    VIEW(size, const double, &v, arrays, P_SIZE, 'd', C, 0);
-    VIEW(girdles, const double, &v, arrays, P_GIRDLES, 'd', 12 * C, 0);
-    VIEW(position, double, &v, arrays, P_POSITION, 'd', 3 * C, 1);
-    VIEW(level, const double, &v, arrays, P_LEVEL, 'd', 6 * C, 0);
-    VIEW(window, const double, &v, arrays, P_WINDOW, 'd', 4 * C, 0);
-    VIEW(width, const double, &v, arrays, P_WIDTH, 'd', 2 * C, 0);
-    VIEW(gnd, double, &v, arrays, P_GROUND, 'd', 8 * C, 1);
-    VIEW(gnd_v, double, &v, arrays, P_GROUND_V, 'd', 8 * C, 1);
-    VIEW(root, double, &v, arrays, P_ROOT, 'd', 3 * C, 1);
-    VIEW(body, double, &v, arrays, P_BODY, 'd', 9 * C, 1);
-    VIEW(shoulder, double, &v, arrays, P_SHOULDER, 'd', 12 * C, 1);
-    VIEW(base, double, &v, arrays, P_BASE, 'd', C, 1);
-    VIEW(stance_ground, double, &v, arrays, P_STANCE_GROUND, 'd', 4 * C, 1);
-    VIEW(leg_frame, double, &v, arrays, P_LEG_FRAME, 'd', 9 * C, 1);
-    VIEW(hd, double, &v, arrays, P_HEADING_FLAT, 'd', 2 * C, 1);
+    Place P = {.C = C};
+    int ok = (P.vel = view(&v, arrays, P_VELOCITY, 'd', 3 * C, 0))
+        && (P.height = view(&v, arrays, P_HEIGHT, 'd', C, 0))
+        && (P.blended = view(&v, arrays, P_FRAME, 'd', 9 * C, 0))
+        && (P.heading = view(&v, arrays, P_HEADING, 'd', 9 * C, 0))
+        && (P.size = view(&v, arrays, P_SIZE, 'd', C, 0))
+        && (P.girdles = view(&v, arrays, P_GIRDLES, 'd', 12 * C, 0))
+        && (P.position = view(&v, arrays, P_POSITION, 'd', 3 * C, 1))
+        && (P.level = view(&v, arrays, P_LEVEL, 'd', 6 * C, 0))
+        && (P.window = view(&v, arrays, P_WINDOW, 'd', 4 * C, 0))
+        && (P.width = view(&v, arrays, P_WIDTH, 'd', 2 * C, 0))
+        && (P.gnd = view(&v, arrays, P_GROUND, 'd', 8 * C, 1))
+        && (P.gnd_v = view(&v, arrays, P_GROUND_V, 'd', 8 * C, 1))
+        && (P.root = view(&v, arrays, P_ROOT, 'd', 3 * C, 1))
+        && (P.body = view(&v, arrays, P_BODY, 'd', 9 * C, 1))
+        && (P.shoulder = view(&v, arrays, P_SHOULDER, 'd', 12 * C, 1))
+        && (P.base = view(&v, arrays, P_BASE, 'd', C, 1))
+        && (P.stance_ground = view(&v, arrays, P_STANCE_GROUND, 'd', 4 * C, 1))
+        && (P.leg_frame = view(&v, arrays, P_LEG_FRAME, 'd', 9 * C, 1))
+        && (P.hd = view(&v, arrays, P_HEADING_FLAT, 'd', 2 * C, 1));
+    if (!ok)
+        goto fail;
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
-        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
-        double mv[BLOCK][2]; /* each root's move this step (x, z) */
-        for (Py_ssize_t c = c0; c < c1; c++) {
-            double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3];
-            for (int i = 0; i < 3; i++) {
-                b0[i] = AT3(blended, i, 0, 3, c, C);
-                b1[i] = AT3(blended, i, 1, 3, c, C);
-            }
-            /* the blended frame made orthonormal: forward, up ⟂ forward, right = forward × up */
-            unit3(b0, f);
-            double along = inner3(b1, f);
-            for (int i = 0; i < 3; i++)
-                up[i] = b1[i] - along * f[i];
-            unit3(up, up);
-            double right[3];
-            cross3(f, up, right);
-            for (int i = 0; i < 3; i++) {
-                frame[i * 3 + 0] = f[i];
-                frame[i * 3 + 1] = up[i];
-                frame[i * 3 + 2] = right[i];
-            }
-            /* the root integrated from the velocity in the heading's frame, on the ground plane */
-            frame_at(heading, c, C, h);
-            for (int i = 0; i < 3; i++)
-                s[i] = AT2(vel, i, c, C) * size[c];
-            rotate3(h, s, moved);
-            moved[1] = 0.0;
-            for (int i = 0; i < 3; i++)
-                AT2(position, i, c, C) += moved[i];
-            mv[c - c0][0] = moved[0];
-            mv[c - c0][1] = moved[2];
-            /* body = heading · frame, the girdles (body · rest girdles; x, z + the root's) */
-            Trunk t;
-            double g[4][3];
-            for (int i = 0; i < 3; i++)
-                t.root[i] = AT2(position, i, c, C);
-            for (int k = 0; k < 3; k++) {
-                double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
-                rotate3(h, col, o);
-                for (int i = 0; i < 3; i++)
-                    t.r[i * 3 + k] = o[i];
-            }
-            for (int leg = 0; leg < 4; leg++) {
-                leg_get(girdles, leg, c, C, g[leg]);
-                rotate3(t.r, g[leg], t.sh[leg]);
-                t.sh[leg][0] += t.root[0];
-                t.sh[leg][2] += t.root[2];
-            }
-            /* the ground each girdle meets (engine/ground.py), the root over the hind one's */
-            girdle_grounds(&T, t.r, t.sh, window, gnd, gnd_v, hd, c, C, dt, mv[c - c0]);
-            double gd[4];
-            for (int leg = 0; leg < 4; leg++)
-                gd[leg] = AT3(gnd, 0, leg, 4, c, C);
-            double b = gd[2] + gd[3];
-            b *= 0.5;
-            base[c] = b;
-            t.root[1] = b + height[c] * size[c];
-            for (int leg = 0; leg < 4; leg++)
-                t.sh[leg][1] += t.root[1];
-            /* the trunk and the legs tilt with the ground: rolled, then the fore girdle to its
-             * ground by a pitch about the hind one */
-            const double wd[2] = {AT2(width, 0, c, C), AT2(width, 1, c, C)};
-            trunk_roll(&t, gd, wd);
-            trunk_girdles(&t, g);
-            double rise = gd[0] + gd[1];
-            rise *= 0.5;
-            rise -= b;
-            if (rise != 0.0) { /* (level: numpy's identity turn keeps every value) */
-                trunk_lower(&t, -rise, 0.0);
-                trunk_girdles(&t, g);
-            }
-            /* the legs keep this frame; the girdles come down to the body's stance levels */
-            for (int i = 0; i < 3; i++)
-                for (int k = 0; k < 3; k++)
-                    AT3(leg_frame, i, k, 3, c, C) = t.r[i * 3 + k];
-            trunk_lower(&t, AT2(level, 0, c, C), AT2(level, 1, c, C));
-            trunk_girdles(&t, g);
-            for (int i = 0; i < 3; i++) {
-                AT2(root, i, c, C) = t.root[i];
-                for (int k = 0; k < 3; k++)
-                    AT3(body, i, k, 3, c, C) = t.r[i * 3 + k];
-            }
-            for (int leg = 0; leg < 4; leg++) {
-                leg_put(shoulder, leg, c, C, t.sh[leg]);
-                AT2(stance_ground, leg, c, C) = gd[leg] + AT2(level, 2 + leg, c, C);
-            }
-        }
-    }
+    place_all(&P, &T, dt);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
