@@ -128,9 +128,14 @@ def write_outputs(an: Animation, output: Path) -> list[Path]:
     return [paths[c][0] for c in range(len(an.names))]
 
 
-#: Characters whose channels are computed and formatted together (their arrays ~30 MB at
-#: 600 frames).
+#: Characters whose channels are computed and formatted together: at most 64, and their
+#: channel values at most GROUP_BYTES. A group's arrays (the values, their copies, the Euler
+#: angles, the text) are freed before the next group's: under glibc's mmap threshold (32 MB at
+#: most) the next group reuses them from the heap, where larger ones are fresh pages for every
+#: group, which the kernel clears (64 characters of 600 frames, ~30 MB a group: the page
+#: clearing was 40% of a 1,000-character animate's CPU, 23% at 8 a group; the write 3.2 -> 2.3 s).
 GROUP = 64
+GROUP_BYTES = 4 << 20
 
 
 def _group_motions(an: Animation, chars: list[int]) -> list[Motion]:
@@ -141,11 +146,17 @@ def _group_motions(an: Animation, chars: list[int]) -> list[Motion]:
 
 
 def _by_body(an: Animation) -> list[list[int]]:
-    """The characters in groups of at most GROUP sharing one target, in order of the first."""
+    """The characters in groups sharing one target (at most GROUP, and GROUP_BYTES of channel
+    values), in order of the first."""
     groups: dict[int, list[int]] = {}
     for c, t in enumerate(an.targets):
         groups.setdefault(id(t), []).append(c)
-    return [g[i:i + GROUP] for g in groups.values() for i in range(0, len(g), GROUP)]
+    out = []
+    for g in groups.values():
+        per_character = max(an.frames, 1) * an.targets[g[0]].skeleton.n_channels * 8
+        k = int(np.clip(GROUP_BYTES // per_character, 1, GROUP))
+        out += [g[i:i + k] for i in range(0, len(g), k)]
+    return out
 
 
 #: The longest file name written (a file system takes 255 bytes; the temp file beside it,
