@@ -97,98 +97,65 @@ INLINE int two_sphere(const double top[3], const double bottom[3], double r1, do
     return clamped;
 }
 
-/* Two independent two_sphere()s side by side (x[i][k]: component i of the k-th), each with
- * two_sphere's arithmetic, so that their square roots and divisions overlap and, with SSE2,
- * go two in one instruction (correctly rounded per element: the same bits). The elbow's and
- * the phalanx joint's: neither waits on the other. */
-#if defined(__SSE2__) && defined(__GNUC__)
-typedef double pair __attribute__((vector_size(16)));
-typedef long long pair_mask __attribute__((vector_size(16)));
-static inline pair pair_of(double a, double b)
+/* two_sphere's arithmetic for n (≤ BLOCK) characters at once, each step a loop over them
+ * (vector instructions; correctly rounded per element: the same bits): the middle joint at
+ * r1 from top and r2 from bottom in the half-plane `plane` (rows of n) into out, and whether
+ * it was clamped (1.0 or 0.0) */
+INLINE void two_sphere_n(int n, const double *const top[3], const double *const bottom[3],
+                         const double *r1, const double *r2, const double *const plane[3],
+                         double out[3][BLOCK], double clamped[BLOCK])
 {
-    pair p = {a, b};
-    return p;
-}
-/* where m: a, else b */
-static inline pair pick(pair_mask m, pair a, pair b)
-{
-    return (pair)(((pair_mask)a & m) | ((pair_mask)b & ~m));
-}
-static inline pair pair_sqrt(pair x)
-{
-    return __builtin_ia32_sqrtpd(x);
-}
-static inline pair pair_maximum(pair a, pair b) /* np_maximum */
-{
-    return pick((a >= b) | (a != a), a, b);
-}
-#define PAIRS 1
-#endif
-
-INLINE void two_sphere2(const double top[3][2], const double bottom[3][2], const double r1[2],
-                        const double r2[2], const double plane[3][2], double out[3][2],
-                        int clamped[2])
-{
-#ifdef PAIRS
-    pair t[3], a[3], axis[3], perp[3], pl[3];
-    const pair zero = pair_of(0.0, 0.0), one = pair_of(1.0, 1.0);
-    for (int i = 0; i < 3; i++) {
-        t[i] = pair_of(top[i][0], top[i][1]);
-        a[i] = pair_of(bottom[i][0], bottom[i][1]) - t[i];
-        pl[i] = pair_of(plane[i][0], plane[i][1]);
-    }
-    pair s = a[0] * a[0];
-    s += a[1] * a[1];
-    pair d = pair_sqrt(s + a[2] * a[2]);
-    pair q = pick(d > zero, d, one);
-    for (int i = 0; i < 3; i++)
-        axis[i] = a[i] / q;
-    pair R1 = pair_of(r1[0], r1[1]), R2 = pair_of(r2[0], r2[1]);
-    pair rr1 = R1 * R1, term = R2 * R2;
-    pair z = d * d;
-    z += rr1 - term;
-    z /= q * pair_of(2.0, 2.0);
-    pair y2 = rr1 - z * z;
-    pair_mask cl = (y2 < pair_maximum(rr1, pair_of(1e-300, 1e-300)) * -REACH_TOLERANCE)
-                   | (d <= zero);
-    clamped[0] = cl[0] != 0;
-    clamped[1] = cl[1] != 0;
-    if (clamped[0] | clamped[1]) {
-        pair ratio = pair_maximum(R1 + R2, pair_of(1e-300, 1e-300));
-        ratio = R1 / ratio;
-        z = pick(cl, d * ratio, z);
-        y2 = pick(cl, zero, y2);
-    }
-    pair y = pair_sqrt(pair_maximum(y2, zero));
-    s = pl[0] * axis[0]; /* half_plane */
-    s += pl[1] * axis[1];
-    pair along = s + pl[2] * axis[2];
-    for (int i = 0; i < 3; i++)
-        perp[i] = pl[i] - along * axis[i];
-    s = perp[0] * perp[0];
-    s += perp[1] * perp[1];
-    pair n = pair_sqrt(s + perp[2] * perp[2]);
-    n = pick(n > zero, n, one);
-    for (int i = 0; i < 3; i++) {
-        pair p = perp[i] / n * y;
-        p += axis[i] * z;
-        p += t[i];
-        out[i][0] = p[0];
-        out[i][1] = p[1];
-    }
-#else
-    for (int k = 0; k < 2; k++) {
-        double tk[3], bk[3], pk[3], ok[3];
-        for (int i = 0; i < 3; i++) {
-            tk[i] = top[i][k];
-            bk[i] = bottom[i][k];
-            pk[i] = plane[i][k];
-        }
-        clamped[k] = two_sphere(tk, bk, r1[k], r2[k], pk, ok);
+    double a[3][BLOCK], d[BLOCK], q[BLOCK], z[BLOCK], y[BLOCK], m[BLOCK];
+    for (int c = 0; c < n; c++) {
         for (int i = 0; i < 3; i++)
-            out[i][k] = ok[i];
+            a[i][c] = bottom[i][c] - top[i][c];
+        double s = a[0][c] * a[0][c];
+        s += a[1][c] * a[1][c];
+        d[c] = s + a[2][c] * a[2][c];
     }
-#endif
+    for (int c = 0; c < n; c++)
+        d[c] = sqrt(d[c]);
+    for (int c = 0; c < n; c++) {
+        q[c] = d[c] > 0.0 ? d[c] : 1.0;
+        for (int i = 0; i < 3; i++)
+            a[i][c] /= q[c]; /* the axis */
+        double rr1 = r1[c] * r1[c], term = r2[c] * r2[c];
+        double zc = d[c] * d[c];
+        zc += rr1 - term;
+        zc /= q[c] * 2.0;
+        double y2 = rr1 - zc * zc;
+        double floor_ = rr1 >= 1e-300 || rr1 != rr1 ? rr1 : 1e-300; /* np_maximum */
+        int cl = y2 < floor_ * -REACH_TOLERANCE || d[c] <= 0.0;
+        double sum = r1[c] + r2[c];
+        double ratio = r1[c] / (sum >= 1e-300 || sum != sum ? sum : 1e-300);
+        zc = cl ? d[c] * ratio : zc;
+        y2 = cl ? 0.0 : y2;
+        z[c] = zc;
+        y[c] = y2 >= 0.0 || y2 != y2 ? y2 : 0.0;
+        clamped[c] = cl ? 1.0 : 0.0;
+    }
+    for (int c = 0; c < n; c++)
+        y[c] = sqrt(y[c]);
+    for (int c = 0; c < n; c++) { /* half_plane */
+        double s = plane[0][c] * a[0][c];
+        s += plane[1][c] * a[1][c];
+        double along = s + plane[2][c] * a[2][c];
+        for (int i = 0; i < 3; i++)
+            out[i][c] = plane[i][c] - along * a[i][c]; /* (the perpendicular, meanwhile) */
+        s = out[0][c] * out[0][c];
+        s += out[1][c] * out[1][c];
+        m[c] = s + out[2][c] * out[2][c];
+    }
+    for (int c = 0; c < n; c++)
+        m[c] = sqrt(m[c]);
+    for (int c = 0; c < n; c++) {
+        double norm = m[c] > 0.0 ? m[c] : 1.0;
+        for (int i = 0; i < 3; i++) {
+            double p = out[i][c] / norm * y[c];
+            p += a[i][c] * z[c];
+            out[i][c] = p + top[i][c];
+        }
+    }
 }
 
 /* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
@@ -734,6 +701,56 @@ enum {
     B_WRIST, B_EXT, B_FOOT, B_MOVED, B_PLANE_LEG_W, B_SWING_S, B_CHANGING, B_TIP_BASE, B_N
 };
 
+/* What legs_before's wrists pass reads (the crowd's arrays, and its own outputs of the pass
+ * before). */
+typedef struct {
+    const double *shoulder, *ext, *plane_w, *raised_min, *to_touchdown, *fps, *rate;
+    const int64_t *motion, *pattern;
+    const char *changing;
+    Py_ssize_t M, C;
+} Wrists;
+
+/* leg `leg` of characters c0 .. c0 + n: the wrist by two spheres (two_sphere_n; the leg's
+ * direction and the radii in, from the pass before, in wrist and foot), brought to the leg's
+ * axis where the posture is a blend; the stance foot; the time to the next touchdown */
+INLINE void leg_feet(const Wrists *F, int leg, Py_ssize_t c0, int n, double *wrist,
+                     double *foot, double *swing_s)
+{
+    const Py_ssize_t C = F->C;
+    const double *top[3], *tip[3], *plane[3];
+    for (int i = 0; i < 3; i++) {
+        const Py_ssize_t o = ((Py_ssize_t)i * 4 + leg) * C + c0;
+        top[i] = F->shoulder + o, tip[i] = F->ext + o, plane[i] = F->plane_w + o;
+    }
+    double wrists[3][BLOCK], unused[BLOCK];
+    two_sphere_n(n, top, tip, foot + (Py_ssize_t)leg * C + c0,
+                 foot + ((Py_ssize_t)4 + leg) * C + c0, plane, wrists, unused);
+    for (int k = 0; k < n; k++) {
+        const Py_ssize_t c = c0 + k;
+        double w[3], t[3], d[3], pw[3], ft[3], sf[3];
+        for (int i = 0; i < 3; i++) {
+            w[i] = wrists[i][k];
+            t[i] = top[i][k];
+            pw[i] = plane[i][k];
+            d[i] = LEG(wrist, i, leg, c, C);
+        }
+        if (F->changing[c]) /* its wrist plane is a blend */
+            blended_wrist(t, d, pw, w);
+        leg_put(wrist, leg, c, C, w);
+        for (int i = 0; i < 3; i++)
+            ft[i] = tip[i][k] - w[i];
+        stance_foot(F->pattern[c], AT2(F->raised_min, leg, c, C), ft, sf);
+        leg_put(foot, leg, c, C, sf);
+        /* the time to the foot's next touchdown, at the rate of the motion it counts in
+         * (motion and rate: adaptation._swing_clock's), no less than SWING_RATE_FLOOR of that
+         * motion's own (adaptation.py) */
+        const Py_ssize_t M = F->M;
+        int64_t m = F->motion[c] < 0 ? 0 : (F->motion[c] >= M ? M - 1 : F->motion[c]);
+        double rate_c = np_maximum(F->fps[m] * np_maximum(F->rate[c], 0.25), 1e-9);
+        AT2(swing_s, leg, c, C) = AT2(F->to_touchdown, leg, c, C) / rate_c;
+    }
+}
+
 /* legs_before((leg frame, shoulder, leg_scalars, leg_direction, plane_leg, to_touchdown, rigid,
  *              upper, distal, raised_min, pattern, bank fps, motion, rate, blend_from,
  *              extra_motion, girdle_shift, size, stance ground, heading on the ground,
@@ -802,7 +819,7 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
         /* leg by leg, then character by character: each array row in order (fewer memory
          * streams than the four legs of a character at once). First the leg's direction, tip
          * and wrist plane (the direction and the radii kept meanwhile in the wrist and foot
-         * outputs), then the wrists, two characters' side by side (two_sphere2), and the feet */
+         * outputs), then the wrists, the block's at once (leg_feet), and the feet */
         for (int leg = 0; leg < 4; leg++)
             for (Py_ssize_t c = c0; c < c1; c++) {
                 double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3];
@@ -851,46 +868,9 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
                 LEG(foot, 1, leg, c, C) = di * s[1];
             }
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c2 = c0; c2 < c1; c2 += 2) {
-                double dir[2][3], tops[3][2], tips[3][2], planes[3][2], wrists[3][2];
-                double r1[2], r2[2];
-                int met[2], n = c2 + 1 < c1 ? 2 : 1; /* (a last odd one is solved twice) */
-                for (int k = 0; k < 2; k++) {
-                    const Py_ssize_t c = k < n ? c2 + k : c2;
-                    for (int i = 0; i < 3; i++) {
-                        tops[i][k] = LEG(shoulder, i, leg, c, C);
-                        tips[i][k] = LEG(ext, i, leg, c, C);
-                        planes[i][k] = LEG(plane_w, i, leg, c, C);
-                        dir[k][i] = LEG(wrist, i, leg, c, C);
-                    }
-                    r1[k] = LEG(foot, 0, leg, c, C);
-                    r2[k] = LEG(foot, 1, leg, c, C);
-                }
-                two_sphere2(tops, tips, r1, r2, planes, wrists, met);
-                for (int k = 0; k < n; k++) {
-                    const Py_ssize_t c = c2 + k;
-                    double w[3], top[3], tip[3], pw[3], ft[3], sf[3];
-                    for (int i = 0; i < 3; i++) {
-                        w[i] = wrists[i][k];
-                        top[i] = tops[i][k];
-                        tip[i] = tips[i][k];
-                        pw[i] = planes[i][k];
-                    }
-                    if (changing[c]) /* its wrist plane is a blend */
-                        blended_wrist(top, dir[k], pw, w);
-                    leg_put(wrist, leg, c, C, w);
-                    for (int i = 0; i < 3; i++)
-                        ft[i] = tip[i] - w[i];
-                    stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
-                    leg_put(foot, leg, c, C, sf);
-                    /* the time to the foot's next touchdown, at the rate of the motion it
-                     * counts in (motion and rate: adaptation._swing_clock's), no less than
-                     * SWING_RATE_FLOOR of that motion's own (adaptation.py) */
-                    int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
-                    double rate_c = np_maximum(fps[m] * np_maximum(rate[c], 0.25), 1e-9);
-                    AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
-                }
-            }
+            leg_feet(&(const Wrists){shoulder, ext, plane_w, raised_min, to_touchdown, fps, rate,
+                                   motion, pattern, changing, M, C},
+                     leg, c0, (int)(c1 - c0), wrist, foot, swing_s);
     }
     Py_END_ALLOW_THREADS
     views_release(&v);
@@ -972,6 +952,42 @@ INLINE void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
     /* (its shoulders from the body: girdle_at, leg by leg, after every character's drop) */
 }
 
+
+/* What legs_after's joints pass reads (the crowd's arrays). */
+typedef struct {
+    const double *shoulder, *wrist, *ext, *lengths;
+    const char *rigid, *planted;
+    Py_ssize_t C;
+} Joints;
+
+/* the elbow and the phalanx joint of leg `leg` of characters c0 .. c0 + n by two spheres (the
+ * half-planes in, the joints out of elbow and phalanx), the phalanx on the tip for a rigid
+ * leg; clamped (in place) where the elbow is, and only for a planted foot */
+INLINE void leg_joints(const Joints *J, int leg, Py_ssize_t c0, int n, double *elbow,
+                       double *phalanx, char *clamped)
+{
+    const Py_ssize_t C = J->C;
+    const double *sh[3], *wr[3], *ex[3], *pe[3], *pp[3];
+    for (int i = 0; i < 3; i++) {
+        const Py_ssize_t o = ((Py_ssize_t)i * 4 + leg) * C + c0;
+        sh[i] = J->shoulder + o, wr[i] = J->wrist + o, ex[i] = J->ext + o;
+        pe[i] = elbow + o, pp[i] = phalanx + o;
+    }
+#define SEGMENT(s) (J->lengths + ((Py_ssize_t)(s) * 4 + leg) * C + c0)
+    double el[3][BLOCK], ph[3][BLOCK], met[BLOCK], unused[BLOCK];
+    two_sphere_n(n, sh, wr, SEGMENT(0), SEGMENT(1), pe, el, met);
+    two_sphere_n(n, wr, ex, SEGMENT(2), SEGMENT(3), pp, ph, unused);
+#undef SEGMENT
+    for (int c = 0; c < n; c++) {
+        const int rigid_leg = AT2(J->rigid, leg, c0 + c, C);
+        for (int i = 0; i < 3; i++) {
+            LEG(elbow, i, leg, c0 + c, C) = el[i][c];
+            LEG(phalanx, i, leg, c0 + c, C) = rigid_leg ? ex[i][c] : ph[i][c];
+        }
+        char *cl = &AT2(clamped, leg, c0 + c, C);
+        *cl = (char)((*cl || met[c] != 0.0) && AT2(J->planted, leg, c0 + c, C));
+    }
+}
 
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
@@ -1125,30 +1141,11 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                 leg_put(phalanx, leg, c, C, pd);
                 AT2(clamped, leg, c, C) = (char)clamp;
             }
-        /* the joints by two spheres, in a pass of their own: one leg's solve after another
-         * (their chains of roots and divisions overlap) */
+        /* the joints by two spheres, in a pass of their own, each operation over the block's
+         * characters at once (vector instructions) */
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double tops[3][2], bottoms[3][2], planes[3][2], joints[3][2];
-                double r1[2] = {AT3(lengths, 0, leg, 4, c, C), AT3(lengths, 2, leg, 4, c, C)};
-                double r2[2] = {AT3(lengths, 1, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C)};
-                int met[2];
-                for (int i = 0; i < 3; i++) { /* the elbow (k = 0) and the phalanx joint (k = 1) */
-                    double w = LEG(wrist, i, leg, c, C);
-                    tops[i][0] = LEG(shoulder, i, leg, c, C), bottoms[i][0] = w;
-                    planes[i][0] = LEG(elbow, i, leg, c, C);
-                    tops[i][1] = w, bottoms[i][1] = LEG(ext, i, leg, c, C);
-                    planes[i][1] = LEG(phalanx, i, leg, c, C);
-                }
-                two_sphere2(tops, bottoms, r1, r2, planes, joints, met);
-                int rigid_leg = AT2(rigid, leg, c, C);
-                for (int i = 0; i < 3; i++) {
-                    LEG(elbow, i, leg, c, C) = joints[i][0];
-                    LEG(phalanx, i, leg, c, C) = rigid_leg ? bottoms[i][1] : joints[i][1];
-                }
-                int clamp = AT2(clamped, leg, c, C) | met[0];
-                AT2(clamped, leg, c, C) = (char)(clamp && AT2(planted, leg, c, C));
-            }
+            leg_joints(&(const Joints){shoulder, wrist, ext, lengths, rigid, planted, C}, leg,
+                       c0, (int)(c1 - c0), elbow, phalanx, clamped);
     }
     Py_END_ALLOW_THREADS
     views_release(&v);
