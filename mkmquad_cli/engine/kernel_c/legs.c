@@ -701,6 +701,113 @@ enum {
     B_WRIST, B_EXT, B_FOOT, B_MOVED, B_PLANE_LEG_W, B_SWING_S, B_CHANGING, B_TIP_BASE, B_N
 };
 
+/* What legs_before's first pass reads and writes (the crowd's arrays). */
+typedef struct {
+    const double *body, *scalars, *leg_direction, *plane_leg, *upper, *distal, *girdle_shift,
+        *size, *shoulder, *hd, *gnd, *stance_ground;
+    const char *rigid;
+    double *plane_w, *ext, *moved, *tip_base, *wrist, *foot;
+    Py_ssize_t C;
+} Axes;
+
+/* component i of leg `leg` of a (3, 4, C) array from character c0 on */
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* v = r · u over the block (rotate3's arithmetic; r the body's rows (3, 3, C) from c0) */
+INLINE void rotate_n(int n, const double *r, Py_ssize_t C, Py_ssize_t c0, const double *u[3],
+                     double v[3][BLOCK])
+{
+    for (int i = 0; i < 3; i++) {
+        const double *r0 = r + ((Py_ssize_t)i * 3 + 0) * C + c0;
+        const double *r1 = r + ((Py_ssize_t)i * 3 + 1) * C + c0;
+        const double *r2 = r + ((Py_ssize_t)i * 3 + 2) * C + c0;
+        for (int c = 0; c < n; c++)
+            v[i][c] = r0[c] * u[0][c] + r1[c] * u[1][c] + r2[c] * u[2][c];
+    }
+}
+
+/* v / where(|v| > 0, |v|, 1) in place over the block (unit3's arithmetic), |v| into norm */
+INLINE void unit_n(int n, double v[3][BLOCK], double norm[BLOCK])
+{
+    for (int c = 0; c < n; c++)
+        norm[c] = v[0][c] * v[0][c] + v[1][c] * v[1][c] + v[2][c] * v[2][c];
+    for (int c = 0; c < n; c++)
+        norm[c] = sqrt(norm[c]);
+    for (int c = 0; c < n; c++) {
+        double d = norm[c] > 0.0 ? norm[c] : 1.0;
+        for (int i = 0; i < 3; i++)
+            v[i][c] /= d;
+    }
+}
+
+/* legs_before's first pass for leg `leg` of characters c0 .. c0 + n, each step over them at
+ * once: the leg's direction in the world with its girdle's shift (Adaptation._shifted_leg),
+ * the tip on it (wrist_from_scalars), the ground under the tip (Ground._tip_ground), the
+ * wrist plane; the direction and the radii kept meanwhile in the wrist and foot outputs */
+INLINE void leg_axes(const Axes *A, int leg, Py_ssize_t c0, int n)
+{
+    const Py_ssize_t C = A->C;
+    const double *u[3];
+    double dir[3][BLOCK], v[3][BLOCK], norm[BLOCK];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->leg_direction, i);
+    rotate_n(n, A->body, C, c0, u, dir);
+    unit_n(n, dir, norm);
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->plane_leg, i);
+    rotate_n(n, A->body, C, c0, u, v);
+    for (int i = 0; i < 3; i++)
+        for (int c = 0; c < n; c++)
+            ROW(A->plane_w, i)[c] = v[i][c];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->girdle_shift, i);
+    rotate_n(n, A->body, C, c0, u, v); /* the girdle's shift, then the leg plus it */
+    const double *up = A->upper + (Py_ssize_t)leg * C + c0;
+    const double *di = A->distal + (Py_ssize_t)leg * C + c0;
+    const double *s2 = ROW(A->scalars, 2), *size = A->size + c0;
+    for (int c = 0; c < n; c++) {
+        double limb = up[c] + di[c];
+        limb *= s2[c] <= 1.0 || s2[c] != s2[c] ? s2[c] : 1.0; /* np_minimum */
+        for (int i = 0; i < 3; i++) {
+            double sh = v[i][c] * size[c];
+            double lv = dir[i][c] * limb;
+            v[i][c] = lv + sh;
+        }
+    }
+    unit_n(n, v, norm);
+    const double *s0 = ROW(A->scalars, 0), *s1 = ROW(A->scalars, 1);
+    const char *rigid = A->rigid + (Py_ssize_t)leg * C + c0;
+    const double *hd0 = A->hd + c0, *hd1 = A->hd + C + c0;
+    const double *slope = A->gnd + ((Py_ssize_t)4 + leg) * C + c0; /* (1, leg): the slope */
+    const double *stance = A->stance_ground + (Py_ssize_t)leg * C + c0;
+    double *tip_base = A->tip_base + (Py_ssize_t)leg * C + c0;
+    for (int c = 0; c < n; c++) {
+        double limb = up[c] + di[c];
+        double reach = norm[c] / limb;
+        limb *= reach <= 1.0 || reach != reach ? reach : 1.0;
+        double tip[3], top[3];
+        for (int i = 0; i < 3; i++) {
+            top[i] = ROW(A->shoulder, i)[c];
+            tip[i] = top[i] + limb * v[i][c];
+            ROW(A->ext, i)[c] = tip[i];
+            ROW(A->moved, i)[c] = tip[i];
+            ROW(A->wrist, i)[c] = v[i][c];
+        }
+        double along = tip[0] - top[0];
+        along *= hd0[c];
+        double d2 = tip[2] - top[2];
+        d2 *= hd1[c];
+        along += d2;
+        along *= slope[c];
+        tip_base[c] = stance[c] + along;
+        double m0 = s0[c] <= 1.0 || s0[c] != s0[c] ? s0[c] : 1.0;
+        double m1 = s1[c] <= 1.0 || s1[c] != s1[c] ? s1[c] : 1.0;
+        ROW(A->foot, 0)[c] = up[c] * m0;
+        ROW(A->foot, 1)[c] = di[c] * (rigid[c] ? 1.0 : m1);
+    }
+}
+#undef ROW
+
 /* What legs_before's wrists pass reads (the crowd's arrays, and its own outputs of the pass
  * before). */
 typedef struct {
@@ -806,6 +913,9 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
     VIEW(swing_s, double, &v, arrays, B_SWING_S, 'd', 4 * C, 1);
     VIEW(changing, char, &v, arrays, B_CHANGING, '?', C, 1);
     VIEW(tip_base, double, &v, arrays, B_TIP_BASE, 'd', 4 * C, 1);
+    const Axes A = {body, scalars, leg_direction, plane_leg, upper, distal, girdle_shift, size,
+                    shoulder, hd, gnd, stance_ground, rigid, plane_w, ext, moved, tip_base,
+                    wrist, foot, C};
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
         const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
@@ -821,52 +931,7 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
          * and wrist plane (the direction and the radii kept meanwhile in the wrist and foot
          * outputs), then the wrists, the block's at once (leg_feet), and the feet */
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3];
-                frame_at(body, c, C, r);
-                for (int i = 0; i < 3; i++)
-                    s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
-                if (AT2(rigid, leg, c, C))
-                    s[1] = 1.0;
-                leg_get(leg_direction, leg, c, C, d);
-                rotate3(r, d, dir);
-                unit3(dir, dir);
-                leg_get(plane_leg, leg, c, C, pl);
-                rotate3(r, pl, pw);
-                leg_put(plane_w, leg, c, C, pw);
-                /* Adaptation._shifted_leg: the leg plus its girdle's shift */
-                double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
-                double limb = up + di, g[3], sh[3], lv[3];
-                limb *= s[2];
-                leg_get(girdle_shift, leg, c, C, g);
-                rotate3(r, g, sh);
-                for (int i = 0; i < 3; i++) {
-                    sh[i] *= size[c];
-                    lv[i] = dir[i] * limb;
-                    lv[i] += sh[i];
-                }
-                double n = unit3(lv, dir);
-                s[2] = np_minimum(n / (up + di), 1.0);
-                /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
-                limb = up + di;
-                limb *= s[2];
-                leg_get(shoulder, leg, c, C, top);
-                for (int i = 0; i < 3; i++)
-                    tip[i] = top[i] + limb * dir[i];
-                leg_put(ext, leg, c, C, tip);
-                leg_put(moved, leg, c, C, tip);
-                /* Ground._tip_ground: the ground the foot's motion stands on, under its tip */
-                double along = tip[0] - top[0];
-                along *= AT2(hd, 0, c, C);
-                double d2 = tip[2] - top[2];
-                d2 *= AT2(hd, 1, c, C);
-                along += d2;
-                along *= AT3(gnd, 1, leg, 4, c, C);
-                AT2(tip_base, leg, c, C) = AT2(stance_ground, leg, c, C) + along;
-                leg_put(wrist, leg, c, C, dir);
-                LEG(foot, 0, leg, c, C) = up * s[0];
-                LEG(foot, 1, leg, c, C) = di * s[1];
-            }
+            leg_axes(&A, leg, c0, (int)(c1 - c0));
         for (int leg = 0; leg < 4; leg++)
             leg_feet(&(const Wrists){shoulder, ext, plane_w, raised_min, to_touchdown, fps, rate,
                                    motion, pattern, changing, M, C},
