@@ -1054,6 +1054,95 @@ INLINE void leg_joints(const Joints *J, int leg, Py_ssize_t c0, int n, double *e
     }
 }
 
+/* What legs_after's reach pass reads and writes (the crowd's arrays). */
+typedef struct {
+    const double *body, *shoulder, *moved, *tip_ground, *reach_max, *upper, *distal,
+        *plane_upper, *plane_distal, *plane_leg, *progress, *land_u;
+    const char *planted, *planned, *landing;
+    double *wrist, *ext, *elbow, *phalanx;
+    char *clamped;
+    Py_ssize_t C;
+} Reach;
+
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* legs_after's reach pass for leg `leg` of characters c0 .. c0 + n, each step over them at
+ * once but a planned swing's fold: a swing foot kept above the terrain, a planned swing
+ * folded as the motion (the motion's hip and wrist in the elbow and phalanx outputs), the
+ * reach clamp (a wrist out of the upper leg's reach back on its sphere), the half-planes of
+ * the elbow and the phalanx joint (into their outputs, for the joints pass) */
+INLINE void leg_reach(const Reach *R, int leg, Py_ssize_t c0, int n, double land_at)
+{
+    const Py_ssize_t C = R->C;
+    const char *planted = R->planted + (Py_ssize_t)leg * C + c0;
+    const char *planned = R->planned + (Py_ssize_t)leg * C + c0;
+    const double *ground = R->tip_ground + (Py_ssize_t)leg * C + c0;
+    const double *upper = R->upper + (Py_ssize_t)leg * C + c0;
+    double w[3][BLOCK], tip[3][BLOCK], d[3][BLOCK], dist[BLOCK], pu[3][BLOCK], pd[3][BLOCK];
+    int folds = 0;
+    for (int c = 0; c < n; c++) {
+        double lift = ground[c] - ROW(R->ext, 1)[c];
+        lift = lift >= 0.0 || lift != lift ? lift : 0.0; /* np_maximum */
+        lift = planted[c] ? 0.0 : lift;
+        for (int i = 0; i < 3; i++) {
+            tip[i][c] = ROW(R->ext, i)[c];
+            w[i][c] = ROW(R->wrist, i)[c];
+        }
+        tip[1][c] += lift;
+        w[1][c] += lift;
+        folds |= planned[c] && !planted[c];
+    }
+    for (int c = 0; folds && c < n; c++) /* a planned swing folds as the motion */
+        if (planned[c] && !planted[c]) {
+            const Py_ssize_t k = (Py_ssize_t)leg * C + c0 + c;
+            double hip_m[3], wrist_m[3], tip_m[3], top[3], tc[3], wc[3];
+            for (int i = 0; i < 3; i++) {
+                hip_m[i] = ROW(R->elbow, i)[c], wrist_m[i] = ROW(R->phalanx, i)[c];
+                tip_m[i] = ROW(R->moved, i)[c], top[i] = ROW(R->shoulder, i)[c];
+                tc[i] = tip[i][c], wc[i] = w[i][c];
+            }
+            planned_fold(hip_m, wrist_m, tip_m, top, tc, upper[c], R->distal[k],
+                         R->progress[k], R->landing[k], R->land_u[k], land_at, wc);
+            for (int i = 0; i < 3; i++)
+                w[i][c] = wc[i];
+        }
+    for (int c = 0; c < n; c++) {
+        for (int i = 0; i < 3; i++)
+            d[i][c] = w[i][c] - ROW(R->shoulder, i)[c];
+        dist[c] = d[0][c] * d[0][c] + d[1][c] * d[1][c] + d[2][c] * d[2][c];
+    }
+    for (int c = 0; c < n; c++)
+        dist[c] = sqrt(dist[c]);
+    const double *reach_max = R->reach_max + (Py_ssize_t)leg * C + c0;
+    for (int c = 0; c < n; c++) { /* the reach clamp (numpy's unit() direction) */
+        const int clamp = dist[c] > reach_max[c];
+        double norm = dist[c] > 0.0 ? dist[c] : 1.0;
+        for (int i = 0; i < 3; i++) {
+            double on = d[i][c] / norm * upper[c];
+            on += ROW(R->shoulder, i)[c];
+            w[i][c] = clamp ? on : w[i][c];
+        }
+        R->clamped[(Py_ssize_t)leg * C + c0 + c] = (char)clamp;
+    }
+    const double *u[3];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(R->plane_upper, i);
+    rotate_n(n, R->body, C, c0, u, pu);
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(R->plane_distal, i);
+    rotate_n(n, R->body, C, c0, u, pd);
+    for (int c = 0; c < n; c++) {
+        const int none = !(pd[0][c] != 0.0 || pd[1][c] != 0.0 || pd[2][c] != 0.0);
+        for (int i = 0; i < 3; i++) { /* (no distal plane stored: the leg's) */
+            ROW(R->ext, i)[c] = tip[i][c];
+            ROW(R->wrist, i)[c] = w[i][c];
+            ROW(R->elbow, i)[c] = pu[i][c];
+            ROW(R->phalanx, i)[c] = none ? ROW(R->plane_leg, i)[c] : pd[i][c];
+        }
+    }
+}
+#undef ROW
+
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
  *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
@@ -1111,6 +1200,9 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(elbow, double, &v, arrays, A_ELBOW, 'd', 12 * C, 1);
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
+    const Reach R = {body, shoulder, moved, tip_ground, reach_max, upper, distal, plane_upper,
+                     plane_distal, plane_leg, progress, land_u, planted, planned, landing,
+                     wrist, ext, elbow, phalanx, clamped, C};
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
         const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
@@ -1160,52 +1252,7 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                 if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
                     girdle_at(body, girdles, root, leg, c, C, shoulder);
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double r[9], top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
-                int stance = AT2(planted, leg, c, C);
-                frame_at(body, c, C, r);
-                leg_get(shoulder, leg, c, C, top);
-                leg_get(wrist, leg, c, C, w);
-                leg_get(ext, leg, c, C, tip);
-                /* a swing foot stays above the terrain */
-                double lift = np_maximum(AT2(tip_ground, leg, c, C) - tip[1], 0.0);
-                if (stance)
-                    lift = 0.0;
-                tip[1] += lift;
-                w[1] += lift;
-                if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
-                    double hip_m[3], wrist_m[3], tip_m[3];
-                    leg_get(elbow, leg, c, C, hip_m);
-                    leg_get(phalanx, leg, c, C, wrist_m);
-                    leg_get(moved, leg, c, C, tip_m);
-                    planned_fold(hip_m, wrist_m, tip_m, top, tip, AT2(upper, leg, c, C),
-                                 AT2(distal, leg, c, C), AT2(progress, leg, c, C),
-                                 AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
-                }
-                /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
-                for (int i = 0; i < 3; i++)
-                    d[i] = w[i] - top[i];
-                double dist = sqrt(inner3(d, d));
-                int clamp = dist > AT2(reach_max, leg, c, C);
-                if (clamp) { /* (numpy's unit() direction: used only here) */
-                    unit3(d, u);
-                    for (int i = 0; i < 3; i++)
-                        w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
-                }
-                /* the half-planes of the elbow and the phalanx joint (kept meanwhile in
-                 * their outputs) */
-                leg_get(plane_upper, leg, c, C, e);
-                rotate3(r, e, pu);
-                leg_get(plane_distal, leg, c, C, ph);
-                rotate3(r, ph, pd);
-                if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
-                    leg_get(plane_leg, leg, c, C, pd);
-                leg_put(ext, leg, c, C, tip);
-                leg_put(wrist, leg, c, C, w);
-                leg_put(elbow, leg, c, C, pu);
-                leg_put(phalanx, leg, c, C, pd);
-                AT2(clamped, leg, c, C) = (char)clamp;
-            }
+            leg_reach(&R, leg, c0, (int)(c1 - c0), land_at);
         /* the joints by two spheres, in a pass of their own, each operation over the block's
          * characters at once (vector instructions) */
         for (int leg = 0; leg < 4; leg++)
