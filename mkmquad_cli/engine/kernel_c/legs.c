@@ -27,6 +27,9 @@
 /* The characters go by blocks of this many: each pass over a block's rows finds them in cache
  * (~300 kB of arrays a block) from the pass before. */
 #define BLOCK 128
+/* place's passes take this many characters at a time: its block's trunks, grounds and
+ * lookups (~30 kB: 128 made a 66 kB stack frame; a thread's stack may be 128 kB) */
+#define PLACE_BLOCK 64
 
 /* v (3, 4, C) of leg `leg` of character c into a[3] (and back) */
 INLINE void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
@@ -616,10 +619,11 @@ INLINE void place_stance(const Place *P, Py_ssize_t c, Trunk *t, const double g[
  * followed, the roll, the pitch, the stance. */
 INLINE void place_all(const Place *P, const Terrain *T, double dt)
 {
-    for (Py_ssize_t c0 = 0; c0 < P->C; c0 += BLOCK) {
-        const Py_ssize_t c1 = c0 + BLOCK < P->C ? c0 + BLOCK : P->C;
-        Trunk t[BLOCK];
-        double g[BLOCK][4][3], mv[BLOCK][2], h[BLOCK][4][3], f[BLOCK][2], gd[BLOCK][4];
+    for (Py_ssize_t c0 = 0; c0 < P->C; c0 += PLACE_BLOCK) {
+        const Py_ssize_t c1 = c0 + PLACE_BLOCK < P->C ? c0 + PLACE_BLOCK : P->C;
+        Trunk t[PLACE_BLOCK];
+        double g[PLACE_BLOCK][4][3], mv[PLACE_BLOCK][2], h[PLACE_BLOCK][4][3];
+        double f[PLACE_BLOCK][2], gd[PLACE_BLOCK][4];
         for (Py_ssize_t c = c0; c < c1; c++)
             place_trunk(P, c, &t[c - c0], g[c - c0], mv[c - c0]);
         for (Py_ssize_t c = c0; c < c1; c++)
