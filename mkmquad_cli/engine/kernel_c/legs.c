@@ -27,6 +27,9 @@
 /* The characters go by blocks of this many: each pass over a block's rows finds them in cache
  * (~300 kB of arrays a block) from the pass before. */
 #define BLOCK 128
+/* place's passes take this many characters at a time: its block's trunks, grounds and
+ * lookups (~30 kB: 128 made a 66 kB stack frame; a thread's stack may be 128 kB) */
+#define PLACE_BLOCK 64
 
 /* v (3, 4, C) of leg `leg` of character c into a[3] (and back) */
 INLINE void leg_get(const double *A, int leg, Py_ssize_t c, Py_ssize_t C, double a[3])
@@ -97,98 +100,65 @@ INLINE int two_sphere(const double top[3], const double bottom[3], double r1, do
     return clamped;
 }
 
-/* Two independent two_sphere()s side by side (x[i][k]: component i of the k-th), each with
- * two_sphere's arithmetic, so that their square roots and divisions overlap and, with SSE2,
- * go two in one instruction (correctly rounded per element: the same bits). The elbow's and
- * the phalanx joint's: neither waits on the other. */
-#if defined(__SSE2__) && defined(__GNUC__)
-typedef double pair __attribute__((vector_size(16)));
-typedef long long pair_mask __attribute__((vector_size(16)));
-static inline pair pair_of(double a, double b)
+/* two_sphere's arithmetic for n (≤ BLOCK) characters at once, each step a loop over them
+ * (vector instructions; correctly rounded per element: the same bits): the middle joint at
+ * r1 from top and r2 from bottom in the half-plane `plane` (rows of n) into out, and whether
+ * it was clamped (1.0 or 0.0) */
+INLINE void two_sphere_n(int n, const double *const top[3], const double *const bottom[3],
+                         const double *r1, const double *r2, const double *const plane[3],
+                         double out[3][BLOCK], double clamped[BLOCK])
 {
-    pair p = {a, b};
-    return p;
-}
-/* where m: a, else b */
-static inline pair pick(pair_mask m, pair a, pair b)
-{
-    return (pair)(((pair_mask)a & m) | ((pair_mask)b & ~m));
-}
-static inline pair pair_sqrt(pair x)
-{
-    return __builtin_ia32_sqrtpd(x);
-}
-static inline pair pair_maximum(pair a, pair b) /* np_maximum */
-{
-    return pick((a >= b) | (a != a), a, b);
-}
-#define PAIRS 1
-#endif
-
-INLINE void two_sphere2(const double top[3][2], const double bottom[3][2], const double r1[2],
-                        const double r2[2], const double plane[3][2], double out[3][2],
-                        int clamped[2])
-{
-#ifdef PAIRS
-    pair t[3], a[3], axis[3], perp[3], pl[3];
-    const pair zero = pair_of(0.0, 0.0), one = pair_of(1.0, 1.0);
-    for (int i = 0; i < 3; i++) {
-        t[i] = pair_of(top[i][0], top[i][1]);
-        a[i] = pair_of(bottom[i][0], bottom[i][1]) - t[i];
-        pl[i] = pair_of(plane[i][0], plane[i][1]);
-    }
-    pair s = a[0] * a[0];
-    s += a[1] * a[1];
-    pair d = pair_sqrt(s + a[2] * a[2]);
-    pair q = pick(d > zero, d, one);
-    for (int i = 0; i < 3; i++)
-        axis[i] = a[i] / q;
-    pair R1 = pair_of(r1[0], r1[1]), R2 = pair_of(r2[0], r2[1]);
-    pair rr1 = R1 * R1, term = R2 * R2;
-    pair z = d * d;
-    z += rr1 - term;
-    z /= q * pair_of(2.0, 2.0);
-    pair y2 = rr1 - z * z;
-    pair_mask cl = (y2 < pair_maximum(rr1, pair_of(1e-300, 1e-300)) * -REACH_TOLERANCE)
-                   | (d <= zero);
-    clamped[0] = cl[0] != 0;
-    clamped[1] = cl[1] != 0;
-    if (clamped[0] | clamped[1]) {
-        pair ratio = pair_maximum(R1 + R2, pair_of(1e-300, 1e-300));
-        ratio = R1 / ratio;
-        z = pick(cl, d * ratio, z);
-        y2 = pick(cl, zero, y2);
-    }
-    pair y = pair_sqrt(pair_maximum(y2, zero));
-    s = pl[0] * axis[0]; /* half_plane */
-    s += pl[1] * axis[1];
-    pair along = s + pl[2] * axis[2];
-    for (int i = 0; i < 3; i++)
-        perp[i] = pl[i] - along * axis[i];
-    s = perp[0] * perp[0];
-    s += perp[1] * perp[1];
-    pair n = pair_sqrt(s + perp[2] * perp[2]);
-    n = pick(n > zero, n, one);
-    for (int i = 0; i < 3; i++) {
-        pair p = perp[i] / n * y;
-        p += axis[i] * z;
-        p += t[i];
-        out[i][0] = p[0];
-        out[i][1] = p[1];
-    }
-#else
-    for (int k = 0; k < 2; k++) {
-        double tk[3], bk[3], pk[3], ok[3];
-        for (int i = 0; i < 3; i++) {
-            tk[i] = top[i][k];
-            bk[i] = bottom[i][k];
-            pk[i] = plane[i][k];
-        }
-        clamped[k] = two_sphere(tk, bk, r1[k], r2[k], pk, ok);
+    double a[3][BLOCK], d[BLOCK], q[BLOCK], z[BLOCK], y[BLOCK], m[BLOCK];
+    for (int c = 0; c < n; c++) {
         for (int i = 0; i < 3; i++)
-            out[i][k] = ok[i];
+            a[i][c] = bottom[i][c] - top[i][c];
+        double s = a[0][c] * a[0][c];
+        s += a[1][c] * a[1][c];
+        d[c] = s + a[2][c] * a[2][c];
     }
-#endif
+    for (int c = 0; c < n; c++)
+        d[c] = sqrt(d[c]);
+    for (int c = 0; c < n; c++) {
+        q[c] = d[c] > 0.0 ? d[c] : 1.0;
+        for (int i = 0; i < 3; i++)
+            a[i][c] /= q[c]; /* the axis */
+        double rr1 = r1[c] * r1[c], term = r2[c] * r2[c];
+        double zc = d[c] * d[c];
+        zc += rr1 - term;
+        zc /= q[c] * 2.0;
+        double y2 = rr1 - zc * zc;
+        double floor_ = rr1 >= 1e-300 || rr1 != rr1 ? rr1 : 1e-300; /* np_maximum */
+        int cl = y2 < floor_ * -REACH_TOLERANCE || d[c] <= 0.0;
+        double sum = r1[c] + r2[c];
+        double ratio = r1[c] / (sum >= 1e-300 || sum != sum ? sum : 1e-300);
+        zc = cl ? d[c] * ratio : zc;
+        y2 = cl ? 0.0 : y2;
+        z[c] = zc;
+        y[c] = y2 >= 0.0 || y2 != y2 ? y2 : 0.0;
+        clamped[c] = cl ? 1.0 : 0.0;
+    }
+    for (int c = 0; c < n; c++)
+        y[c] = sqrt(y[c]);
+    for (int c = 0; c < n; c++) { /* half_plane */
+        double s = plane[0][c] * a[0][c];
+        s += plane[1][c] * a[1][c];
+        double along = s + plane[2][c] * a[2][c];
+        for (int i = 0; i < 3; i++)
+            out[i][c] = plane[i][c] - along * a[i][c]; /* (the perpendicular, meanwhile) */
+        s = out[0][c] * out[0][c];
+        s += out[1][c] * out[1][c];
+        m[c] = s + out[2][c] * out[2][c];
+    }
+    for (int c = 0; c < n; c++)
+        m[c] = sqrt(m[c]);
+    for (int c = 0; c < n; c++) {
+        double norm = m[c] > 0.0 ? m[c] : 1.0;
+        for (int i = 0; i < 3; i++) {
+            double p = out[i][c] / norm * y[c];
+            p += a[i][c] * z[c];
+            out[i][c] = p + top[i][c];
+        }
+    }
 }
 
 /* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
@@ -424,12 +394,12 @@ INLINE void lower_rigidly(Py_ssize_t c, Py_ssize_t C, double *root, double *body
     }
 }
 
-/* Ground._girdle_grounds and _follow_ground for character c: the terrain under each girdle
- * joint (sh, x and z) averaged along the heading (into hd: x, z), ¼ at −w, ½, ¼ at +w (w =
- * window), and its slope along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
-INLINE void girdle_grounds(const Terrain *T, const double r[9], const double sh[4][3],
-                           const double *window, double *gnd, double *gnd_v, double *hd,
-                           Py_ssize_t c, Py_ssize_t C, double dt, const double moved[2])
+/* Ground._girdle_grounds for character c: its heading on the ground (into hd: x, z, and f)
+ * and the terrain under each girdle joint (sh, x and z) at −w, 0 and +w along it (w = window)
+ * into h[leg][0..2] */
+INLINE void girdle_heights(const Terrain *T, const double r[9], const double sh[4][3],
+                           const double *window, double *hd, Py_ssize_t c, Py_ssize_t C,
+                           double f[2], double h[4][3])
 {
     double f0 = r[0], f1 = r[6];
     double n = f0 * f0;
@@ -439,33 +409,46 @@ INLINE void girdle_grounds(const Terrain *T, const double r[9], const double sh[
     f1 /= n;
     AT2(hd, 0, c, C) = f0;
     AT2(hd, 1, c, C) = f1;
+    f[0] = f0;
+    f[1] = f1;
     for (int leg = 0; leg < 4; leg++) {
         double gx = sh[leg][0], gz = sh[leg][2];
         double w = AT2(window, leg, c, C);
-        double g = terrain_at(T, gx, gz) * 0.5, slope = 0.0;
+        h[leg][1] = terrain_at(T, gx, gz);
         for (int sign = -1; sign <= 1; sign += 2) {
             double x = w * f0, z = w * f1;
             x *= (double)sign;
             x += gx;
             z *= (double)sign;
             z += gz;
-            double h = terrain_at(T, x, z);
-            if (sign > 0)
-                slope += h;
-            else
-                slope -= h;
-            h *= 0.25;
-            g += h;
+            h[leg][sign + 1] = terrain_at(T, x, z);
         }
+    }
+}
+
+/* Ground._girdle_grounds (from girdle_heights' h and f) and _follow_ground for character c:
+ * each girdle joint's ground averaged along the heading, ¼ at −w, ½, ¼ at +w, and its slope
+ * along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
+INLINE void follow_grounds(const double h[4][3], const double f[2], const double *window,
+                           double *gnd, double *gnd_v, Py_ssize_t c, Py_ssize_t C, double dt,
+                           const double moved[2])
+{
+    double speed = 0.0;
+    if (dt > 0.0) { /* the body's speed along its heading */
+        speed = moved[0] * f[0];
+        speed += moved[1] * f[1];
+        speed /= dt;
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        double w = AT2(window, leg, c, C);
+        double g = h[leg][1] * 0.5, slope = 0.0;
+        slope -= h[leg][0];
+        g += h[leg][0] * 0.25;
+        slope += h[leg][2];
+        g += h[leg][2] * 0.25;
         slope /= w;
         slope *= 0.5;
         const double raw[2] = {g, slope};
-        double speed = 0.0;
-        if (dt > 0.0) { /* the body's speed along its heading */
-            speed = moved[0] * f0;
-            speed += moved[1] * f1;
-            speed /= dt;
-        }
         const double rate[2] = {slope * speed, 0.0}; /* the ground's rate; the slope's 0 */
         for (int r = 0; r < 2; r++) {
             double *x = &AT3(gnd, r, leg, 4, c, C), *v = &AT3(gnd_v, r, leg, 4, c, C);
@@ -518,6 +501,146 @@ enum {
     P_ROOT, P_BODY, P_SHOULDER, P_BASE, P_STANCE_GROUND, P_LEG_FRAME, P_HEADING_FLAT, P_N
 };
 
+/* place's arrays (the tuple's, by name) */
+typedef struct {
+    const double *vel, *height, *blended, *heading, *size, *girdles, *level, *window, *width;
+    double *position, *gnd, *gnd_v, *root, *body, *shoulder, *base, *stance_ground, *leg_frame,
+        *hd;
+    Py_ssize_t C;
+} Place;
+
+/* Adaptation._place up to the ground for character c: the blended frame made orthonormal,
+ * the root integrated from the velocity (position in place; its x, z move into mv), the body
+ * (heading · frame) and its girdles in t (x, z on the root's; the rest girdles into g) */
+INLINE void place_trunk(const Place *P, Py_ssize_t c, Trunk *t, double g[4][3], double mv[2])
+{
+    const Py_ssize_t C = P->C;
+    double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3], right[3];
+    for (int i = 0; i < 3; i++) {
+        b0[i] = AT3(P->blended, i, 0, 3, c, C);
+        b1[i] = AT3(P->blended, i, 1, 3, c, C);
+    }
+    /* forward, up ⟂ forward, right = forward × up */
+    unit3(b0, f);
+    double along = inner3(b1, f);
+    for (int i = 0; i < 3; i++)
+        up[i] = b1[i] - along * f[i];
+    unit3(up, up);
+    cross3(f, up, right);
+    for (int i = 0; i < 3; i++) {
+        frame[i * 3 + 0] = f[i];
+        frame[i * 3 + 1] = up[i];
+        frame[i * 3 + 2] = right[i];
+    }
+    /* the root from the velocity in the heading's frame, on the ground plane */
+    frame_at(P->heading, c, C, h);
+    for (int i = 0; i < 3; i++)
+        s[i] = AT2(P->vel, i, c, C) * P->size[c];
+    rotate3(h, s, moved);
+    moved[1] = 0.0;
+    for (int i = 0; i < 3; i++)
+        AT2(P->position, i, c, C) += moved[i];
+    mv[0] = moved[0];
+    mv[1] = moved[2];
+    for (int i = 0; i < 3; i++)
+        t->root[i] = AT2(P->position, i, c, C);
+    for (int k = 0; k < 3; k++) {
+        double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
+        rotate3(h, col, o);
+        for (int i = 0; i < 3; i++)
+            t->r[i * 3 + k] = o[i];
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        leg_get(P->girdles, leg, c, C, g[leg]);
+        rotate3(t->r, g[leg], t->sh[leg]);
+        t->sh[leg][0] += t->root[0];
+        t->sh[leg][2] += t->root[2];
+    }
+}
+
+/* Adaptation._place from the ground on for character c (t, g from place_trunk, the girdles'
+ * ground followed): the root over the hind girdle's ground, the trunk rolled with it (base
+ * and the ground under the girdles into gd) */
+INLINE void place_roll(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                       double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    for (int leg = 0; leg < 4; leg++)
+        gd[leg] = AT3(P->gnd, 0, leg, 4, c, C);
+    double b = gd[2] + gd[3];
+    b *= 0.5;
+    P->base[c] = b;
+    t->root[1] = b + P->height[c] * P->size[c];
+    for (int leg = 0; leg < 4; leg++)
+        t->sh[leg][1] += t->root[1];
+    const double wd[2] = {AT2(P->width, 0, c, C), AT2(P->width, 1, c, C)};
+    trunk_roll(t, gd, wd);
+    trunk_girdles(t, g);
+}
+
+/* then the fore girdle to its ground by a pitch about the hind one: the legs' frame */
+INLINE void place_pitch(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                        const double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    double rise = gd[0] + gd[1];
+    rise *= 0.5;
+    rise -= P->base[c];
+    if (rise != 0.0) { /* (level: numpy's identity turn keeps every value) */
+        trunk_lower(t, -rise, 0.0);
+        trunk_girdles(t, g);
+    }
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++)
+            AT3(P->leg_frame, i, k, 3, c, C) = t->r[i * 3 + k];
+}
+
+/* then the girdles down to the body's stance levels: the outputs */
+INLINE void place_stance(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
+                         const double gd[4])
+{
+    const Py_ssize_t C = P->C;
+    trunk_lower(t, AT2(P->level, 0, c, C), AT2(P->level, 1, c, C));
+    trunk_girdles(t, g);
+    for (int i = 0; i < 3; i++) {
+        AT2(P->root, i, c, C) = t->root[i];
+        for (int k = 0; k < 3; k++)
+            AT3(P->body, i, k, 3, c, C) = t->r[i * 3 + k];
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        leg_put(P->shoulder, leg, c, C, t->sh[leg]);
+        AT2(P->stance_ground, leg, c, C) = gd[leg] + AT2(P->level, 2 + leg, c, C);
+    }
+}
+
+/* Every character, a block at a time, in passes over the block (each pass's characters are
+ * independent: their chains of roots, divisions and lookups overlap, where one character's
+ * whole place is one long chain): the trunks, the terrain under their girdles, the grounds
+ * followed, the roll, the pitch, the stance. */
+INLINE void place_all(const Place *P, const Terrain *T, double dt)
+{
+    for (Py_ssize_t c0 = 0; c0 < P->C; c0 += PLACE_BLOCK) {
+        const Py_ssize_t c1 = c0 + PLACE_BLOCK < P->C ? c0 + PLACE_BLOCK : P->C;
+        Trunk t[PLACE_BLOCK];
+        double g[PLACE_BLOCK][4][3], mv[PLACE_BLOCK][2], h[PLACE_BLOCK][4][3];
+        double f[PLACE_BLOCK][2], gd[PLACE_BLOCK][4];
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_trunk(P, c, &t[c - c0], g[c - c0], mv[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            girdle_heights(T, t[c - c0].r, t[c - c0].sh, P->window, P->hd, c, P->C, f[c - c0],
+                           h[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            follow_grounds(h[c - c0], f[c - c0], P->window, P->gnd, P->gnd_v, c, P->C, dt,
+                           mv[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_roll(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_pitch(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+        for (Py_ssize_t c = c0; c < c1; c++)
+            place_stance(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+    }
+}
+
 /* place((velocity, height, blended body, heading, size, girdles, position, stance levels,
  *        ground window, girdle widths, ground and its rate (the girdles' ground state),
  *        root, body, girdles out, base, stance ground, leg frame, heading on the ground),
@@ -534,121 +657,37 @@ CLONES PyObject *k_place(PyObject *self, PyObject *args)
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != P_N)
         return PyErr_Format(PyExc_ValueError, "engine kernel place: %d arrays expected", P_N);
-    Views v = {.stage = "place"};
+    Views v;
+    views_init(&v, "place");
     Terrain T;
     Py_ssize_t C = length_of(arrays, P_SIZE);
     if (C < 0 || !sizes_ok("place", C, 1) || !views_bind(&v, binding)
         || !terrain_of(&v, spec, &T))
         goto fail;
-    VIEW(vel, const double, &v, arrays, P_VELOCITY, 'd', 3 * C, 0);
-    VIEW(height, const double, &v, arrays, P_HEIGHT, 'd', C, 0);
-    VIEW(blended, const double, &v, arrays, P_FRAME, 'd', 9 * C, 0);
-    VIEW(heading, const double, &v, arrays, P_HEADING, 'd', 9 * C, 0);
-    VIEW(size, const double, &v, arrays, P_SIZE, 'd', C, 0);
-    VIEW(girdles, const double, &v, arrays, P_GIRDLES, 'd', 12 * C, 0);
-    VIEW(position, double, &v, arrays, P_POSITION, 'd', 3 * C, 1);
-    VIEW(level, const double, &v, arrays, P_LEVEL, 'd', 6 * C, 0);
-    VIEW(window, const double, &v, arrays, P_WINDOW, 'd', 4 * C, 0);
-    VIEW(width, const double, &v, arrays, P_WIDTH, 'd', 2 * C, 0);
-    VIEW(gnd, double, &v, arrays, P_GROUND, 'd', 8 * C, 1);
-    VIEW(gnd_v, double, &v, arrays, P_GROUND_V, 'd', 8 * C, 1);
-    VIEW(root, double, &v, arrays, P_ROOT, 'd', 3 * C, 1);
-    VIEW(body, double, &v, arrays, P_BODY, 'd', 9 * C, 1);
-    VIEW(shoulder, double, &v, arrays, P_SHOULDER, 'd', 12 * C, 1);
-    VIEW(base, double, &v, arrays, P_BASE, 'd', C, 1);
-    VIEW(stance_ground, double, &v, arrays, P_STANCE_GROUND, 'd', 4 * C, 1);
-    VIEW(leg_frame, double, &v, arrays, P_LEG_FRAME, 'd', 9 * C, 1);
-    VIEW(hd, double, &v, arrays, P_HEADING_FLAT, 'd', 2 * C, 1);
+    Place P = {.C = C};
+    int ok = (P.vel = view(&v, arrays, P_VELOCITY, 'd', 3 * C, 0))
+        && (P.height = view(&v, arrays, P_HEIGHT, 'd', C, 0))
+        && (P.blended = view(&v, arrays, P_FRAME, 'd', 9 * C, 0))
+        && (P.heading = view(&v, arrays, P_HEADING, 'd', 9 * C, 0))
+        && (P.size = view(&v, arrays, P_SIZE, 'd', C, 0))
+        && (P.girdles = view(&v, arrays, P_GIRDLES, 'd', 12 * C, 0))
+        && (P.position = view(&v, arrays, P_POSITION, 'd', 3 * C, 1))
+        && (P.level = view(&v, arrays, P_LEVEL, 'd', 6 * C, 0))
+        && (P.window = view(&v, arrays, P_WINDOW, 'd', 4 * C, 0))
+        && (P.width = view(&v, arrays, P_WIDTH, 'd', 2 * C, 0))
+        && (P.gnd = view(&v, arrays, P_GROUND, 'd', 8 * C, 1))
+        && (P.gnd_v = view(&v, arrays, P_GROUND_V, 'd', 8 * C, 1))
+        && (P.root = view(&v, arrays, P_ROOT, 'd', 3 * C, 1))
+        && (P.body = view(&v, arrays, P_BODY, 'd', 9 * C, 1))
+        && (P.shoulder = view(&v, arrays, P_SHOULDER, 'd', 12 * C, 1))
+        && (P.base = view(&v, arrays, P_BASE, 'd', C, 1))
+        && (P.stance_ground = view(&v, arrays, P_STANCE_GROUND, 'd', 4 * C, 1))
+        && (P.leg_frame = view(&v, arrays, P_LEG_FRAME, 'd', 9 * C, 1))
+        && (P.hd = view(&v, arrays, P_HEADING_FLAT, 'd', 2 * C, 1));
+    if (!ok)
+        goto fail;
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
-        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
-        double mv[BLOCK][2]; /* each root's move this step (x, z) */
-        for (Py_ssize_t c = c0; c < c1; c++) {
-            double b0[3], b1[3], f[3], up[3], frame[9], h[9], s[3], moved[3];
-            for (int i = 0; i < 3; i++) {
-                b0[i] = AT3(blended, i, 0, 3, c, C);
-                b1[i] = AT3(blended, i, 1, 3, c, C);
-            }
-            /* the blended frame made orthonormal: forward, up ⟂ forward, right = forward × up */
-            unit3(b0, f);
-            double along = inner3(b1, f);
-            for (int i = 0; i < 3; i++)
-                up[i] = b1[i] - along * f[i];
-            unit3(up, up);
-            double right[3];
-            cross3(f, up, right);
-            for (int i = 0; i < 3; i++) {
-                frame[i * 3 + 0] = f[i];
-                frame[i * 3 + 1] = up[i];
-                frame[i * 3 + 2] = right[i];
-            }
-            /* the root integrated from the velocity in the heading's frame, on the ground plane */
-            frame_at(heading, c, C, h);
-            for (int i = 0; i < 3; i++)
-                s[i] = AT2(vel, i, c, C) * size[c];
-            rotate3(h, s, moved);
-            moved[1] = 0.0;
-            for (int i = 0; i < 3; i++)
-                AT2(position, i, c, C) += moved[i];
-            mv[c - c0][0] = moved[0];
-            mv[c - c0][1] = moved[2];
-            /* body = heading · frame, the girdles (body · rest girdles; x, z + the root's) */
-            Trunk t;
-            double g[4][3];
-            for (int i = 0; i < 3; i++)
-                t.root[i] = AT2(position, i, c, C);
-            for (int k = 0; k < 3; k++) {
-                double col[3] = {frame[0 * 3 + k], frame[1 * 3 + k], frame[2 * 3 + k]}, o[3];
-                rotate3(h, col, o);
-                for (int i = 0; i < 3; i++)
-                    t.r[i * 3 + k] = o[i];
-            }
-            for (int leg = 0; leg < 4; leg++) {
-                leg_get(girdles, leg, c, C, g[leg]);
-                rotate3(t.r, g[leg], t.sh[leg]);
-                t.sh[leg][0] += t.root[0];
-                t.sh[leg][2] += t.root[2];
-            }
-            /* the ground each girdle meets (engine/ground.py), the root over the hind one's */
-            girdle_grounds(&T, t.r, t.sh, window, gnd, gnd_v, hd, c, C, dt, mv[c - c0]);
-            double gd[4];
-            for (int leg = 0; leg < 4; leg++)
-                gd[leg] = AT3(gnd, 0, leg, 4, c, C);
-            double b = gd[2] + gd[3];
-            b *= 0.5;
-            base[c] = b;
-            t.root[1] = b + height[c] * size[c];
-            for (int leg = 0; leg < 4; leg++)
-                t.sh[leg][1] += t.root[1];
-            /* the trunk and the legs tilt with the ground: rolled, then the fore girdle to its
-             * ground by a pitch about the hind one */
-            const double wd[2] = {AT2(width, 0, c, C), AT2(width, 1, c, C)};
-            trunk_roll(&t, gd, wd);
-            trunk_girdles(&t, g);
-            double rise = gd[0] + gd[1];
-            rise *= 0.5;
-            rise -= b;
-            if (rise != 0.0) { /* (level: numpy's identity turn keeps every value) */
-                trunk_lower(&t, -rise, 0.0);
-                trunk_girdles(&t, g);
-            }
-            /* the legs keep this frame; the girdles come down to the body's stance levels */
-            for (int i = 0; i < 3; i++)
-                for (int k = 0; k < 3; k++)
-                    AT3(leg_frame, i, k, 3, c, C) = t.r[i * 3 + k];
-            trunk_lower(&t, AT2(level, 0, c, C), AT2(level, 1, c, C));
-            trunk_girdles(&t, g);
-            for (int i = 0; i < 3; i++) {
-                AT2(root, i, c, C) = t.root[i];
-                for (int k = 0; k < 3; k++)
-                    AT3(body, i, k, 3, c, C) = t.r[i * 3 + k];
-            }
-            for (int leg = 0; leg < 4; leg++) {
-                leg_put(shoulder, leg, c, C, t.sh[leg]);
-                AT2(stance_ground, leg, c, C) = gd[leg] + AT2(level, 2 + leg, c, C);
-            }
-        }
-    }
+    place_all(&P, &T, dt);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
@@ -665,6 +704,163 @@ enum {
     B_EXTRA_MOTION, B_GIRDLE_SHIFT, B_SIZE, B_STANCE_GROUND, B_HEADING_FLAT, B_GROUND,
     B_WRIST, B_EXT, B_FOOT, B_MOVED, B_PLANE_LEG_W, B_SWING_S, B_CHANGING, B_TIP_BASE, B_N
 };
+
+/* What legs_before's first pass reads and writes (the crowd's arrays). */
+typedef struct {
+    const double *body, *scalars, *leg_direction, *plane_leg, *upper, *distal, *girdle_shift,
+        *size, *shoulder, *hd, *gnd, *stance_ground;
+    const char *rigid;
+    double *plane_w, *ext, *moved, *tip_base, *wrist, *foot;
+    Py_ssize_t C;
+} Axes;
+
+/* component i of leg `leg` of a (3, 4, C) array from character c0 on */
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* v = r · u over the block (rotate3's arithmetic; r the body's rows (3, 3, C) from c0) */
+INLINE void rotate_n(int n, const double *r, Py_ssize_t C, Py_ssize_t c0, const double *u[3],
+                     double v[3][BLOCK])
+{
+    for (int i = 0; i < 3; i++) {
+        const double *r0 = r + ((Py_ssize_t)i * 3 + 0) * C + c0;
+        const double *r1 = r + ((Py_ssize_t)i * 3 + 1) * C + c0;
+        const double *r2 = r + ((Py_ssize_t)i * 3 + 2) * C + c0;
+        for (int c = 0; c < n; c++)
+            v[i][c] = r0[c] * u[0][c] + r1[c] * u[1][c] + r2[c] * u[2][c];
+    }
+}
+
+/* v / where(|v| > 0, |v|, 1) in place over the block (unit3's arithmetic), |v| into norm */
+INLINE void unit_n(int n, double v[3][BLOCK], double norm[BLOCK])
+{
+    for (int c = 0; c < n; c++)
+        norm[c] = v[0][c] * v[0][c] + v[1][c] * v[1][c] + v[2][c] * v[2][c];
+    for (int c = 0; c < n; c++)
+        norm[c] = sqrt(norm[c]);
+    for (int c = 0; c < n; c++) {
+        double d = norm[c] > 0.0 ? norm[c] : 1.0;
+        for (int i = 0; i < 3; i++)
+            v[i][c] /= d;
+    }
+}
+
+/* legs_before's first pass for leg `leg` of characters c0 .. c0 + n, each step over them at
+ * once: the leg's direction in the world with its girdle's shift (Adaptation._shifted_leg),
+ * the tip on it (wrist_from_scalars), the ground under the tip (Ground._tip_ground), the
+ * wrist plane; the direction and the radii kept meanwhile in the wrist and foot outputs */
+INLINE void leg_axes(const Axes *A, int leg, Py_ssize_t c0, int n)
+{
+    const Py_ssize_t C = A->C;
+    const double *u[3];
+    double dir[3][BLOCK], v[3][BLOCK], norm[BLOCK];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->leg_direction, i);
+    rotate_n(n, A->body, C, c0, u, dir);
+    unit_n(n, dir, norm);
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->plane_leg, i);
+    rotate_n(n, A->body, C, c0, u, v);
+    for (int i = 0; i < 3; i++)
+        for (int c = 0; c < n; c++)
+            ROW(A->plane_w, i)[c] = v[i][c];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(A->girdle_shift, i);
+    rotate_n(n, A->body, C, c0, u, v); /* the girdle's shift, then the leg plus it */
+    const double *up = A->upper + (Py_ssize_t)leg * C + c0;
+    const double *di = A->distal + (Py_ssize_t)leg * C + c0;
+    const double *s2 = ROW(A->scalars, 2), *size = A->size + c0;
+    for (int c = 0; c < n; c++) {
+        double limb = up[c] + di[c];
+        limb *= s2[c] <= 1.0 || s2[c] != s2[c] ? s2[c] : 1.0; /* np_minimum */
+        for (int i = 0; i < 3; i++) {
+            double sh = v[i][c] * size[c];
+            double lv = dir[i][c] * limb;
+            v[i][c] = lv + sh;
+        }
+    }
+    unit_n(n, v, norm);
+    const double *s0 = ROW(A->scalars, 0), *s1 = ROW(A->scalars, 1);
+    const char *rigid = A->rigid + (Py_ssize_t)leg * C + c0;
+    const double *hd0 = A->hd + c0, *hd1 = A->hd + C + c0;
+    const double *slope = A->gnd + ((Py_ssize_t)4 + leg) * C + c0; /* (1, leg): the slope */
+    const double *stance = A->stance_ground + (Py_ssize_t)leg * C + c0;
+    double *tip_base = A->tip_base + (Py_ssize_t)leg * C + c0;
+    for (int c = 0; c < n; c++) {
+        double limb = up[c] + di[c];
+        double reach = norm[c] / limb;
+        limb *= reach <= 1.0 || reach != reach ? reach : 1.0;
+        double tip[3], top[3];
+        for (int i = 0; i < 3; i++) {
+            top[i] = ROW(A->shoulder, i)[c];
+            tip[i] = top[i] + limb * v[i][c];
+            ROW(A->ext, i)[c] = tip[i];
+            ROW(A->moved, i)[c] = tip[i];
+            ROW(A->wrist, i)[c] = v[i][c];
+        }
+        double along = tip[0] - top[0];
+        along *= hd0[c];
+        double d2 = tip[2] - top[2];
+        d2 *= hd1[c];
+        along += d2;
+        along *= slope[c];
+        tip_base[c] = stance[c] + along;
+        double m0 = s0[c] <= 1.0 || s0[c] != s0[c] ? s0[c] : 1.0;
+        double m1 = s1[c] <= 1.0 || s1[c] != s1[c] ? s1[c] : 1.0;
+        ROW(A->foot, 0)[c] = up[c] * m0;
+        ROW(A->foot, 1)[c] = di[c] * (rigid[c] ? 1.0 : m1);
+    }
+}
+#undef ROW
+
+/* What legs_before's wrists pass reads (the crowd's arrays, and its own outputs of the pass
+ * before). */
+typedef struct {
+    const double *shoulder, *ext, *plane_w, *raised_min, *to_touchdown, *fps, *rate;
+    const int64_t *motion, *pattern;
+    const char *changing;
+    Py_ssize_t M, C;
+} Wrists;
+
+/* leg `leg` of characters c0 .. c0 + n: the wrist by two spheres (two_sphere_n; the leg's
+ * direction and the radii in, from the pass before, in wrist and foot), brought to the leg's
+ * axis where the posture is a blend; the stance foot; the time to the next touchdown */
+INLINE void leg_feet(const Wrists *F, int leg, Py_ssize_t c0, int n, double *wrist,
+                     double *foot, double *swing_s)
+{
+    const Py_ssize_t C = F->C;
+    const double *top[3], *tip[3], *plane[3];
+    for (int i = 0; i < 3; i++) {
+        const Py_ssize_t o = ((Py_ssize_t)i * 4 + leg) * C + c0;
+        top[i] = F->shoulder + o, tip[i] = F->ext + o, plane[i] = F->plane_w + o;
+    }
+    double wrists[3][BLOCK], unused[BLOCK];
+    two_sphere_n(n, top, tip, foot + (Py_ssize_t)leg * C + c0,
+                 foot + ((Py_ssize_t)4 + leg) * C + c0, plane, wrists, unused);
+    for (int k = 0; k < n; k++) {
+        const Py_ssize_t c = c0 + k;
+        double w[3], t[3], d[3], pw[3], ft[3], sf[3];
+        for (int i = 0; i < 3; i++) {
+            w[i] = wrists[i][k];
+            t[i] = top[i][k];
+            pw[i] = plane[i][k];
+            d[i] = LEG(wrist, i, leg, c, C);
+        }
+        if (F->changing[c]) /* its wrist plane is a blend */
+            blended_wrist(t, d, pw, w);
+        leg_put(wrist, leg, c, C, w);
+        for (int i = 0; i < 3; i++)
+            ft[i] = tip[i][k] - w[i];
+        stance_foot(F->pattern[c], AT2(F->raised_min, leg, c, C), ft, sf);
+        leg_put(foot, leg, c, C, sf);
+        /* the time to the foot's next touchdown, at the rate of the motion it counts in
+         * (motion and rate: adaptation._swing_clock's), no less than SWING_RATE_FLOOR of that
+         * motion's own (adaptation.py) */
+        const Py_ssize_t M = F->M;
+        int64_t m = F->motion[c] < 0 ? 0 : (F->motion[c] >= M ? M - 1 : F->motion[c]);
+        double rate_c = np_maximum(F->fps[m] * np_maximum(F->rate[c], 0.25), 1e-9);
+        AT2(swing_s, leg, c, C) = AT2(F->to_touchdown, leg, c, C) / rate_c;
+    }
+}
 
 /* legs_before((leg frame, shoulder, leg_scalars, leg_direction, plane_leg, to_touchdown, rigid,
  *              upper, distal, raised_min, pattern, bank fps, motion, rate, blend_from,
@@ -721,6 +917,9 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
     VIEW(swing_s, double, &v, arrays, B_SWING_S, 'd', 4 * C, 1);
     VIEW(changing, char, &v, arrays, B_CHANGING, '?', C, 1);
     VIEW(tip_base, double, &v, arrays, B_TIP_BASE, 'd', 4 * C, 1);
+    const Axes A = {body, scalars, leg_direction, plane_leg, upper, distal, girdle_shift, size,
+                    shoulder, hd, gnd, stance_ground, rigid, plane_w, ext, moved, tip_base,
+                    wrist, foot, C};
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
         const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
@@ -734,95 +933,13 @@ CLONES PyObject *k_legs_before(PyObject *self, PyObject *args)
         /* leg by leg, then character by character: each array row in order (fewer memory
          * streams than the four legs of a character at once). First the leg's direction, tip
          * and wrist plane (the direction and the radii kept meanwhile in the wrist and foot
-         * outputs), then the wrists, two characters' side by side (two_sphere2), and the feet */
+         * outputs), then the wrists, the block's at once (leg_feet), and the feet */
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double r[9], s[3], d[3], dir[3], pl[3], pw[3], top[3], tip[3];
-                frame_at(body, c, C, r);
-                for (int i = 0; i < 3; i++)
-                    s[i] = np_minimum(LEG(scalars, i, leg, c, C), 1.0);
-                if (AT2(rigid, leg, c, C))
-                    s[1] = 1.0;
-                leg_get(leg_direction, leg, c, C, d);
-                rotate3(r, d, dir);
-                unit3(dir, dir);
-                leg_get(plane_leg, leg, c, C, pl);
-                rotate3(r, pl, pw);
-                leg_put(plane_w, leg, c, C, pw);
-                /* Adaptation._shifted_leg: the leg plus its girdle's shift */
-                double up = AT2(upper, leg, c, C), di = AT2(distal, leg, c, C);
-                double limb = up + di, g[3], sh[3], lv[3];
-                limb *= s[2];
-                leg_get(girdle_shift, leg, c, C, g);
-                rotate3(r, g, sh);
-                for (int i = 0; i < 3; i++) {
-                    sh[i] *= size[c];
-                    lv[i] = dir[i] * limb;
-                    lv[i] += sh[i];
-                }
-                double n = unit3(lv, dir);
-                s[2] = np_minimum(n / (up + di), 1.0);
-                /* wrist_from_scalars: the tip on the leg direction, the wrist by two spheres */
-                limb = up + di;
-                limb *= s[2];
-                leg_get(shoulder, leg, c, C, top);
-                for (int i = 0; i < 3; i++)
-                    tip[i] = top[i] + limb * dir[i];
-                leg_put(ext, leg, c, C, tip);
-                leg_put(moved, leg, c, C, tip);
-                /* Ground._tip_ground: the ground the foot's motion stands on, under its tip */
-                double along = tip[0] - top[0];
-                along *= AT2(hd, 0, c, C);
-                double d2 = tip[2] - top[2];
-                d2 *= AT2(hd, 1, c, C);
-                along += d2;
-                along *= AT3(gnd, 1, leg, 4, c, C);
-                AT2(tip_base, leg, c, C) = AT2(stance_ground, leg, c, C) + along;
-                leg_put(wrist, leg, c, C, dir);
-                LEG(foot, 0, leg, c, C) = up * s[0];
-                LEG(foot, 1, leg, c, C) = di * s[1];
-            }
+            leg_axes(&A, leg, c0, (int)(c1 - c0));
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c2 = c0; c2 < c1; c2 += 2) {
-                double dir[2][3], tops[3][2], tips[3][2], planes[3][2], wrists[3][2];
-                double r1[2], r2[2];
-                int met[2], n = c2 + 1 < c1 ? 2 : 1; /* (a last odd one is solved twice) */
-                for (int k = 0; k < 2; k++) {
-                    const Py_ssize_t c = k < n ? c2 + k : c2;
-                    for (int i = 0; i < 3; i++) {
-                        tops[i][k] = LEG(shoulder, i, leg, c, C);
-                        tips[i][k] = LEG(ext, i, leg, c, C);
-                        planes[i][k] = LEG(plane_w, i, leg, c, C);
-                        dir[k][i] = LEG(wrist, i, leg, c, C);
-                    }
-                    r1[k] = LEG(foot, 0, leg, c, C);
-                    r2[k] = LEG(foot, 1, leg, c, C);
-                }
-                two_sphere2(tops, tips, r1, r2, planes, wrists, met);
-                for (int k = 0; k < n; k++) {
-                    const Py_ssize_t c = c2 + k;
-                    double w[3], top[3], tip[3], pw[3], ft[3], sf[3];
-                    for (int i = 0; i < 3; i++) {
-                        w[i] = wrists[i][k];
-                        top[i] = tops[i][k];
-                        tip[i] = tips[i][k];
-                        pw[i] = planes[i][k];
-                    }
-                    if (changing[c]) /* its wrist plane is a blend */
-                        blended_wrist(top, dir[k], pw, w);
-                    leg_put(wrist, leg, c, C, w);
-                    for (int i = 0; i < 3; i++)
-                        ft[i] = tip[i] - w[i];
-                    stance_foot(pattern[c], AT2(raised_min, leg, c, C), ft, sf);
-                    leg_put(foot, leg, c, C, sf);
-                    /* the time to the foot's next touchdown, at the rate of the motion it
-                     * counts in (motion and rate: adaptation._swing_clock's), no less than
-                     * SWING_RATE_FLOOR of that motion's own (adaptation.py) */
-                    int64_t m = motion[c] < 0 ? 0 : (motion[c] >= M ? M - 1 : motion[c]);
-                    double rate_c = np_maximum(fps[m] * np_maximum(rate[c], 0.25), 1e-9);
-                    AT2(swing_s, leg, c, C) = AT2(to_touchdown, leg, c, C) / rate_c;
-                }
-            }
+            leg_feet(&(const Wrists){shoulder, ext, plane_w, raised_min, to_touchdown, fps, rate,
+                                   motion, pattern, changing, M, C},
+                     leg, c0, (int)(c1 - c0), wrist, foot, swing_s);
     }
     Py_END_ALLOW_THREADS
     views_release(&v);
@@ -905,6 +1022,131 @@ INLINE void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body
 }
 
 
+/* What legs_after's joints pass reads (the crowd's arrays). */
+typedef struct {
+    const double *shoulder, *wrist, *ext, *lengths;
+    const char *rigid, *planted;
+    Py_ssize_t C;
+} Joints;
+
+/* the elbow and the phalanx joint of leg `leg` of characters c0 .. c0 + n by two spheres (the
+ * half-planes in, the joints out of elbow and phalanx), the phalanx on the tip for a rigid
+ * leg; clamped (in place) where the elbow is, and only for a planted foot */
+INLINE void leg_joints(const Joints *J, int leg, Py_ssize_t c0, int n, double *elbow,
+                       double *phalanx, char *clamped)
+{
+    const Py_ssize_t C = J->C;
+    const double *sh[3], *wr[3], *ex[3], *pe[3], *pp[3];
+    for (int i = 0; i < 3; i++) {
+        const Py_ssize_t o = ((Py_ssize_t)i * 4 + leg) * C + c0;
+        sh[i] = J->shoulder + o, wr[i] = J->wrist + o, ex[i] = J->ext + o;
+        pe[i] = elbow + o, pp[i] = phalanx + o;
+    }
+#define SEGMENT(s) (J->lengths + ((Py_ssize_t)(s) * 4 + leg) * C + c0)
+    double el[3][BLOCK], ph[3][BLOCK], met[BLOCK], unused[BLOCK];
+    two_sphere_n(n, sh, wr, SEGMENT(0), SEGMENT(1), pe, el, met);
+    two_sphere_n(n, wr, ex, SEGMENT(2), SEGMENT(3), pp, ph, unused);
+#undef SEGMENT
+    for (int c = 0; c < n; c++) {
+        const int rigid_leg = AT2(J->rigid, leg, c0 + c, C);
+        for (int i = 0; i < 3; i++) {
+            LEG(elbow, i, leg, c0 + c, C) = el[i][c];
+            LEG(phalanx, i, leg, c0 + c, C) = rigid_leg ? ex[i][c] : ph[i][c];
+        }
+        char *cl = &AT2(clamped, leg, c0 + c, C);
+        *cl = (char)((*cl || met[c] != 0.0) && AT2(J->planted, leg, c0 + c, C));
+    }
+}
+
+/* What legs_after's reach pass reads and writes (the crowd's arrays). */
+typedef struct {
+    const double *body, *shoulder, *moved, *tip_ground, *reach_max, *upper, *distal,
+        *plane_upper, *plane_distal, *plane_leg, *progress, *land_u;
+    const char *planted, *planned, *landing;
+    double *wrist, *ext, *elbow, *phalanx;
+    char *clamped;
+    Py_ssize_t C;
+} Reach;
+
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* legs_after's reach pass for leg `leg` of characters c0 .. c0 + n, each step over them at
+ * once but a planned swing's fold: a swing foot kept above the terrain, a planned swing
+ * folded as the motion (the motion's hip and wrist in the elbow and phalanx outputs), the
+ * reach clamp (a wrist out of the upper leg's reach back on its sphere), the half-planes of
+ * the elbow and the phalanx joint (into their outputs, for the joints pass) */
+INLINE void leg_reach(const Reach *R, int leg, Py_ssize_t c0, int n, double land_at)
+{
+    const Py_ssize_t C = R->C;
+    const char *planted = R->planted + (Py_ssize_t)leg * C + c0;
+    const char *planned = R->planned + (Py_ssize_t)leg * C + c0;
+    const double *ground = R->tip_ground + (Py_ssize_t)leg * C + c0;
+    const double *upper = R->upper + (Py_ssize_t)leg * C + c0;
+    double w[3][BLOCK], tip[3][BLOCK], d[3][BLOCK], dist[BLOCK], pu[3][BLOCK], pd[3][BLOCK];
+    int folds = 0;
+    for (int c = 0; c < n; c++) {
+        double lift = ground[c] - ROW(R->ext, 1)[c];
+        lift = lift >= 0.0 || lift != lift ? lift : 0.0; /* np_maximum */
+        lift = planted[c] ? 0.0 : lift;
+        for (int i = 0; i < 3; i++) {
+            tip[i][c] = ROW(R->ext, i)[c];
+            w[i][c] = ROW(R->wrist, i)[c];
+        }
+        tip[1][c] += lift;
+        w[1][c] += lift;
+        folds |= planned[c] && !planted[c];
+    }
+    for (int c = 0; folds && c < n; c++) /* a planned swing folds as the motion */
+        if (planned[c] && !planted[c]) {
+            const Py_ssize_t k = (Py_ssize_t)leg * C + c0 + c;
+            double hip_m[3], wrist_m[3], tip_m[3], top[3], tc[3], wc[3];
+            for (int i = 0; i < 3; i++) {
+                hip_m[i] = ROW(R->elbow, i)[c], wrist_m[i] = ROW(R->phalanx, i)[c];
+                tip_m[i] = ROW(R->moved, i)[c], top[i] = ROW(R->shoulder, i)[c];
+                tc[i] = tip[i][c], wc[i] = w[i][c];
+            }
+            planned_fold(hip_m, wrist_m, tip_m, top, tc, upper[c], R->distal[k],
+                         R->progress[k], R->landing[k], R->land_u[k], land_at, wc);
+            for (int i = 0; i < 3; i++)
+                w[i][c] = wc[i];
+        }
+    for (int c = 0; c < n; c++) {
+        for (int i = 0; i < 3; i++)
+            d[i][c] = w[i][c] - ROW(R->shoulder, i)[c];
+        dist[c] = d[0][c] * d[0][c] + d[1][c] * d[1][c] + d[2][c] * d[2][c];
+    }
+    for (int c = 0; c < n; c++)
+        dist[c] = sqrt(dist[c]);
+    const double *reach_max = R->reach_max + (Py_ssize_t)leg * C + c0;
+    for (int c = 0; c < n; c++) { /* the reach clamp (numpy's unit() direction) */
+        const int clamp = dist[c] > reach_max[c];
+        double norm = dist[c] > 0.0 ? dist[c] : 1.0;
+        for (int i = 0; i < 3; i++) {
+            double on = d[i][c] / norm * upper[c];
+            on += ROW(R->shoulder, i)[c];
+            w[i][c] = clamp ? on : w[i][c];
+        }
+        R->clamped[(Py_ssize_t)leg * C + c0 + c] = (char)clamp;
+    }
+    const double *u[3];
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(R->plane_upper, i);
+    rotate_n(n, R->body, C, c0, u, pu);
+    for (int i = 0; i < 3; i++)
+        u[i] = ROW(R->plane_distal, i);
+    rotate_n(n, R->body, C, c0, u, pd);
+    for (int c = 0; c < n; c++) {
+        const int none = !(pd[0][c] != 0.0 || pd[1][c] != 0.0 || pd[2][c] != 0.0);
+        for (int i = 0; i < 3; i++) { /* (no distal plane stored: the leg's) */
+            ROW(R->ext, i)[c] = tip[i][c];
+            ROW(R->wrist, i)[c] = w[i][c];
+            ROW(R->elbow, i)[c] = pu[i][c];
+            ROW(R->phalanx, i)[c] = none ? ROW(R->plane_leg, i)[c] : pd[i][c];
+        }
+    }
+}
+#undef ROW
+
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
  *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
@@ -962,6 +1204,9 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
     VIEW(elbow, double, &v, arrays, A_ELBOW, 'd', 12 * C, 1);
     VIEW(phalanx, double, &v, arrays, A_PHALANX, 'd', 12 * C, 1);
     VIEW(clamped, char, &v, arrays, A_CLAMPED, '?', 4 * C, 1);
+    const Reach R = {body, shoulder, moved, tip_ground, reach_max, upper, distal, plane_upper,
+                     plane_distal, plane_leg, progress, land_u, planted, planned, landing,
+                     wrist, ext, elbow, phalanx, clamped, C};
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
         const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
@@ -1011,76 +1256,12 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                 if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
                     girdle_at(body, girdles, root, leg, c, C, shoulder);
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double r[9], top[3], w[3], tip[3], d[3], u[3], pu[3], pd[3], e[3], ph[3];
-                int stance = AT2(planted, leg, c, C);
-                frame_at(body, c, C, r);
-                leg_get(shoulder, leg, c, C, top);
-                leg_get(wrist, leg, c, C, w);
-                leg_get(ext, leg, c, C, tip);
-                /* a swing foot stays above the terrain */
-                double lift = np_maximum(AT2(tip_ground, leg, c, C) - tip[1], 0.0);
-                if (stance)
-                    lift = 0.0;
-                tip[1] += lift;
-                w[1] += lift;
-                if (AT2(planned, leg, c, C) && !stance) { /* a planned swing folds as the motion */
-                    double hip_m[3], wrist_m[3], tip_m[3];
-                    leg_get(elbow, leg, c, C, hip_m);
-                    leg_get(phalanx, leg, c, C, wrist_m);
-                    leg_get(moved, leg, c, C, tip_m);
-                    planned_fold(hip_m, wrist_m, tip_m, top, tip, AT2(upper, leg, c, C),
-                                 AT2(distal, leg, c, C), AT2(progress, leg, c, C),
-                                 AT2(landing, leg, c, C), AT2(land_u, leg, c, C), land_at, w);
-                }
-                /* the reach clamp: a wrist out of the upper leg's reach comes back on its sphere */
-                for (int i = 0; i < 3; i++)
-                    d[i] = w[i] - top[i];
-                double dist = sqrt(inner3(d, d));
-                int clamp = dist > AT2(reach_max, leg, c, C);
-                if (clamp) { /* (numpy's unit() direction: used only here) */
-                    unit3(d, u);
-                    for (int i = 0; i < 3; i++)
-                        w[i] = top[i] + u[i] * AT2(upper, leg, c, C);
-                }
-                /* the half-planes of the elbow and the phalanx joint (kept meanwhile in
-                 * their outputs) */
-                leg_get(plane_upper, leg, c, C, e);
-                rotate3(r, e, pu);
-                leg_get(plane_distal, leg, c, C, ph);
-                rotate3(r, ph, pd);
-                if (!(pd[0] != 0.0 || pd[1] != 0.0 || pd[2] != 0.0)) /* none stored: the leg's */
-                    leg_get(plane_leg, leg, c, C, pd);
-                leg_put(ext, leg, c, C, tip);
-                leg_put(wrist, leg, c, C, w);
-                leg_put(elbow, leg, c, C, pu);
-                leg_put(phalanx, leg, c, C, pd);
-                AT2(clamped, leg, c, C) = (char)clamp;
-            }
-        /* the joints by two spheres, in a pass of their own: one leg's solve after another
-         * (their chains of roots and divisions overlap) */
+            leg_reach(&R, leg, c0, (int)(c1 - c0), land_at);
+        /* the joints by two spheres, in a pass of their own, each operation over the block's
+         * characters at once (vector instructions) */
         for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                double tops[3][2], bottoms[3][2], planes[3][2], joints[3][2];
-                double r1[2] = {AT3(lengths, 0, leg, 4, c, C), AT3(lengths, 2, leg, 4, c, C)};
-                double r2[2] = {AT3(lengths, 1, leg, 4, c, C), AT3(lengths, 3, leg, 4, c, C)};
-                int met[2];
-                for (int i = 0; i < 3; i++) { /* the elbow (k = 0) and the phalanx joint (k = 1) */
-                    double w = LEG(wrist, i, leg, c, C);
-                    tops[i][0] = LEG(shoulder, i, leg, c, C), bottoms[i][0] = w;
-                    planes[i][0] = LEG(elbow, i, leg, c, C);
-                    tops[i][1] = w, bottoms[i][1] = LEG(ext, i, leg, c, C);
-                    planes[i][1] = LEG(phalanx, i, leg, c, C);
-                }
-                two_sphere2(tops, bottoms, r1, r2, planes, joints, met);
-                int rigid_leg = AT2(rigid, leg, c, C);
-                for (int i = 0; i < 3; i++) {
-                    LEG(elbow, i, leg, c, C) = joints[i][0];
-                    LEG(phalanx, i, leg, c, C) = rigid_leg ? bottoms[i][1] : joints[i][1];
-                }
-                int clamp = AT2(clamped, leg, c, C) | met[0];
-                AT2(clamped, leg, c, C) = (char)(clamp && AT2(planted, leg, c, C));
-            }
+            leg_joints(&(const Joints){shoulder, wrist, ext, lengths, rigid, planted, C}, leg,
+                       c0, (int)(c1 - c0), elbow, phalanx, clamped);
     }
     Py_END_ALLOW_THREADS
     views_release(&v);
