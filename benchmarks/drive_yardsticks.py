@@ -36,6 +36,7 @@ from drive_measure import (  # noqa: E402
     steady_run_g,
     stop_report,
     stop_scene,
+    stop_times,
 )
 from testdata import DOG_SAMPLE  # noqa: E402
 
@@ -91,17 +92,22 @@ def _preset(name: str, out: Path):
 
 
 def stops(name: str, out: Path) -> None:
-    """A stop from Fr 0.15 and Fr 1: time to stand, braking, against the real dog's run."""
+    """A stop from Fr 0.15 and Fr 1 at each of `stop_times` (across a stride): time to stand
+    (the worst and the range), braking, against the real dog's run."""
     from mkmquad_cli.gait.locomotion import speed_at
 
     spec, path = _preset(name, out)
     bound = steady_run_g(DOG_SAMPLE, slice(50, 370))
     for fr in (0.15, 1.0):
-        r = stop_report(_scene(out, f"{name}_stop{fr}", stop_scene(path, float(
-            speed_at(fr, spec.hip_height)))))
-        print(f"{name} stop from Fr {fr}: stands on four planted paws after {r.stand_s:.2f} s "
-              f"(bound 1 s); brakes at {r.brake_g:.2f} g (the real dog's steady run: "
-              f"{bound:.2f} g); its own steady run {r.steady_g:.1e} g")
+        v = float(speed_at(fr, spec.hip_height))
+        rs = [stop_report(_scene(out, f"{name}_stop{fr}_{at:.2f}", stop_scene(path, v, at)), at)
+              for at in stop_times()]
+        stand = [r.stand_s for r in rs]
+        print(f"{name} stop from Fr {fr}: stands on four planted paws after {max(stand):.2f} s "
+              f"at worst, {min(stand):.2f}-{max(stand):.2f} over {len(rs)} stop times across "
+              f"a stride (bound 1 s); brakes at {max(r.brake_g for r in rs):.2f} g (the real "
+              f"dog's steady run: {bound:.2f} g); its own steady run "
+              f"{max(r.steady_g for r in rs):.1e} g")
 
 
 def curves(name: str, out: Path) -> None:

@@ -187,8 +187,11 @@ def circle_speed(radius: float, omega_deg_s: float) -> float:
     return radius * math.radians(omega_deg_s)
 
 
-#: The stop's scene: started at the speed, stopped at STOP_AT_S, played to 8 s at 60 fps.
+#: The stop's scene: started at the speed, stopped at STOP_AT_S, played to 8 s at 60 fps; a
+#: stop's figures are taken over STOP_PHASES stop times STOP_STEP_S apart (from STOP_AT_S:
+#: 0.49 s, across a trot's stride at every size but the sauropod's), as the worst of them.
 STOP_AT_S = 5.0
+STOP_PHASES, STOP_STEP_S = 8, 0.07
 
 
 def _set_off(body: Path, duration_s: float, v: float) -> str:
@@ -207,10 +210,14 @@ speed = {v}
 """
 
 
-def stop_scene(body: Path, v: float) -> str:
-    """A scene (TOML text) of one character set off at ``v`` and stopped at STOP_AT_S."""
+def stop_times() -> list[float]:
+    return [STOP_AT_S + k * STOP_STEP_S for k in range(STOP_PHASES)]
+
+
+def stop_scene(body: Path, v: float, at_s: float = STOP_AT_S) -> str:
+    """A scene (TOML text) of one character set off at ``v`` and stopped at ``at_s``."""
     return _set_off(body, 8.0, v) + f"""[[command]]
-at_s = {STOP_AT_S}
+at_s = {at_s:.3f}
 character = "a"
 action = "stop"
 """
@@ -235,11 +242,11 @@ class StopReport:
     steady_g: float  # and over the steady run before it (2 s after the start to the stop)
 
 
-def stop_report(path: Path) -> StopReport:
+def stop_report(path: Path, at_s: float = STOP_AT_S) -> StopReport:
     tips, legs, dt = feet(path)
     down = tips[..., 1] <= 0.02 * legs  # (F, 4)
     fps = 1.0 / dt
-    stop = int(STOP_AT_S * fps)
+    stop = int(round(at_s * fps))
     stand = next((f for f in range(stop, len(down)) if down[f:].all()), len(down))
     root, _ = root_path(path)
     v = np.diff(root[:, [0, 2]], axis=0) * fps

@@ -288,9 +288,10 @@ class Adaptation:
     def _swing_clock(self, ws) -> tuple[np.ndarray, np.ndarray]:
         """The motion and playback rate (C,) whose frames the legs' ``to_touchdown`` counts:
         during a gait change's blend the incoming motion's (its supports and times to
-        touchdown are the legs', `blending`), else the character's own. (Timed by the outgoing
-        motion's rate, a dog's swing lifted in a walk-cycle switch was planned 0.23 s where
-        its motion swung 0.28 s, and landed 0.15 m short of the motion's footfall.)"""
+        touchdown are the legs', `blending`), else the character's own; a rate of 0 read as 1.
+        (Timed by the outgoing motion's rate, a dog's swing lifted in a walk-cycle switch was
+        planned 0.23 s where its motion swung 0.28 s, and landed 0.15 m short of the motion's
+        footfall.)"""
         c = len(self.motion)
         blending = np.isfinite(self.blend_from, out=ws("blending", (c,), bool))
         blending &= np.less_equal(self.blend_from, self.t, out=ws("begun", (c,), bool))
@@ -301,6 +302,10 @@ class Adaptation:
         if count(blending):
             np.copyto(motion, self.next_motion, where=blending)
             np.copyto(rate, self.next_rate, where=blending)
+        # a frozen playback (a settle, a stand) swings its legs at the motion's own pace
+        # (`Drive._begin_settle`); read at SWING_RATE_FLOOR's, a stopping horse's fore foot
+        # lifted in the settle hovered for 0.5 s over where its leg had landed
+        np.copyto(rate, 1.0, where=np.less_equal(rate, 0.0, out=ws("frozen", (c,), bool)))
         return motion, rate
 
     def _legs_compiled(self, root, body, shoulder, legs, stance) -> CrowdPose:

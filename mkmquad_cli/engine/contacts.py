@@ -265,6 +265,17 @@ class FootContacts:
         self.down_s[k, who] = self.min_stance[k, who]  # (settled: its stance went on)
         self.reach2[k, who] = np.inf
 
+    def retime(self, legs: np.ndarray, who: int, seconds: np.ndarray) -> None:
+        """Character ``who``'s feet ``legs`` (4,) in a swing on the plan end it in ``seconds``
+        (4,; at least LAND_MIN_S, scaled): a settle lands their legs at a pace of its own
+        (`Drive._begin_settle`), which the swing's time at lift-off did not know. State only,
+        between steps."""
+        k = legs & ~self.planted[:, who] & ~self.landing[:, who]
+        if not k.any():
+            return
+        left = np.maximum(np.asarray(seconds, float)[k], self.land_min[k, who])
+        self.rate[k, who] = (1.0 - self.progress[k, who]) / left
+
     def update(self, ws: Workspace, dt: float, ext: np.ndarray, stance: np.ndarray,
                swing_s: np.ndarray, terrain, base: np.ndarray, changing: np.ndarray,
                shoulder: np.ndarray | None = None, kernel=None, spec=None) -> np.ndarray:

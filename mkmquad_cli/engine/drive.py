@@ -490,12 +490,17 @@ class Drive(DriveStep):
         self.hold[:, i] = ph[0] + lead - _past_stance(at, lo, ok & ~swinging)
         self.mode[:, i] = np.where(swinging, LANDING, HELD)
         crowd.contacts.put_down(~swinging, i)  # (a held leg's foot that has only just lifted)
-        # a landing leg's pace: the loop's swing frames over the model's swing time
+        # a landing leg's pace: the loop's swing frames over the model's swing time, at no
+        # less than the loop's own pace (an animal's swing time changes little with speed: at
+        # the slowest walk's, a horse's last trot swing took 0.85 s and it stood after 1.5 s)
         fps = crowd.bank.fps[m[0]]
         bm = self._duty[0][:, i]
-        self.own_rate[:, i] = fps * max(crowd.rate[i], 1e-3) * (1 - bl) / np.maximum(1 - bm,
-                                                                                       1e-3)
+        self.own_rate[:, i] = fps * max(crowd.rate[i], 1.0) * (1 - bl) / np.maximum(1 - bm,
+                                                                                      1e-3)
         self._land_at[:, i] = ph[0] + (ntd - frames[0])
+        # (the contacts' swings of the landing legs end when the legs land)
+        left = (self._land_at[:, i] - self.hold[:, i]) / np.maximum(self.own_rate[:, i], 1e-9)
+        crowd.contacts.retime(swinging, i, left)
 
 
 def _past_stance(at: np.ndarray, lo: np.ndarray, held: np.ndarray) -> np.ndarray:

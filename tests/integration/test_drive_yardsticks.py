@@ -7,7 +7,8 @@ kinematics, the Froude number from the body's hip height as the engine was given
   gait where the model says, every steady stride within +-25% of Alexander's stride, lags in
   their gait's band.
 - A stop stands on four planted paws within a second, none in the air, with no velocity step
-  bigger than a steady run's. The engine's root glides at the commanded speed (its steady
+  bigger than a steady run's, wherever in the stride the stop comes (eight stop times across
+  it). The engine's root glides at the commanded speed (its steady
   per-frame steps under 4e-4 g), so the steady run is the real dog's of sample_data: its
   root's per-frame velocity steps over its steady pace, as accelerations (in g, which dynamic
   similarity keeps across sizes): 99% of them under 0.65 g (the largest 0.82 g). A stop
@@ -27,6 +28,7 @@ from drive_measure import (
     steady_run_g,
     stop_report,
     stop_scene,
+    stop_times,
 )
 from testdata import DOG_SAMPLE
 
@@ -96,13 +98,17 @@ def test_the_real_dogs_steady_run_sets_the_stops_bound():
 @pytest.mark.parametrize("name, froude", [
     ("dog", 0.15), ("dog", 1.0), ("cat", 1.0), ("horse", 1.0)])
 def test_a_stop_stands_on_four_planted_paws_within_a_second(tmp_path, name, froude):
+    """At every stop time of `stop_times` (across a stride: where each leg is in its stride
+    when the stop comes decides how long it takes)."""
     spec, path = _body(tmp_path, name)
-    _, bvh = _run(tmp_path, stop_scene(path, float(speed_at(froude, spec.hip_height))))
-    r = stop_report(bvh)
-    # the root's velocity changes by no more in one frame than a steady run's (in g)
-    assert r.brake_g <= _steady_run_g(), r
-    assert r.steady_g < 1e-3, r  # the engine's steady run glides
-    assert r.stand_s <= 1.0, r
+    v = float(speed_at(froude, spec.hip_height))
+    for at in stop_times():
+        _, bvh = _run(tmp_path, stop_scene(path, v, at))
+        r = stop_report(bvh, at)
+        # the root's velocity changes by no more in one frame than a steady run's (in g)
+        assert r.brake_g <= _steady_run_g(), (at, r)
+        assert r.steady_g < 1e-3, (at, r)  # the engine's steady run glides
+        assert r.stand_s <= 1.0, (at, r)
 
 
 @pytest.mark.slow

@@ -107,7 +107,7 @@ TRUNK = re.compile(r"(?!(Left|Right)(?!Shoulder|Hip))")
 KNOWN = {"dog_ramp.toml": "driven by speed, the dog plays the synthetic sample walk at up to "
          "1.8 m/s: the loop's stance sweeps 0.46 leg lengths where the locomotion model asks "
          "0.85, the drive stretches its legs straight and their wrists swing at the walk -> "
-         "trot change (11.8 leg lengths/s against 9.4 at 5.5 s; its elbows 14.0 before "
+         "trot change (11.6 leg lengths/s against 9.4 at 5.5 s; its elbows 14.0 before "
          "issue 29's contacts); the sample loops come from synth, "
          "which is being taught the model's strides (issue 27.3)"}
 

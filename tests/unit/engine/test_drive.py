@@ -226,3 +226,14 @@ def test_a_settle_puts_back_down_a_foot_only_just_lifted():
     assert feet.planted[:, 1].tolist() == [True, True, False, False]
     np.testing.assert_allclose(feet.footprint[:, 1, 1], [0.4, 0.02, 1.0])
     assert feet.planted[:, 0].all() and feet.down_s[1, 1] == feet.min_stance[1, 1]
+
+
+def test_a_settle_retimes_the_swings_of_its_landing_legs():
+    feet = FootContacts(1, np.ones((4, 1)))
+    feet.planted[:] = [[True], [False], [False], [False]]
+    feet.landing[3, 0] = True  # (a planned landing keeps its own time)
+    feet.progress[:, 0] = [1.0, 0.5, 0.2, 0.3]
+    feet.rate[:, 0] = 0.7
+    feet.retime(np.array([True, True, True, True]), 0, np.array([0.3, 0.2, 0.01, 0.5]))
+    # half a swing left in 0.2 s: 2.5 a second; 0.8 in 0.01 s is held to LAND_MIN_S (0.1 s)
+    np.testing.assert_allclose(feet.rate[:, 0], [0.7, 2.5, 8.0, 0.7])
