@@ -63,13 +63,43 @@ def _run(tmp_path, text: str, name: str = "scene"):
 #: walk -> amble about the model's 0.25 (docs/locomotion.md).
 UP_BAND = {("walk", "trot"): (0.3, 0.6), ("walk", "amble"): (0.15, 0.35)}
 
+#: The ramp begun later (its first hold longer, s), so that its changes come at other points of
+#: the strides; those that do not hold yet, with what was measured.
+HORSE_RAMP = ("the horse's walk -> trot reads at Fr 0.10-0.18 (0.35 with the ramp begun at "
+              "4.0 s): as it accelerates in its first walk loop, a fore foot put down beyond its "
+              "leg's whole length (0.7% of it) steps again at once to where its motion put it "
+              "(the contacts' stretched-leg rule), a second footfall 7 mm on, and classify reads "
+              "the walk's strides as trot and amble; exempting a foot just put down within 2% "
+              "of its length fixed it (0.39-0.49) but doubled the cat's captured pace -> trot "
+              "trunk turns in the sweep")
+BEAR_RAMP = ("the bear's walk -> trot transition stride has double footfalls on three feet (the "
+             "blended motion's paw dips toward the ground and rises again as the walk's "
+             "footfall meets the trot's swing), and the change is read in that gap's middle at "
+             "Fr 0.67")
+BEAR_DUTY = ("the bear's first gallop strides: a hind duty factor 4.7 points over the stride "
+             "before it, at speed rising (one frame of a 21-frame stride is 4.8 points; the "
+             "two hind limbs' average moved more)")
+CAT_RAMP = ("the cat's walk -> trot reads at Fr 0.602, the issue's band ending at 0.6: the "
+            "engine changes at the model's 0.50, the plan then waits for its break state and "
+            "plays its transitional states while the speed goes on rising, and the change is "
+            "read in the middle of the strides between the last walk and the first trot")
+LATER = [("cat", 4.13),
+         pytest.param("cat", 4.26, marks=pytest.mark.xfail(strict=True, reason=CAT_RAMP)),
+         ("dog", 4.13), ("dog", 4.26),
+         pytest.param("horse", 4.13, marks=pytest.mark.xfail(strict=True, reason=HORSE_RAMP)),
+         pytest.param("horse", 4.26, marks=pytest.mark.xfail(strict=True, reason=HORSE_RAMP)),
+         pytest.param("bear", 4.13, marks=pytest.mark.xfail(strict=True, reason=BEAR_DUTY)),
+         pytest.param("bear", 4.26, marks=pytest.mark.xfail(strict=True, reason=BEAR_RAMP))]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [
-    "cat", "dog", "horse", "bear", "elephant", "sauropod"])
-def test_a_speed_ramp_reads_the_models_gaits_in_order(tmp_path, name):
+@pytest.mark.parametrize("name, hold_s", [
+    ("cat", 4.0), ("dog", 4.0), ("horse", 4.0), ("bear", 4.0), ("elephant", 4.0),
+    ("sauropod", 4.0)] + LATER)
+def test_a_speed_ramp_reads_the_models_gaits_in_order(tmp_path, name, hold_s):
     spec, path = _body(tmp_path, name)
     cls, hip = spec.locomotion_class, spec.hip_height
-    text, _ = ramp_scene(path, hip, cls)
+    text, _ = ramp_scene(path, hip, cls, hold_s=hold_s)
     _, bvh = _run(tmp_path, text, name)
     r = ramp_report(bvh, hip)
     assert r.sequence_ok(SEQUENCE[cls]), r.bouts
