@@ -91,45 +91,6 @@ typedef struct {
 #define LAYER(S, row, k, leg, c) (S)->layers[(((Py_ssize_t)(row) * 2 + (k)) * 4 + (leg)) * (S)->C + (c)]
 #define MODE(S, leg, c) (S)->mode[(Py_ssize_t)(leg) * (S)->C + (c)]
 
-/* ---- the rows a character loop reads and writes, prefetched ahead of it: a character's step
- * touches ~150 rows (one cache line each per 8 characters), too many streams for the hardware's
- * prefetchers, and its arithmetic is long chains that leave few loads in flight */
-
-#define MAX_ROWS 192
-#define AHEAD 32 /* characters: the next block's */
-typedef struct {
-    const char *row[MAX_ROWS];
-    int n;
-    const char *bytes[MAX_ROWS]; /* rows of 1-byte items (a line holds 64 characters) */
-    int n_bytes;
-} Rows;
-
-static void rows_add(Rows *R, const void *base, Py_ssize_t count, Py_ssize_t C, int item)
-{
-    for (Py_ssize_t i = 0; i < count; i++) {
-        const char *row = (const char *)base + i * C * item;
-        if (item == 8 && R->n < MAX_ROWS)
-            R->row[R->n++] = row;
-        else if (item == 1 && R->n_bytes < MAX_ROWS)
-            R->bytes[R->n_bytes++] = row;
-    }
-}
-
-INLINE void rows_prefetch(const Rows *R, Py_ssize_t c, Py_ssize_t C)
-{
-    Py_ssize_t ahead = c + AHEAD;
-#ifdef NO_PREFETCH
-    return;
-#endif
-    if ((c & 7) != 0 || ahead >= C)
-        return;
-    for (int i = 0; i < R->n; i++)
-        __builtin_prefetch(R->row[i] + ahead * 8, 1);
-    if ((c & 63) == 0)
-        for (int i = 0; i < R->n_bytes; i++)
-            __builtin_prefetch(R->bytes[i] + ahead, 1);
-}
-
 /* ---- the logarithm and exponential (engine/elementary.py, the same operations) */
 
 #define LN2_HI 6.93147180369123816490e-01

@@ -233,6 +233,45 @@ static inline void views_release(Views *v)
 #define AT3(A, i, j, n, c, C) (A)[((Py_ssize_t)(i) * (n) + (j)) * (C) + (c)]         /* (m, n, C) */
 #define LEG(A, i, leg, c, C) AT3(A, i, leg, 4, c, C)                              /* (3, 4, C) */
 
+/* ---- the rows a character loop reads and writes, prefetched ahead of it: a character's step
+ * touches ~150 rows (one cache line each per 8 characters), too many streams for the hardware's
+ * prefetchers, and its arithmetic is long chains that leave few loads in flight */
+
+#define MAX_ROWS 192
+#define AHEAD 32 /* characters: the next block's */
+typedef struct {
+    const char *row[MAX_ROWS];
+    int n;
+    const char *bytes[MAX_ROWS]; /* rows of 1-byte items (a line holds 64 characters) */
+    int n_bytes;
+} Rows;
+
+static inline void rows_add(Rows *R, const void *base, Py_ssize_t count, Py_ssize_t C, int item)
+{
+    for (Py_ssize_t i = 0; i < count; i++) {
+        const char *row = (const char *)base + i * C * item;
+        if (item == 8 && R->n < MAX_ROWS)
+            R->row[R->n++] = row;
+        else if (item == 1 && R->n_bytes < MAX_ROWS)
+            R->bytes[R->n_bytes++] = row;
+    }
+}
+
+INLINE void rows_prefetch(const Rows *R, Py_ssize_t c, Py_ssize_t C)
+{
+    Py_ssize_t ahead = c + AHEAD;
+#ifdef NO_PREFETCH
+    return;
+#endif
+    if ((c & 7) != 0 || ahead >= C)
+        return;
+    for (int i = 0; i < R->n; i++)
+        __builtin_prefetch(R->row[i] + ahead * 8, 1);
+    if ((c & 63) == 0)
+        for (int i = 0; i < R->n_bytes; i++)
+            __builtin_prefetch(R->bytes[i] + ahead, 1);
+}
+
 /* ---- numpy's scalar semantics (its ufuncs, element by element; maximum and minimum are
  * np_maximum, np_minimum below) */
 

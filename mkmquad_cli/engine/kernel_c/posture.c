@@ -469,15 +469,45 @@ INLINE void flush_tile(const Crowd *S, const Tile *T, Py_ssize_t c0)
             AT2(S->stance, leg, c0 + j, S->C) = T->stance[leg][j];
 }
 
+/* the rows posture_of reads and writes, those every character touches first (Rows keeps
+ * MAX_ROWS: a crowd with many actions or motions has its weights' and levels' last rows left
+ * to the hardware) */
+static void posture_rows(const Crowd *S, Rows *R)
+{
+    Py_ssize_t C = S->C;
+    const void *one[] = {S->motion, S->phase, S->rate, S->next_motion, S->next_phase,
+                         S->blend_from, S->blend_to, S->next_rate};
+    for (int i = 0; i < 8; i++)
+        rows_add(R, one[i], 1, C, 8);
+    rows_add(R, S->lead, 4, C, 8);
+    rows_add(R, S->out, O_ROWS, C, 8);
+    rows_add(R, S->stance, 4, C, 1);
+    rows_add(R, S->extra_motion, S->K, C, 8);
+    rows_add(R, S->extra_phase, S->K, C, 8);
+    rows_add(R, S->next_lead, 4, C, 8);
+    rows_add(R, S->lengths, 16, C, 8); /* the blends' */
+    rows_add(R, S->upper, 4, C, 8);
+    rows_add(R, S->distal, 4, C, 8);
+    rows_add(R, S->levels, S->M * LEVELS, C, 8);
+    rows_add(R, S->weights, (S->K + 1) * PARTS, C, 8);
+}
+
 /* every character: TILE by TILE through a tile, the rest (and small crowds, whose output
- * rows are close) straight into the outputs */
+ * rows are close) straight into the outputs; the rows of the characters AHEAD prefetched
+ * (at 10,000 characters the ~180 rows stream from memory, too many streams for the hardware's
+ * prefetchers) */
 CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double dt)
 {
     Tile T;
+    Rows R = {0};
     Py_ssize_t c = 0;
+    if (S->C >= 8 * TILE)
+        posture_rows(S, &R);
     for (; S->C >= 8 * TILE && c + TILE <= S->C; c += TILE) {
-        for (int j = 0; j < TILE; j++)
+        for (int j = 0; j < TILE; j++) {
+            rows_prefetch(&R, c + j, S->C);
             posture_of(B, S, c + j, t, dt, (Column){&T.out[0][j], &T.stance[0][j], TILE});
+        }
         flush_tile(S, &T, c);
     }
     for (; c < S->C; c++)
