@@ -257,6 +257,18 @@ INLINE void leg_block(int n, const double *const points[5], const double *const 
 /* pose((body, shoulder, elbow, wrist, phalanx, extremity, index, rig root, rig girdle,
  *       rig rest, rig rigid, rotations), kappa2, weak, R[, binding]): JointRotations.update
  *       (rotations (4, SLOTS, C) in place; R skeletons in the rig) */
+/* the rows of C characters the pose reads and writes: at 10,000 characters ~140 rows
+ * stream from memory, too many streams for the hardware's prefetchers (kernel.h's Rows) */
+static void pose_rows(Rows *rows, Py_ssize_t C, const double *body,
+                      const double *const points[5], const int64_t *index, const double *rot)
+{
+    rows_add(rows, body, 9, C, 8);
+    for (int j = 0; j < 5; j++)
+        rows_add(rows, points[j], 12, C, 8);
+    rows_add(rows, index, 1, C, 8);
+    rows_add(rows, rot, 4 * SLOTS, C, 8);
+}
+
 CLONES PyObject *k_pose(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -296,6 +308,8 @@ CLONES PyObject *k_pose(PyObject *self, PyObject *args)
         }
     Py_BEGIN_ALLOW_THREADS
     const double *const points[5] = {shoulder, elbow, wrist, phalanx, extremity};
+    Rows rows = {0}; /* the next block's lines of them, a quarter before each leg */
+    pose_rows(&rows, C, body, points, index, rot);
     for (Py_ssize_t c0 = 0; c0 < C; c0 += NB) {
         const int n = (int)(C - c0 < NB ? C - c0 : NB);
         const int64_t *r = index + c0;
@@ -303,9 +317,11 @@ CLONES PyObject *k_pose(PyObject *self, PyObject *args)
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++)
                 b[i][j] = body + ((Py_ssize_t)i * 3 + j) * C + c0;
-        for (int leg = 0; leg < 4; leg++)
+        for (int leg = 0; leg < 4; leg++) {
+            rows_prefetch(&rows, c0 + leg * (NB / 4), C);
             leg_block(n, points, (const double *const(*)[3])b, leg, c0, C, r, R, girdle, rest,
                       rigid, kappa2, weak, rot);
+        }
         blk q_b[4], q_k[4], local[4];
         shepperd(n, (const double *const(*)[3])b, q_b);
         rig_at(n, root_q, 0, 1, r, R, q_k);
