@@ -426,15 +426,6 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     f->prev_h[k] = height;
 }
 
-/* Every foot of the crowd (one function, everything inlined, built for AVX2 and for any x86-64,
- * picked at load time: the same operations either way, so the same bits). */
-CLONES static void feet_all(Feet *f)
-{
-    for (Py_ssize_t leg = 0; leg < 4; leg++) /* (an array row after another: fewer streams) */
-        for (Py_ssize_t c = 0; c < f->C; c++)
-            foot_step(f, leg, c);
-}
-
 /* The job's fields (engine/contacts.py's ContactsJob.fields(), a dict), by name: its kind,
  * its size (N: one per foot, '3': three per foot, C: one per character), whether the stage
  * writes it, and where it goes in Feet. The names are the interface; this order is the
@@ -463,6 +454,39 @@ static const Field FIELDS[] = {
 };
 #undef FIELD
 #define N_FIELDS ((Py_ssize_t)(sizeof FIELDS / sizeof FIELDS[0]))
+
+/* The rows of one leg's feet in every field (kernel.h's Rows: ~45 rows, more streams than
+ * the hardware's prefetchers follow at 10,000 characters) */
+static void foot_rows(const Feet *f, Py_ssize_t leg, Rows *R)
+{
+    for (Py_ssize_t i = 0; i < N_FIELDS; i++) {
+        const Field *d = &FIELDS[i];
+        const char *base = *(char *const *)((const char *)f + d->at);
+        int item = d->kind == 'd' ? 8 : 1;
+        if (base == NULL)
+            continue;
+        if (d->size == 'C')
+            rows_add(R, base, 1, f->C, item);
+        else
+            for (int k = 0; k < (d->size == '3' ? 3 : 1); k++)
+                rows_add(R, base + (k * f->N + leg * f->C) * item, 1, f->C, item);
+    }
+}
+
+/* Every foot of the crowd (one function, everything inlined, built for AVX2 and for any x86-64,
+ * picked at load time: the same operations either way, so the same bits), its rows prefetched
+ * ahead. */
+CLONES static void feet_all(Feet *f)
+{
+    for (Py_ssize_t leg = 0; leg < 4; leg++) { /* (an array row after another: fewer streams) */
+        Rows R = {0};
+        foot_rows(f, leg, &R);
+        for (Py_ssize_t c = 0; c < f->C; c++) {
+            rows_prefetch(&R, c, f->C);
+            foot_step(f, leg, c);
+        }
+    }
+}
 
 /* The job's constants (contacts.py's CONSTANTS, a dict), by name. */
 typedef struct {
