@@ -234,8 +234,9 @@ static inline void views_release(Views *v)
 #define LEG(A, i, leg, c, C) AT3(A, i, leg, 4, c, C)                              /* (3, 4, C) */
 
 /* ---- the rows a character loop reads and writes, prefetched ahead of it: a character's step
- * touches ~150 rows (one cache line each per 8 characters), too many streams for the hardware's
- * prefetchers, and its arithmetic is long chains that leave few loads in flight */
+ * in the drive, posture, contacts or pose touches ~45-180 rows (one cache line each per 8
+ * characters), too many streams for the hardware's prefetchers, and its arithmetic is long
+ * chains that leave few loads in flight (rows past MAX_ROWS are left to the hardware) */
 
 #define MAX_ROWS 192
 #define AHEAD 32 /* characters: the next block's */
