@@ -51,6 +51,7 @@ def test_isolated_points_match_the_pairwise_definition():
     assert len(isolated_points(xy[:1], 2.5)) == 1 and len(isolated_points(xy[:0], 2.5)) == 0
 
 
+@pytest.mark.slow  # (3.6 s: analyze whole)
 def test_figures_are_palette_pngs_that_keep_the_limb_colours(tmp_path):
     """Each figure is written once as a 256-colour PNG: the limb colours of the detector view
     survive the palette exactly (they are among the most frequent colours)."""

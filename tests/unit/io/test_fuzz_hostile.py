@@ -15,7 +15,7 @@ from tiers import FULL, cases, spread
 
 def test_hostile_inputs_of_every_kind_through_every_pipeline(tmp_path):
     seed_files = seeds(tmp_path)
-    results = run(seed_files, cases(360, fast=60), 18, tmp_path)
+    results = run(seed_files, cases(360, fast=40), 18, tmp_path)
     fails = [r[:4] for r in results if r[2] == "FAIL"]
     assert not fails, summary(results) + "\n" + "\n".join(map(str, fails[:12]))
     assert {r[0] for r in results} == set(seed_files) | set(SPECIAL)

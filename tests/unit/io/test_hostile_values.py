@@ -195,6 +195,7 @@ def test_no_reference_touchdown_and_no_point_at_all(tmp_path):
     refused(p, "the file holds no points")
 
 
+@pytest.mark.slow  # (3.3 s: the movement reader's imports in a child)
 def test_a_damaged_movement_file_is_one_line_not_h5netcdf_traceback(tmp_path, trot):
     """The grown harness (seed 18): h5netcdf, failing to open a damaged .nc, printed
     "Exception ignored ... AttributeError: 'File' object has no attribute '_writable'" on
