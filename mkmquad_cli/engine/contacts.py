@@ -7,9 +7,9 @@ layer decides where the tip really is, for a crowd at once (arrays (…, 4, C)):
   there until it lifts, whatever state the automaton (or a blend of two) is in: the motion no
   longer supports it *and* its support lasted MIN_STANCE_S or its tip has left the ground
   (above the contact height, or LEAVE_LEGLEN from the footprint); or, whatever the flag, when
-  its leg is stretched to STRETCH of its length and stretching further, or beyond its whole
-  length (it steps rather than slide; one that lands within reach but stretched ahead has its
-  body coming over it).
+  its leg is stretched to STRETCH of its length (foreseen STRETCH_AHEAD_S ahead) and stretching
+  further, or beyond its whole length (it steps rather than slide; one that lands within reach
+  but stretched ahead has its body coming over it).
 - **Swing, planned.** At lift-off the foot's swing is planned: it starts from the footprint, its
   duration is the time the motion gives to its next touchdown (at the character's rate, at
   least MIN_SWING_S). Along the swing, with s its progress (0…1), m the minimum-jerk profile
@@ -52,6 +52,10 @@ ACCEL_LEGLEN = 100.0
 #: farther than at the last frame (or beyond the leg's whole length), lifts (a step), whatever
 #: the support flag: the leg would otherwise be stretched past its length.
 STRETCH = 0.98
+#: ... judged on its stretch foreseen this far ahead (seconds) at the rate it grows: a galloping
+#: body crosses a short stance's leg in a few frames, and the girdle came down 4 cm in two to
+#: let it reach before the foot lifted (a captured trot -> gallop's fore girdle).
+STRETCH_AHEAD_S = 1.0 / 30.0
 #: A planted foot the motion has left this far behind (its tip this far from the footprint,
 #: leg lengths; a blend moved the support) steps to it by a planned swing, even while the
 #: motion still supports it (after MIN_STANCE_S): the body would otherwise travel away from
@@ -100,7 +104,8 @@ _STEP2 = (STEP_LEGLEN / LEAVE_LEGLEN) ** 2
 #: The constants the compiled twin reads (kernel_c/contacts.c's CONSTANTS), by name.
 CONSTANTS = {"RISE": RISE, "LAND_AT": LAND_AT, "ASK_AFTER": ASK_AFTER, "STEP2": _STEP2,
              "LIFT_CONTACTS": LIFT_CONTACTS, "SKIM_SPEED": SKIM_LEGLEN_S / CONTACT_LEGLEN,
-             "SKIM_CONTACTS": SKIM_CONTACTS, "GLIDE_SPEED": LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN}
+             "SKIM_CONTACTS": SKIM_CONTACTS, "GLIDE_SPEED": LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN,
+             "STRETCH_AHEAD": STRETCH_AHEAD_S}
 
 
 @dataclass(eq=False)
@@ -377,7 +382,13 @@ class FootContacts:
             np.multiply(reach, reach, out=reach)
             d2 = np.add(reach[0], reach[1], out=ws("reach2", shape))
             d2 += reach[2]
-            stretched = np.greater(d2, self.stretch2, out=ws("stretched", shape, bool))
+            # foreseen: d2 + max(d2 − reach2 (the last frame's), 0) · STRETCH_AHEAD_S / dt
+            # (a foot down since this frame has no last one: reach2 is +inf)
+            ahead2 = np.subtract(d2, self.reach2, out=ws("ahead2", shape))
+            np.maximum(ahead2, 0.0, out=ahead2)
+            ahead2 *= STRETCH_AHEAD_S / max(dt, 1e-9)
+            ahead2 += d2
+            stretched = np.greater(ahead2, self.stretch2, out=ws("stretched", shape, bool))
             stretched &= planted
             # ... and stretching further, or past the leg's whole length: a foot that lands
             # within reach but stretched ahead has its body coming over it (stepping at once

@@ -40,6 +40,7 @@ typedef struct {
     /* per foot: the contacts' times, the body's own (FootContacts.set_leg_metres) */
     const double *min_stance, *min_swing, *land_min, *land_max, *step_ahead;
     double rise, land_at, ask_after, step2, lift, skim_speed, skim_height, glide_speed;
+    double stretch_ahead; /* STRETCH_AHEAD_S */
     Terrain T;
 } Feet;
 
@@ -76,8 +77,12 @@ INLINE int lifts(Feet *f, Py_ssize_t k, double clear_m, const double tip_v[3])
         }
         double d2 = r[0] + r[1];
         d2 += r[2];
-        /* and stretching further, or beyond the leg's whole length */
-        stretched = d2 > f->stretch2[k] && (d2 > f->reach2[k] || d2 > f->full2[k]);
+        /* foreseen STRETCH_AHEAD_S ahead at the rate it grows (reach2 is +inf the first frame
+         * down), and stretching further, or beyond the leg's whole length */
+        double ahead2 = np_maximum(d2 - f->reach2[k], 0.0);
+        ahead2 *= f->stretch_ahead / f->dt_v;
+        ahead2 += d2;
+        stretched = ahead2 > f->stretch2[k] && (d2 > f->reach2[k] || d2 > f->full2[k]);
         f->reach2[k] = d2;
     }
     double gap = ext[k] - fp[k];
@@ -499,6 +504,7 @@ static const Constant CONSTANTS[] = {
     CONSTANT("STEP2", step2),
     CONSTANT("LIFT_CONTACTS", lift), CONSTANT("SKIM_SPEED", skim_speed),
     CONSTANT("SKIM_CONTACTS", skim_height), CONSTANT("GLIDE_SPEED", glide_speed),
+    CONSTANT("STRETCH_AHEAD", stretch_ahead),
 };
 #undef CONSTANT
 #define N_CONSTANTS ((Py_ssize_t)(sizeof CONSTANTS / sizeof CONSTANTS[0]))

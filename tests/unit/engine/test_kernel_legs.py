@@ -88,8 +88,8 @@ def test_one_character_agrees_with_every_foot_pattern(pattern):
 
 def test_a_short_leg_is_clamped_alike():
     tw = Twins(1, "heightmap", seed=4, actions=False)
-    for crowd in tw.crowds.values():
-        _shorten(crowd, 0, 0, 0.5)
+    for crowd in tw.crowds.values():  # (short enough that some frames clamp it)
+        _shorten(crowd, 0, 0, 0.3)
     assert _agree(tw)["clamped"]
 
 
