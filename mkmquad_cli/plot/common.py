@@ -10,7 +10,8 @@ each text costs milliseconds, growing with its length, so the figures keep their
 reader needs (units in titles rather than one label per panel, a few ticks). A PNG is drawn once
 by Agg, unhinted (``text.hinting: no_hinting``: a quarter less time on every glyph, no visible
 loss at the report's 110 dpi) and written as a 256-colour palette PNG (a plot has few colours:
-the file is ~3x smaller than RGBA and quicker to compress).
+the file is ~3x smaller than RGBA and quicker to compress). Before it is drawn, `lean` takes
+out what matplotlib would make or measure without showing it (the same pixels).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from ..core.errors import MkmquadError
 from ..io.atomic import atomic_path
+from . import lean
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 LIMB_COLOURS = {"LF": "#1f77b4", "RF": "#d62728", "LH": "#2ca02c", "RH": "#ff7f0e"}
@@ -53,6 +55,7 @@ def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
         plt.close(fig)
         raise MkmquadError(f"figure must end in {', '.join(FIGURE_SUFFIXES)}", path)
     try:
+        lean.lean_axes(fig)
         with atomic_path(path) as tmp:
             if suffix == ".png":
                 _write_png(fig, tmp, dpi)
@@ -68,10 +71,11 @@ def _write_png(fig, path, dpi: int) -> None:
     from PIL.PngImagePlugin import PngInfo
 
     fig.set_dpi(dpi)
-    fig.canvas.draw()
-    w, h = fig.canvas.get_width_height(physical=True)
+    canvas = lean.Canvas(fig)
+    canvas.draw()
+    w, h = canvas.get_width_height(physical=True)
     # RGBA to RGB by PIL (a third of the time of a numpy copy of the strided channels)
-    img = Image.frombuffer("RGBA", (w, h), fig.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    img = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     img = img.convert("RGB")
     pal = img.quantize(256, method=Image.Quantize.FASTOCTREE)
     # The octree averages each bucket: the background's entry gets its exact colour back.
