@@ -30,6 +30,9 @@ from . import lean
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 LIMB_COLOURS = {"LF": "#1f77b4", "RF": "#d62728", "LH": "#2ca02c", "RH": "#ff7f0e"}
 DPI = 110
+#: zlib's level for the PNGs: 3 writes analyze's six figures in ~35 ms of CPU where the
+#: default 6 took ~70-90, for files 16% larger (338 kB against 291 kB on the sample).
+PNG_LEVEL = 3
 #: rcParams in force while a figure is made and drawn (`styled`; not set globally: a notebook
 #: keeps its own). A title at a fixed height spares matplotlib measuring every tick label of
 #: its axes to place it (nothing sits above the axes' top edge in these figures).
@@ -85,7 +88,7 @@ def _write_png(fig, path, dpi: int) -> None:
     pal.putpalette(colours)
     info = PngInfo()
     info.add_text("Software", "mkmquad")
-    pal.save(path, format="png", pnginfo=info)
+    pal.save(path, format="png", pnginfo=info, compress_level=PNG_LEVEL)
 
 
 def pixel_positions(fig, ax, xs, ys, dpi: int = DPI):
