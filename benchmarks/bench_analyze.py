@@ -149,7 +149,10 @@ def main() -> None:
         print(f"  analyze / detect: {min(ana) / min(det):.2f}x; analyze's own work "
               f"past its imports: {min(ana) - min(imp):.2f} s")
         if other:
-            print(f"  analyze / analyze at {args.against}: {min(ana) / min(other):.2f}x")
+            theirs = [a / b for a, b in zip(other, bare, strict=True)]
+            print(f"  analyze / analyze at {args.against}: {min(ana) / min(other):.2f}x; "
+                  f"theirs / the bare imports: {statistics.median(theirs):.2f}x the median of "
+                  f"the rounds' ratios ({min(theirs):.2f}-{max(theirs):.2f})")
         print("\nanalyze in process, by step (CPU s; imports excluded; html+md+pdf):")
         parts, layouts = steps(Path(tmp) / "steps")
         for name, t in parts:
@@ -172,7 +175,9 @@ def main() -> None:
             "own_imports_over_bare": round(min(imp) / min(bare), 2),
             "detect_cpu_s": round(min(det), 2), "analyze_over_detect": round(min(ana) / min(det), 2),
             "figures_share": round(figs / total, 2),
-            "empty_figures_over_bare": round(floor / min(bare), 2), "target": 1.5}))
+            "empty_figures_over_bare": round(floor / min(bare), 2), "target": 1.5,
+            **({"against_over_bare_median": round(statistics.median(
+                [a / b for a, b in zip(other, bare, strict=True)]), 2)} if other else {})}))
 
 
 if __name__ == "__main__":
