@@ -9,7 +9,8 @@ layer decides where the tip really is, for a crowd at once (arrays (…, 4, C)):
   (above the contact height, or LEAVE_LEGLEN from the footprint); or, whatever the flag, when
   its leg is stretched to STRETCH of its length (foreseen STRETCH_AHEAD_S ahead) and stretching
   further, or beyond its whole length (it steps rather than slide; one that lands within reach
-  but stretched ahead has its body coming over it).
+  but stretched ahead has its body coming over it, and one put down where its motion's foot is
+  too may be LANDED_BEYOND past it).
 - **Swing, planned.** At lift-off the foot's swing is planned: it starts from the footprint, its
   duration is the time the motion gives to its next touchdown (at the character's rate, at
   least MIN_SWING_S). Along the swing, with s its progress (0…1), m the minimum-jerk profile
@@ -52,6 +53,13 @@ ACCEL_LEGLEN = 100.0
 #: farther than at the last frame (or beyond the leg's whole length), lifts (a step), whatever
 #: the support flag: the leg would otherwise be stretched past its length.
 STRETCH = 0.98
+#: ... but one just put down where its motion's foot is too (within STEP_LEGLEN) steps at once
+#: only beyond this share of its whole length: an accelerating walk puts a fore foot down ahead
+#: a little past it (a horse's 0.7%), the body coming over it; stepped again at once, it made a
+#: second footfall 7 mm on and classify read the walk as a trot. (One the motion has left
+#: behind steps at once: a cat's hind paw landed late 0.53 leg lengths behind its motion's,
+#: its girdle came down to reach it.)
+LANDED_BEYOND = 1.01
 #: ... judged on its stretch foreseen this far ahead (seconds) at the rate it grows: a galloping
 #: body crosses a short stance's leg in a few frames, and the girdle came down 4 cm in two to
 #: let it reach before the foot lifted (a captured trot -> gallop's fore girdle).
@@ -99,13 +107,15 @@ SKIM_CONTACTS = 1.2
 #: no glide to wait for (held up, it hovered for 0.1 s).
 LAND_GLIDE_LEGLEN_S = 1.0
 
+#: (LANDED_BEYOND²)
+_LANDED2 = LANDED_BEYOND * LANDED_BEYOND
 #: (the step's gap² over leave²)
 _STEP2 = (STEP_LEGLEN / LEAVE_LEGLEN) ** 2
 #: The constants the compiled twin reads (kernel_c/contacts.c's CONSTANTS), by name.
 CONSTANTS = {"RISE": RISE, "LAND_AT": LAND_AT, "ASK_AFTER": ASK_AFTER, "STEP2": _STEP2,
              "LIFT_CONTACTS": LIFT_CONTACTS, "SKIM_SPEED": SKIM_LEGLEN_S / CONTACT_LEGLEN,
              "SKIM_CONTACTS": SKIM_CONTACTS, "GLIDE_SPEED": LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN,
-             "STRETCH_AHEAD": STRETCH_AHEAD_S}
+             "STRETCH_AHEAD": STRETCH_AHEAD_S, "LANDED2": _LANDED2}
 
 
 @dataclass(eq=False)
@@ -396,7 +406,13 @@ class FootContacts:
             # as a gallop); one beyond reach steps at once (waiting, a captured gallop's
             # girdles dropped to reach it: trunk jumps 1.8 -> 3.3 leg lengths/s)
             growing = np.greater(d2, self.reach2, out=ws("stretching", shape, bool))
-            growing |= np.greater(d2, self.full2, out=ws("beyond", shape, bool))
+            # (beyond: on the frame it is put down with its motion's tip within STEP_LEGLEN,
+            # by more than LANDED_BEYOND of its length)
+            full2 = np.multiply(self.full2, _LANDED2, out=ws("full2", shape))
+            later = np.isfinite(self.reach2, out=ws("later", shape, bool))
+            later |= np.greater(gap, behind, out=ws("left", shape, bool))
+            np.copyto(full2, self.full2, where=later)
+            growing |= np.greater(d2, full2, out=ws("beyond", shape, bool))
             stretched &= growing
             np.copyto(self.reach2, d2, where=planted)
             lifting |= stretched
@@ -496,13 +512,23 @@ class FootContacts:
         # motion's foot is down or is to come down more than LAND_MAX_S after the plan's end;
         # else it swings on to the motion's footfall (landing from LAND_AT, a horse's hind
         # hoof in a trot -> gallop change came down 0.55 m short of it and stepped again).
-        # late = s ≥ LAND_AT & (stance | swing_s > (1 − s) / max(rate, 1e-9) + land_max)
+        # late = s ≥ LAND_AT & (down | swing_s > (1 − s) / max(rate, 1e-9) + land_max)
+        # ("down": supported, its tip still, under LAND_GLIDE_LEGLEN_S over the ground: a blend's
+        # flag may be on while its tip still swings, 3 m/s, and a horse's hind hoof stopped
+        # 0.23 m short of the motion's footfall, stepped again and read as a short stance)
         late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
         after = np.subtract(1.0, s, out=ws("plan_left", shape))
         after /= np.maximum(self.rate, 1e-9, out=ws("plan_rate", shape))
         after += self.land_max
         later = np.greater(job.swing_s, after, out=ws("motion_later", shape, bool))
-        late &= np.logical_or(later, stance, out=later)
+        still = np.multiply(tip_v[0], tip_v[0], out=ws("tip_v2", shape))
+        still += np.multiply(tip_v[2], tip_v[2], out=ws("tip_vz2", shape))
+        lim = np.multiply(self.contact, LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN, out=ws("lim", shape))
+        lim *= dt
+        lim *= lim
+        down = np.less_equal(still, lim, out=ws("down", shape, bool))
+        down &= stance
+        late &= np.logical_or(later, down, out=later)
         late &= self.planned
         late &= free
         late &= np.logical_not(self.stepped, out=ws("not_step", shape, bool))

@@ -65,13 +65,12 @@ UP_BAND = {("walk", "trot"): (0.3, 0.6), ("walk", "amble"): (0.15, 0.35)}
 
 #: The ramp begun later (its first hold longer, s), so that its changes come at other points of
 #: the strides; those that do not hold yet, with what was measured.
-HORSE_RAMP = ("the horse's walk -> trot reads at Fr 0.10-0.18 (0.35 with the ramp begun at "
-              "4.0 s): as it accelerates in its first walk loop, a fore foot put down beyond its "
-              "leg's whole length (0.7% of it) steps again at once to where its motion put it "
-              "(the contacts' stretched-leg rule), a second footfall 7 mm on, and classify reads "
-              "the walk's strides as trot and amble; exempting a foot just put down within 2% "
-              "of its length fixed it (0.39-0.49) but doubled the cat's captured pace -> trot "
-              "trunk turns in the sweep")
+HORSE_RAMP = ("the horse's first trot stride (the walk -> trot's, Fr 0.36: in band) has a hind "
+              "duty factor 3.6 points under the next one's (one frame of its 45 is 2.2): a hind "
+              "hoof's stance in it is shorter (its right hind 0.33 of the stride, 0.38 after); "
+              "before the contacts' stretch rules (a foot just put down where its motion's foot "
+              "is, 0.7% beyond its length, stepped again at once) its walk -> trot read at Fr "
+              "0.10-0.18, as the ramp begun at 4.26 s did")
 BEAR_RAMP = ("the bear's walk -> trot transition stride has double footfalls on three feet (the "
              "blended motion's paw dips toward the ground and rises again as the walk's "
              "footfall meets the trot's swing), and the change is read in that gap's middle at "
@@ -87,7 +86,7 @@ LATER = [("cat", 4.13),
          pytest.param("cat", 4.26, marks=pytest.mark.xfail(strict=True, reason=CAT_RAMP)),
          ("dog", 4.13), ("dog", 4.26),
          pytest.param("horse", 4.13, marks=pytest.mark.xfail(strict=True, reason=HORSE_RAMP)),
-         pytest.param("horse", 4.26, marks=pytest.mark.xfail(strict=True, reason=HORSE_RAMP)),
+         ("horse", 4.26),
          pytest.param("bear", 4.13, marks=pytest.mark.xfail(strict=True, reason=BEAR_DUTY)),
          pytest.param("bear", 4.26, marks=pytest.mark.xfail(strict=True, reason=BEAR_RAMP))]
 

@@ -40,7 +40,7 @@ typedef struct {
     /* per foot: the contacts' times, the body's own (FootContacts.set_leg_metres) */
     const double *min_stance, *min_swing, *land_min, *land_max, *step_ahead;
     double rise, land_at, ask_after, step2, lift, skim_speed, skim_height, glide_speed;
-    double stretch_ahead; /* STRETCH_AHEAD_S */
+    double stretch_ahead, landed2; /* STRETCH_AHEAD_S, LANDED_BEYOND² */
     Terrain T;
 } Feet;
 
@@ -68,6 +68,10 @@ INLINE int lifts(Feet *f, Py_ssize_t k, double clear_m, const double tip_v[3])
     const Py_ssize_t N = f->N;
     const double *ext = f->ext, *fp = f->footprint;
     int stretched = 0;
+    double gap = ext[k] - fp[k];
+    gap *= gap;
+    double gap_z = ext[2 * N + k] - fp[2 * N + k];
+    gap += gap_z * gap_z;
     if (f->shoulder != NULL) {
         const double *sh = f->shoulder;
         double r[3];
@@ -82,13 +86,13 @@ INLINE int lifts(Feet *f, Py_ssize_t k, double clear_m, const double tip_v[3])
         double ahead2 = np_maximum(d2 - f->reach2[k], 0.0);
         ahead2 *= f->stretch_ahead / f->dt_v;
         ahead2 += d2;
-        stretched = ahead2 > f->stretch2[k] && (d2 > f->reach2[k] || d2 > f->full2[k]);
+        /* (LANDED_BEYOND² of it the frame it is put down, its motion's tip within STEP_LEGLEN) */
+        double full2 = f->full2[k];
+        if (!isfinite(f->reach2[k]) && !(gap > f->leave2[k] * f->step2))
+            full2 *= f->landed2;
+        stretched = ahead2 > f->stretch2[k] && (d2 > f->reach2[k] || d2 > full2);
         f->reach2[k] = d2;
     }
-    double gap = ext[k] - fp[k];
-    gap *= gap;
-    double gap_z = ext[2 * N + k] - fp[2 * N + k];
-    gap += gap_z * gap_z;
     if (f->stance[k] && f->down_s[k] >= f->min_stance[k]) {
         const double frames = f->step_ahead[k] / f->dt_v;
         double ahead[3];
@@ -402,7 +406,13 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     /* (a planned swing lands by plan only where its motion's foot is down or comes down more
      * than land_max after the plan's end; a step lands on the plan) */
     const double after = (1.0 - s) / np_maximum(f->rate[k], 1e-9) + f->land_max[k];
-    ask |= s >= f->land_at && (f->swing_s[k] > after || stance) && f->planned[k] && free
+    double still = tip_v[0] * tip_v[0];
+    still += tip_v[2] * tip_v[2];
+    double lim = contact * f->glide_speed;
+    lim *= f->dt;
+    lim *= lim;
+    const int down = stance && still <= lim; /* supported, its tip still */
+    ask |= s >= f->land_at && (f->swing_s[k] > after || down) && f->planned[k] && free
            && !f->stepped[k];
     ask |= s >= 1.0 - 1e-9 && f->stepped[k] && free && stance; /* a step over, its tip high */
     if (ask && !touch && f->started) /* (the first frame lands nothing: its supports touch) */
@@ -504,7 +514,7 @@ static const Constant CONSTANTS[] = {
     CONSTANT("STEP2", step2),
     CONSTANT("LIFT_CONTACTS", lift), CONSTANT("SKIM_SPEED", skim_speed),
     CONSTANT("SKIM_CONTACTS", skim_height), CONSTANT("GLIDE_SPEED", glide_speed),
-    CONSTANT("STRETCH_AHEAD", stretch_ahead),
+    CONSTANT("STRETCH_AHEAD", stretch_ahead), CONSTANT("LANDED2", landed2),
 };
 #undef CONSTANT
 #define N_CONSTANTS ((Py_ssize_t)(sizeof CONSTANTS / sizeof CONSTANTS[0]))
