@@ -90,9 +90,8 @@ def posture_outputs(ws, c: int) -> tuple[np.ndarray, np.ndarray, tuple]:
 
 class DriveKernel:
     """What the compiled speed control of one `engine.drive.Drive` reuses from step to step:
-    the loops' timing packed for it (per bank frame (N, 24), each leg's `Drive._tables`: its
-    stride's touchdown, span, 1/span, duty factor, 1/max(1 − duty, 1e-6), whether it has a
-    stride; per motion (M, 17): frames, first frame, fps, stride frequency, speed, each leg's
+    the loops' timing packed for it (per bank frame (N, 12), each leg's `Drive._tables`: its
+    stride's touchdown, span (-1 where it has no stride) and duty factor; per motion (M, 17): frames, first frame, fps, stride frequency, speed, each leg's
     1/max(sweep, 1e-6), stance centre and floor), its constants and the bindings of its
     buffers. The bank must not change afterwards."""
 
@@ -103,8 +102,9 @@ class DriveKernel:
         from .drive_step import SETTLE_FROUDE, SWEEP_LIMITS, SWITCH_ABOVE, SWITCH_AHEAD_S
 
         t_, bank, kernel = drive.timing, drive.crowd.bank, drive.crowd.kernel
+        td, span, _, duty, _, ok = drive._stride_tables  # (the reciprocals: divided in C)
         self.frames = np.ascontiguousarray(np.concatenate(
-            [np.asarray(a, float) for a in drive._stride_tables]).T)
+            [td, np.where(ok, span, -1.0), duty]).T)
         self.motions = np.ascontiguousarray(np.concatenate(
             [np.stack([bank.length.astype(float), bank.start.astype(float),
                        np.asarray(bank.fps, float), t_.frequency, t_.speed]),

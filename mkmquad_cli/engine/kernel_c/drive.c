@@ -35,11 +35,11 @@ enum { I_ROLE, I_NEXT_ROLE, I_MOTION_BEFORE, I_CHANGE_TO, I_CHANGE_ROLE, I_RESUM
 enum { L_HOLD, L_OWN_RATE, L_LAND_AT, L_YAW_DOWN, L_LEG, L_INV_LEG, L_ROWS };
 enum { Y_DUTY, Y_TO_TOUCHDOWN, Y_U, Y_TIP_DOWN, Y_SHIFT_UP, Y_SHIFT_UP_LAST, Y_ROWS };
 /* the loops' timing (engine.kernel.DriveKernel, from Drive._tables): per bank frame and leg,
- * the stride's touchdown, span, 1/span, duty factor, 1/max(1 − duty, 1e-6) and whether the
- * leg has a stride (0/1); per motion its frames, first frame, fps, stride frequency and speed,
- * and per leg 1/max(its stance's sweep, 1e-6), its centre and floor */
-enum { T_TD = 0, T_SPAN = 4, T_INV_SPAN = 8, T_BL = 12, T_INV_1MBL = 16, T_OK = 20,
-       T_ROW = 24 };
+ * the stride's touchdown, span (-1 where the leg has no stride) and duty factor (12 values, a
+ * cache line and a half: the row each character gathers; the reciprocals numpy keeps in its
+ * tables are divided here, the same bits); per motion its frames, first frame, fps, stride
+ * frequency and speed, and per leg 1/max(its stance's sweep, 1e-6), its centre and floor */
+enum { T_TD = 0, T_SPAN = 4, T_BL = 8, T_ROW = 12 };
 enum { Q_LENGTH, Q_START, Q_FPS, Q_FREQUENCY, Q_SPEED, Q_INV_SWEEP, Q_CENTRE = 9,
        Q_FLOOR = 13, Q_ROW = 17 };
 /* leg modes (drive_step.LOCKED, HELD, LANDING) */
@@ -464,19 +464,19 @@ INLINE void warp_of(const Tables *T, int64_t motion, double phase, const double 
     const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
     for (int leg = 0; leg < 4; leg++) {
         double bm = clip(duty[leg * C], 0.02, 0.98);
-        if (row[T_OK + leg] == 0.0) { /* no stride: the trunk's timing */
+        if (!(row[T_SPAN + leg] > 0.0)) { /* no stride: the trunk's timing */
             W->lead[leg] = W->u[leg] = W->tt[leg] = 0.0;
             W->bl[leg] = bm;
             continue;
         }
         double td = row[T_TD + leg], span = row[T_SPAN + leg], bl = row[T_BL + leg];
         double u = frames - td;
-        u *= row[T_INV_SPAN + leg];
+        u *= 1.0 / span;
         double inv_bm = 1.0 / bm, one_bm = 1.0 - bm;
         double inv_1mbm = 1.0 / one_bm;
         double a = bl * inv_bm;
         a *= one_bm;
-        a *= row[T_INV_1MBL + leg];
+        a *= 1.0 / np_maximum(1.0 - bl, 1e-6);
         a = clip(a, 0.1, 2.9);
         double sw = u - bm;
         sw *= inv_1mbm;
@@ -558,12 +558,28 @@ INLINE void leads_of(Drive *S, const Tables *T, Py_ssize_t c, double dt, double 
     }
 }
 
+/* The stride table's row character c will gather (warp_block), prefetched ahead of it: at
+ * the phase its rate as it is would take it to (a new rate moves it by a frame at most) */
+INLINE void prefetch_stride_row(const Drive *S, const Tables *T, Py_ssize_t c, double dt)
+{
+    const double *mo = motion_row(T, S->motion[c]);
+    double f = np_maximum(advanced(T, S->motion[c], S->phase[c], dt, S->rate[c]), 0.0);
+    f -= floor(f / mo[Q_LENGTH]) * mo[Q_LENGTH];
+    double k = clip(floor(f), 0.0, mo[Q_LENGTH] - 1.0);
+    if (!(k == k))
+        return;
+    int64_t i = (int64_t)mo[Q_START] + (int64_t)k;
+    const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
+    __builtin_prefetch(row, 0);
+    __builtin_prefetch(row + T_ROW - 1, 0);
+}
+
 /* warp_of of every character of a block at the phase its posture will take (its motion's,
  * layer A), one operation over the block at a time: the stride tables gathered first */
 INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, double dt,
                        double *ahead, Warp *W)
 {
-    blk frames, td[4], span[4], inv_span[4], bl[4], inv_1mbl[4], ok[4];
+    blk frames, td[4], span[4], bl[4];
     EACH {
         Py_ssize_t c = c0 + j;
         const double *mo = motion_row(T, S->motion[c]);
@@ -576,11 +592,9 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
         double k = clip(floor(f), 0.0, n_ - 1.0); /* Drive._stride_at */
         int64_t i = (int64_t)((uint64_t)(int64_t)mo[Q_START] + (uint64_t)np_to_int64(k));
         const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
-        for (int leg = 0; leg < 4; leg++) {
-            td[leg][j] = row[T_TD + leg], span[leg][j] = row[T_SPAN + leg];
-            inv_span[leg][j] = row[T_INV_SPAN + leg], bl[leg][j] = row[T_BL + leg];
-            inv_1mbl[leg][j] = row[T_INV_1MBL + leg], ok[leg][j] = row[T_OK + leg];
-        }
+        for (int leg = 0; leg < 4; leg++)
+            td[leg][j] = row[T_TD + leg], span[leg][j] = row[T_SPAN + leg],
+            bl[leg][j] = row[T_BL + leg];
     }
     for (int leg = 0; leg < 4; leg++) {
         const double *restrict duty = &LAYER(S, Y_DUTY, 0, leg, c0);
@@ -588,12 +602,12 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
         EACH { /* (warp_of's arithmetic, both branches, the one that applies kept) */
             double bm = clip(duty[j], 0.02, 0.98), b = bl[leg][j];
             double u = frames[j] - td[leg][j];
-            u *= inv_span[leg][j];
+            u *= 1.0 / span[leg][j];
             double inv_bm = 1.0 / bm, one_bm = 1.0 - bm;
             double inv_1mbm = 1.0 / one_bm;
             double a = b * inv_bm;
             a *= one_bm;
-            a *= inv_1mbl[leg][j];
+            a *= 1.0 / np_maximum(1.0 - b, 1e-6);
             a = clip(a, 0.1, 2.9);
             double sw = u - bm;
             sw *= inv_1mbm;
@@ -606,7 +620,7 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
             double l = ul * span[leg][j];
             l += td[leg][j];
             l -= frames[j];
-            int has = ok[leg][j] != 0.0;
+            int has = span[leg][j] > 0.0;
             lead[j] = has ? l : 0.0;
             u_[j] = has ? u : 0.0;
             tt_[j] = has ? (1.0 - u) * span[leg][j] : 0.0;
@@ -636,8 +650,7 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
         rows_add(&R, S->model, M_ROWS, C, 8);
         rows_add(&R, S->flags, G_ROWS, C, 1);
         rows_add(&R, S->ic, I_ROWS, C, 8);
-        rows_add(&R, S->fl, L_ROWS * 4, C, 8);
-        rows_add(&R, S->mode, 4, C, 8);
+        rows_add(&R, S->mode, 4, C, 8); /* (the legs' hold rows: read where one is held) */
         rows_add(&R, S->layers, 3 * 8, C, 8); /* duty, to touchdown, u */
         rows_add(&R, S->position, 3, C, 8);
         rows_add(&R, S->motion, 1, C, 8);
@@ -648,6 +661,8 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
         rows_add(&R, S->next_rate, 1, C, 8);
         rows_add(&R, S->lead, 4, C, 8);
         rows_add(&R, S->next_lead, 4, C, 8);
+        rows_add(&R, S->choices, 3 * S->K, C, 8); /* (read by role: every role's row) */
+        rows_add(&R, S->cover, 6 * S->K, C, 8);
     }
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) {
         int n = C - c0 < BLOCK ? (int)(C - c0) : BLOCK;
@@ -655,6 +670,8 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
         for (int j = 0; j < n; j++) {
             Py_ssize_t c = c0 + j;
             rows_prefetch(&R, c, C); /* (the next block's) */
+            if (R.n && c + AHEAD / 2 < C) /* (its phase and rate prefetched half as far) */
+                prefetch_stride_row(S, T, c + AHEAD / 2, dt);
             same[j] = 0;
             if (part == 0) {
                 turn_of(S, c, dt);
@@ -1113,7 +1130,7 @@ static int setup_of(Views *V, PyObject *arrays, Py_ssize_t n_arrays, Drive *S, T
 }
 
 /* drive_before(arrays, t, dt, part[, binding]) -> the characters left to Python (bit 1: a
- * gait change, bit 2: a settle's start): arrays = (setup (12), frames (N, 24), motions (M, 17),
+ * gait change, bit 2: a settle's start): arrays = (setup (12), frames (N, 12), motions (M, 17),
  * fc (18, C), model (16, C),
  * flags (11, C) bool, ic (6, C) int64, fl (6, 4, C), mode (4, C) int64, layers (6, 2, 4, C),
  * heading (3, 3, C), position (3, C), motion, next_motion (C) int64, phase, next_phase, rate,
@@ -1171,7 +1188,7 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
     return PyLong_FromLong(left);
 }
 
-/* drive_after(arrays, t, dt[, binding]): arrays = (setup (12), frames (N, 24), motions
+/* drive_after(arrays, t, dt[, binding]): arrays = (setup (12), frames (N, 12), motions
  * (M, 17), fc (18, C), flags (11, C) bool, ic (6, C) int64,
  * fl (6, 4, C), was_down (4, C) bool, mode (4, C) int64, layers (6, 2, 4, C), girdles (3, 4, C),
  * motion, next_motion (C) int64, blend_from, blend_to, rate, next_rate, size (C), velocity
