@@ -56,15 +56,17 @@ _POSTURE_ROWS = 3 + 1 + 9 + 12 * 6 + 4 + 6
 
 def posture_bank(bank) -> tuple[np.ndarray, np.ndarray]:
     """A `MotionBank` as the posture stage reads it: its frames frame-major (N, 92): root,
-    body (row-major), the leg channels of `bank._LEG_CHANNELS` (component, leg), frames to
-    touchdown, support as 0/1; its motions (M, 7): frames, first frame, fps, displacement per
-    cycle, ground. The same values (copies); the bank must not change afterwards."""
+    body (row-major), then leg by leg (20 each) its channels of `bank._LEG_CHANNELS` (3
+    components each), frames to touchdown, support as 0/1; its motions (M, 7): frames, first
+    frame, fps, displacement per cycle, ground. The same values (copies); the bank must not
+    change afterwards."""
     from .bank import _LEG_CHANNELS
 
     n = bank.root.shape[1]
-    frames = np.concatenate([bank.root, bank.body.reshape(9, n)]
-                            + [bank.legs[k].reshape(12, n) for k in _LEG_CHANNELS]
-                            + [bank.to_touchdown, bank.support.astype(float)])
+    legs = [np.concatenate([bank.legs[k][:, leg] for k in _LEG_CHANNELS]
+                           + [bank.to_touchdown[leg:leg + 1],
+                              bank.support[leg:leg + 1].astype(float)]) for leg in range(4)]
+    frames = np.concatenate([bank.root, bank.body.reshape(9, n)] + legs)
     motions = np.stack([bank.length.astype(float), bank.start.astype(float),
                         np.asarray(bank.fps, float), *np.asarray(bank.displacement, float),
                         np.asarray(bank.ground, float)], axis=1)

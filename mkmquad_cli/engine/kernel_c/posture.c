@@ -20,10 +20,12 @@
  * picked at load time (kernel.h's INLINE, CLONES). The same operations either way, so the
  * same bits. */
 
-/* A bank frame's row (engine.kernel.posture_bank): root, body (3x3, row-major), the leg
- * channels (engine.bank._LEG_CHANNELS, each (3 components, 4 legs)), frames to touchdown and
- * support (0 or 1) per leg. */
-enum { F_ROOT = 0, F_BODY = 3, F_LEGS = 12, F_TT = 84, F_SUPPORT = 88, F_ROW = 92 };
+/* A bank frame's row (engine.kernel.posture_bank): root, body (3x3, row-major), then leg by
+ * leg its channels (engine.bank._LEG_CHANNELS, each 3 components), frames to touchdown and
+ * support (0 or 1): a leg sampled at a frame of its own (a driven character's leading legs)
+ * reads 20 adjacent values of each of its two rows, not 20 among the other legs' 60. */
+enum { F_ROOT = 0, F_BODY = 3, F_LEGS = 12, LEG_ROW = 20, L_TT = 18, L_SUPPORT = 19,
+       F_ROW = 92 };
 /* A motion's row: frames (as a float), first frame, fps, displacement per cycle, ground. */
 enum { M_LENGTH = 0, M_START = 1, M_FPS = 2, M_DISP = 3, M_GROUND = 6, M_ROW = 7 };
 /* The output rows (C each; engine.kernel.posture_outputs): velocity, height, body, legs,
@@ -34,6 +36,9 @@ enum { O_VELOCITY = 0, O_HEIGHT = 3, O_BODY = 4, O_LEGS = 13, O_TT = 85, O_LEVEL
 enum { LEVELS = 6 };
 /* leg channels: 6 of 3 x 4; the plane channels are the 3rd to 5th */
 enum { LEG_VALUES = 72, PLANE0 = 2, PARTS = 5 };
+/* a sample's legs leg by leg as the bank's rows hold them (LEG_ROW each: the 18 channel values
+ * (channel, component), then two unused); the outputs are (channel, component, leg) */
+#define LV(legs, k, leg) (legs)[(leg) * LEG_ROW + (k)]
 
 typedef struct {
     const double *frames, *motions;
@@ -49,7 +54,7 @@ typedef struct {
 
 /* A sample of one motion for one character (`Sampling._sample`). */
 typedef struct {
-    double root[3], body[9], legs[LEG_VALUES], tt[4];
+    double root[3], body[9], legs[4 * LEG_ROW], tt[4];
     char support[4];
 } Sample;
 
@@ -100,6 +105,14 @@ INLINE void root_at(const Bank *B, int64_t motion, double phase, Frames *F, doub
         root[i] += F->cycles * F->motion[M_DISP + i];
 }
 
+/* One leg's frames to touchdown and support at F (the nearest frame's) */
+INLINE void leg_support(const Frames *F, int leg, Sample *s)
+{
+    const double *near = (F->w >= 0.5 ? F->b : F->a) + F_LEGS + leg * LEG_ROW;
+    s->tt[leg] = near[L_TT];
+    s->support[leg] = near[L_SUPPORT] != 0.0;
+}
+
 /* Sampling._sample; with lead (4 frames, or NULL), each leg's channels, frames to touchdown
  * and support at phase + lead[leg] of its own (Sampling._leg_frames) */
 INLINE void sample_at(const Bank *B, int64_t motion, double phase, const double *lead,
@@ -108,26 +121,17 @@ INLINE void sample_at(const Bank *B, int64_t motion, double phase, const double 
     Frames F;
     root_at(B, motion, phase, &F, s->root);
     lerp(&F, F_BODY, 9, s->body);
-    if (lead == NULL) {
-        lerp(&F, F_LEGS, LEG_VALUES, s->legs);
-        const double *near = F.w >= 0.5 ? F.b : F.a; /* the supports of the nearest frame */
-        for (int leg = 0; leg < 4; leg++) {
-            s->tt[leg] = near[F_TT + leg];
-            s->support[leg] = near[F_SUPPORT + leg] != 0.0;
-        }
+    if (lead == NULL) { /* every leg at the trunk's frame: one run of the rows */
+        lerp(&F, F_LEGS, 4 * LEG_ROW, s->legs);
+        for (int leg = 0; leg < 4; leg++)
+            leg_support(&F, leg, s);
         return;
     }
     for (int leg = 0; leg < 4; leg++) {
         Frames L;
         frames_at(B, motion, phase + lead[leg], &L);
-        for (int i = leg; i < LEG_VALUES; i += 4) { /* (channel, component, leg) */
-            double x = L.a[F_LEGS + i] * L.one_minus_w;
-            x += L.b[F_LEGS + i] * L.w;
-            s->legs[i] = x;
-        }
-        const double *near = L.w >= 0.5 ? L.b : L.a;
-        s->tt[leg] = near[F_TT + leg];
-        s->support[leg] = near[F_SUPPORT + leg] != 0.0;
+        lerp(&L, F_LEGS + leg * LEG_ROW, LEG_ROW, s->legs + leg * LEG_ROW);
+        leg_support(&L, leg, s);
     }
 }
 
@@ -165,14 +169,16 @@ typedef struct {
     double l[4][4], upper[4], distal[4];
 } Legs;
 
+enum { LEG_SCALARS = 1 * 3 }; /* (the channel's first value) */
+
 /* Blending._plane_heights: per plane channel and leg, the height of the joint the plane
- * places over its axis, from a sample's leg scalars (legs[LEG_SCALARS]) */
-INLINE void plane_heights(const Legs *L, const double *scalars, double h[3][4])
+ * places over its axis, from a sample's leg scalars */
+INLINE void plane_heights(const Legs *L, const double *legs, double h[3][4])
 {
     for (int leg = 0; leg < 4; leg++) {
-        double s0 = np_minimum(scalars[0 * 4 + leg], 1.0);
-        double s1 = np_minimum(scalars[1 * 4 + leg], 1.0);
-        double s2 = np_minimum(scalars[2 * 4 + leg], 1.0);
+        double s0 = np_minimum(LV(legs, LEG_SCALARS + 0, leg), 1.0);
+        double s1 = np_minimum(LV(legs, LEG_SCALARS + 1, leg), 1.0);
+        double s2 = np_minimum(LV(legs, LEG_SCALARS + 2, leg), 1.0);
         double base[3], r1[3], r2[3];
         base[0] = L->upper[leg] + L->distal[leg];
         base[0] *= s2;
@@ -201,17 +207,15 @@ INLINE void weigh_planes(double *legs, double h[3][4])
     for (int i = 0; i < 3; i++)
         for (int comp = 0; comp < 3; comp++)
             for (int leg = 0; leg < 4; leg++)
-                legs[((PLANE0 + i) * 3 + comp) * 4 + leg] *= h[i][leg];
+                LV(legs, (PLANE0 + i) * 3 + comp, leg) *= h[i][leg];
 }
-
-enum { LEG_SCALARS = 1 * 12 };
 
 /* |plane_leg| of a sample's leg (blending._length) */
 static inline double plane_length(const double *legs, int leg)
 {
     double p[3];
     for (int comp = 0; comp < 3; comp++)
-        p[comp] = legs[(PLANE0 * 3 + comp) * 4 + leg];
+        p[comp] = LV(legs, PLANE0 * 3 + comp, leg);
     return sqrt(inner3(p, p));
 }
 
@@ -220,7 +224,7 @@ static void coherence(double *legs, const double whole[4])
 {
     for (int comp = 0; comp < 3; comp++)
         for (int leg = 0; leg < 4; leg++)
-            legs[(PLANE0 * 3 + comp) * 4 + leg] /= np_maximum(whole[leg], 1e-300);
+            LV(legs, PLANE0 * 3 + comp, leg) /= np_maximum(whole[leg], 1e-300);
 }
 
 /* The crowd's state and outputs (the tuple's arrays, see k_posture). */
@@ -310,8 +314,8 @@ INLINE void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_s
         a->body[i] += b.body[i] * w;
     }
     double ha[3][4], hb[3][4];
-    plane_heights(L, a->legs + LEG_SCALARS, ha);
-    plane_heights(L, b.legs + LEG_SCALARS, hb);
+    plane_heights(L, a->legs, ha);
+    plane_heights(L, b.legs, hb);
     weigh_planes(a->legs, ha);
     weigh_planes(b.legs, hb);
     double whole[4]; /* keep·|h_a p_a| + w·|h_b p_b| of the wrists' planes */
@@ -319,7 +323,7 @@ INLINE void blend_gait_change(const Bank *B, const Crowd *S, const Legs *L, Py_s
         double x = plane_length(a->legs, leg) * keep;
         whole[leg] = x + plane_length(b.legs, leg) * w;
     }
-    for (int i = 0; i < LEG_VALUES; i++) {
+    for (int i = 0; i < 4 * LEG_ROW; i++) { /* (with the two unused of each leg) */
         a->legs[i] *= keep;
         a->legs[i] += b.legs[i] * w;
     }
@@ -354,13 +358,14 @@ INLINE void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
     for (int i = 0; i < 9; i++)
         a->body[i] *= wr;
     double h[3][4];
-    plane_heights(L, a->legs + LEG_SCALARS, h);
+    plane_heights(L, a->legs, h);
     weigh_planes(a->legs, h);
     double best[4];
     for (int leg = 0; leg < 4; leg++)
         best[leg] = W(0, 1 + leg);
-    for (int i = 0; i < LEG_VALUES; i++)
-        a->legs[i] *= best[i % 4];
+    for (int leg = 0; leg < 4; leg++)
+        for (int k = 0; k < LEG_ROW; k++)
+            LV(a->legs, k, leg) *= best[leg];
     double whole[4]; /* Σ w·|h p| of the wrists' planes */
     for (int leg = 0; leg < 4; leg++)
         whole[leg] = plane_length(a->legs, leg);
@@ -371,7 +376,7 @@ INLINE void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
         Sample s;
         double moved[3];
         step_motion(B, m, &S->extra_phase[k * C + c], dt, S->rate[c], NULL, &s, moved);
-        plane_heights(L, s.legs + LEG_SCALARS, h);
+        plane_heights(L, s.legs, h);
         weigh_planes(s.legs, h);
         double wk = W(k + 1, 0);
         for (int i = 0; i < 3; i++)
@@ -380,10 +385,11 @@ INLINE void blend_actions(const Bank *B, const Crowd *S, const Legs *L, Py_ssize
         stance_level(S, m, c, wk, 1, level);
         for (int i = 0; i < 9; i++)
             a->body[i] += s.body[i] * wk;
-        for (int i = 0; i < LEG_VALUES; i++) {
-            s.legs[i] *= W(k + 1, 1 + i % 4);
-            a->legs[i] += s.legs[i];
-        }
+        for (int leg = 0; leg < 4; leg++)
+            for (int i = 0; i < LEG_ROW; i++) {
+                LV(s.legs, i, leg) *= W(k + 1, 1 + leg);
+                LV(a->legs, i, leg) += LV(s.legs, i, leg);
+            }
         for (int leg = 0; leg < 4; leg++)
             whole[leg] += plane_length(s.legs, leg);
         /* a leg's support from the action that weighs most on it */
@@ -448,8 +454,9 @@ INLINE void posture_of(const Bank *B, const Crowd *S, Py_ssize_t c, double t, do
         o.out[(O_VELOCITY + i) * o.stride] = v[i]; /* velocity, then height */
     for (int i = 0; i < 9; i++)
         o.out[(O_BODY + i) * o.stride] = a.body[i];
-    for (int i = 0; i < LEG_VALUES; i++)
-        o.out[(O_LEGS + i) * o.stride] = a.legs[i];
+    for (int leg = 0; leg < 4; leg++) /* (channel, component, leg) */
+        for (int k = 0; k < LEG_VALUES / 4; k++)
+            o.out[(O_LEGS + 4 * k + leg) * o.stride] = LV(a.legs, k, leg);
     for (int leg = 0; leg < 4; leg++) {
         o.out[(O_TT + leg) * o.stride] = a.tt[leg];
         o.stance[leg * o.stride] = a.support[leg];
