@@ -93,12 +93,15 @@ def posture_outputs(ws, c: int) -> tuple[np.ndarray, np.ndarray, tuple]:
 class DriveKernel:
     """What the compiled speed control of one `engine.drive.Drive` reuses from step to step:
     the loops' timing packed for it (per bank frame (N, 12), each leg's `Drive._tables`: its
-    stride's touchdown, span (-1 where it has no stride) and duty factor; per motion (M, 17): frames, first frame, fps, stride frequency, speed, each leg's
-    1/max(sweep, 1e-6), stance centre and floor), its constants and the bindings of its
-    buffers. The bank must not change afterwards."""
+    stride's touchdown, span (-1 where it has no stride) and duty factor; per motion (M, 17):
+    frames, first frame, fps, stride frequency, speed, each leg's 1/max(sweep, 1e-6), stance
+    centre and floor), the locomotion model's constants per body
+    class (the distinct columns of `Drive._model`, bit for bit, and each character's), its
+    constants and the bindings of its buffers. The bank and the bodies' model constants must
+    not change afterwards."""
 
-    __slots__ = ("after", "after_binding", "before", "before_binding", "frames", "motions",
-                 "setup")
+    __slots__ = ("after", "after_binding", "before", "before_binding", "classes", "frames",
+                 "klass", "motions", "setup")
 
     def __init__(self, drive):
         from .drive_step import SETTLE_FROUDE, SWEEP_LIMITS, SWITCH_ABOVE, SWITCH_AHEAD_S
@@ -111,11 +114,19 @@ class DriveKernel:
             [np.stack([bank.length.astype(float), bank.start.astype(float),
                        np.asarray(bank.fps, float), t_.frequency, t_.speed]),
              drive._inv_sweep, t_.centre, t_.floor]).T)
+        # the model's rows of each class (characters whose columns are the same bits)
+        cols = np.ascontiguousarray(drive._model.T)
+        rows, self.klass = np.unique(cols.view(np.dtype((np.void, cols.shape[1] * 8))).ravel(),
+                                     return_inverse=True)
+        self.classes = np.ascontiguousarray(rows.view(float).reshape(len(rows), -1)
+                                            if len(rows) else np.zeros((1, cols.shape[1])))
+        self.klass = self.klass.astype(np.int64).reshape(-1)
         # the sizes (C, N, M, K) and the constants, read by both stages (drive.c's setup_of)
         self.setup = np.array([len(drive.crowd.phase), len(self.frames), len(self.motions),
                                drive.choices.shape[1], drive.stride_a, drive.stride_b,
                                SETTLE_FROUDE, SETTLE_FROUDE * (1 + 1e-9), *SWEEP_LIMITS,
-                               SWITCH_AHEAD_S, SWITCH_ABOVE * SETTLE_FROUDE], float)
+                               SWITCH_AHEAD_S, SWITCH_ABOVE * SETTLE_FROUDE,
+                               len(self.classes)], float)
         self.before, self.after = kernel.drive_before, kernel.drive_after
         self.before_binding, self.after_binding = kernel.binding(), kernel.binding()
 
@@ -124,7 +135,8 @@ class DriveKernel:
         return (self.setup, self.frames, self.motions, d._fc, d._model, d._flags, d._ic, d._fl,
                 d.mode,
                 d._layers, c.heading, c.position, c.motion, c.next_motion, c.phase,
-                c.next_phase, c.rate, c.next_rate, c.lead, c.next_lead, d.choices, d.cover)
+                c.next_phase, c.rate, c.next_rate, c.lead, c.next_lead, d.choices, d.cover,
+                self.classes, self.klass)
 
     def after_arrays(self, d, velocity, legs, stance) -> tuple:
         c = d.crowd

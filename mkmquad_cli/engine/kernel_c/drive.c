@@ -67,6 +67,12 @@ typedef struct {
     char *was_down;
     int64_t *mode;
     double *layers;
+    /* the model's constants per body class (n_classes, M_ROWS) and each character's class:
+     * the same values as its column of `model` (engine.kernel.DriveKernel), read in their
+     * place (a character's class row is shared: the crowd's columns are not streamed) */
+    const double *classes;
+    const int64_t *klass;
+    Py_ssize_t n_classes;
     const int64_t *choices; /* (3, K, C): each role's loops, in order of preference */
     const double *cover;    /* (2, 3, K, C): the Froude numbers each covers */
     /* the crowd's */
@@ -84,12 +90,17 @@ typedef struct {
 } Drive;
 
 #define FC(S, row, c) (S)->fc[(Py_ssize_t)(row) * (S)->C + (c)]
-#define MODEL(S, row, c) (S)->model[(Py_ssize_t)(row) * (S)->C + (c)]
+#define MODEL(S, row, c) (S)->classes[class_of(S, c) * M_ROWS + (row)]
 #define FLAG(S, row, c) (S)->flags[(Py_ssize_t)(row) * (S)->C + (c)]
 #define IC(S, row, c) (S)->ic[(Py_ssize_t)(row) * (S)->C + (c)]
 #define FL(S, row, leg, c) (S)->fl[((Py_ssize_t)(row) * 4 + (leg)) * (S)->C + (c)]
 #define LAYER(S, row, k, leg, c) (S)->layers[(((Py_ssize_t)(row) * 2 + (k)) * 4 + (leg)) * (S)->C + (c)]
 #define MODE(S, leg, c) (S)->mode[(Py_ssize_t)(leg) * (S)->C + (c)]
+
+INLINE Py_ssize_t class_of(const Drive *S, Py_ssize_t c)
+{
+    return np_clip_index(S->klass[c], S->n_classes);
+}
 
 /* ---- the logarithm and exponential (engine/elementary.py, the same operations) */
 
@@ -238,10 +249,14 @@ INLINE Py_ssize_t table_index(int64_t role, Py_ssize_t times, Py_ssize_t plus, P
     return np_clip_index((int64_t)(i + (uint64_t)c), rows * C);
 }
 
-/* a (role, character) entry of the model's rows from row0 (times 2: its duty ends) */
+/* a (role, character) entry of the model's rows from row0 (times 2: its duty ends): its
+ * class's; a role out of 0..2 as numpy's clipped index reads the crowd's columns */
 INLINE double model_at(const Drive *S, int row0, int64_t role, int times, int plus,
                        Py_ssize_t c)
 {
+    uint64_t k = (uint64_t)role * (uint64_t)times + (uint64_t)plus;
+    if (k < (uint64_t)(3 * times))
+        return S->classes[class_of(S, c) * M_ROWS + row0 + (Py_ssize_t)k];
     return S->model[row0 * S->C + table_index(role, times, plus, c, S->C, 3 * times)];
 }
 
@@ -646,13 +661,16 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
             active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
     Rows R = {0};
     if (part == 0 && active && C > 4 * BLOCK) {
-        rows_add(&R, S->fc, F_ROWS, C, 8);
-        rows_add(&R, S->model, M_ROWS, C, 8);
+        /* (the rows a turn or a stop reads, and the model's columns, are not) */
+        rows_add(&R, &FC(S, F_SPEED, 0), F_STOP_ACCEL - F_SPEED, C, 8);
+        rows_add(&R, &FC(S, F_YAW, 0), F_TURN_RATE - F_YAW, C, 8);
+        rows_add(&R, &FC(S, F_OMEGA, 0), F_W - F_OMEGA, C, 8);
+        rows_add(&R, &FC(S, F_FR, 0), F_MID - F_FR, C, 8);
+        rows_add(&R, S->klass, 1, C, 8);
         rows_add(&R, S->flags, G_ROWS, C, 1);
         rows_add(&R, S->ic, I_ROWS, C, 8);
         rows_add(&R, S->mode, 4, C, 8); /* (the legs' hold rows: read where one is held) */
         rows_add(&R, S->layers, 3 * 8, C, 8); /* duty, to touchdown, u */
-        rows_add(&R, S->position, 3, C, 8);
         rows_add(&R, S->motion, 1, C, 8);
         rows_add(&R, S->next_motion, 1, C, 8);
         rows_add(&R, S->phase, 1, C, 8);
@@ -1096,10 +1114,11 @@ CLONES static void after_all(Drive *S, const Tables *T, double t, double dt)
 
 /* ---- from Python */
 
-/* Both stages' first array (engine.kernel.DriveKernel.setup, 12 float64): C, N, M, K, the
+/* Both stages' first array (engine.kernel.DriveKernel.setup, 13 float64): C, N, M, K, the
  * model's stride law (a, b), the slowest walk's Froude number and a settle's bound, the
- * sweep's limits, a switch's look ahead (s) and Froude floor; 0 with a Python error set */
-enum { SETUP_ITEMS = 12 };
+ * sweep's limits, a switch's look ahead (s) and Froude floor, the number of body classes; 0
+ * with a Python error set */
+enum { SETUP_ITEMS = 13 };
 
 static int setup_of(Views *V, PyObject *arrays, Py_ssize_t n_arrays, Drive *S, Tables *T)
 {
@@ -1126,15 +1145,22 @@ static int setup_of(Views *V, PyObject *arrays, Py_ssize_t n_arrays, Drive *S, T
         return 0; /* (6 K C items: 1e12 x 1e12 would wrap) */
     S->stride_a = v[4], S->stride_b = v[5], S->settle_floor = v[6], S->settle_bound = v[7];
     S->sweep_lo = v[8], S->sweep_hi = v[9], S->switch_ahead = v[10], S->switch_floor = v[11];
+    if (!(v[12] >= 1.0 && v[12] <= (double)sizes[0] + 1.0 && v[12] == floor(v[12]))) {
+        PyErr_Format(PyExc_ValueError, "engine kernel %s: 1 to C + 1 body classes expected",
+                     V->stage);
+        return 0;
+    }
+    S->n_classes = (Py_ssize_t)v[12];
     return 1;
 }
 
 /* drive_before(arrays, t, dt, part[, binding]) -> the characters left to Python (bit 1: a
- * gait change, bit 2: a settle's start): arrays = (setup (12), frames (N, 12), motions (M, 17),
+ * gait change, bit 2: a settle's start): arrays = (setup (13), frames (N, 12), motions (M, 17),
  * fc (18, C), model (16, C),
  * flags (11, C) bool, ic (6, C) int64, fl (6, 4, C), mode (4, C) int64, layers (6, 2, 4, C),
  * heading (3, 3, C), position (3, C), motion, next_motion (C) int64, phase, next_phase, rate,
- * next_rate (C), lead, next_lead (4, C), choices (3, K, C) int64, cover (2, 3, K, C)) */
+ * next_rate (C), lead, next_lead (4, C), choices (3, K, C) int64, cover (2, 3, K, C), the model's rows per body class
+ * (n_classes, 16), each character's class (C) int64) */
 PyObject *k_drive_before(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -1152,7 +1178,7 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
     }
     Views V;
     views_init(&V, "drive_before");
-    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 22, &S, &T);
+    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 24, &S, &T);
     Py_ssize_t C = S.C;
     ok = ok
         && (T.frames = view(&V, arrays, 1, 'd', T.N * T_ROW, 0))
@@ -1175,7 +1201,9 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
         && (S.lead = view(&V, arrays, 18, 'd', 4 * C, 1))
         && (S.next_lead = view(&V, arrays, 19, 'd', 4 * C, 1))
         && (S.choices = view(&V, arrays, 20, 'q', 3 * S.K * C, 0))
-        && (S.cover = view(&V, arrays, 21, 'd', 6 * S.K * C, 0));
+        && (S.cover = view(&V, arrays, 21, 'd', 6 * S.K * C, 0))
+        && (S.classes = view(&V, arrays, 22, 'd', S.n_classes * M_ROWS, 0))
+        && (S.klass = view(&V, arrays, 23, 'q', C, 0));
     int left = 0;
     if (ok) {
         Py_BEGIN_ALLOW_THREADS
@@ -1188,7 +1216,7 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
     return PyLong_FromLong(left);
 }
 
-/* drive_after(arrays, t, dt[, binding]): arrays = (setup (12), frames (N, 12), motions
+/* drive_after(arrays, t, dt[, binding]): arrays = (setup (13), frames (N, 12), motions
  * (M, 17), fc (18, C), flags (11, C) bool, ic (6, C) int64,
  * fl (6, 4, C), was_down (4, C) bool, mode (4, C) int64, layers (6, 2, 4, C), girdles (3, 4, C),
  * motion, next_motion (C) int64, blend_from, blend_to, rate, next_rate, size (C), velocity

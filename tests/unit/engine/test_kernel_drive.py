@@ -216,7 +216,8 @@ def test_a_wrong_call_is_a_python_error():
     for i, bad in ((3, np.zeros((17, c))), (5, np.zeros((8, c))), (6, np.zeros((12, c))),
                    (10, np.zeros((3, 3, c))[:, ::-1]), (1, np.zeros((2, 24))), (12, "x"),
                    (0, np.zeros(11)), (0, np.array([3.5, *glue.setup[1:]])),
-                   (0, np.array([-1.0, *glue.setup[1:]]))):
+                   (0, np.array([-1.0, *glue.setup[1:]])), (0, np.array([*glue.setup[:-1], 0.0])),
+                   (22, np.zeros((len(glue.classes), 15)))):
         wrong = arrays[:i] + (bad,) + arrays[i + 1:]
         for b in (None, binding):  # (a bound array replaced by a wrong one too)
             with pytest.raises((ValueError, TypeError)):
