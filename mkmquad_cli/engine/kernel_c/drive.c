@@ -1058,11 +1058,14 @@ CLONES static void after_all(Drive *S, const Tables *T, double t, double dt)
     if (!active)
         return;
     Rows R = {0};
-    if (C > 4 * BLOCK) {
-        rows_add(&R, S->fc, F_ROWS, C, 8);
+    if (C > 4 * BLOCK) { /* (the rows it reads, but those only a turn reads) */
+        rows_add(&R, &FC(S, F_SPEED, 0), 1, C, 8);
+        rows_add(&R, &FC(S, F_YAW, 0), 1, C, 8);
+        rows_add(&R, &FC(S, F_OMEGA, 0), F_FR - F_OMEGA, C, 8); /* ω, stride, w */
         rows_add(&R, S->flags, G_ROWS, C, 1);
-        rows_add(&R, S->ic, 3, C, 8);
-        rows_add(&R, &FL(S, L_YAW_DOWN, 0, 0), 12, C, 8); /* yaw at touchdown, leg, 1/leg */
+        rows_add(&R, &IC(S, I_MOTION_BEFORE, 0), 1, C, 8);
+        rows_add(&R, &FL(S, L_YAW_DOWN, 0, 0), 4, C, 8); /* yaw at touchdown */
+        rows_add(&R, &FL(S, L_INV_LEG, 0, 0), 4, C, 8);
         rows_add(&R, S->was_down, 4, C, 1);
         rows_add(&R, S->mode, 4, C, 8);
         rows_add(&R, &LAYER(S, Y_DUTY, 0, 0, 0), 16, C, 8); /* duty, to touchdown */
@@ -1074,7 +1077,8 @@ CLONES static void after_all(Drive *S, const Tables *T, double t, double dt)
         rows_add(&R, S->rate, 1, C, 8);
         rows_add(&R, S->next_rate, 1, C, 8);
         rows_add(&R, S->size, 1, C, 8);
-        rows_add(&R, S->velocity, 3, C, 8);
+        rows_add(&R, &AT2(S->velocity, 0, 0, C), 1, C, 8); /* (x and z) */
+        rows_add(&R, &AT2(S->velocity, 2, 0, C), 1, C, 8);
         rows_add(&R, S->scalars, 12, C, 8);
         rows_add(&R, S->direction, 12, C, 8);
         for (int p = 0; p < 3; p++)
