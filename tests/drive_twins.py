@@ -72,6 +72,9 @@ class Twin:
 
         monkeypatch.setattr(Drive, "before", twin_before)
         monkeypatch.setattr(Drive, "after", twin_after)
+        # the compiled `after` as a pass of its own (fused into the posture's, as it runs in a
+        # crowd's step, it gives the same bits: test_kernel_drive.py's fused test)
+        monkeypatch.setattr(Drive, "FUSED", False)
 
     def _twice(self, drive: Drive, stage: str, run, outputs: tuple) -> None:
         crowd = drive.crowd

@@ -176,6 +176,7 @@ class Drive(DriveStep):
         self._allocate(c, 1 if choices.ndim == 2 else choices.shape[1])
         self._ws = crowd._ws.sub("drive")
         self._compiled = None  # the compiled stage's packed tables and bindings (first use)
+        self.after_done = False  # this step's `after` ran in the posture's pass
         #: (3, K, C): the loops each character may play in each role, in order of preference
         #: (-1 pads); (3, C) the first of them
         self.choices[...] = choices[:, None] if choices.ndim == 2 else choices
@@ -418,10 +419,28 @@ class Drive(DriveStep):
     def _active(self) -> bool:
         return bool(self.driven.any() or self.standing.any())
 
+    #: The compiled `after` runs inside the compiled posture's pass over the characters
+    #: (`fused_after`; kernel_c/drive.c's DriveAfter: the same bits, its outputs still in the
+    #: cache); False: as a pass of its own (the twins' tests compare that one with numpy's).
+    FUSED = True
+
+    def fused_after(self, posture: tuple) -> tuple:
+        """The compiled posture's extra arguments that run the compiled `after` in its pass on
+        its outputs ``posture`` (`Crowd._posture`'s), or () where `after` runs apart; the
+        posture then sets ``after_done`` and this step's `after` call returns at once."""
+        if not (self.FUSED and self.crowd.kernel is not None):
+            return ()
+        k = self._compiled or self._compile()
+        velocity, _, _, legs, stance = posture
+        return k.after_arrays(self, velocity, legs, stance), k.after_binding
+
     def after(self, t: float, dt: float, velocity, legs, stance) -> None:
         """After the posture stage: the root travels at the character's speed; each leg's
         sweep scaled to the model's stride; the swing's time to touchdown in the model's
         time."""
+        if self.after_done:  # (in the compiled posture's pass: `fused_after`)
+            self.after_done = False
+            return
         if self.crowd.kernel is not None:
             k = self._compiled or self._compile()
             k.after(k.after_arrays(self, velocity, legs, stance), t, dt, k.after_binding)

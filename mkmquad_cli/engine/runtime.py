@@ -275,12 +275,16 @@ class Crowd(Sampling, Blending, Adaptation, Ground):
         if self._weights_stale:  # the Φ weights after a command (`_blend_actions`'s; they
             # are computed even with no action on, unlike numpy's, so that this runs once)
             self._action_weights(k.ws, np.greater_equal(self.extra_motion, 0, out=k.on))
+        # a driven crowd's `Drive.after` in the same pass (its outputs still in the cache)
+        fused = () if self.drive is None else self.drive.fused_after(k.result)
         self.kernel.posture((k.frames, k.motions, self.motion, self.phase, self.rate,
                              self.next_motion, self.next_phase, self.blend_from, self.blend_to,
                              self.extra_motion, self.extra_phase, self.lengths, self.upper,
                              self.distal, k.weights, k.out, k.stance, self.next_rate,
                              self.lead, self.next_lead, self.stance_table), t, dt, *k.sizes,
-                            k.binding)
+                            k.binding, *fused)
+        if fused:
+            self.drive.after_done = True
         return k.result
 
 

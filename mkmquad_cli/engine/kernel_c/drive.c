@@ -1048,72 +1048,151 @@ INLINE void sweep(Drive *S, const Tables *T, Py_ssize_t c0, int n, const double 
         sweep_leg(S, c0, n, leg, tip, before, was[leg], d);
 }
 
+/* Drive.after for the n <= BLOCK characters from c0 */
+INLINE void after_block(Drive *S, const Tables *T, Py_ssize_t c0, int n, double t, double dt,
+                        const Rows *R)
+{
+    Py_ssize_t C = S->C;
+    double w[BLOCK];
+    int64_t incoming[BLOCK];
+    Down D[BLOCK];
+    for (int j = 0; j < n; j++) {
+        Py_ssize_t c = c0 + j;
+        if (R != NULL)
+            rows_prefetch(R, c, C);
+        if (S->motion[c] != IC(S, I_MOTION_BEFORE, c)) /* a change ended: its timing's */
+            for (int leg = 0; leg < 4; leg++) {
+                LAYER(S, Y_DUTY, 0, leg, c) = LAYER(S, Y_DUTY, 1, leg, c);
+                LAYER(S, Y_TO_TOUCHDOWN, 0, leg, c) = LAYER(S, Y_TO_TOUCHDOWN, 1, leg, c);
+            }
+        w[j] = FC(S, F_W, c) = blend_weight(S, c, t);
+        incoming[j] = S->next_motion[c] > 0 ? S->next_motion[c] : 0;
+        root_speed(S, T, c, dt, w[j], incoming[j]);
+        ground_turn(S, c, &D[j]);
+    }
+    sweep(S, T, c0, n, w, incoming, D);
+    for (int j = 0; j < n; j++) {
+        Py_ssize_t c = c0 + j;
+        int k = w[j] > 0.0;
+        if (FLAG(S, G_DRIVEN, c)) /* a swinging leg's frames to touchdown, the model's */
+            for (int leg = 0; leg < 4; leg++)
+                if (!AT2(S->stance, leg, c, C) && MODE(S, leg, c) == LOCKED)
+                    AT2(S->to_touchdown, leg, c, C) = LAYER(S, Y_TO_TOUCHDOWN, k, leg, c);
+    }
+}
+
+/* whether any character is driven or standing (else Drive.after leaves every one as it is) */
+static int after_active(const Drive *S)
+{
+    int active = 0;
+    for (Py_ssize_t c = 0; c < S->C; c++)
+        active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
+    return active;
+}
+
+/* the rows after_block reads and writes (those a turn alone reads left to the hardware) */
+static void after_rows(const Drive *S, Rows *R, int outputs)
+{
+    Py_ssize_t C = S->C;
+    rows_add(R, &FC(S, F_SPEED, 0), 1, C, 8);
+    rows_add(R, &FC(S, F_YAW, 0), 1, C, 8);
+    rows_add(R, &FC(S, F_OMEGA, 0), F_FR - F_OMEGA, C, 8); /* ω, stride, w */
+    rows_add(R, S->flags, G_ROWS, C, 1);
+    rows_add(R, &IC(S, I_MOTION_BEFORE, 0), 1, C, 8);
+    rows_add(R, &FL(S, L_YAW_DOWN, 0, 0), 4, C, 8); /* yaw at touchdown */
+    rows_add(R, &FL(S, L_INV_LEG, 0, 0), 4, C, 8);
+    rows_add(R, S->was_down, 4, C, 1);
+    rows_add(R, S->mode, 4, C, 8);
+    rows_add(R, &LAYER(S, Y_DUTY, 0, 0, 0), 16, C, 8); /* duty, to touchdown */
+    rows_add(R, &LAYER(S, Y_SHIFT_UP, 0, 0, 0), 8, C, 8);
+    rows_add(R, S->size, 1, C, 8);
+    if (!outputs) /* (fused into the posture's pass: the crowd's and the posture's are its) */
+        return;
+    rows_add(R, S->motion, 1, C, 8);
+    rows_add(R, S->next_motion, 1, C, 8);
+    rows_add(R, S->blend_from, 1, C, 8);
+    rows_add(R, S->blend_to, 1, C, 8);
+    rows_add(R, S->rate, 1, C, 8);
+    rows_add(R, S->next_rate, 1, C, 8);
+    rows_add(R, &AT2(S->velocity, 0, 0, C), 1, C, 8); /* (x and z) */
+    rows_add(R, &AT2(S->velocity, 2, 0, C), 1, C, 8);
+    rows_add(R, S->scalars, 12, C, 8);
+    rows_add(R, S->direction, 12, C, 8);
+    for (int p = 0; p < 3; p++)
+        rows_add(R, S->plane[p], 12, C, 8);
+    rows_add(R, S->to_touchdown, 4, C, 8);
+    rows_add(R, S->stance, 4, C, 1);
+}
+
 /* Drive.after for every character */
 CLONES static void after_all(Drive *S, const Tables *T, double t, double dt)
 {
     Py_ssize_t C = S->C;
-    int active = 0;
-    for (Py_ssize_t c = 0; c < C; c++)
-        active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
-    if (!active)
+    if (!after_active(S))
         return;
     Rows R = {0};
-    if (C > 4 * BLOCK) { /* (the rows it reads, but those only a turn reads) */
-        rows_add(&R, &FC(S, F_SPEED, 0), 1, C, 8);
-        rows_add(&R, &FC(S, F_YAW, 0), 1, C, 8);
-        rows_add(&R, &FC(S, F_OMEGA, 0), F_FR - F_OMEGA, C, 8); /* ω, stride, w */
-        rows_add(&R, S->flags, G_ROWS, C, 1);
-        rows_add(&R, &IC(S, I_MOTION_BEFORE, 0), 1, C, 8);
-        rows_add(&R, &FL(S, L_YAW_DOWN, 0, 0), 4, C, 8); /* yaw at touchdown */
-        rows_add(&R, &FL(S, L_INV_LEG, 0, 0), 4, C, 8);
-        rows_add(&R, S->was_down, 4, C, 1);
-        rows_add(&R, S->mode, 4, C, 8);
-        rows_add(&R, &LAYER(S, Y_DUTY, 0, 0, 0), 16, C, 8); /* duty, to touchdown */
-        rows_add(&R, &LAYER(S, Y_SHIFT_UP, 0, 0, 0), 8, C, 8);
-        rows_add(&R, S->motion, 1, C, 8);
-        rows_add(&R, S->next_motion, 1, C, 8);
-        rows_add(&R, S->blend_from, 1, C, 8);
-        rows_add(&R, S->blend_to, 1, C, 8);
-        rows_add(&R, S->rate, 1, C, 8);
-        rows_add(&R, S->next_rate, 1, C, 8);
-        rows_add(&R, S->size, 1, C, 8);
-        rows_add(&R, &AT2(S->velocity, 0, 0, C), 1, C, 8); /* (x and z) */
-        rows_add(&R, &AT2(S->velocity, 2, 0, C), 1, C, 8);
-        rows_add(&R, S->scalars, 12, C, 8);
-        rows_add(&R, S->direction, 12, C, 8);
-        for (int p = 0; p < 3; p++)
-            rows_add(&R, S->plane[p], 12, C, 8);
-        rows_add(&R, S->to_touchdown, 4, C, 8);
-        rows_add(&R, S->stance, 4, C, 1);
+    if (C > 4 * BLOCK)
+        after_rows(S, &R, 1);
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) /* (as before_all: phase by phase) */
+        after_block(S, T, c0, C - c0 < BLOCK ? (int)(C - c0) : BLOCK, t, dt, &R);
+}
+
+/* ---- drive_after fused into the posture's pass (kernel.h's DriveAfter): each tile of
+ * characters the posture has written is swept while its outputs are in the cache (each
+ * character's after depends on its own posture only: the same bits as the two passes) */
+
+struct DriveAfter {
+    Drive S;
+    Tables T;
+    Views V;
+    Rows R;
+    int active;
+};
+
+static int after_views(Views *V, PyObject *arrays, Drive *S, Tables *T);
+
+int drive_after_with(PyObject *arrays, PyObject *binding, Py_ssize_t C,
+                     void (*pass)(DriveAfter *, void *), void *context)
+{
+    DriveAfter D; /* (on the stack: Views' buffers are ~8 kB, cleared as views_init does) */
+    D.S = (Drive){0};
+    D.T = (Tables){0};
+    D.R.n = D.R.n_bytes = 0;
+    views_init(&D.V, "drive_after");
+    if (!PyTuple_Check(arrays)) {
+        PyErr_SetString(PyExc_TypeError, "engine kernel posture: the drive's arrays are a "
+                        "tuple");
+        return 0;
     }
-    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* (as before_all: phase by phase) */
-        int n = C - c0 < BLOCK ? (int)(C - c0) : BLOCK;
-        double w[BLOCK];
-        int64_t incoming[BLOCK];
-        Down D[BLOCK];
-        for (int j = 0; j < n; j++) {
-            Py_ssize_t c = c0 + j;
-            rows_prefetch(&R, c, C);
-            if (S->motion[c] != IC(S, I_MOTION_BEFORE, c)) /* a change ended: its timing's */
-                for (int leg = 0; leg < 4; leg++) {
-                    LAYER(S, Y_DUTY, 0, leg, c) = LAYER(S, Y_DUTY, 1, leg, c);
-                    LAYER(S, Y_TO_TOUCHDOWN, 0, leg, c) = LAYER(S, Y_TO_TOUCHDOWN, 1, leg, c);
-                }
-            w[j] = FC(S, F_W, c) = blend_weight(S, c, t);
-            incoming[j] = S->next_motion[c] > 0 ? S->next_motion[c] : 0;
-            root_speed(S, T, c, dt, w[j], incoming[j]);
-            ground_turn(S, c, &D[j]);
-        }
-        sweep(S, T, c0, n, w, incoming, D);
-        for (int j = 0; j < n; j++) {
-            Py_ssize_t c = c0 + j;
-            int k = w[j] > 0.0;
-            if (FLAG(S, G_DRIVEN, c)) /* a swinging leg's frames to touchdown, the model's */
-                for (int leg = 0; leg < 4; leg++)
-                    if (!AT2(S->stance, leg, c, C) && MODE(S, leg, c) == LOCKED)
-                        AT2(S->to_touchdown, leg, c, C) = LAYER(S, Y_TO_TOUCHDOWN, k, leg, c);
-        }
+    int ok = views_bind(&D.V, binding) && after_views(&D.V, arrays, &D.S, &D.T);
+    if (ok && D.S.C != C) {
+        PyErr_SetString(PyExc_ValueError, "engine kernel posture: the drive's crowd is not "
+                        "the posture's");
+        ok = 0;
     }
+    if (ok) {
+        D.active = after_active(&D.S);
+        if (C > 4 * BLOCK)
+            after_rows(&D.S, &D.R, 0);
+        pass(&D, context);
+    }
+    views_release(&D.V);
+    return ok;
+}
+
+CLONES void drive_after_run(DriveAfter *D, Py_ssize_t c0, Py_ssize_t n, double t, double dt)
+{
+    if (!D->active)
+        return;
+    for (Py_ssize_t c = c0; c < c0 + n; c += BLOCK)
+        after_block(&D->S, &D->T, c, c0 + n - c < BLOCK ? (int)(c0 + n - c) : BLOCK, t, dt,
+                    NULL);
+}
+
+void drive_after_prefetch(const DriveAfter *D, Py_ssize_t c)
+{
+    if (D->active)
+        rows_prefetch(&D->R, c, D->S.C);
 }
 
 /* ---- from Python */
@@ -1226,6 +1305,38 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
  * motion, next_motion (C) int64, blend_from, blend_to, rate, next_rate, size (C), velocity
  * (3, C), leg_scalars, leg_direction, plane_leg, plane_upper, plane_distal (3, 4, C),
  * to_touchdown (4, C), stance (4, C) bool) */
+static int after_views(Views *V, PyObject *arrays, Drive *S, Tables *T)
+{
+    int ok = setup_of(V, arrays, 26, S, T);
+    Py_ssize_t C = S->C;
+    return ok
+        && (T->frames = view(V, arrays, 1, 'd', T->N * T_ROW, 0))
+        && (T->motions = view(V, arrays, 2, 'd', T->M * Q_ROW, 0))
+        && (S->fc = view(V, arrays, 3, 'd', F_ROWS * C, 1))
+        && (S->flags = view(V, arrays, 4, '?', G_ROWS * C, 1))
+        && (S->ic = view(V, arrays, 5, 'q', I_ROWS * C, 1))
+        && (S->fl = view(V, arrays, 6, 'd', L_ROWS * 4 * C, 1))
+        && (S->was_down = view(V, arrays, 7, '?', 4 * C, 1))
+        && (S->mode = view(V, arrays, 8, 'q', 4 * C, 0))
+        && (S->layers = view(V, arrays, 9, 'd', Y_ROWS * 8 * C, 1))
+        && (S->girdles = view(V, arrays, 10, 'd', 12 * C, 0))
+        && (S->motion = view(V, arrays, 11, 'q', C, 0))
+        && (S->next_motion = view(V, arrays, 12, 'q', C, 0))
+        && (S->blend_from = view(V, arrays, 13, 'd', C, 0))
+        && (S->blend_to = view(V, arrays, 14, 'd', C, 0))
+        && (S->rate = view(V, arrays, 15, 'd', C, 0))
+        && (S->next_rate = view(V, arrays, 16, 'd', C, 0))
+        && (S->size = view(V, arrays, 17, 'd', C, 0))
+        && (S->velocity = view(V, arrays, 18, 'd', 3 * C, 1))
+        && (S->scalars = view(V, arrays, 19, 'd', 12 * C, 1))
+        && (S->direction = view(V, arrays, 20, 'd', 12 * C, 1))
+        && (S->plane[0] = view(V, arrays, 21, 'd', 12 * C, 1))
+        && (S->plane[1] = view(V, arrays, 22, 'd', 12 * C, 1))
+        && (S->plane[2] = view(V, arrays, 23, 'd', 12 * C, 1))
+        && (S->to_touchdown = view(V, arrays, 24, 'd', 4 * C, 1))
+        && (S->stance = view(V, arrays, 25, '?', 4 * C, 0));
+}
+
 PyObject *k_drive_after(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -1237,34 +1348,7 @@ PyObject *k_drive_after(PyObject *self, PyObject *args)
         return NULL;
     Views V;
     views_init(&V, "drive_after");
-    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 26, &S, &T);
-    Py_ssize_t C = S.C;
-    ok = ok
-        && (T.frames = view(&V, arrays, 1, 'd', T.N * T_ROW, 0))
-        && (T.motions = view(&V, arrays, 2, 'd', T.M * Q_ROW, 0))
-        && (S.fc = view(&V, arrays, 3, 'd', F_ROWS * C, 1))
-        && (S.flags = view(&V, arrays, 4, '?', G_ROWS * C, 1))
-        && (S.ic = view(&V, arrays, 5, 'q', I_ROWS * C, 1))
-        && (S.fl = view(&V, arrays, 6, 'd', L_ROWS * 4 * C, 1))
-        && (S.was_down = view(&V, arrays, 7, '?', 4 * C, 1))
-        && (S.mode = view(&V, arrays, 8, 'q', 4 * C, 0))
-        && (S.layers = view(&V, arrays, 9, 'd', Y_ROWS * 8 * C, 1))
-        && (S.girdles = view(&V, arrays, 10, 'd', 12 * C, 0))
-        && (S.motion = view(&V, arrays, 11, 'q', C, 0))
-        && (S.next_motion = view(&V, arrays, 12, 'q', C, 0))
-        && (S.blend_from = view(&V, arrays, 13, 'd', C, 0))
-        && (S.blend_to = view(&V, arrays, 14, 'd', C, 0))
-        && (S.rate = view(&V, arrays, 15, 'd', C, 0))
-        && (S.next_rate = view(&V, arrays, 16, 'd', C, 0))
-        && (S.size = view(&V, arrays, 17, 'd', C, 0))
-        && (S.velocity = view(&V, arrays, 18, 'd', 3 * C, 1))
-        && (S.scalars = view(&V, arrays, 19, 'd', 12 * C, 1))
-        && (S.direction = view(&V, arrays, 20, 'd', 12 * C, 1))
-        && (S.plane[0] = view(&V, arrays, 21, 'd', 12 * C, 1))
-        && (S.plane[1] = view(&V, arrays, 22, 'd', 12 * C, 1))
-        && (S.plane[2] = view(&V, arrays, 23, 'd', 12 * C, 1))
-        && (S.to_touchdown = view(&V, arrays, 24, 'd', 4 * C, 1))
-        && (S.stance = view(&V, arrays, 25, '?', 4 * C, 0));
+    int ok = views_bind(&V, binding) && after_views(&V, arrays, &S, &T);
     if (ok) {
         Py_BEGIN_ALLOW_THREADS
         after_all(&S, &T, t, dt);

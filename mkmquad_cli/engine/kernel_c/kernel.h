@@ -467,4 +467,14 @@ PyObject *k_drive_before(PyObject *self, PyObject *args); /* drive.c (the speed 
 PyObject *k_drive_after(PyObject *self, PyObject *args);  /* drive.c */
 PyObject *k_elementary(PyObject *self, PyObject *args);   /* drive.c (its log and exp) */
 
+/* drive_after fused into the posture's pass (drive.c; posture.c runs it tile by tile):
+ * drive_after_with binds drive_after's arrays (0 with a Python error set) and calls `pass`
+ * with them, which runs drive_after_run over characters [c0, c0 + n) once the posture has
+ * written them and drive_after_prefetch ahead of character c */
+typedef struct DriveAfter DriveAfter;
+int drive_after_with(PyObject *arrays, PyObject *binding, Py_ssize_t C,
+                     void (*pass)(DriveAfter *, void *), void *context);
+void drive_after_run(DriveAfter *D, Py_ssize_t c0, Py_ssize_t n, double t, double dt);
+void drive_after_prefetch(const DriveAfter *D, Py_ssize_t c);
+
 #endif

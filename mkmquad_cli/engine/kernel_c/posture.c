@@ -503,7 +503,8 @@ static void posture_rows(const Crowd *S, Rows *R)
  * rows are close) straight into the outputs; the rows of the characters AHEAD prefetched
  * (at 10,000 characters the ~180 rows stream from memory, too many streams for the hardware's
  * prefetchers) */
-CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double dt)
+CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double dt,
+                               DriveAfter *D)
 {
     Tile T;
     Rows R = {0};
@@ -513,27 +514,51 @@ CLONES static void posture_all(const Bank *B, const Crowd *S, double t, double d
     for (; S->C >= 8 * TILE && c + TILE <= S->C; c += TILE) {
         for (int j = 0; j < TILE; j++) {
             rows_prefetch(&R, c + j, S->C);
+            if (D != NULL)
+                drive_after_prefetch(D, c + j);
             posture_of(B, S, c + j, t, dt, (Column){&T.out[0][j], &T.stance[0][j], TILE});
         }
         flush_tile(S, &T, c);
+        if (D != NULL) /* (the tile's outputs still in the cache) */
+            drive_after_run(D, c, TILE, t, dt);
     }
+    Py_ssize_t rest = c;
     for (; c < S->C; c++)
         posture_of(B, S, c, t, dt, (Column){S->out + c, S->stance + c, S->C});
+    if (D != NULL)
+        drive_after_run(D, rest, S->C - rest, t, dt);
 }
 
-/* posture(arrays, t, dt, C, K, N, M[, binding]): arrays = (frames (N, 92), motions (M, 7), motion,
- * phase, rate, next_motion, next_phase, blend_from, blend_to (C each), extra_motion,
- * extra_phase (K, C), lengths (4, 4, C), upper, distal (4, C), weights (K + 1, 5, C),
- * out (95, C), stance (4, C) bool, next_rate (C), lead, next_lead (4, C), stance levels
- * (M, 6, C)); a binding from `binding()` keeps their buffers for the next call. */
+/* posture_all's arguments, and posture_all with the drive's after (or NULL) */
+typedef struct {
+    const Bank *B;
+    const Crowd *S;
+    double t, dt;
+} Pass;
+
+static void posture_pass(DriveAfter *D, void *context)
+{
+    const Pass *P = context;
+    Py_BEGIN_ALLOW_THREADS
+    posture_all(P->B, P->S, P->t, P->dt, D);
+    Py_END_ALLOW_THREADS
+}
+
+/* posture(arrays, t, dt, C, K, N, M[, binding[, drive, drive_binding]]): arrays = (frames
+ * (N, 92), motions (M, 7), motion, phase, rate, next_motion, next_phase, blend_from, blend_to
+ * (C each), extra_motion, extra_phase (K, C), lengths (4, 4, C), upper, distal (4, C),
+ * weights (K + 1, 5, C), out (95, C), stance (4, C) bool, next_rate (C), lead, next_lead
+ * (4, C), stance levels (M, 6, C)); a binding from `binding()` keeps their buffers for the
+ * next call. With `drive` (drive_after's arrays, on these outputs), drive_after runs in the
+ * same pass (drive.c's DriveAfter). */
 PyObject *k_posture(PyObject *self, PyObject *args)
 {
     (void)self;
-    PyObject *arrays, *binding = NULL;
+    PyObject *arrays, *binding = NULL, *drive = NULL, *drive_binding = NULL;
     double t, dt;
     Py_ssize_t C, K, N, M;
-    if (!PyArg_ParseTuple(args, "O!ddnnnn|O", &PyTuple_Type, &arrays, &t, &dt, &C, &K, &N, &M,
-                          &binding))
+    if (!PyArg_ParseTuple(args, "O!ddnnnn|OOO", &PyTuple_Type, &arrays, &t, &dt, &C, &K, &N,
+                          &M, &binding, &drive, &drive_binding))
         return NULL;
     if (PyTuple_GET_SIZE(arrays) != 21 || C < 0 || K < 0 || N < 1 || M < 1) {
         PyErr_SetString(PyExc_ValueError, "engine kernel posture: 21 arrays, C, K >= 0 and "
@@ -569,11 +594,11 @@ PyObject *k_posture(PyObject *self, PyObject *args)
         && (S.lead = view(&V, arrays, 18, 'd', 4 * C, 1))
         && (S.next_lead = view(&V, arrays, 19, 'd', 4 * C, 0))
         && (S.levels = view(&V, arrays, 20, 'd', M * LEVELS * C, 0));
-    if (ok) {
-        Py_BEGIN_ALLOW_THREADS
-        posture_all(&B, &S, t, dt);
-        Py_END_ALLOW_THREADS
-    }
+    Pass P = {&B, &S, t, dt};
+    if (ok && drive != NULL && drive != Py_None)
+        ok = drive_after_with(drive, drive_binding, C, posture_pass, &P);
+    else if (ok)
+        posture_pass(NULL, &P);
     views_release(&V);
     if (!ok)
         return NULL;

@@ -204,6 +204,33 @@ def test_a_driven_step_allocates_no_arrays():
         assert peaks[1] < 8_000 and peaks[1] - peaks[0] < 1_000, (compiled, peaks)
 
 
+@pytest.mark.parametrize("count", [31, 300])
+def test_the_after_fused_into_the_posture_is_its_own_pass(count):
+    """The compiled `Drive.after` run in the compiled posture's pass (`Drive.fused_after`:
+    tile by tile, and the characters past the last tile) gives the bits of its own pass after
+    the posture's, at every step of the driven crowd's 3 s of commands."""
+    crowds = []
+    for fused in (True, False):
+        crowd, drive, commands = driven_crowd(count, "heightmap", seed=count)
+        drive.FUSED = fused
+        crowds.append((crowd, drive, commands, [0]))
+    for f in range(181):
+        t = f / 60
+        poses = []
+        for crowd, _, commands, k in crowds:
+            while k[0] < len(commands) and commands[k[0]][0] <= t:
+                commands[k[0]][1](t)
+                k[0] += 1
+            pose = crowd.step(t)
+            poses.append([a.copy() for a in (pose.root, pose.wrist, pose.extremity,
+                                             pose.elbow, crowd.phase, crowd.lead)])
+        for a, b in zip(*poses, strict=True):
+            assert np.array_equal(a, b), f
+    (_, a, *_), (_, b, *_) = crowds
+    for name in ("_fc", "_flags", "_ic", "_fl", "mode", "_layers", "_was_down"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
 def test_a_wrong_call_is_a_python_error():
     crowd, drive, _ = driven_crowd(3, "flat")
     crowd.step(0.0)
@@ -234,6 +261,15 @@ def test_a_wrong_call_is_a_python_error():
     with pytest.raises(ValueError, match="drive_after: array 19"):
         k.drive_after(after[:19] + (np.zeros((3, 4, c + 1)),) + after[20:], 0.0, 1 / 60)
     k.drive_before(arrays, 0.0, 1 / 60, 0, binding)  # (the binding still serves)
+    pk = crowd._posture_kernel  # the posture with a drive whose arrays are not its crowd's
+    posture = (pk.frames, pk.motions, crowd.motion, crowd.phase, crowd.rate,
+               crowd.next_motion, crowd.next_phase, crowd.blend_from, crowd.blend_to,
+               crowd.extra_motion, crowd.extra_phase, crowd.lengths, crowd.upper, crowd.distal,
+               pk.weights, pk.out, pk.stance, crowd.next_rate, crowd.lead, crowd.next_lead,
+               crowd.stance_table)
+    for bad in (after[:-1], "x", after[:19] + (np.zeros((3, 4, c + 1)),) + after[20:]):
+        with pytest.raises((ValueError, TypeError)):
+            k.posture(posture, 0.0, 1 / 60, *pk.sizes, pk.binding, bad, None)
 
 
 def test_the_logarithm_and_exponential():
