@@ -14,7 +14,11 @@ compiled stages in both; the gait changes are planned in Python (`engine.changes
 by the named peer's commands between steps and by the driven peer's `Drive._change_gaits` inside
 its step: both are timed apart (the "commands" column) and the ratio is printed without and
 with them. Prints per size the step's ms, µs per character-step, characters per core at 60 Hz,
-and driven over named; the ``SUMMARY`` line is for run_all.py.
+and driven over named; the ``SUMMARY`` line is for run_all.py. With ``--stages``, each
+stage's CPU time too (µs per character-step, median over the rounds; each stage's call timed
+apart, ~1 µs of clock a call: at one character that is most of it): the drive's `before`
+(without the gait changes' planning), the posture (with a driven crowd's `after`, which runs in
+its pass), place, legs (with the contacts) and the joint rotations.
 """
 
 from __future__ import annotations
@@ -75,6 +79,9 @@ class DrivenRun(be.Run):
             self.planning_s += time.process_time() - c0 + be.CLOCK_S
 
         self.drive._change_gaits = timed
+        # warm-up, as bench_engine's for the named peer: the drive's first use packs its
+        # tables (`engine.kernel.DriveKernel`, ~0.2 ms: 3 us a step of one character over 60)
+        crowd.step(0.0)
 
     def step(self) -> None:
         before = self.planning_s
@@ -92,15 +99,45 @@ class DrivenRun(be.Run):
         self.command_s += time.process_time() - t0
 
 
-def measure(sc, cls, count, steps, seed) -> dict:
+STAGES = ("before", "posture", "after", "place", "legs", "rotations")
+
+
+def _timed_stages(run) -> dict:
+    """Each stage's CPU time over the run (seconds), by wrapping its call."""
+    spent = dict.fromkeys(STAGES, 0.0)
+    crowd, drive = run.crowd, getattr(run, "drive", None)
+    calls = [(crowd, "_posture", "posture"), (crowd, "_place", "place"),
+             (crowd, "_legs", "legs"), (crowd.joint_rotations, "update", "rotations")]
+    if drive is not None:
+        calls += [(drive, "before", "before"), (drive, "after", "after")]
+    for obj, name, stage in calls:
+        if obj is None:
+            continue
+        f = getattr(obj, name)
+
+        def timed(*a, _f=f, _stage=stage, **k):
+            c0 = time.process_time()
+            out = _f(*a, **k)
+            spent[_stage] += time.process_time() - c0 - be.CLOCK_S
+            return out
+
+        setattr(obj, name, timed)
+    return spent
+
+
+def measure(sc, cls, count, steps, seed, stages: bool = False) -> dict:
     run = cls(sc, count, seed, steps, True)
+    spent = _timed_stages(run) if stages else {}
     for _ in range(steps):
         run.step()
+    if stages:
+        spent["before"] -= getattr(run, "planning_s", 0.0)  # (timed apart: "commands")
     changes = len(run.transitions) + len(getattr(run, "drive", None).transitions
                                          if hasattr(run, "drive") else [])
     step = float(np.mean(run.step_cpu))
     return {"step": step, "commands": run.command_s / steps,
-            "full": step + run.command_s / steps, "changes": changes}
+            "full": step + run.command_s / steps, "changes": changes,
+            **{k: v / steps for k, v in spent.items()}}
 
 
 def main() -> None:
@@ -108,6 +145,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--sizes", default="1,100,1000,10000")
     ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--stages", action="store_true", help="each stage's CPU time too")
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     be.CLOCK_S = be.clock_s()
@@ -121,7 +159,7 @@ def main() -> None:
     for r in range(a.rounds):
         for n in sizes if r % 2 == 0 else sizes[::-1]:
             for p in list(peers) if r % 2 == 0 else list(peers)[::-1]:
-                res[n, p].append(measure(sc, peers[p], n, a.steps, r))
+                res[n, p].append(measure(sc, peers[p], n, a.steps, r, a.stages))
     print(f"load average {os.getloadavg()[0]:.1f} at the end; {a.rounds} rounds, median "
           "(min-max)")
     print(f"{'chars':>6} {'peer':>7} {'step ms':>22} {'us/char-step':>22} "
@@ -143,6 +181,13 @@ def main() -> None:
                            "with_planning": round(full[0], 2),
                            "driven_chars_core_60hz": round(n * be.BUDGET / be.stats(
                                [x["step"] for x in res[n, "driven"]])[0])}
+    if a.stages:
+        print("each stage, us per character-step (median over the rounds):")
+        for n in sizes:
+            for p in peers:
+                print(f"{n:6d} {p:>7} " + "  ".join(
+                    f"{k} {np.median([x[k] for x in res[n, p]]) * 1e6 / n:.3f}"
+                    for k in STAGES))
     print("SUMMARY " + json.dumps(summary))
 
 
