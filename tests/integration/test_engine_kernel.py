@@ -80,6 +80,8 @@ class _Counting:
 
         def counted(*args):
             self.calls[name] += 1
+            if name == "posture" and len(args) > 8 and args[8] is not None:
+                self.calls["drive_after"] += 1  # (in the posture's pass: Drive.fused_after)
             return fn(*args)
         return counted
 
