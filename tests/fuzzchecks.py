@@ -397,7 +397,13 @@ def _record() -> dict:
             for _ in range(3):
                 tw.step()
             crowd_figures(np.zeros((5, 3, 4, 2)), np.ones((4, 2)), Flat(0.0), 1 / 60)
-            _play_the_scene()  # its speed command drives (drive_*), its BVH poses (pose)
+            from mkmquad_cli.engine.drive import Drive
+
+            fused, Drive.FUSED = Drive.FUSED, False  # (drive_after as a call of its own)
+            try:
+                _play_the_scene()  # its speed command drives (drive_*), its BVH poses (pose)
+            finally:
+                Drive.FUSED = fused
         if fk is not None:
             from fuzzseeds import _trot
 
