@@ -56,15 +56,17 @@ _POSTURE_ROWS = 3 + 1 + 9 + 12 * 6 + 4 + 6
 
 def posture_bank(bank) -> tuple[np.ndarray, np.ndarray]:
     """A `MotionBank` as the posture stage reads it: its frames frame-major (N, 92): root,
-    body (row-major), the leg channels of `bank._LEG_CHANNELS` (component, leg), frames to
-    touchdown, support as 0/1; its motions (M, 7): frames, first frame, fps, displacement per
-    cycle, ground. The same values (copies); the bank must not change afterwards."""
+    body (row-major), then leg by leg (20 each) its channels of `bank._LEG_CHANNELS` (3
+    components each), frames to touchdown, support as 0/1; its motions (M, 7): frames, first
+    frame, fps, displacement per cycle, ground. The same values (copies); the bank must not
+    change afterwards."""
     from .bank import _LEG_CHANNELS
 
     n = bank.root.shape[1]
-    frames = np.concatenate([bank.root, bank.body.reshape(9, n)]
-                            + [bank.legs[k].reshape(12, n) for k in _LEG_CHANNELS]
-                            + [bank.to_touchdown, bank.support.astype(float)])
+    legs = [np.concatenate([bank.legs[k][:, leg] for k in _LEG_CHANNELS]
+                           + [bank.to_touchdown[leg:leg + 1],
+                              bank.support[leg:leg + 1].astype(float)]) for leg in range(4)]
+    frames = np.concatenate([bank.root, bank.body.reshape(9, n)] + legs)
     motions = np.stack([bank.length.astype(float), bank.start.astype(float),
                         np.asarray(bank.fps, float), *np.asarray(bank.displacement, float),
                         np.asarray(bank.ground, float)], axis=1)
@@ -90,30 +92,41 @@ def posture_outputs(ws, c: int) -> tuple[np.ndarray, np.ndarray, tuple]:
 
 class DriveKernel:
     """What the compiled speed control of one `engine.drive.Drive` reuses from step to step:
-    the loops' timing packed for it (per bank frame (N, 24), each leg's `Drive._tables`: its
-    stride's touchdown, span, 1/span, duty factor, 1/max(1 − duty, 1e-6), whether it has a
-    stride; per motion (M, 17): frames, first frame, fps, stride frequency, speed, each leg's
-    1/max(sweep, 1e-6), stance centre and floor), its constants and the bindings of its
-    buffers. The bank must not change afterwards."""
+    the loops' timing packed for it (per bank frame (N, 12), each leg's `Drive._tables`: its
+    stride's touchdown, span (-1 where it has no stride) and duty factor; per motion (M, 17):
+    frames, first frame, fps, stride frequency, speed, each leg's 1/max(sweep, 1e-6), stance
+    centre and floor), the locomotion model's constants per body
+    class (the distinct columns of `Drive._model`, bit for bit, and each character's), its
+    constants and the bindings of its buffers. The bank and the bodies' model constants must
+    not change afterwards."""
 
-    __slots__ = ("after", "after_binding", "before", "before_binding", "frames", "motions",
-                 "setup")
+    __slots__ = ("after", "after_binding", "before", "before_binding", "classes", "frames",
+                 "klass", "motions", "setup")
 
     def __init__(self, drive):
         from .drive_step import SETTLE_FROUDE, SWEEP_LIMITS, SWITCH_ABOVE, SWITCH_AHEAD_S
 
         t_, bank, kernel = drive.timing, drive.crowd.bank, drive.crowd.kernel
+        td, span, _, duty, _, ok = drive._stride_tables  # (the reciprocals: divided in C)
         self.frames = np.ascontiguousarray(np.concatenate(
-            [np.asarray(a, float) for a in drive._stride_tables]).T)
+            [td, np.where(ok, span, -1.0), duty]).T)
         self.motions = np.ascontiguousarray(np.concatenate(
             [np.stack([bank.length.astype(float), bank.start.astype(float),
                        np.asarray(bank.fps, float), t_.frequency, t_.speed]),
              drive._inv_sweep, t_.centre, t_.floor]).T)
+        # the model's rows of each class (characters whose columns are the same bits)
+        cols = np.ascontiguousarray(drive._model.T)
+        rows, self.klass = np.unique(cols.view(np.dtype((np.void, cols.shape[1] * 8))).ravel(),
+                                     return_inverse=True)
+        self.classes = np.ascontiguousarray(rows.view(float).reshape(len(rows), -1)
+                                            if len(rows) else np.zeros((1, cols.shape[1])))
+        self.klass = self.klass.astype(np.int64).reshape(-1)
         # the sizes (C, N, M, K) and the constants, read by both stages (drive.c's setup_of)
         self.setup = np.array([len(drive.crowd.phase), len(self.frames), len(self.motions),
                                drive.choices.shape[1], drive.stride_a, drive.stride_b,
                                SETTLE_FROUDE, SETTLE_FROUDE * (1 + 1e-9), *SWEEP_LIMITS,
-                               SWITCH_AHEAD_S, SWITCH_ABOVE * SETTLE_FROUDE], float)
+                               SWITCH_AHEAD_S, SWITCH_ABOVE * SETTLE_FROUDE,
+                               len(self.classes)], float)
         self.before, self.after = kernel.drive_before, kernel.drive_after
         self.before_binding, self.after_binding = kernel.binding(), kernel.binding()
 
@@ -122,7 +135,8 @@ class DriveKernel:
         return (self.setup, self.frames, self.motions, d._fc, d._model, d._flags, d._ic, d._fl,
                 d.mode,
                 d._layers, c.heading, c.position, c.motion, c.next_motion, c.phase,
-                c.next_phase, c.rate, c.next_rate, c.lead, c.next_lead, d.choices, d.cover)
+                c.next_phase, c.rate, c.next_rate, c.lead, c.next_lead, d.choices, d.cover,
+                self.classes, self.klass)
 
     def after_arrays(self, d, velocity, legs, stance) -> tuple:
         c = d.crowd

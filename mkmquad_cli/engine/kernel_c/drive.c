@@ -35,11 +35,11 @@ enum { I_ROLE, I_NEXT_ROLE, I_MOTION_BEFORE, I_CHANGE_TO, I_CHANGE_ROLE, I_RESUM
 enum { L_HOLD, L_OWN_RATE, L_LAND_AT, L_YAW_DOWN, L_LEG, L_INV_LEG, L_ROWS };
 enum { Y_DUTY, Y_TO_TOUCHDOWN, Y_U, Y_TIP_DOWN, Y_SHIFT_UP, Y_SHIFT_UP_LAST, Y_ROWS };
 /* the loops' timing (engine.kernel.DriveKernel, from Drive._tables): per bank frame and leg,
- * the stride's touchdown, span, 1/span, duty factor, 1/max(1 − duty, 1e-6) and whether the
- * leg has a stride (0/1); per motion its frames, first frame, fps, stride frequency and speed,
- * and per leg 1/max(its stance's sweep, 1e-6), its centre and floor */
-enum { T_TD = 0, T_SPAN = 4, T_INV_SPAN = 8, T_BL = 12, T_INV_1MBL = 16, T_OK = 20,
-       T_ROW = 24 };
+ * the stride's touchdown, span (-1 where the leg has no stride) and duty factor (12 values, a
+ * cache line and a half: the row each character gathers; the reciprocals numpy keeps in its
+ * tables are divided here, the same bits); per motion its frames, first frame, fps, stride
+ * frequency and speed, and per leg 1/max(its stance's sweep, 1e-6), its centre and floor */
+enum { T_TD = 0, T_SPAN = 4, T_BL = 8, T_ROW = 12 };
 enum { Q_LENGTH, Q_START, Q_FPS, Q_FREQUENCY, Q_SPEED, Q_INV_SWEEP, Q_CENTRE = 9,
        Q_FLOOR = 13, Q_ROW = 17 };
 /* leg modes (drive_step.LOCKED, HELD, LANDING) */
@@ -67,6 +67,12 @@ typedef struct {
     char *was_down;
     int64_t *mode;
     double *layers;
+    /* the model's constants per body class (n_classes, M_ROWS) and each character's class:
+     * the same values as its column of `model` (engine.kernel.DriveKernel), read in their
+     * place (a character's class row is shared: the crowd's columns are not streamed) */
+    const double *classes;
+    const int64_t *klass;
+    Py_ssize_t n_classes;
     const int64_t *choices; /* (3, K, C): each role's loops, in order of preference */
     const double *cover;    /* (2, 3, K, C): the Froude numbers each covers */
     /* the crowd's */
@@ -84,12 +90,17 @@ typedef struct {
 } Drive;
 
 #define FC(S, row, c) (S)->fc[(Py_ssize_t)(row) * (S)->C + (c)]
-#define MODEL(S, row, c) (S)->model[(Py_ssize_t)(row) * (S)->C + (c)]
+#define MODEL(S, row, c) (S)->classes[class_of(S, c) * M_ROWS + (row)]
 #define FLAG(S, row, c) (S)->flags[(Py_ssize_t)(row) * (S)->C + (c)]
 #define IC(S, row, c) (S)->ic[(Py_ssize_t)(row) * (S)->C + (c)]
 #define FL(S, row, leg, c) (S)->fl[((Py_ssize_t)(row) * 4 + (leg)) * (S)->C + (c)]
 #define LAYER(S, row, k, leg, c) (S)->layers[(((Py_ssize_t)(row) * 2 + (k)) * 4 + (leg)) * (S)->C + (c)]
 #define MODE(S, leg, c) (S)->mode[(Py_ssize_t)(leg) * (S)->C + (c)]
+
+INLINE Py_ssize_t class_of(const Drive *S, Py_ssize_t c)
+{
+    return np_clip_index(S->klass[c], S->n_classes);
+}
 
 /* ---- the logarithm and exponential (engine/elementary.py, the same operations) */
 
@@ -238,10 +249,14 @@ INLINE Py_ssize_t table_index(int64_t role, Py_ssize_t times, Py_ssize_t plus, P
     return np_clip_index((int64_t)(i + (uint64_t)c), rows * C);
 }
 
-/* a (role, character) entry of the model's rows from row0 (times 2: its duty ends) */
+/* a (role, character) entry of the model's rows from row0 (times 2: its duty ends): its
+ * class's; a role out of 0..2 as numpy's clipped index reads the crowd's columns */
 INLINE double model_at(const Drive *S, int row0, int64_t role, int times, int plus,
                        Py_ssize_t c)
 {
+    uint64_t k = (uint64_t)role * (uint64_t)times + (uint64_t)plus;
+    if (k < (uint64_t)(3 * times))
+        return S->classes[class_of(S, c) * M_ROWS + row0 + (Py_ssize_t)k];
     return S->model[row0 * S->C + table_index(role, times, plus, c, S->C, 3 * times)];
 }
 
@@ -464,19 +479,19 @@ INLINE void warp_of(const Tables *T, int64_t motion, double phase, const double 
     const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
     for (int leg = 0; leg < 4; leg++) {
         double bm = clip(duty[leg * C], 0.02, 0.98);
-        if (row[T_OK + leg] == 0.0) { /* no stride: the trunk's timing */
+        if (!(row[T_SPAN + leg] > 0.0)) { /* no stride: the trunk's timing */
             W->lead[leg] = W->u[leg] = W->tt[leg] = 0.0;
             W->bl[leg] = bm;
             continue;
         }
         double td = row[T_TD + leg], span = row[T_SPAN + leg], bl = row[T_BL + leg];
         double u = frames - td;
-        u *= row[T_INV_SPAN + leg];
+        u *= 1.0 / span;
         double inv_bm = 1.0 / bm, one_bm = 1.0 - bm;
         double inv_1mbm = 1.0 / one_bm;
         double a = bl * inv_bm;
         a *= one_bm;
-        a *= row[T_INV_1MBL + leg];
+        a *= 1.0 / np_maximum(1.0 - bl, 1e-6);
         a = clip(a, 0.1, 2.9);
         double sw = u - bm;
         sw *= inv_1mbm;
@@ -558,12 +573,28 @@ INLINE void leads_of(Drive *S, const Tables *T, Py_ssize_t c, double dt, double 
     }
 }
 
+/* The stride table's row character c will gather (warp_block), prefetched ahead of it: at
+ * the phase its rate as it is would take it to (a new rate moves it by a frame at most) */
+INLINE void prefetch_stride_row(const Drive *S, const Tables *T, Py_ssize_t c, double dt)
+{
+    const double *mo = motion_row(T, S->motion[c]);
+    double f = np_maximum(advanced(T, S->motion[c], S->phase[c], dt, S->rate[c]), 0.0);
+    f -= floor(f / mo[Q_LENGTH]) * mo[Q_LENGTH];
+    double k = clip(floor(f), 0.0, mo[Q_LENGTH] - 1.0);
+    if (!(k == k))
+        return;
+    int64_t i = (int64_t)mo[Q_START] + (int64_t)k;
+    const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
+    __builtin_prefetch(row, 0);
+    __builtin_prefetch(row + T_ROW - 1, 0);
+}
+
 /* warp_of of every character of a block at the phase its posture will take (its motion's,
  * layer A), one operation over the block at a time: the stride tables gathered first */
 INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, double dt,
                        double *ahead, Warp *W)
 {
-    blk frames, td[4], span[4], inv_span[4], bl[4], inv_1mbl[4], ok[4];
+    blk frames, td[4], span[4], bl[4];
     EACH {
         Py_ssize_t c = c0 + j;
         const double *mo = motion_row(T, S->motion[c]);
@@ -576,11 +607,9 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
         double k = clip(floor(f), 0.0, n_ - 1.0); /* Drive._stride_at */
         int64_t i = (int64_t)((uint64_t)(int64_t)mo[Q_START] + (uint64_t)np_to_int64(k));
         const double *row = T->frames + np_clip_index(i, T->N) * T_ROW;
-        for (int leg = 0; leg < 4; leg++) {
-            td[leg][j] = row[T_TD + leg], span[leg][j] = row[T_SPAN + leg];
-            inv_span[leg][j] = row[T_INV_SPAN + leg], bl[leg][j] = row[T_BL + leg];
-            inv_1mbl[leg][j] = row[T_INV_1MBL + leg], ok[leg][j] = row[T_OK + leg];
-        }
+        for (int leg = 0; leg < 4; leg++)
+            td[leg][j] = row[T_TD + leg], span[leg][j] = row[T_SPAN + leg],
+            bl[leg][j] = row[T_BL + leg];
     }
     for (int leg = 0; leg < 4; leg++) {
         const double *restrict duty = &LAYER(S, Y_DUTY, 0, leg, c0);
@@ -588,12 +617,12 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
         EACH { /* (warp_of's arithmetic, both branches, the one that applies kept) */
             double bm = clip(duty[j], 0.02, 0.98), b = bl[leg][j];
             double u = frames[j] - td[leg][j];
-            u *= inv_span[leg][j];
+            u *= 1.0 / span[leg][j];
             double inv_bm = 1.0 / bm, one_bm = 1.0 - bm;
             double inv_1mbm = 1.0 / one_bm;
             double a = b * inv_bm;
             a *= one_bm;
-            a *= inv_1mbl[leg][j];
+            a *= 1.0 / np_maximum(1.0 - b, 1e-6);
             a = clip(a, 0.1, 2.9);
             double sw = u - bm;
             sw *= inv_1mbm;
@@ -606,7 +635,7 @@ INLINE void warp_block(const Drive *S, const Tables *T, Py_ssize_t c0, int n, do
             double l = ul * span[leg][j];
             l += td[leg][j];
             l -= frames[j];
-            int has = ok[leg][j] != 0.0;
+            int has = span[leg][j] > 0.0;
             lead[j] = has ? l : 0.0;
             u_[j] = has ? u : 0.0;
             tt_[j] = has ? (1.0 - u) * span[leg][j] : 0.0;
@@ -632,14 +661,16 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
             active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
     Rows R = {0};
     if (part == 0 && active && C > 4 * BLOCK) {
-        rows_add(&R, S->fc, F_ROWS, C, 8);
-        rows_add(&R, S->model, M_ROWS, C, 8);
+        /* (the rows a turn or a stop reads, and the model's columns, are not) */
+        rows_add(&R, &FC(S, F_SPEED, 0), F_STOP_ACCEL - F_SPEED, C, 8);
+        rows_add(&R, &FC(S, F_YAW, 0), F_TURN_RATE - F_YAW, C, 8);
+        rows_add(&R, &FC(S, F_OMEGA, 0), F_W - F_OMEGA, C, 8);
+        rows_add(&R, &FC(S, F_FR, 0), F_MID - F_FR, C, 8);
+        rows_add(&R, S->klass, 1, C, 8);
         rows_add(&R, S->flags, G_ROWS, C, 1);
         rows_add(&R, S->ic, I_ROWS, C, 8);
-        rows_add(&R, S->fl, L_ROWS * 4, C, 8);
-        rows_add(&R, S->mode, 4, C, 8);
+        rows_add(&R, S->mode, 4, C, 8); /* (the legs' hold rows: read where one is held) */
         rows_add(&R, S->layers, 3 * 8, C, 8); /* duty, to touchdown, u */
-        rows_add(&R, S->position, 3, C, 8);
         rows_add(&R, S->motion, 1, C, 8);
         rows_add(&R, S->next_motion, 1, C, 8);
         rows_add(&R, S->phase, 1, C, 8);
@@ -648,6 +679,8 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
         rows_add(&R, S->next_rate, 1, C, 8);
         rows_add(&R, S->lead, 4, C, 8);
         rows_add(&R, S->next_lead, 4, C, 8);
+        rows_add(&R, S->choices, 3 * S->K, C, 8); /* (read by role: every role's row) */
+        rows_add(&R, S->cover, 6 * S->K, C, 8);
     }
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) {
         int n = C - c0 < BLOCK ? (int)(C - c0) : BLOCK;
@@ -655,6 +688,8 @@ CLONES static int before_all(Drive *S, const Tables *T, double dt, int part)
         for (int j = 0; j < n; j++) {
             Py_ssize_t c = c0 + j;
             rows_prefetch(&R, c, C); /* (the next block's) */
+            if (R.n && c + AHEAD / 2 < C) /* (its phase and rate prefetched half as far) */
+                prefetch_stride_row(S, T, c + AHEAD / 2, dt);
             same[j] = 0;
             if (part == 0) {
                 turn_of(S, c, dt);
@@ -1013,76 +1048,160 @@ INLINE void sweep(Drive *S, const Tables *T, Py_ssize_t c0, int n, const double 
         sweep_leg(S, c0, n, leg, tip, before, was[leg], d);
 }
 
+/* Drive.after for the n <= BLOCK characters from c0 */
+INLINE void after_block(Drive *S, const Tables *T, Py_ssize_t c0, int n, double t, double dt,
+                        const Rows *R)
+{
+    Py_ssize_t C = S->C;
+    double w[BLOCK];
+    int64_t incoming[BLOCK];
+    Down D[BLOCK];
+    for (int j = 0; j < n; j++) {
+        Py_ssize_t c = c0 + j;
+        if (R != NULL)
+            rows_prefetch(R, c, C);
+        if (S->motion[c] != IC(S, I_MOTION_BEFORE, c)) /* a change ended: its timing's */
+            for (int leg = 0; leg < 4; leg++) {
+                LAYER(S, Y_DUTY, 0, leg, c) = LAYER(S, Y_DUTY, 1, leg, c);
+                LAYER(S, Y_TO_TOUCHDOWN, 0, leg, c) = LAYER(S, Y_TO_TOUCHDOWN, 1, leg, c);
+            }
+        w[j] = FC(S, F_W, c) = blend_weight(S, c, t);
+        incoming[j] = S->next_motion[c] > 0 ? S->next_motion[c] : 0;
+        root_speed(S, T, c, dt, w[j], incoming[j]);
+        ground_turn(S, c, &D[j]);
+    }
+    sweep(S, T, c0, n, w, incoming, D);
+    for (int j = 0; j < n; j++) {
+        Py_ssize_t c = c0 + j;
+        int k = w[j] > 0.0;
+        if (FLAG(S, G_DRIVEN, c)) /* a swinging leg's frames to touchdown, the model's */
+            for (int leg = 0; leg < 4; leg++)
+                if (!AT2(S->stance, leg, c, C) && MODE(S, leg, c) == LOCKED)
+                    AT2(S->to_touchdown, leg, c, C) = LAYER(S, Y_TO_TOUCHDOWN, k, leg, c);
+    }
+}
+
+/* whether any character is driven or standing (else Drive.after leaves every one as it is) */
+static int after_active(const Drive *S)
+{
+    int active = 0;
+    for (Py_ssize_t c = 0; c < S->C; c++)
+        active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
+    return active;
+}
+
+/* the rows after_block reads and writes (those a turn alone reads left to the hardware) */
+static void after_rows(const Drive *S, Rows *R, int outputs)
+{
+    Py_ssize_t C = S->C;
+    rows_add(R, &FC(S, F_SPEED, 0), 1, C, 8);
+    rows_add(R, &FC(S, F_YAW, 0), 1, C, 8);
+    rows_add(R, &FC(S, F_OMEGA, 0), F_FR - F_OMEGA, C, 8); /* ω, stride, w */
+    rows_add(R, S->flags, G_ROWS, C, 1);
+    rows_add(R, &IC(S, I_MOTION_BEFORE, 0), 1, C, 8);
+    rows_add(R, &FL(S, L_YAW_DOWN, 0, 0), 4, C, 8); /* yaw at touchdown */
+    rows_add(R, &FL(S, L_INV_LEG, 0, 0), 4, C, 8);
+    rows_add(R, S->was_down, 4, C, 1);
+    rows_add(R, S->mode, 4, C, 8);
+    rows_add(R, &LAYER(S, Y_DUTY, 0, 0, 0), 16, C, 8); /* duty, to touchdown */
+    rows_add(R, &LAYER(S, Y_SHIFT_UP, 0, 0, 0), 8, C, 8);
+    rows_add(R, S->size, 1, C, 8);
+    if (!outputs) /* (fused into the posture's pass: the crowd's and the posture's are its) */
+        return;
+    rows_add(R, S->motion, 1, C, 8);
+    rows_add(R, S->next_motion, 1, C, 8);
+    rows_add(R, S->blend_from, 1, C, 8);
+    rows_add(R, S->blend_to, 1, C, 8);
+    rows_add(R, S->rate, 1, C, 8);
+    rows_add(R, S->next_rate, 1, C, 8);
+    rows_add(R, &AT2(S->velocity, 0, 0, C), 1, C, 8); /* (x and z) */
+    rows_add(R, &AT2(S->velocity, 2, 0, C), 1, C, 8);
+    rows_add(R, S->scalars, 12, C, 8);
+    rows_add(R, S->direction, 12, C, 8);
+    for (int p = 0; p < 3; p++)
+        rows_add(R, S->plane[p], 12, C, 8);
+    rows_add(R, S->to_touchdown, 4, C, 8);
+    rows_add(R, S->stance, 4, C, 1);
+}
+
 /* Drive.after for every character */
 CLONES static void after_all(Drive *S, const Tables *T, double t, double dt)
 {
     Py_ssize_t C = S->C;
-    int active = 0;
-    for (Py_ssize_t c = 0; c < C; c++)
-        active |= FLAG(S, G_DRIVEN, c) | FLAG(S, G_STANDING, c);
-    if (!active)
+    if (!after_active(S))
         return;
     Rows R = {0};
-    if (C > 4 * BLOCK) {
-        rows_add(&R, S->fc, F_ROWS, C, 8);
-        rows_add(&R, S->flags, G_ROWS, C, 1);
-        rows_add(&R, S->ic, 3, C, 8);
-        rows_add(&R, &FL(S, L_YAW_DOWN, 0, 0), 12, C, 8); /* yaw at touchdown, leg, 1/leg */
-        rows_add(&R, S->was_down, 4, C, 1);
-        rows_add(&R, S->mode, 4, C, 8);
-        rows_add(&R, &LAYER(S, Y_DUTY, 0, 0, 0), 16, C, 8); /* duty, to touchdown */
-        rows_add(&R, &LAYER(S, Y_SHIFT_UP, 0, 0, 0), 8, C, 8);
-        rows_add(&R, S->motion, 1, C, 8);
-        rows_add(&R, S->next_motion, 1, C, 8);
-        rows_add(&R, S->blend_from, 1, C, 8);
-        rows_add(&R, S->blend_to, 1, C, 8);
-        rows_add(&R, S->rate, 1, C, 8);
-        rows_add(&R, S->next_rate, 1, C, 8);
-        rows_add(&R, S->size, 1, C, 8);
-        rows_add(&R, S->velocity, 3, C, 8);
-        rows_add(&R, S->scalars, 12, C, 8);
-        rows_add(&R, S->direction, 12, C, 8);
-        for (int p = 0; p < 3; p++)
-            rows_add(&R, S->plane[p], 12, C, 8);
-        rows_add(&R, S->to_touchdown, 4, C, 8);
-        rows_add(&R, S->stance, 4, C, 1);
+    if (C > 4 * BLOCK)
+        after_rows(S, &R, 1);
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) /* (as before_all: phase by phase) */
+        after_block(S, T, c0, C - c0 < BLOCK ? (int)(C - c0) : BLOCK, t, dt, &R);
+}
+
+/* ---- drive_after fused into the posture's pass (kernel.h's DriveAfter): each tile of
+ * characters the posture has written is swept while its outputs are in the cache (each
+ * character's after depends on its own posture only: the same bits as the two passes) */
+
+struct DriveAfter {
+    Drive S;
+    Tables T;
+    Views V;
+    Rows R;
+    int active;
+};
+
+static int after_views(Views *V, PyObject *arrays, Drive *S, Tables *T);
+
+int drive_after_with(PyObject *arrays, PyObject *binding, Py_ssize_t C,
+                     void (*pass)(DriveAfter *, void *), void *context)
+{
+    DriveAfter D; /* (on the stack: Views' buffers are ~8 kB, cleared as views_init does) */
+    D.S = (Drive){0};
+    D.T = (Tables){0};
+    D.R.n = D.R.n_bytes = 0;
+    views_init(&D.V, "drive_after");
+    if (!PyTuple_Check(arrays)) {
+        PyErr_SetString(PyExc_TypeError, "engine kernel posture: the drive's arrays are a "
+                        "tuple");
+        return 0;
     }
-    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* (as before_all: phase by phase) */
-        int n = C - c0 < BLOCK ? (int)(C - c0) : BLOCK;
-        double w[BLOCK];
-        int64_t incoming[BLOCK];
-        Down D[BLOCK];
-        for (int j = 0; j < n; j++) {
-            Py_ssize_t c = c0 + j;
-            rows_prefetch(&R, c, C);
-            if (S->motion[c] != IC(S, I_MOTION_BEFORE, c)) /* a change ended: its timing's */
-                for (int leg = 0; leg < 4; leg++) {
-                    LAYER(S, Y_DUTY, 0, leg, c) = LAYER(S, Y_DUTY, 1, leg, c);
-                    LAYER(S, Y_TO_TOUCHDOWN, 0, leg, c) = LAYER(S, Y_TO_TOUCHDOWN, 1, leg, c);
-                }
-            w[j] = FC(S, F_W, c) = blend_weight(S, c, t);
-            incoming[j] = S->next_motion[c] > 0 ? S->next_motion[c] : 0;
-            root_speed(S, T, c, dt, w[j], incoming[j]);
-            ground_turn(S, c, &D[j]);
-        }
-        sweep(S, T, c0, n, w, incoming, D);
-        for (int j = 0; j < n; j++) {
-            Py_ssize_t c = c0 + j;
-            int k = w[j] > 0.0;
-            if (FLAG(S, G_DRIVEN, c)) /* a swinging leg's frames to touchdown, the model's */
-                for (int leg = 0; leg < 4; leg++)
-                    if (!AT2(S->stance, leg, c, C) && MODE(S, leg, c) == LOCKED)
-                        AT2(S->to_touchdown, leg, c, C) = LAYER(S, Y_TO_TOUCHDOWN, k, leg, c);
-        }
+    int ok = views_bind(&D.V, binding) && after_views(&D.V, arrays, &D.S, &D.T);
+    if (ok && D.S.C != C) {
+        PyErr_SetString(PyExc_ValueError, "engine kernel posture: the drive's crowd is not "
+                        "the posture's");
+        ok = 0;
     }
+    if (ok) {
+        D.active = after_active(&D.S);
+        if (C > 4 * BLOCK)
+            after_rows(&D.S, &D.R, 0);
+        pass(&D, context);
+    }
+    views_release(&D.V);
+    return ok;
+}
+
+CLONES void drive_after_run(DriveAfter *D, Py_ssize_t c0, Py_ssize_t n, double t, double dt)
+{
+    if (!D->active)
+        return;
+    for (Py_ssize_t c = c0; c < c0 + n; c += BLOCK)
+        after_block(&D->S, &D->T, c, c0 + n - c < BLOCK ? (int)(c0 + n - c) : BLOCK, t, dt,
+                    NULL);
+}
+
+void drive_after_prefetch(const DriveAfter *D, Py_ssize_t c)
+{
+    if (D->active)
+        rows_prefetch(&D->R, c, D->S.C);
 }
 
 /* ---- from Python */
 
-/* Both stages' first array (engine.kernel.DriveKernel.setup, 12 float64): C, N, M, K, the
+/* Both stages' first array (engine.kernel.DriveKernel.setup, 13 float64): C, N, M, K, the
  * model's stride law (a, b), the slowest walk's Froude number and a settle's bound, the
- * sweep's limits, a switch's look ahead (s) and Froude floor; 0 with a Python error set */
-enum { SETUP_ITEMS = 12 };
+ * sweep's limits, a switch's look ahead (s) and Froude floor, the number of body classes; 0
+ * with a Python error set */
+enum { SETUP_ITEMS = 13 };
 
 static int setup_of(Views *V, PyObject *arrays, Py_ssize_t n_arrays, Drive *S, Tables *T)
 {
@@ -1109,15 +1228,22 @@ static int setup_of(Views *V, PyObject *arrays, Py_ssize_t n_arrays, Drive *S, T
         return 0; /* (6 K C items: 1e12 x 1e12 would wrap) */
     S->stride_a = v[4], S->stride_b = v[5], S->settle_floor = v[6], S->settle_bound = v[7];
     S->sweep_lo = v[8], S->sweep_hi = v[9], S->switch_ahead = v[10], S->switch_floor = v[11];
+    if (!(v[12] >= 1.0 && v[12] <= (double)sizes[0] + 1.0 && v[12] == floor(v[12]))) {
+        PyErr_Format(PyExc_ValueError, "engine kernel %s: 1 to C + 1 body classes expected",
+                     V->stage);
+        return 0;
+    }
+    S->n_classes = (Py_ssize_t)v[12];
     return 1;
 }
 
 /* drive_before(arrays, t, dt, part[, binding]) -> the characters left to Python (bit 1: a
- * gait change, bit 2: a settle's start): arrays = (setup (12), frames (N, 24), motions (M, 17),
+ * gait change, bit 2: a settle's start): arrays = (setup (13), frames (N, 12), motions (M, 17),
  * fc (18, C), model (16, C),
  * flags (11, C) bool, ic (6, C) int64, fl (6, 4, C), mode (4, C) int64, layers (6, 2, 4, C),
  * heading (3, 3, C), position (3, C), motion, next_motion (C) int64, phase, next_phase, rate,
- * next_rate (C), lead, next_lead (4, C), choices (3, K, C) int64, cover (2, 3, K, C)) */
+ * next_rate (C), lead, next_lead (4, C), choices (3, K, C) int64, cover (2, 3, K, C), the model's rows per body class
+ * (n_classes, 16), each character's class (C) int64) */
 PyObject *k_drive_before(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -1135,7 +1261,7 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
     }
     Views V;
     views_init(&V, "drive_before");
-    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 22, &S, &T);
+    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 24, &S, &T);
     Py_ssize_t C = S.C;
     ok = ok
         && (T.frames = view(&V, arrays, 1, 'd', T.N * T_ROW, 0))
@@ -1158,7 +1284,9 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
         && (S.lead = view(&V, arrays, 18, 'd', 4 * C, 1))
         && (S.next_lead = view(&V, arrays, 19, 'd', 4 * C, 1))
         && (S.choices = view(&V, arrays, 20, 'q', 3 * S.K * C, 0))
-        && (S.cover = view(&V, arrays, 21, 'd', 6 * S.K * C, 0));
+        && (S.cover = view(&V, arrays, 21, 'd', 6 * S.K * C, 0))
+        && (S.classes = view(&V, arrays, 22, 'd', S.n_classes * M_ROWS, 0))
+        && (S.klass = view(&V, arrays, 23, 'q', C, 0));
     int left = 0;
     if (ok) {
         Py_BEGIN_ALLOW_THREADS
@@ -1171,12 +1299,44 @@ PyObject *k_drive_before(PyObject *self, PyObject *args)
     return PyLong_FromLong(left);
 }
 
-/* drive_after(arrays, t, dt[, binding]): arrays = (setup (12), frames (N, 24), motions
+/* drive_after(arrays, t, dt[, binding]): arrays = (setup (13), frames (N, 12), motions
  * (M, 17), fc (18, C), flags (11, C) bool, ic (6, C) int64,
  * fl (6, 4, C), was_down (4, C) bool, mode (4, C) int64, layers (6, 2, 4, C), girdles (3, 4, C),
  * motion, next_motion (C) int64, blend_from, blend_to, rate, next_rate, size (C), velocity
  * (3, C), leg_scalars, leg_direction, plane_leg, plane_upper, plane_distal (3, 4, C),
  * to_touchdown (4, C), stance (4, C) bool) */
+static int after_views(Views *V, PyObject *arrays, Drive *S, Tables *T)
+{
+    int ok = setup_of(V, arrays, 26, S, T);
+    Py_ssize_t C = S->C;
+    return ok
+        && (T->frames = view(V, arrays, 1, 'd', T->N * T_ROW, 0))
+        && (T->motions = view(V, arrays, 2, 'd', T->M * Q_ROW, 0))
+        && (S->fc = view(V, arrays, 3, 'd', F_ROWS * C, 1))
+        && (S->flags = view(V, arrays, 4, '?', G_ROWS * C, 1))
+        && (S->ic = view(V, arrays, 5, 'q', I_ROWS * C, 1))
+        && (S->fl = view(V, arrays, 6, 'd', L_ROWS * 4 * C, 1))
+        && (S->was_down = view(V, arrays, 7, '?', 4 * C, 1))
+        && (S->mode = view(V, arrays, 8, 'q', 4 * C, 0))
+        && (S->layers = view(V, arrays, 9, 'd', Y_ROWS * 8 * C, 1))
+        && (S->girdles = view(V, arrays, 10, 'd', 12 * C, 0))
+        && (S->motion = view(V, arrays, 11, 'q', C, 0))
+        && (S->next_motion = view(V, arrays, 12, 'q', C, 0))
+        && (S->blend_from = view(V, arrays, 13, 'd', C, 0))
+        && (S->blend_to = view(V, arrays, 14, 'd', C, 0))
+        && (S->rate = view(V, arrays, 15, 'd', C, 0))
+        && (S->next_rate = view(V, arrays, 16, 'd', C, 0))
+        && (S->size = view(V, arrays, 17, 'd', C, 0))
+        && (S->velocity = view(V, arrays, 18, 'd', 3 * C, 1))
+        && (S->scalars = view(V, arrays, 19, 'd', 12 * C, 1))
+        && (S->direction = view(V, arrays, 20, 'd', 12 * C, 1))
+        && (S->plane[0] = view(V, arrays, 21, 'd', 12 * C, 1))
+        && (S->plane[1] = view(V, arrays, 22, 'd', 12 * C, 1))
+        && (S->plane[2] = view(V, arrays, 23, 'd', 12 * C, 1))
+        && (S->to_touchdown = view(V, arrays, 24, 'd', 4 * C, 1))
+        && (S->stance = view(V, arrays, 25, '?', 4 * C, 0));
+}
+
 PyObject *k_drive_after(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -1188,34 +1348,7 @@ PyObject *k_drive_after(PyObject *self, PyObject *args)
         return NULL;
     Views V;
     views_init(&V, "drive_after");
-    int ok = views_bind(&V, binding) && setup_of(&V, arrays, 26, &S, &T);
-    Py_ssize_t C = S.C;
-    ok = ok
-        && (T.frames = view(&V, arrays, 1, 'd', T.N * T_ROW, 0))
-        && (T.motions = view(&V, arrays, 2, 'd', T.M * Q_ROW, 0))
-        && (S.fc = view(&V, arrays, 3, 'd', F_ROWS * C, 1))
-        && (S.flags = view(&V, arrays, 4, '?', G_ROWS * C, 1))
-        && (S.ic = view(&V, arrays, 5, 'q', I_ROWS * C, 1))
-        && (S.fl = view(&V, arrays, 6, 'd', L_ROWS * 4 * C, 1))
-        && (S.was_down = view(&V, arrays, 7, '?', 4 * C, 1))
-        && (S.mode = view(&V, arrays, 8, 'q', 4 * C, 0))
-        && (S.layers = view(&V, arrays, 9, 'd', Y_ROWS * 8 * C, 1))
-        && (S.girdles = view(&V, arrays, 10, 'd', 12 * C, 0))
-        && (S.motion = view(&V, arrays, 11, 'q', C, 0))
-        && (S.next_motion = view(&V, arrays, 12, 'q', C, 0))
-        && (S.blend_from = view(&V, arrays, 13, 'd', C, 0))
-        && (S.blend_to = view(&V, arrays, 14, 'd', C, 0))
-        && (S.rate = view(&V, arrays, 15, 'd', C, 0))
-        && (S.next_rate = view(&V, arrays, 16, 'd', C, 0))
-        && (S.size = view(&V, arrays, 17, 'd', C, 0))
-        && (S.velocity = view(&V, arrays, 18, 'd', 3 * C, 1))
-        && (S.scalars = view(&V, arrays, 19, 'd', 12 * C, 1))
-        && (S.direction = view(&V, arrays, 20, 'd', 12 * C, 1))
-        && (S.plane[0] = view(&V, arrays, 21, 'd', 12 * C, 1))
-        && (S.plane[1] = view(&V, arrays, 22, 'd', 12 * C, 1))
-        && (S.plane[2] = view(&V, arrays, 23, 'd', 12 * C, 1))
-        && (S.to_touchdown = view(&V, arrays, 24, 'd', 4 * C, 1))
-        && (S.stance = view(&V, arrays, 25, '?', 4 * C, 0));
+    int ok = views_bind(&V, binding) && after_views(&V, arrays, &S, &T);
     if (ok) {
         Py_BEGIN_ALLOW_THREADS
         after_all(&S, &T, t, dt);
