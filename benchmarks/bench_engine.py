@@ -7,7 +7,7 @@ transition) on the recorded feet. One core.
 
 Run:  python benchmarks/bench_engine.py [--rounds 3] [--sizes 1,100,1000,10000]
       python benchmarks/bench_engine.py --profile 1000 [--steps 40] [--numpy]
-      python benchmarks/bench_engine.py --against /work/main [--sizes 1,1000] [--steps 60]
+      python benchmarks/bench_engine.py --against /work/main [--sizes 1,1000] [--rounds 3]
       python benchmarks/bench_engine.py --animate [--against /work/main] [--sizes 100,1000]
 
 Two peers in the same run: the compiled step (`Crowd.kernel`, the extension `_mkmquad_engine`)
@@ -28,10 +28,15 @@ one character <= 0.2 ms per step. It ends with the ``SUMMARY`` line `run_all.py`
 top entries of the steps alone (their own time, then cumulative), then of the metrics.
 
 ``--against CHECKOUT`` times this tree against another checkout (its `mkmquad_cli` imported
-under another name in the same process): the same scene in both, the two crowds stepped in
-turn, each step's order alternated; it prints the ratio of their median step times, of their
-metrics on their recorded feet (this tree's compiled twin and numpy pass against the other's
-`quality`, alternated, 5 times each) and how far apart their feet are.
+under another name in the same process, with its own compiled stages: its built
+`_mkmquad_engine*.so` loaded from its file): the same scene in both, the two crowds stepped in
+turn, each step's order alternated, ``--rounds`` runs per size; it prints the ratio of their
+median step times per round (median and range), each compiled stage's median time per
+character for both trees, the ratio of their metrics on their recorded feet (this tree's
+compiled twin and numpy pass against the other's `quality`, alternated, 5 times each) and how
+far apart their feet are. Stepped in one process, the two trees meet the same load: the
+ratios of a run spread ~1%, where separate processes alternated spread 10-40% on this
+shared machine.
 """
 
 from __future__ import annotations
@@ -316,28 +321,87 @@ def profile(n: int, steps: int, compiled: bool, top: int = 25) -> None:
     pstats.Stats(prof).sort_stats("tottime").print_stats(12)
 
 
-def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
+def other_kernel(checkout: Path):
+    """``checkout``'s own compiled step (its built `_mkmquad_engine*.so`, loaded from its file:
+    a module of the same name from another file is another module), or None if it has none."""
+    import importlib.util
+
+    built = sorted(Path(checkout).glob("_mkmquad_engine*.so"))
+    if not built:
+        return None
+    import _mkmquad_engine as ours  # (loading theirs puts it in sys.modules: put ours back)
+
+    spec = importlib.util.spec_from_file_location("_mkmquad_engine", built[0])
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sys.modules["_mkmquad_engine"] = ours
+    return module
+
+
+class StageTimes:
+    """A compiled module whose stages are timed (CPU, per call), for a crowd's ``kernel``."""
+
+    def __init__(self, module):
+        self._module, self.spent = module, {}
+
+    def __getattr__(self, name):
+        f = getattr(self._module, name)
+        if name == "binding" or not callable(f):
+            return f
+        spent = self.spent.setdefault(name, [])
+
+        def timed(*args):
+            c0 = time.process_time()
+            out = f(*args)
+            spent.append(time.process_time() - c0 - CLOCK_S / 2)
+            return out
+        return timed
+
+
+def against(checkout: Path, sizes, steps: int, compiled: bool, rounds: int = 1) -> None:
     """This tree's step and metrics against ``checkout``'s, in one process, alternated (CPU
-    times)."""
+    times): each tree's Python with its own compiled stages (``checkout``'s built module
+    loaded from its file), ``rounds`` runs per size (seeds 0, 1, ...), the sizes' order and
+    each step's order alternated; the stages timed one by one."""
     global CLOCK_S
     CLOCK_S = clock_s()
     tmp = Path(tempfile.mkdtemp())
     shutil.copytree(Path(checkout) / "mkmquad_cli", tmp / "mkmquad_against")
     sys.path.insert(0, str(tmp))
-    scenes = {"this": scene(kit()), "other": scene(kit("mkmquad_against"))}
+    theirs = other_kernel(checkout) if compiled else None
+    k_other = kit("mkmquad_against")
+    if theirs is not None:  # the other tree's crowds and metrics use its own C stages
+        importlib.import_module("mkmquad_against.engine.kernel").load = lambda: theirs
+    scenes = {"this": scene(kit()), "other": scene(k_other)}
     # both trees' metrics get the same inputs: the step's terrain heights only if both take them
     same_inputs = all("heights" in inspect.signature(sc.k.quality).parameters
                       for sc in scenes.values())
-    print(f"load average {os.getloadavg()[0]:.1f}; CPU times")
-    print(f"{'chars':>6} {'this ms/step':>12} {'other ms/step':>13} {'speed-up':>8} "
+    where = theirs.__file__ if theirs is not None else "this tree's (it has none built)"
+    mine = scenes["this"].k.Crowd.of(scenes["this"].bank, scenes["this"].targets[:1],
+                                     scenes["this"].terrain).kernel
+    print(f"load average {os.getloadavg()[0]:.1f}; CPU times; compiled stages: this tree's "
+          f"{mine.__file__ if mine is not None else None}, the other's {where}")
+    res: dict = {}
+    for r in range(rounds):
+        for n in sizes if r % 2 == 0 else sizes[::-1]:
+            runs = {name: Run(sc, n, r, steps, compiled) for name, sc in scenes.items()}
+            for run in runs.values():
+                if run.crowd.kernel is not None:
+                    run.crowd.kernel = StageTimes(run.crowd.kernel)
+            for f in range(steps):
+                for name in list(runs) if (f + r) % 2 else list(runs)[::-1]:
+                    runs[name].step()
+            res.setdefault(n, []).append(runs)
+    print(f"load average {os.getloadavg()[0]:.1f} at the end; {rounds} round(s): median "
+          "(min-max) over rounds of each run's median step; the speed-up per round")
+    print(f"{'chars':>6} {'this ms/step':>22} {'other ms/step':>22} {'speed-up':>18} "
           f"{'metrics ms: this compiled':>25} {'this numpy':>10} {'other':>9} "
           f"{'speed-ups':>13} {'feet apart (max)':>16}")
     for n in sizes:
-        runs = {name: Run(sc, n, 0, steps, compiled) for name, sc in scenes.items()}
-        for f in range(steps):
-            for name in list(runs) if f % 2 else list(runs)[::-1]:
-                runs[name].step()
-        a, b = (np.median(runs[x].step_cpu) for x in runs)
+        a = [np.median(runs["this"].step_cpu) for runs in res[n]]
+        b = [np.median(runs["other"].step_cpu) for runs in res[n]]
+        ratio = stats([y / x for x, y in zip(a, b, strict=True)])
+        runs = res[n][-1]
         # the metrics of each tree on its own recorded feet, alternated: this tree's compiled
         # twin and numpy pass, the other's quality()
         met = {("this", True): [], ("this", False): [], ("other", None): []}
@@ -347,9 +411,18 @@ def against(checkout: Path, sizes, steps: int, compiled: bool) -> None:
                 runs[who].metrics(comp, heights=same_inputs)
                 met[who, comp].append(time.process_time() - t0)
         mc, mn, mo = (float(np.median(v)) for v in met.values())
-        apart = float(np.abs(runs["this"].feet - runs["other"].feet).max())
-        print(f"{n:6d} {a * 1e3:12.3f} {b * 1e3:13.3f} {b / a:8.2f} {mc * 1e3:25.2f} "
-              f"{mn * 1e3:10.2f} {mo * 1e3:9.2f} {mo / mc:6.1f} {mo / mn:6.1f} {apart:16.3g}")
+        apart = max(float(np.abs(rs["this"].feet - rs["other"].feet).max()) for rs in res[n])
+        print(f"{n:6d} {fmt(stats(a), 1e3, 3):>22} {fmt(stats(b), 1e3, 3):>22} "
+              f"{fmt(ratio, 1, 3):>18} {mc * 1e3:25.2f} {mn * 1e3:10.2f} {mo * 1e3:9.2f} "
+              f"{mo / mc:6.1f} {mo / mn:6.1f} {apart:16.3g}")
+        for who in ("this", "other"):  # each stage's median call, us per character
+            spent = [rs[who].crowd.kernel.spent for rs in res[n]
+                     if isinstance(rs[who].crowd.kernel, StageTimes)]
+            if spent:
+                names = sorted(spent[0])
+                print(f"{'':6} {who:>5} stages, us per character: " + ", ".join(
+                    f"{k} {np.median([np.median(s[k]) for s in spent]) / n * 1e6:.3f}"
+                    for k in names))
     shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -440,7 +513,7 @@ def main() -> None:
     if a.profile is not None:
         return profile(a.profile, a.steps, not a.numpy)
     if a.against is not None:
-        return against(a.against, sizes, a.steps, not a.numpy)
+        return against(a.against, sizes, a.steps, not a.numpy, a.rounds)
     bench(sizes, a.rounds, a.steps)
 
 
