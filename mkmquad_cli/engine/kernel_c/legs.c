@@ -394,12 +394,65 @@ INLINE void lower_rigidly(Py_ssize_t c, Py_ssize_t C, double *root, double *body
     }
 }
 
+/* terrain_at for n points (x, z) into out, TERRAIN_N at a time, each step a loop over them
+ * (vector instructions for the arithmetic; the map's loads one by one): the same operations
+ * per point, so the same bits. One point at a time, a lookup's divisions, floors and loads
+ * were one chain: place's twelve a character were half of its time. */
+#define TERRAIN_N 64
+INLINE void terrain_n(const Terrain *T, int n, const double *x, const double *z, double *out)
+{
+    if (T->kind != 2) {
+        for (int c = 0; c < n; c++)
+            out[c] = terrain_at(T, x[c], z[c]);
+        return;
+    }
+    const Py_ssize_t rows = T->rows, cols = T->cols, last = rows * cols - 1;
+    const double u_hi = (double)cols - 1.0, v_hi = (double)rows - 1.0;
+    const double u_top = (double)(cols - 2), v_top = (double)(rows - 2);
+    const double *h = T->map;
+    for (int c0 = 0; c0 < n; c0 += TERRAIN_N) {
+        const int m = n - c0 < TERRAIN_N ? n - c0 : TERRAIN_N;
+        const double *xs = x + c0, *zs = z + c0;
+        double fu[TERRAIN_N], fv[TERRAIN_N], at[TERRAIN_N], h00[TERRAIN_N], h01[TERRAIN_N],
+            h10[TERRAIN_N], h11[TERRAIN_N];
+        for (int c = 0; c < m; c++) {
+            double u = clip(xs[c] / T->cell, 0.0, u_hi);
+            double c_0 = min_of(floor(u), u_top);
+            fu[c] = u - c_0;
+            double v = clip(zs[c] / T->cell, 0.0, v_hi);
+            double r_0 = min_of(floor(v), v_top);
+            fv[c] = v - r_0;
+            double index = r_0 * (double)cols + c_0;
+            /* numpy casts a NaN index to INT64_MIN and `take(mode="clip")` clips it to 0 */
+            at[c] = index == index ? index : 0.0;
+        }
+        for (int c = 0; c < m; c++) {
+            Py_ssize_t k = (Py_ssize_t)at[c];
+#define TAKE(i) h[(i) < 0 ? 0 : ((i) > last ? last : (i))]
+            h00[c] = TAKE(k);
+            h01[c] = TAKE(k + 1);
+            h10[c] = TAKE(k + cols);
+            h11[c] = TAKE(k + cols + 1);
+#undef TAKE
+        }
+        for (int c = 0; c < m; c++) { /* terrain_at's arithmetic, in its order */
+            double top = h00[c] * (1.0 - fu[c]);
+            top += h01[c] * fu[c];
+            double bottom = h10[c] * (1.0 - fu[c]);
+            bottom += h11[c] * fu[c];
+            double o = top * (1.0 - fv[c]);
+            o += T->height;
+            out[c0 + c] = o + bottom * fv[c];
+        }
+    }
+}
+
 /* Ground._girdle_grounds for character c: its heading on the ground (into hd: x, z, and f)
- * and the terrain under each girdle joint (sh, x and z) at −w, 0 and +w along it (w = window)
- * into h[leg][0..2] */
-INLINE void girdle_heights(const Terrain *T, const double r[9], const double sh[4][3],
-                           const double *window, double *hd, Py_ssize_t c, Py_ssize_t C,
-                           double f[2], double h[4][3])
+ * and the points under each girdle joint (sh, x and z) at −w, 0 and +w along it (w = window)
+ * into x[leg][0..2], z[leg][0..2] (their terrain: terrain_n, for a block at once) */
+INLINE void girdle_points(const double r[9], const double sh[4][3], const double *window,
+                          double *hd, Py_ssize_t c, Py_ssize_t C, double f[2], double x[4][3],
+                          double z[4][3])
 {
     double f0 = r[0], f1 = r[6];
     double n = f0 * f0;
@@ -414,19 +467,21 @@ INLINE void girdle_heights(const Terrain *T, const double r[9], const double sh[
     for (int leg = 0; leg < 4; leg++) {
         double gx = sh[leg][0], gz = sh[leg][2];
         double w = AT2(window, leg, c, C);
-        h[leg][1] = terrain_at(T, gx, gz);
+        x[leg][1] = gx;
+        z[leg][1] = gz;
         for (int sign = -1; sign <= 1; sign += 2) {
-            double x = w * f0, z = w * f1;
-            x *= (double)sign;
-            x += gx;
-            z *= (double)sign;
-            z += gz;
-            h[leg][sign + 1] = terrain_at(T, x, z);
+            double xs = w * f0, zs = w * f1;
+            xs *= (double)sign;
+            xs += gx;
+            zs *= (double)sign;
+            zs += gz;
+            x[leg][sign + 1] = xs;
+            z[leg][sign + 1] = zs;
         }
     }
 }
 
-/* Ground._girdle_grounds (from girdle_heights' h and f) and _follow_ground for character c:
+/* Ground._girdle_grounds (from the terrain h under girdle_points' points, and f) and _follow_ground for character c:
  * each girdle joint's ground averaged along the heading, ¼ at −w, ½, ¼ at +w, and its slope
  * along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
 INLINE void follow_grounds(const double h[4][3], const double f[2], const double *window,
@@ -624,11 +679,13 @@ INLINE void place_all(const Place *P, const Terrain *T, double dt)
         Trunk t[PLACE_BLOCK];
         double g[PLACE_BLOCK][4][3], mv[PLACE_BLOCK][2], h[PLACE_BLOCK][4][3];
         double f[PLACE_BLOCK][2], gd[PLACE_BLOCK][4];
+        double x[PLACE_BLOCK][4][3], z[PLACE_BLOCK][4][3]; /* the points under the girdles */
         for (Py_ssize_t c = c0; c < c1; c++)
             place_trunk(P, c, &t[c - c0], g[c - c0], mv[c - c0]);
         for (Py_ssize_t c = c0; c < c1; c++)
-            girdle_heights(T, t[c - c0].r, t[c - c0].sh, P->window, P->hd, c, P->C, f[c - c0],
-                           h[c - c0]);
+            girdle_points(t[c - c0].r, t[c - c0].sh, P->window, P->hd, c, P->C, f[c - c0],
+                          x[c - c0], z[c - c0]);
+        terrain_n(T, (int)(c1 - c0) * 12, &x[0][0][0], &z[0][0][0], &h[0][0][0]);
         for (Py_ssize_t c = c0; c < c1; c++)
             follow_grounds(h[c - c0], f[c - c0], P->window, P->gnd, P->gnd_v, c, P->C, dt,
                            mv[c - c0]);
