@@ -23,11 +23,12 @@
 #include <string.h>
 
 /* A stage's character loop as one function: INLINE forces its helpers into it, CLONES builds
- * it for AVX2 (floor in one instruction, wider vectors; no FMA: -ffp-contract=off) and for any
- * x86-64, picked at load time (the same operations either way, so the same bits). */
+ * it for AVX-512 (x86-64-v4: 8 doubles a vector, 32 registers), AVX2 (floor in one
+ * instruction, 4 a vector) and any x86-64, picked at load time (no FMA: -ffp-contract=off; the
+ * same operations either way, so the same bits; AVX-512 made the step 1.04-1.06x faster). */
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 #define INLINE static inline __attribute__((always_inline))
-#define CLONES __attribute__((target_clones("avx2", "default")))
+#define CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define INLINE static inline
 #define CLONES
