@@ -18,30 +18,36 @@ enum {
 
 typedef double blk[NB];
 
-/* pose.product's terms: (a's component, b's, sign) per component, x y z w = 0 1 2 3 */
-static const int TERMS[4][4][3] = {{{3, 0, 1}, {0, 3, 1}, {1, 2, 1}, {2, 1, -1}},
-                                   {{3, 1, 1}, {0, 2, -1}, {1, 3, 1}, {2, 0, 1}},
-                                   {{3, 2, 1}, {0, 1, 1}, {1, 0, -1}, {2, 3, 1}},
-                                   {{3, 3, 1}, {0, 0, -1}, {1, 1, -1}, {2, 2, -1}}};
-
-/* out = a ⊗ b (a* ⊗ b when conjugate_a) over the block (pose.product) */
+/* out = a ⊗ b (a* ⊗ b when conjugate_a) over the block (pose.product: its terms, in its
+ * order, per component; a conjugate's x, y, z negated on load, exactly, as its terms' signs
+ * flip there), one loop over the block for all four components (their sums in registers) */
 INLINE void product(int n, const blk a[4], const blk b[4], int conjugate_a, blk out[4])
 {
-    for (int i = 0; i < 4; i++) {
-        const double *restrict a0 = a[TERMS[i][0][0]], *restrict b0 = b[TERMS[i][0][1]];
-        double *restrict o = out[i];
-        EACH o[c] = a0[c] * b0[c];
-        for (int k = 1; k < 4; k++) {
-            const double *restrict ak = a[TERMS[i][k][0]], *restrict bk = b[TERMS[i][k][1]];
-            int sign = TERMS[i][k][2];
-            if (conjugate_a && TERMS[i][k][0] != 3)
-                sign = -sign;
-            if (sign > 0) {
-                EACH o[c] += ak[c] * bk[c];
-            } else {
-                EACH o[c] -= ak[c] * bk[c];
-            }
-        }
+    const double s = conjugate_a ? -1.0 : 1.0;
+    const double *restrict a0 = a[0], *restrict a1 = a[1], *restrict a2 = a[2];
+    const double *restrict a3 = a[3], *restrict b0 = b[0], *restrict b1 = b[1];
+    const double *restrict b2 = b[2], *restrict b3 = b[3];
+    double *restrict o0 = out[0], *restrict o1 = out[1], *restrict o2 = out[2];
+    double *restrict o3 = out[3];
+    EACH {
+        const double ax = a0[c] * s, ay = a1[c] * s, az = a2[c] * s, aw = a3[c];
+        double x = aw * b0[c];
+        x += ax * b3[c];
+        x += ay * b2[c];
+        x -= az * b1[c];
+        double y = aw * b1[c];
+        y -= ax * b2[c];
+        y += ay * b3[c];
+        y += az * b0[c];
+        double z = aw * b2[c];
+        z += ax * b1[c];
+        z -= ay * b0[c];
+        z += az * b3[c];
+        double w = aw * b3[c];
+        w -= ax * b0[c];
+        w -= ay * b1[c];
+        w -= az * b2[c];
+        o0[c] = x, o1[c] = y, o2[c] = z, o3[c] = w;
     }
 }
 
@@ -49,71 +55,73 @@ INLINE void product(int n, const blk a[4], const blk b[4], int conjugate_a, blk 
  * computed, the case chosen character by character */
 INLINE void shepperd(int n, const double *const m[3][3], blk q[4])
 {
-    blk s, k0, k1, k2; /* the cases as 0/1 (doubles: the selects below stay vector blends) */
-    const double *restrict m00 = m[0][0], *restrict m11 = m[1][1], *restrict m22 = m[2][2];
     EACH {
-        double t = m00[c] + m11[c];
-        t += m22[c];
+        const double m00 = m[0][0][c], m11 = m[1][1][c], m22 = m[2][2][c];
+        double t = m00 + m11;
+        t += m22;
+        /* the cases as 0/1 (doubles: the selects below stay vector blends) */
         double a = t > 0.0 ? 1.0 : 0.0;
-        double b = m00[c] > m11[c] ? 1.0 : 0.0;
-        b = m00[c] > m22[c] ? b : 0.0;
+        double b = m00 > m11 ? 1.0 : 0.0;
+        b = m00 > m22 ? b : 0.0;
         b = a != 0.0 ? 0.0 : b;
-        double d = m11[c] > m22[c] ? 1.0 : 0.0;
+        double d = m11 > m22 ? 1.0 : 0.0;
         d = a + b != 0.0 ? 0.0 : d;
-        double r1 = m00[c] + 1.0;
-        r1 -= m11[c];
-        r1 -= m22[c];
-        double r2 = m11[c] + 1.0;
-        r2 -= m00[c];
-        r2 -= m22[c];
-        double r3 = m22[c] + 1.0;
-        r3 -= m00[c];
-        r3 -= m11[c];
+        double r1 = m00 + 1.0;
+        r1 -= m11;
+        r1 -= m22;
+        double r2 = m11 + 1.0;
+        r2 -= m00;
+        r2 -= m22;
+        double r3 = m22 + 1.0;
+        r3 -= m00;
+        r3 -= m11;
         double rad = d != 0.0 ? r2 : r3;
         rad = b != 0.0 ? r1 : rad;
         rad = a != 0.0 ? t + 1.0 : rad;
         /* numpy's floor for its unused cases (np.maximum: a NaN stays; the chosen radicand
          * is at least 1) */
-        s[c] = !(rad < 0.25) ? rad : 0.25;
-        k0[c] = a, k1[c] = b, k2[c] = d;
-    }
-    EACH s[c] = sqrt(s[c]);
-    EACH {
-        double sc = s[c] * 2.0;
+        const double sc = sqrt(!(rad < 0.25) ? rad : 0.25) * 2.0;
         double inv = 1.0 / sc;
         double bg = sc * 0.25;
         double d21 = (m[2][1][c] - m[1][2][c]) * inv, d02 = (m[0][2][c] - m[2][0][c]) * inv;
         double d10 = (m[1][0][c] - m[0][1][c]) * inv, s01 = (m[0][1][c] + m[1][0][c]) * inv;
         double s02 = (m[0][2][c] + m[2][0][c]) * inv, s12 = (m[1][2][c] + m[2][1][c]) * inv;
-        double x = k2[c] != 0.0 ? s01 : s02, y = k2[c] != 0.0 ? bg : s12;
-        double z = k2[c] != 0.0 ? s12 : bg, w = k2[c] != 0.0 ? d02 : d10;
-        x = k1[c] != 0.0 ? bg : x;
-        y = k1[c] != 0.0 ? s01 : y;
-        z = k1[c] != 0.0 ? s02 : z;
-        w = k1[c] != 0.0 ? d21 : w;
-        q[0][c] = k0[c] != 0.0 ? d21 : x;
-        q[1][c] = k0[c] != 0.0 ? d02 : y;
-        q[2][c] = k0[c] != 0.0 ? d10 : z;
-        q[3][c] = k0[c] != 0.0 ? bg : w;
+        double x = d != 0.0 ? s01 : s02, y = d != 0.0 ? bg : s12;
+        double z = d != 0.0 ? s12 : bg, w = d != 0.0 ? d02 : d10;
+        x = b != 0.0 ? bg : x;
+        y = b != 0.0 ? s01 : y;
+        z = b != 0.0 ? s02 : z;
+        w = b != 0.0 ? d21 : w;
+        q[0][c] = a != 0.0 ? d21 : x;
+        q[1][c] = a != 0.0 ? d02 : y;
+        q[2][c] = a != 0.0 ? d10 : z;
+        q[3][c] = a != 0.0 ? bg : w;
     }
 }
 
-/* e1 = a / where(|a| > 0, |a|, 1) over the block (pose.bone_frames) */
-INLINE void unit_block(int n, const blk a[3], blk e[3])
+/* the bone a = bodyᵀ (p1 − p0) of the block's characters in the body frame and its unit
+ * e1 = a / where(|a| > 0, |a|, 1) (pose.update, pose.bone_frames), one loop */
+INLINE void bone_unit(int n, const double *const p1[3], const double *const p0[3],
+                      const double *const b[3][3], blk e[3])
 {
-    blk m;
     EACH {
-        double s = a[0][c] * a[0][c];
-        s += a[1][c] * a[1][c];
-        s += a[2][c] * a[2][c];
-        m[c] = s;
-    }
-    EACH m[c] = sqrt(m[c]);
-    EACH {
-        double inv = 1.0 / (m[c] > 0.0 ? m[c] : 1.0);
-        e[0][c] = a[0][c] * inv;
-        e[1][c] = a[1][c] * inv;
-        e[2][c] = a[2][c] * inv;
+        const double d0 = p1[0][c] - p0[0][c], d1 = p1[1][c] - p0[1][c];
+        const double d2 = p1[2][c] - p0[2][c];
+        double a[3];
+        for (int k = 0; k < 3; k++) {
+            double o = d0 * b[0][k][c];
+            o += d1 * b[1][k][c];
+            o += d2 * b[2][k][c];
+            a[k] = o;
+        }
+        double q = a[0] * a[0];
+        q += a[1] * a[1];
+        q += a[2] * a[2];
+        const double m = sqrt(q);
+        const double inv = 1.0 / (m > 0.0 ? m : 1.0);
+        e[0][c] = a[0] * inv;
+        e[1][c] = a[1] * inv;
+        e[2][c] = a[2] * inv;
     }
 }
 
@@ -132,9 +140,8 @@ INLINE void twist_axes(int n, const blk e1[3], const blk h[3], double weak, blk 
         double s = e2[0][c] * e2[0][c];
         s += e2[1][c] * e2[1][c];
         s += e2[2][c] * e2[2][c];
-        m[c] = s;
+        m[c] = sqrt(s);
     }
-    EACH m[c] = sqrt(m[c]);
     double least = INFINITY;
     EACH least = m[c] < least ? m[c] : least;
     if (least <= weak) /* the body's forward axis instead: f − e1_x · e1 */
@@ -198,22 +205,12 @@ INLINE void leg_block(int n, const double *const points[5], const double *const 
 {
     blk e[4][3][3]; /* e[joint][column][component] */
     for (int j = 0; j < 4; j++) { /* the bone in the body frame: bodyᵀ (child − joint) */
-        blk d[3], a[3];
+        const double *p1[3], *p0[3];
         for (int i = 0; i < 3; i++) {
-            const double *restrict p1 = points[j + 1] + ((Py_ssize_t)i * 4 + leg) * C + c0;
-            const double *restrict p0 = points[j] + ((Py_ssize_t)i * 4 + leg) * C + c0;
-            EACH d[i][c] = p1[c] - p0[c];
+            p1[i] = points[j + 1] + ((Py_ssize_t)i * 4 + leg) * C + c0;
+            p0[i] = points[j] + ((Py_ssize_t)i * 4 + leg) * C + c0;
         }
-        for (int k = 0; k < 3; k++) {
-            const double *restrict b0 = b[0][k], *restrict b1 = b[1][k], *restrict b2 = b[2][k];
-            EACH {
-                double o = d[0][c] * b0[c];
-                o += d[1][c] * b1[c];
-                o += d[2][c] * b2[c];
-                a[k][c] = o;
-            }
-        }
-        unit_block(n, a, e[j][0]);
+        bone_unit(n, p1, p0, b, e[j][0]);
     }
     blk q_w[4][4];
     for (int j0 = 0; j0 < 4; j0 += 2) { /* the hint n (n · r) + kappa2 r of each plane */
