@@ -319,17 +319,6 @@ typedef struct {
     double root[3], r[9], sh[4][3];
 } Trunk;
 
-/* the girdles on the body: body · rest girdles g + root (girdle_at's arithmetic) */
-INLINE void trunk_girdles(Trunk *t, const double g[4][3])
-{
-    for (int leg = 0; leg < 4; leg++) {
-        double o[3];
-        rotate3(t->r, g[leg], o);
-        for (int i = 0; i < 3; i++)
-            t->sh[leg][i] = o[i] + t->root[i];
-    }
-}
-
 /* the root and the frame's columns turned about the unit axis by (cos, sin) about pivot */
 INLINE void trunk_turn(Trunk *t, const double pivot[3], const double axis[3], double cos,
                        double sin)
@@ -481,9 +470,9 @@ INLINE void girdle_points(const double r[9], const double sh[4][3], const double
     }
 }
 
-/* Ground._girdle_grounds (from the terrain h under girdle_points' points, and f) and _follow_ground for character c:
- * each girdle joint's ground averaged along the heading, ¼ at −w, ½, ¼ at +w, and its slope
- * along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
+/* Ground._girdle_grounds (from the terrain h under girdle_points' points, and f) and
+ * _follow_ground for character c: each girdle joint's ground averaged along the heading, ¼ at
+ * −w, ½, ¼ at +w, and its slope along it, followed (gnd, gnd_v: (2, 4, C) state, in place) */
 INLINE void follow_grounds(const double h[4][3], const double f[2], const double *window,
                            double *gnd, double *gnd_v, Py_ssize_t c, Py_ssize_t C, double dt,
                            const double moved[2])
@@ -522,30 +511,6 @@ INLINE void follow_grounds(const double h[4][3], const double f[2], const double
             *x += *v * dt;
         }
     }
-}
-
-/* Ground._roll_rigidly on a Trunk (roll_rigidly's arithmetic) */
-INLINE void trunk_roll(Trunk *t, const double gnd[4], const double width[2])
-{
-    double sin = gnd[0] - gnd[1];
-    sin /= width[0];
-    double side = gnd[2] - gnd[3];
-    side /= width[1];
-    sin += side;
-    sin *= 0.5;
-    sin = clip(sin, -MAX_ROLL_SIN, MAX_ROLL_SIN);
-    if (sin == 0.0) /* level across: numpy's identity turn keeps every value (but a zero's sign) */
-        return;
-    double cos = sqrt(1.0 - sin * sin);
-    double pivot[3], axis[3];
-    for (int i = 0; i < 3; i++) {
-        pivot[i] = t->sh[0][i] + t->sh[1][i];
-        pivot[i] += t->sh[2][i];
-        pivot[i] += t->sh[3][i];
-        pivot[i] *= 0.25;
-        axis[i] = t->r[i * 3];
-    }
-    trunk_turn(t, pivot, axis, cos, sin);
 }
 
 /* ---- k_place */
@@ -613,88 +578,204 @@ INLINE void place_trunk(const Place *P, Py_ssize_t c, Trunk *t, double g[4][3], 
     }
 }
 
-/* Adaptation._place from the ground on for character c (t, g from place_trunk, the girdles'
- * ground followed): the root over the hind girdle's ground, the trunk rolled with it (base
- * and the ground under the girdles into gd) */
-INLINE void place_roll(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
-                       double gd[4])
+/* A block's trunks component by component (each row a loop over the block's characters:
+ * vector instructions): their roots, frames (r[i*3+k], column k an axis) and girdle joints,
+ * and the rest girdles g */
+typedef struct {
+    double root[3][PLACE_BLOCK], r[9][PLACE_BLOCK], sh[4][3][PLACE_BLOCK];
+    double g[4][3][PLACE_BLOCK];
+} Trunks;
+
+/* the girdles on the body over the block: body · rest girdles g + root (girdle_at's
+ * arithmetic) */
+INLINE void trunks_girdles(int n, Trunks *T)
 {
-    const Py_ssize_t C = P->C;
     for (int leg = 0; leg < 4; leg++)
-        gd[leg] = AT3(P->gnd, 0, leg, 4, c, C);
-    double b = gd[2] + gd[3];
-    b *= 0.5;
-    P->base[c] = b;
-    t->root[1] = b + P->height[c] * P->size[c];
-    for (int leg = 0; leg < 4; leg++)
-        t->sh[leg][1] += t->root[1];
-    const double wd[2] = {AT2(P->width, 0, c, C), AT2(P->width, 1, c, C)};
-    trunk_roll(t, gd, wd);
-    trunk_girdles(t, g);
+        for (int i = 0; i < 3; i++)
+            for (int c = 0; c < n; c++) {
+                double o = T->r[i * 3][c] * T->g[leg][0][c]
+                    + T->r[i * 3 + 1][c] * T->g[leg][1][c] + T->r[i * 3 + 2][c] * T->g[leg][2][c];
+                T->sh[leg][i][c] = o + T->root[i][c];
+            }
 }
 
-/* then the fore girdle to its ground by a pitch about the hind one: the legs' frame */
-INLINE void place_pitch(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
-                        const double gd[4])
+/* trunk_turn over the block, for the characters `on` (1.0; the others keep theirs) */
+INLINE void trunks_turn(int n, Trunks *T, const double pivot[3][PLACE_BLOCK],
+                        const double axis[3][PLACE_BLOCK], const double *cos, const double *sin,
+                        const double *on)
+{
+    for (int c = 0; c < n; c++) {
+        const double ax[3] = {axis[0][c], axis[1][c], axis[2][c]};
+        double offset[3];
+        for (int i = 0; i < 3; i++)
+            offset[i] = T->root[i][c] - pivot[i][c];
+        turn(offset, ax, cos[c], sin[c]);
+        for (int i = 0; i < 3; i++)
+            T->root[i][c] = on[c] != 0.0 ? pivot[i][c] + offset[i] : T->root[i][c];
+        for (int k = 0; k < 3; k++) {
+            double column[3] = {T->r[k][c], T->r[3 + k][c], T->r[6 + k][c]};
+            turn(column, ax, cos[c], sin[c]);
+            for (int i = 0; i < 3; i++)
+                T->r[i * 3 + k][c] = on[c] != 0.0 ? column[i] : T->r[i * 3 + k][c];
+        }
+    }
+}
+
+/* trunk_lower over the block (fore and hind drops, rows of n), for the characters `on` */
+INLINE void trunks_lower(int n, Trunks *T, const double *fore_drop, const double *hind_drop,
+                         const double *on)
+{
+    double hind[3][PLACE_BLOCK], axis[3][PLACE_BLOCK], cos[PLACE_BLOCK], sin[PLACE_BLOCK];
+    for (int c = 0; c < n; c++) {
+        double fore[3], trunk[3];
+        for (int i = 0; i < 3; i++) {
+            hind[i][c] = T->sh[2][i][c] + T->sh[3][i][c];
+            hind[i][c] *= 0.5;
+            fore[i] = T->sh[0][i][c] + T->sh[1][i][c];
+            fore[i] *= 0.5;
+        }
+        hind[1][c] -= hind_drop[c];
+        for (int i = 0; i < 3; i++)
+            trunk[i] = fore[i] - hind[i][c];
+        double length = sqrt(inner3(trunk, trunk));
+        double s = fore_drop[c] - hind_drop[c];
+        s /= np_maximum(length, 1e-12);
+        s = -clip(s, -0.5, 0.5);
+        sin[c] = s;
+        cos[c] = sqrt(1.0 - s * s);
+        for (int i = 0; i < 3; i++)
+            axis[i][c] = T->r[i * 3 + 2][c]; /* the body's right: a positive turn lifts the nose */
+        T->root[1][c] = on[c] != 0.0 ? T->root[1][c] - hind_drop[c] : T->root[1][c];
+    }
+    trunks_turn(n, T, (const double(*)[PLACE_BLOCK])hind, (const double(*)[PLACE_BLOCK])axis,
+                cos, sin, on);
+}
+
+/* Adaptation._place from the ground on for characters c0 .. c0 + n (T from place_trunk, the
+ * girdles' ground followed): the root over the hind girdle's ground, the trunk rolled with it
+ * (Ground._roll_rigidly; a level one is left as it is, as numpy's identity turn leaves every
+ * value but a zero's sign), base and the ground under the girdles into gd */
+INLINE void place_rolls(const Place *P, Py_ssize_t c0, int n, Trunks *T,
+                        double gd[4][PLACE_BLOCK])
 {
     const Py_ssize_t C = P->C;
-    double rise = gd[0] + gd[1];
-    rise *= 0.5;
-    rise -= P->base[c];
-    if (rise != 0.0) { /* (level: numpy's identity turn keeps every value) */
-        trunk_lower(t, -rise, 0.0);
-        trunk_girdles(t, g);
+    double pivot[3][PLACE_BLOCK], axis[3][PLACE_BLOCK], cos[PLACE_BLOCK], sin[PLACE_BLOCK];
+    double on[PLACE_BLOCK];
+    for (int c = 0; c < n; c++) {
+        for (int leg = 0; leg < 4; leg++)
+            gd[leg][c] = AT3(P->gnd, 0, leg, 4, c0 + c, C);
+        double b = gd[2][c] + gd[3][c];
+        b *= 0.5;
+        P->base[c0 + c] = b;
+        T->root[1][c] = b + P->height[c0 + c] * P->size[c0 + c];
+        for (int leg = 0; leg < 4; leg++)
+            T->sh[leg][1][c] += T->root[1][c];
+        double s = gd[0][c] - gd[1][c];
+        s /= AT2(P->width, 0, c0 + c, C);
+        double side = gd[2][c] - gd[3][c];
+        side /= AT2(P->width, 1, c0 + c, C);
+        s += side;
+        s *= 0.5;
+        s = clip(s, -MAX_ROLL_SIN, MAX_ROLL_SIN);
+        on[c] = s != 0.0 ? 1.0 : 0.0;
+        sin[c] = s;
+        cos[c] = sqrt(1.0 - s * s);
+        for (int i = 0; i < 3; i++) {
+            double q = T->sh[0][i][c] + T->sh[1][i][c];
+            q += T->sh[2][i][c];
+            q += T->sh[3][i][c];
+            pivot[i][c] = q * 0.25;
+            axis[i][c] = T->r[i * 3][c];
+        }
     }
-    for (int i = 0; i < 3; i++)
-        for (int k = 0; k < 3; k++)
-            AT3(P->leg_frame, i, k, 3, c, C) = t->r[i * 3 + k];
+    trunks_turn(n, T, (const double(*)[PLACE_BLOCK])pivot, (const double(*)[PLACE_BLOCK])axis,
+                cos, sin, on);
+    trunks_girdles(n, T);
+}
+
+/* then the fore girdle to its ground by a pitch about the hind one (a level trunk left as it
+ * is): the legs' frame */
+INLINE void place_pitches(const Place *P, Py_ssize_t c0, int n, Trunks *T,
+                          const double gd[4][PLACE_BLOCK])
+{
+    const Py_ssize_t C = P->C;
+    double fore[PLACE_BLOCK], zero[PLACE_BLOCK], on[PLACE_BLOCK];
+    for (int c = 0; c < n; c++) {
+        double rise = gd[0][c] + gd[1][c];
+        rise *= 0.5;
+        rise -= P->base[c0 + c];
+        on[c] = rise != 0.0 ? 1.0 : 0.0;
+        fore[c] = -rise;
+        zero[c] = 0.0;
+    }
+    trunks_lower(n, T, fore, zero, on);
+    trunks_girdles(n, T); /* (unturned: the same girdles again) */
+    for (int i = 0; i < 9; i++)
+        for (int c = 0; c < n; c++)
+            P->leg_frame[(Py_ssize_t)i * C + c0 + c] = T->r[i][c];
 }
 
 /* then the girdles down to the body's stance levels: the outputs */
-INLINE void place_stance(const Place *P, Py_ssize_t c, Trunk *t, const double g[4][3],
-                         const double gd[4])
+INLINE void place_stances(const Place *P, Py_ssize_t c0, int n, Trunks *T,
+                          const double gd[4][PLACE_BLOCK])
 {
     const Py_ssize_t C = P->C;
-    trunk_lower(t, AT2(P->level, 0, c, C), AT2(P->level, 1, c, C));
-    trunk_girdles(t, g);
-    for (int i = 0; i < 3; i++) {
-        AT2(P->root, i, c, C) = t->root[i];
-        for (int k = 0; k < 3; k++)
-            AT3(P->body, i, k, 3, c, C) = t->r[i * 3 + k];
-    }
+    double on[PLACE_BLOCK];
+    for (int c = 0; c < n; c++)
+        on[c] = 1.0;
+    trunks_lower(n, T, P->level + c0, P->level + C + c0, on);
+    trunks_girdles(n, T);
+    for (int i = 0; i < 3; i++)
+        for (int c = 0; c < n; c++)
+            AT2(P->root, i, c0 + c, C) = T->root[i][c];
+    for (int i = 0; i < 9; i++)
+        for (int c = 0; c < n; c++)
+            P->body[(Py_ssize_t)i * C + c0 + c] = T->r[i][c];
     for (int leg = 0; leg < 4; leg++) {
-        leg_put(P->shoulder, leg, c, C, t->sh[leg]);
-        AT2(P->stance_ground, leg, c, C) = gd[leg] + AT2(P->level, 2 + leg, c, C);
+        for (int i = 0; i < 3; i++)
+            for (int c = 0; c < n; c++)
+                LEG(P->shoulder, i, leg, c0 + c, C) = T->sh[leg][i][c];
+        for (int c = 0; c < n; c++)
+            AT2(P->stance_ground, leg, c0 + c, C) =
+                gd[leg][c] + AT2(P->level, 2 + leg, c0 + c, C);
     }
 }
 
 /* Every character, a block at a time, in passes over the block (each pass's characters are
  * independent: their chains of roots, divisions and lookups overlap, where one character's
  * whole place is one long chain): the trunks, the terrain under their girdles, the grounds
- * followed, the roll, the pitch, the stance. */
-INLINE void place_all(const Place *P, const Terrain *T, double dt)
+ * followed; then the roll, the pitch and the stance, each step a loop over the block's
+ * trunks (vector instructions) */
+INLINE void place_all(const Place *P, const Terrain *Tr, double dt)
 {
     for (Py_ssize_t c0 = 0; c0 < P->C; c0 += PLACE_BLOCK) {
         const Py_ssize_t c1 = c0 + PLACE_BLOCK < P->C ? c0 + PLACE_BLOCK : P->C;
-        Trunk t[PLACE_BLOCK];
-        double g[PLACE_BLOCK][4][3], mv[PLACE_BLOCK][2], h[PLACE_BLOCK][4][3];
-        double f[PLACE_BLOCK][2], gd[PLACE_BLOCK][4];
+        const int n = (int)(c1 - c0);
+        Trunks T;
+        double mv[PLACE_BLOCK][2], h[PLACE_BLOCK][4][3], f[PLACE_BLOCK][2];
+        double gd[4][PLACE_BLOCK];
         double x[PLACE_BLOCK][4][3], z[PLACE_BLOCK][4][3]; /* the points under the girdles */
-        for (Py_ssize_t c = c0; c < c1; c++)
-            place_trunk(P, c, &t[c - c0], g[c - c0], mv[c - c0]);
-        for (Py_ssize_t c = c0; c < c1; c++)
-            girdle_points(t[c - c0].r, t[c - c0].sh, P->window, P->hd, c, P->C, f[c - c0],
-                          x[c - c0], z[c - c0]);
-        terrain_n(T, (int)(c1 - c0) * 12, &x[0][0][0], &z[0][0][0], &h[0][0][0]);
-        for (Py_ssize_t c = c0; c < c1; c++)
-            follow_grounds(h[c - c0], f[c - c0], P->window, P->gnd, P->gnd_v, c, P->C, dt,
-                           mv[c - c0]);
-        for (Py_ssize_t c = c0; c < c1; c++)
-            place_roll(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
-        for (Py_ssize_t c = c0; c < c1; c++)
-            place_pitch(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
-        for (Py_ssize_t c = c0; c < c1; c++)
-            place_stance(P, c, &t[c - c0], g[c - c0], gd[c - c0]);
+        for (int c = 0; c < n; c++) {
+            Trunk t;
+            double g[4][3];
+            place_trunk(P, c0 + c, &t, g, mv[c]);
+            girdle_points(t.r, t.sh, P->window, P->hd, c0 + c, P->C, f[c], x[c], z[c]);
+            for (int i = 0; i < 3; i++) {
+                T.root[i][c] = t.root[i];
+                for (int leg = 0; leg < 4; leg++) {
+                    T.sh[leg][i][c] = t.sh[leg][i];
+                    T.g[leg][i][c] = g[leg][i];
+                }
+            }
+            for (int i = 0; i < 9; i++)
+                T.r[i][c] = t.r[i];
+        }
+        terrain_n(Tr, n * 12, &x[0][0][0], &z[0][0][0], &h[0][0][0]);
+        for (int c = 0; c < n; c++)
+            follow_grounds(h[c], f[c], P->window, P->gnd, P->gnd_v, c0 + c, P->C, dt, mv[c]);
+        place_rolls(P, c0, n, &T, gd);
+        place_pitches(P, c0, n, &T, (const double(*)[PLACE_BLOCK])gd);
+        place_stances(P, c0, n, &T, (const double(*)[PLACE_BLOCK])gd);
     }
 }
 
@@ -1104,15 +1185,20 @@ INLINE void leg_joints(const Joints *J, int leg, Py_ssize_t c0, int n, double *e
     two_sphere_n(n, sh, wr, SEGMENT(0), SEGMENT(1), pe, el, met);
     two_sphere_n(n, wr, ex, SEGMENT(2), SEGMENT(3), pp, ph, unused);
 #undef SEGMENT
-    for (int c = 0; c < n; c++) {
-        const int rigid_leg = AT2(J->rigid, leg, c0 + c, C);
-        for (int i = 0; i < 3; i++) {
-            LEG(elbow, i, leg, c0 + c, C) = el[i][c];
-            LEG(phalanx, i, leg, c0 + c, C) = rigid_leg ? ex[i][c] : ph[i][c];
-        }
-        char *cl = &AT2(clamped, leg, c0 + c, C);
-        *cl = (char)((*cl || met[c] != 0.0) && AT2(J->planted, leg, c0 + c, C));
+    /* (component by component, and the flags without branches: vector loops) */
+    const char *rigid = J->rigid + (Py_ssize_t)leg * C + c0;
+    const char *planted = J->planted + (Py_ssize_t)leg * C + c0;
+    char *cl = clamped + (Py_ssize_t)leg * C + c0;
+    for (int i = 0; i < 3; i++) {
+        double *restrict e = elbow + ((Py_ssize_t)i * 4 + leg) * C + c0;
+        double *restrict p = phalanx + ((Py_ssize_t)i * 4 + leg) * C + c0;
+        for (int c = 0; c < n; c++)
+            e[c] = el[i][c];
+        for (int c = 0; c < n; c++)
+            p[c] = rigid[c] ? ex[i][c] : ph[i][c];
     }
+    for (int c = 0; c < n; c++)
+        cl[c] = (char)(((cl[c] != 0) | (met[c] != 0.0)) & (planted[c] != 0));
 }
 
 /* What legs_after's reach pass reads and writes (the crowd's arrays). */
