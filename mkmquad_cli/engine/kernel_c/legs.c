@@ -161,35 +161,32 @@ INLINE void two_sphere_n(int n, const double *const top[3], const double *const 
     }
 }
 
-/* Adaptation._stance_foot for one foot (wrist → tip) of a character of foot pattern
- * `pattern` (0 keeps the motion's: numpy's early return when no character has a pattern
- * gives the same bits as its masks for one that has none) */
-INLINE void stance_foot(int64_t pattern, double raised_min, const double foot[3], double out[3])
+/* Adaptation._stance_foot for n feet (wrist → tip) at once, each step a loop over them (vector
+ * instructions): every pattern's posture computed and the character's chosen (kind: 0 the
+ * motion's, as pattern 0 keeps it: numpy's early return when no character has a pattern
+ * gives the same bits as its masks for one that has none; 1 pattern 1; 2 patterns 2 and up):
+ * the same operations for the chosen one, so the same bits */
+INLINE void stance_feet(int n, const double foot[3][BLOCK], const double *raised_min,
+                        const double *kind, double *const out[3])
 {
-    for (int i = 0; i < 3; i++)
-        out[i] = foot[i];
-    if (pattern == 0)
-        return;
-    double length = sqrt(inner3(foot, foot));
-    double flat[3] = {foot[0], 0.0, foot[2]}, direction[3];
-    double horizontal = sqrt(inner3(flat, flat));
-    if (!(horizontal > 0.0)) /* no horizontal extent */
-        horizontal = 1.0;
-    for (int i = 0; i < 3; i++)
-        direction[i] = flat[i] / horizontal;
-    double least = np_minimum(raised_min, length * 0.95);
-    double rise = np_maximum(-foot[1], least); /* the wrist above the tip */
-    double reach = length * length;
-    reach -= rise * rise;
-    reach = sqrt(np_maximum(reach, 0.0));
-    if (pattern >= 2) {
-        out[0] = direction[0] * reach;
-        out[1] = -rise;
-        out[2] = direction[2] * reach;
+    for (int c = 0; c < n; c++) {
+        const double f0 = foot[0][c], f1 = foot[1][c], f2 = foot[2][c];
+        double length = f0 * f0 + f1 * f1 + f2 * f2;
+        length = sqrt(length);
+        double horizontal = f0 * f0 + 0.0 * 0.0 + f2 * f2;
+        horizontal = sqrt(horizontal);
+        horizontal = horizontal > 0.0 ? horizontal : 1.0; /* no horizontal extent */
+        const double d0 = f0 / horizontal, d1 = 0.0 / horizontal, d2 = f2 / horizontal;
+        double least = np_minimum(raised_min[c], length * 0.95);
+        double rise = np_maximum(-f1, least); /* the wrist above the tip */
+        double reach = length * length;
+        reach -= rise * rise;
+        reach = sqrt(np_maximum(reach, 0.0));
+        const double k = kind[c];
+        out[0][c] = k == 2.0 ? d0 * reach : (k == 1.0 ? d0 * length : f0);
+        out[1][c] = k == 2.0 ? -rise : (k == 1.0 ? d1 * length : f1);
+        out[2][c] = k == 2.0 ? d2 * reach : (k == 1.0 ? d2 * length : f2);
     }
-    if (pattern == 1)
-        for (int i = 0; i < 3; i++)
-            out[i] = direction[i] * length;
 }
 
 /* adaptation._turn: v turned in place about the unit axis by the angle of (cos, sin) */
@@ -974,9 +971,10 @@ INLINE void leg_feet(const Wrists *F, int leg, Py_ssize_t c0, int n, double *wri
     double wrists[3][BLOCK], unused[BLOCK];
     two_sphere_n(n, top, tip, foot + (Py_ssize_t)leg * C + c0,
                  foot + ((Py_ssize_t)4 + leg) * C + c0, plane, wrists, unused);
+    double ft[3][BLOCK], raised[BLOCK], kind[BLOCK];
     for (int k = 0; k < n; k++) {
         const Py_ssize_t c = c0 + k;
-        double w[3], t[3], d[3], pw[3], ft[3], sf[3];
+        double w[3], t[3], d[3], pw[3];
         for (int i = 0; i < 3; i++) {
             w[i] = wrists[i][k];
             t[i] = top[i][k];
@@ -987,9 +985,10 @@ INLINE void leg_feet(const Wrists *F, int leg, Py_ssize_t c0, int n, double *wri
             blended_wrist(t, d, pw, w);
         leg_put(wrist, leg, c, C, w);
         for (int i = 0; i < 3; i++)
-            ft[i] = tip[i][k] - w[i];
-        stance_foot(F->pattern[c], AT2(F->raised_min, leg, c, C), ft, sf);
-        leg_put(foot, leg, c, C, sf);
+            ft[i][k] = tip[i][k] - w[i];
+        raised[k] = AT2(F->raised_min, leg, c, C);
+        const int64_t pattern = F->pattern[c];
+        kind[k] = pattern >= 2 ? 2.0 : (pattern == 1 ? 1.0 : 0.0);
         /* the time to the foot's next touchdown, at the rate of the motion it counts in
          * (motion and rate: adaptation._swing_clock's), no less than SWING_RATE_FLOOR of that
          * motion's own (adaptation.py) */
@@ -998,6 +997,10 @@ INLINE void leg_feet(const Wrists *F, int leg, Py_ssize_t c0, int n, double *wri
         double rate_c = np_maximum(F->fps[m] * np_maximum(F->rate[c], 0.25), 1e-9);
         AT2(swing_s, leg, c, C) = AT2(F->to_touchdown, leg, c, C) / rate_c;
     }
+    double *out[3];
+    for (int i = 0; i < 3; i++)
+        out[i] = foot + ((Py_ssize_t)i * 4 + leg) * C + c0;
+    stance_feet(n, (const double(*)[BLOCK])ft, raised, kind, out);
 }
 
 /* legs_before((leg frame, shoulder, leg_scalars, leg_direction, plane_leg, to_touchdown, rigid,
