@@ -106,6 +106,11 @@ SKIM_CONTACTS = 1.2
 #: start's ground-plane speed over this (leg lengths per second): a foot that arrives still has
 #: no glide to wait for (held up, it hovered for 0.1 s).
 LAND_GLIDE_LEGLEN_S = 1.0
+#: A motion's foot is down (for a planned swing to land by plan) where it is supported and its
+#: tip moves slower than this over the ground (leg lengths per second): a blend's flag may be on
+#: while its tip still swings (3 m/s), and a horse's hind hoof stopped 0.23 m short of the
+#: motion's footfall, stepped again and read as a short stance.
+STILL_LEGLEN_S = 1.0
 
 #: (LANDED_BEYOND²)
 _LANDED2 = LANDED_BEYOND * LANDED_BEYOND
@@ -115,7 +120,8 @@ _STEP2 = (STEP_LEGLEN / LEAVE_LEGLEN) ** 2
 CONSTANTS = {"RISE": RISE, "LAND_AT": LAND_AT, "ASK_AFTER": ASK_AFTER, "STEP2": _STEP2,
              "LIFT_CONTACTS": LIFT_CONTACTS, "SKIM_SPEED": SKIM_LEGLEN_S / CONTACT_LEGLEN,
              "SKIM_CONTACTS": SKIM_CONTACTS, "GLIDE_SPEED": LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN,
-             "STRETCH_AHEAD": STRETCH_AHEAD_S, "LANDED2": _LANDED2}
+             "STRETCH_AHEAD": STRETCH_AHEAD_S, "LANDED2": _LANDED2,
+             "STILL_SPEED": STILL_LEGLEN_S / CONTACT_LEGLEN}
 
 
 @dataclass(eq=False)
@@ -513,9 +519,7 @@ class FootContacts:
         # else it swings on to the motion's footfall (landing from LAND_AT, a horse's hind
         # hoof in a trot -> gallop change came down 0.55 m short of it and stepped again).
         # late = s ≥ LAND_AT & (down | swing_s > (1 − s) / max(rate, 1e-9) + land_max)
-        # ("down": supported, its tip still, under LAND_GLIDE_LEGLEN_S over the ground: a blend's
-        # flag may be on while its tip still swings, 3 m/s, and a horse's hind hoof stopped
-        # 0.23 m short of the motion's footfall, stepped again and read as a short stance)
+        # (down: supported, its tip under STILL_LEGLEN_S over the ground)
         late = np.greater_equal(s, LAND_AT, out=ws("late", shape, bool))
         after = np.subtract(1.0, s, out=ws("plan_left", shape))
         after /= np.maximum(self.rate, 1e-9, out=ws("plan_rate", shape))
@@ -523,7 +527,7 @@ class FootContacts:
         later = np.greater(job.swing_s, after, out=ws("motion_later", shape, bool))
         still = np.multiply(tip_v[0], tip_v[0], out=ws("tip_v2", shape))
         still += np.multiply(tip_v[2], tip_v[2], out=ws("tip_vz2", shape))
-        lim = np.multiply(self.contact, LAND_GLIDE_LEGLEN_S / CONTACT_LEGLEN, out=ws("lim", shape))
+        lim = np.multiply(self.contact, STILL_LEGLEN_S / CONTACT_LEGLEN, out=ws("lim", shape))
         lim *= dt
         lim *= lim
         down = np.less_equal(still, lim, out=ws("down", shape, bool))

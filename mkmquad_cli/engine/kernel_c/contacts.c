@@ -40,7 +40,7 @@ typedef struct {
     /* per foot: the contacts' times, the body's own (FootContacts.set_leg_metres) */
     const double *min_stance, *min_swing, *land_min, *land_max, *step_ahead;
     double rise, land_at, ask_after, step2, lift, skim_speed, skim_height, glide_speed;
-    double stretch_ahead, landed2; /* STRETCH_AHEAD_S, LANDED_BEYOND² */
+    double stretch_ahead, landed2, still_speed; /* STRETCH_AHEAD_S, LANDED_BEYOND², STILL_LEGLEN_S / CONTACT_LEGLEN */
     Terrain T;
 } Feet;
 
@@ -408,7 +408,7 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
     const double after = (1.0 - s) / np_maximum(f->rate[k], 1e-9) + f->land_max[k];
     double still = tip_v[0] * tip_v[0];
     still += tip_v[2] * tip_v[2];
-    double lim = contact * f->glide_speed;
+    double lim = contact * f->still_speed;
     lim *= f->dt;
     lim *= lim;
     const int down = stance && still <= lim; /* supported, its tip still */
@@ -515,6 +515,7 @@ static const Constant CONSTANTS[] = {
     CONSTANT("LIFT_CONTACTS", lift), CONSTANT("SKIM_SPEED", skim_speed),
     CONSTANT("SKIM_CONTACTS", skim_height), CONSTANT("GLIDE_SPEED", glide_speed),
     CONSTANT("STRETCH_AHEAD", stretch_ahead), CONSTANT("LANDED2", landed2),
+    CONSTANT("STILL_SPEED", still_speed),
 };
 #undef CONSTANT
 #define N_CONSTANTS ((Py_ssize_t)(sizeof CONSTANTS / sizeof CONSTANTS[0]))
