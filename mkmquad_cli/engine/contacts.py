@@ -33,6 +33,7 @@ layer decides where the tip really is, for a crowd at once (arrays (…, 4, C)):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -206,6 +207,17 @@ class ContactsJob:
         return feet.planted
 
 
+class Tips(NamedTuple):
+    """The motion's tips this frame, as the contacts' decisions read them (4, C each): their
+    height over the ground their stance stands on, their move since the last frame (3, 4, C;
+    metres per frame), whether they are still and whether they touch (`FootContacts._tips`)."""
+
+    clear_m: np.ndarray
+    v: np.ndarray
+    still: np.ndarray
+    touching: np.ndarray
+
+
 class FootContacts:
     """Per-foot state of a crowd (4, C): planted, footprint, swing progress and landing."""
 
@@ -229,6 +241,7 @@ class FootContacts:
         self.prev_stance = np.zeros(shape, bool)
         self.down_s = np.zeros(shape)  # time since touchdown
         self.prev_tip = np.zeros((3,) + shape)  # the motion's tips at the last frame
+        self.prev_speed = np.zeros(shape)  # their ground-plane speed then (metres per frame)
         self.accel = ACCEL_LEGLEN * np.asarray(legs, float)
         self.planned = np.zeros(shape, bool)  # the swing under way is a planned one
         self.offset = np.zeros((3,) + shape)  # a following swing's start: footprint − tip
@@ -253,7 +266,7 @@ class FootContacts:
     #: The state arrays (kernel_c/contacts.c reads them by these names).
     _STATE = ("planted", "footprint", "progress", "rate", "clear", "contact", "clear_planned",
               "leave2", "stretch2", "full2", "landing", "land_from", "land_v", "land_u", "land_rate",
-              "prev_stance", "down_s", "prev_tip", "accel", "planned", "offset", "prev",
+              "prev_stance", "down_s", "prev_tip", "prev_speed", "accel", "planned", "offset", "prev",
               "prev_h", "stepped", "reach2", "min_stance", "min_swing", "land_min", "land_max",
               "step_ahead")
 
@@ -329,9 +342,10 @@ class FootContacts:
         clear_m = np.subtract(ext[1], job.base, out=ws("clear_m", shape))
         tip_v = np.subtract(ext, self.prev_tip, out=ws("tip_v", ext.shape))  # × dt
         self.prev_tip[...] = ext
+        tips = self._tips(ws, clear_m, tip_v, job.dt)
         self._lift_off(ws, job, clear_m, tip_v, warm)
-        height, ground, touch_h = self._move_swings(ws, job, clear_m, tip_v, warm)
-        self._touch_down(ws, job, clear_m, tip_v, height, ground, touch_h, warm)
+        height, ground, touch_h = self._move_swings(ws, job, tips, warm)
+        self._touch_down(ws, job, tips, height, ground, touch_h, warm)
         self.tip_ground = ground  # the terrain under every tip, for the caller
         self.prev[...] = ext
         self.prev_h[...] = height
@@ -446,11 +460,12 @@ class FootContacts:
             np.subtract(tip_v[1], clear_m, out=gap[1])  # height over the terrain: from 0
             np.copyto(self.offset, gap, where=lifting)
 
-    def _move_swings(self, ws, job, clear_m, tip_v, warm):
+    def _move_swings(self, ws, job, tips: Tips, warm):
         """The swinging feet's tips this step (a landing the motion no longer asks for given up;
         swings on the plan advanced, landings landing): their heights over the terrain, the
         terrain under them and the heights a touchdown is judged on."""
         ext, stance, dt, shape = job.ext, job.stance, job.dt, job.stance.shape
+        clear_m, tip_v = tips.clear_m, tips.v
         # A landing begun because the motion put the foot down (a following swing's, or a
         # step's that was over) is given up when the motion lifts the foot again: the foot
         # follows the motion's swing from where it is (landing on, it touched down behind the
@@ -478,7 +493,7 @@ class FootContacts:
         height.fill(0.0)
         ground = ws("tip_ground", shape)  # and the terrain under it
         if warm or count(swinging):
-            out = self._swing(ws, ext, s, job.terrain, job.base, height, ground)
+            out = self._swing(ws, ext, s, job, height, ground)
             touch_h = ws("touch_h", shape)  # the height a touchdown is judged on
             touch_h[...] = height
             self._skim(ws.sub("skim"), dt, out, s, height, ground)
@@ -489,16 +504,35 @@ class FootContacts:
             touch_h = height
         return height, ground, touch_h
 
-    def _touch_down(self, ws, job, clear_m, tip_v, height, ground, touch_h, warm) -> None:
+    def _tips(self, ws, clear_m, tip_v, dt) -> Tips:
+        """The motion's tips still (under STILL_LEGLEN_S over the ground) and those touching:
+        low (within the contact height) and still or stopping within the frame at their
+        present deceleration (2 |v| − |v_prev| under the same): a captured pace's hind tip came
+        down two frames before its flag at 4 leg lengths/s, and a foot planted there put the
+        footfall early. (Each tip's speed is kept for the next frame.)"""
+        shape = clear_m.shape
+        speed = _ground_length(tip_v[0], tip_v[2], ws("tip_speed", shape), ws("tmp", shape))
+        lim = np.multiply(self.contact, STILL_LEGLEN_S / CONTACT_LEGLEN, out=ws("lim", shape))
+        lim *= dt
+        still = np.less_equal(speed, lim, out=ws("still", shape, bool))
+        ahead = np.multiply(speed, 2.0, out=ws("speed_ahead", shape))
+        ahead -= self.prev_speed
+        touching = np.less_equal(ahead, lim, out=ws("touching", shape, bool))
+        touching |= still
+        touching &= np.less_equal(clear_m, self.contact, out=ws("low_tip", shape, bool))
+        self.prev_speed[...] = speed
+        return Tips(clear_m, tip_v, still, touching)
+
+    def _touch_down(self, ws, job, tips: Tips, height, ground, touch_h, warm) -> None:
         """The swinging feet that touch down this step (on the plan, or a landing over) or
         begin a landing; the planted feet on their footprints."""
         ext, stance, dt, shape = job.ext, job.stance, job.dt, job.stance.shape
+        clear_m, tip_v, still, touching = tips
         planted, s = self.planted, self.progress
         swinging, free = ws("swinging", shape, bool), ws("free", shape, bool)
         low = np.less_equal(touch_h, self.contact, out=ws("low", shape, bool))
         done = np.greater_equal(s, 1.0 - 1e-9, out=ws("done", shape, bool))
         # Touchdown on the plan: the swing done, the tip low, the motion down or touching.
-        touching = np.less_equal(clear_m, self.contact, out=ws("touching", shape, bool))
         touch = np.logical_or(touching, stance, out=ws("touch", shape, bool))
         touch &= done
         # ... or, in the second half of a following swing, the motion's tip and the foot both
@@ -525,13 +559,7 @@ class FootContacts:
         after /= np.maximum(self.rate, 1e-9, out=ws("plan_rate", shape))
         after += self.land_max
         later = np.greater(job.swing_s, after, out=ws("motion_later", shape, bool))
-        still = np.multiply(tip_v[0], tip_v[0], out=ws("tip_v2", shape))
-        still += np.multiply(tip_v[2], tip_v[2], out=ws("tip_vz2", shape))
-        lim = np.multiply(self.contact, STILL_LEGLEN_S / CONTACT_LEGLEN, out=ws("lim", shape))
-        lim *= dt
-        lim *= lim
-        down = np.less_equal(still, lim, out=ws("down", shape, bool))
-        down &= stance
+        down = np.logical_and(still, stance, out=ws("down", shape, bool))
         late &= np.logical_or(later, down, out=later)
         late &= self.planned
         late &= free
@@ -542,6 +570,16 @@ class FootContacts:
         over = np.logical_and(done, self.stepped, out=ws("step_over", shape, bool))
         over &= free
         over &= stance
+        # ... unless its motion's tip, coming down, will touch sooner than the landing's least
+        # time at its present descent: (clear_m − contact) + tip_v_y · land_min / dt > 0 lands
+        # (a captured pace's fore paw was flagged 1.7 contact heights up at 1.4 m/s down, and
+        # the landing put it down three frames after its motion's)
+        soon = np.subtract(clear_m, self.contact, out=ws("above", shape))
+        descent = np.multiply(tip_v[1], self.land_min, out=ws("descent", shape))
+        descent /= max(dt, 1e-9)
+        soon += descent
+        over &= np.greater(soon, 0.0, out=ws("not_soon", shape, bool))
+        over &= still  # (a tip flying in its blend's flagged stance: the motion brings it down)
         ask |= over
         ask &= np.logical_not(touch, out=ws("not_touch", shape, bool))
         if warm:  # nothing to land yet: the branch runs on an empty mask
@@ -591,7 +629,7 @@ class FootContacts:
         for i in (0, 2):  # where this swing starts (its lift-off's hold is about it)
             np.copyto(self.footprint[i], self.prev[i], where=resume)
 
-    def _swing(self, ws, ext, s, terrain, base, height, ground) -> np.ndarray:
+    def _swing(self, ws, ext, s, job, height, ground) -> np.ndarray:
         """The swing tips (3, 4, C), their heights over the terrain into ``height``. A
         *following* swing (the motion is not changing) is the motion's own tip plus the gap
         it had at lift-off (footprint − tip), fading out by the minimum-jerk m(s): exactly
@@ -599,7 +637,7 @@ class FootContacts:
         swing (started during a change) goes from the footprint to the motion's tip by
         m((s − RISE)/(1 − 2·RISE)): it rises before it moves and comes down vertically. Both
         keep at least CLEARANCE_LEGLEN·sin²(πs) over the terrain."""
-        shape = s.shape
+        base, shape = job.base, s.shape
         m = _min_jerk(s, ws("m", shape))
         keep = np.subtract(1.0, m, out=ws("keep", shape))
         out = ws("out", ext.shape)
@@ -657,7 +695,7 @@ class FootContacts:
             d *= g
             d += self.footprint[i]
             np.copyto(out[i], d, where=early)
-        ground[...] = terrain(out[0], out[2], ws=ws.sub("terrain"))
+        ground[...] = job.terrain(out[0], out[2], ws=ws.sub("terrain"))
         np.add(ground, h, out=out[1])
         return out
 

@@ -24,7 +24,7 @@ typedef struct {
     char *landing;
     double *land_from, *land_v, *land_u, *land_rate;
     char *prev_stance;
-    double *down_s, *prev_tip;
+    double *down_s, *prev_tip, *prev_speed;
     const double *accel;
     char *planned;
     double *offset, *prev, *prev_h;
@@ -365,6 +365,17 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         tip_v[i] = ext[i * N + k] - f->prev_tip[i * N + k];
         f->prev_tip[i * N + k] = ext[i * N + k];
     }
+    /* the motion's tip still (under STILL_LEGLEN_S over the ground), and touching: low and
+     * still or stopping within the frame at its present deceleration (_tips) */
+    const double contact = f->contact[k];
+    const double speed = sqrt(tip_v[0] * tip_v[0] + tip_v[2] * tip_v[2]);
+    double lim = contact * f->still_speed;
+    lim *= f->dt;
+    const int is_still = speed <= lim;
+    double ahead = speed * 2.0;
+    ahead -= f->prev_speed[k];
+    f->prev_speed[k] = speed;
+    const int touching = (ahead <= lim || is_still) && clear_m <= contact;
     if (!f->planted[k]) /* (in the air: no reach to compare with the first frame down) */
         f->reach2[k] = INFINITY;
     if (f->planted[k]) {
@@ -395,26 +406,24 @@ INLINE void foot_step(Feet *f, Py_ssize_t leg, Py_ssize_t c)
         land_tip(f, k, out, &height, &ground);
     for (int i = 0; i < 3; i++)
         ext[i * N + k] = out[i];
-    const double contact = f->contact[k];
     /* touchdown on the plan: the swing done, the tip low, the motion down or touching */
-    int touch = (clear_m <= contact || stance) && s >= 1.0 - 1e-9;
+    int touch = (touching || stance) && s >= 1.0 - 1e-9;
     /* ... or, in the second half of a following swing, the motion's tip touches */
-    touch |= clear_m <= contact && s >= f->ask_after && !f->planned[k];
+    touch |= touching && s >= f->ask_after && !f->planned[k];
     touch = touch && touch_h <= contact && free;
     /* the motion puts down a foot its plan cannot land now, or a planned swing is late */
     int ask = free && stance && !f->planned[k] && s >= f->ask_after && tip_v[1] <= 0.0;
     /* (a planned swing lands by plan only where its motion's foot is down or comes down more
      * than land_max after the plan's end; a step lands on the plan) */
     const double after = (1.0 - s) / np_maximum(f->rate[k], 1e-9) + f->land_max[k];
-    double still = tip_v[0] * tip_v[0];
-    still += tip_v[2] * tip_v[2];
-    double lim = contact * f->still_speed;
-    lim *= f->dt;
-    lim *= lim;
-    const int down = stance && still <= lim; /* supported, its tip still */
+    const int down = stance && is_still; /* supported, its tip still */
     ask |= s >= f->land_at && (f->swing_s[k] > after || down) && f->planned[k] && free
            && !f->stepped[k];
-    ask |= s >= 1.0 - 1e-9 && f->stepped[k] && free && stance; /* a step over, its tip high */
+    /* a step over, its tip high, unless its motion's tip will touch within the landing's
+     * least time at its present descent */
+    double soon = clear_m - contact;
+    soon += tip_v[1] * f->land_min[k] / np_maximum(f->dt, 1e-9);
+    ask |= s >= 1.0 - 1e-9 && f->stepped[k] && free && stance && soon > 0.0 && is_still;
     if (ask && !touch && f->started) /* (the first frame lands nothing: its supports touch) */
         begin_landing(f, k, height);
     touch |= f->land_u[k] >= 1.0 - 1e-9 && f->landing[k]; /* landings that are over */
@@ -458,7 +467,8 @@ static const Field FIELDS[] = {
     FIELD(full2, 'd', 'N', 0), FIELD(landing, '?', 'N', 1), FIELD(land_from, 'd', '3', 1),
     FIELD(land_v, 'd', '3', 1), FIELD(land_u, 'd', 'N', 1), FIELD(land_rate, 'd', 'N', 1),
     FIELD(prev_stance, '?', 'N', 1),
-    FIELD(down_s, 'd', 'N', 1), FIELD(prev_tip, 'd', '3', 1), FIELD(accel, 'd', 'N', 0),
+    FIELD(down_s, 'd', 'N', 1), FIELD(prev_tip, 'd', '3', 1), FIELD(prev_speed, 'd', 'N', 1),
+    FIELD(accel, 'd', 'N', 0),
     FIELD(planned, '?', 'N', 1), FIELD(offset, 'd', '3', 1), FIELD(prev, 'd', '3', 1),
     FIELD(prev_h, 'd', 'N', 1), FIELD(stepped, '?', 'N', 1), FIELD(reach2, 'd', 'N', 1),
     FIELD(min_stance, 'd', 'N', 0), FIELD(min_swing, 'd', 'N', 0), FIELD(land_min, 'd', 'N', 0),

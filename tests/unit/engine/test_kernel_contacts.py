@@ -112,7 +112,8 @@ def gait_inputs(c: int, frames: int, terrain, seed: int):
     under the roots, the changing flags and the shoulders: a gait of unit legs whose stride
     fits its stance at some characters and slides at others, supports that flicker on late in
     some swings or end late (the tip already rising), stances held above the ground the feet
-    stand on at some feet, the ground of each foot's stance a little off the root's,
+    stand on at some feet, stances with no flag at all now and then at some characters, the
+    ground of each foot's stance a little off the root's,
     shoulders low enough that some legs stretch, and motions that change."""
     rng = np.random.default_rng(seed)
     freq = rng.uniform(0.8, 2.0, c)  # strides per second
@@ -137,6 +138,11 @@ def gait_inputs(c: int, frames: int, terrain, seed: int):
         flicker = (~stance & ((phi - duty) / (1 - duty) > 0.55) & (rng.random((4, c)) < 0.15)
                    & (np.arange(c) % 3 == 0))
         stance = stance | flicker | ((phi >= duty) & (phi < duty + late))
+        # a stance with no flag at all now and then, at some characters (a tip down and still
+        # plants the foot; with no flag, a shuffling tip's foot lifts as it goes far)
+        stride_no = np.floor(t * freq + offset).astype(int)
+        unflagged = ((stride_no * 7 + np.arange(4)[:, None]) % 5 == 0) & (np.arange(c) % 6 == 5)
+        stance &= ~unflagged
         saw = np.where(phi < duty, 0.5 - phi / duty, -0.5 + (phi - duty) / (1 - duty))
         root_x = x0 + speed * t
         ext = np.empty((3, 4, c))
