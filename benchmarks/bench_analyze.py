@@ -37,7 +37,7 @@ SAMPLE = ROOT / "sample_data" / "dog_D1_009_pace_trot.bvh"
 
 BARE = "import numpy, pandas, matplotlib.pyplot"
 NO_PANDAS = "import numpy, matplotlib.pyplot"
-IMPORTS = ("import mkmquad_cli.cli.app, matplotlib.pyplot, mkmquad_cli.pipelines.analyze, "
+IMPORTS = ("import mkmquad_cli.cli.app, mkmquad_cli.pipelines.analyze, "
            "mkmquad_cli.pipelines.report, mkmquad_cli.pipelines.viewer, mkmquad_cli.plot")
 
 
@@ -62,8 +62,7 @@ def steps(out: Path) -> tuple[list[tuple[str, float]], list]:
     """CPU seconds of analyze's steps in this process, and the layout (size, axes' grid
     positions) of every PNG figure it drew."""
     sys.path.insert(0, str(ROOT))
-    import matplotlib.pyplot  # noqa: F401  (imports apart)
-
+    from mkmquad_cli import plot  # noqa: F401  (imports apart)
     from mkmquad_cli.detect.limb_map import find_limb_map
     from mkmquad_cli.io.tracks import TrackOptions
     from mkmquad_cli.pipelines.analyze import run_analyze

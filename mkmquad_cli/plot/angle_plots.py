@@ -7,11 +7,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.lines import Line2D
 
 from ..core.gait_types import GaitAnalysis
 from ..core.text import mpl_escape
 from ..gait.stats import circular_mean_sd, mean_sd
-from .common import plt, save_figure, styled
+from .common import save_figure, styled, subplots
 
 STYLES = ("-", "--", ":", "-.")
 JOINT_COLOURS = {"shoulder": "#1f77b4", "hip": "#1f77b4", "elbow": "#d62728",
@@ -77,7 +79,7 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
     keep = sorted(sorted(range(total), key=lambda i: -curves[i].strides)[:len(STYLES)])
     curves = [curves[i] for i in keep]
     # Left and right limbs of a girdle on one scale (compared at a glance; one y label a row).
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True, sharey="row")
+    fig, axes = subplots(2, 2, figsize=(12, 7.5), sharex=True, sharey="row")
     fig.subplots_adjust(left=0.07, right=0.98, top=0.91, bottom=0.2, hspace=0.22, wspace=0.06)
     longest = max(range(len(curves)), key=lambda i: curves[i].strides)
     seen_joints: dict[str, str] = {}
@@ -96,7 +98,7 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
             bands, colours = [], []
             for j_i, (joint, (mean, sd)) in enumerate(c.curves.get(limb, {}).items()):
                 anat = names.get(limb, {}).get(joint, joint)
-                colour = JOINT_COLOURS.get(anat, plt.get_cmap("tab10")(5 + j_i % 5))
+                colour = JOINT_COLOURS.get(anat, colormaps["tab10"](5 + j_i % 5))
                 seen_joints.setdefault(anat, colour)
                 x = np.linspace(0, 100, len(mean))
                 ax.plot(x, mean, STYLES[c_i % 4], color=colour, lw=1.3)
@@ -112,9 +114,9 @@ def joint_angle_plot(curves, path: str | Path, ga: GaitAnalysis | None = None,
         ax.set_xlim(0, 100)
     for ax in axes[-1]:
         ax.set_xlabel("% of stride (from the LH touchdown)")
-    handles = [plt.Line2D([], [], color=col, lw=2, label=mpl_escape(j))
+    handles = [Line2D([], [], color=col, lw=2, label=mpl_escape(j))
                for j, col in seen_joints.items()]
-    handles += [plt.Line2D([], [], color="k", ls=STYLES[i % 4], lw=1.2,
+    handles += [Line2D([], [], color="k", ls=STYLES[i % 4], lw=1.2,
                            label=f"bout {c.bout}: {c.gait.replace('_', ' ')} ({c.strides} strides)")
                 for i, c in enumerate(curves)]
     from matplotlib.patches import Patch

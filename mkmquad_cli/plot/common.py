@@ -16,12 +16,11 @@ out what matplotlib would make or measure without showing it (the same pixels).
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure
 
 from ..core.errors import MkmquadError
 from ..io.atomic import atomic_path
@@ -37,6 +36,25 @@ PNG_LEVEL = 3
 #: keeps its own). A title at a fixed height spares matplotlib measuring every tick label of
 #: its axes to place it (nothing sits above the axes' top edge in these figures).
 DRAW_RC = {"text.hinting": "no_hinting", "axes.titley": 1.0}
+
+
+def figure(figsize=None, dpi: float | None = None) -> Figure:
+    """A figure of its own, not pyplot's: nothing to register or close, and analyze does not
+    import pyplot (~15 ms of CPU); `save_figure` draws it on Agg (`lean.Canvas`)."""
+    return Figure(figsize=figsize, dpi=dpi)
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, **kwargs):
+    """``pyplot.subplots`` on a `figure` of ours: (figure, axes)."""
+    fig = figure(figsize)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
+def _release(fig) -> None:
+    """A figure pyplot made (a caller's) closed there; ours are only dropped."""
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:
+        pyplot.close(fig)
 
 
 def styled(fn):
@@ -55,7 +73,7 @@ def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FIGURE_SUFFIXES:
-        plt.close(fig)
+        _release(fig)
         raise MkmquadError(f"figure must end in {', '.join(FIGURE_SUFFIXES)}", path)
     try:
         lean.lean_axes(fig)
@@ -65,7 +83,7 @@ def save_figure(fig, path: str | Path, dpi: int = DPI) -> None:
             else:
                 fig.savefig(tmp, format=suffix[1:], dpi=dpi)
     finally:
-        plt.close(fig)
+        _release(fig)
 
 
 def _write_png(fig, path, dpi: int) -> None:

@@ -6,12 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
 from ..core.limbs import LIMBS
 from ..core.text import mpl_escape
 from ..detect.support import Support
-from .common import LIMB_COLOURS, plt, save_figure, styled
+from .common import LIMB_COLOURS, save_figure, styled, subplots
 
 
 def _limits(values: np.ndarray, lines: tuple[float, float], floor: float) -> tuple[float, float]:
@@ -27,8 +28,8 @@ def _limits(values: np.ndarray, lines: tuple[float, float], floor: float) -> tup
 def detector_view(support: Support, path: str | Path, title: str | None = None) -> None:
     p = support.params
     t = np.arange(support.frames) / support.fps
-    fig, axes = plt.subplots(len(LIMBS), 2, figsize=(14, 2.1 * len(LIMBS) + 0.8), sharex=True,
-                             squeeze=False)
+    fig, axes = subplots(len(LIMBS), 2, figsize=(14, 2.1 * len(LIMBS) + 0.8), sharex=True,
+                         squeeze=False)
     fig.subplots_adjust(left=0.04, right=0.99, top=0.87, bottom=0.07, hspace=0.42, wspace=0.12)
     for row, limb in enumerate(LIMBS):
         ls = support.limbs[limb]
@@ -64,8 +65,8 @@ def detector_view(support: Support, path: str | Path, title: str | None = None) 
 
     handles = [Patch(facecolor="0.5", alpha=0.3, label="support (stance), limb colour"),
                Patch(facecolor="0.6", alpha=0.4, hatch="//", label="unknown (not tracked)"),
-               plt.Line2D([], [], color="k", lw=0.8, ls="--", label="enter threshold"),
-               plt.Line2D([], [], color="k", lw=0.8, ls=":", label="exit threshold")]
+               Line2D([], [], color="k", lw=0.8, ls="--", label="enter threshold"),
+               Line2D([], [], color="k", lw=0.8, ls=":", label="exit threshold")]
     fig.legend(handles=handles, loc="upper right", ncol=4, fontsize=7, frameon=False,
                bbox_to_anchor=(0.99, 0.955))
     name = mpl_escape(title or Path(support.source).name)  # '$' would start mathtext

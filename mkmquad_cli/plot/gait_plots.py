@@ -6,10 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.lines import Line2D
 
 from ..core.gait_types import STATE_BITS, GaitAnalysis, state_name, support_states
 from .angle_plots import joint_angle_plot
-from .common import LIMB_COLOURS, pixel_positions, plt, save_figure, styled
+from .common import LIMB_COLOURS, figure, pixel_positions, save_figure, styled, subplots
 
 __all__ = ["footfall_diagram", "gait_graph", "support_strip", "joint_angle_plot",
            "STATE_COLOURS"]
@@ -62,7 +64,7 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
         t1 = t0 + window_s
     intervals = {k: [(a, b) for a, b in ivs if b / fps >= t0 and a / fps <= t1]
                  for k, ivs in intervals.items()}
-    fig, ax = plt.subplots(figsize=(14, 0.55 * len(order) + 2.0))
+    fig, ax = subplots(figsize=(14, 0.55 * len(order) + 2.0))
     fig.subplots_adjust(left=0.05, right=0.8, top=0.9, bottom=0.2)
     for row, limb in enumerate(order):
         y = len(order) - 1 - row
@@ -109,7 +111,7 @@ def footfall_diagram(intervals: dict, fps: float, path: str | Path, ga: GaitAnal
             for i, s in shown[::every]:
                 ax.text((s.start + s.end) / 2 / fps, -0.55, str(i), ha="center",
                         va="bottom", fontsize=7, color="0.25", clip_on=True)
-            handles.append(plt.Line2D([], [], color="0.55", lw=0.5, ls=(0, (2, 3)),
+            handles.append(Line2D([], [], color="0.55", lw=0.5, ls=(0, (2, 3)),
                                       label="stride bounds, stride numbers"))
     ax.set_ylim(-0.6, top + 0.4)
     pad = 0.01 * (t1 - t0)
@@ -129,7 +131,7 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
     """Hildebrand's gait graph: x = hind duty factor β (%), y = limb phase D (%), one point per
     stride numbered as in the stride table (filled: steady; open: unsteady); lines at β = 50 and
     D = 25/50/75, Cartmill et al.'s lines. Returns (stride, x, y) of each point in image pixels."""
-    fig = plt.figure(figsize=(11.5, 7))
+    fig = figure(figsize=(11.5, 7))
     ax = fig.add_axes((0.07, 0.12, 0.56, 0.77))
     beta = np.linspace(0, 100, 201)
     ax.plot(beta, beta, color="0.5", lw=0.8, ls="--", label="Cartmill optimum DSDC: D = β")
@@ -147,7 +149,7 @@ def gait_graph(ga: GaitAnalysis, path: str | Path, title: str = "") -> list[tupl
             ha="center", va="top", fontsize=7, color="0.45")
     known = [(i, s) for i, s in enumerate(ga.strides)
              if s.limb_phase is not None and s.duty_hind is not None]
-    cmap = plt.get_cmap("viridis")
+    cmap = colormaps["viridis"]
     n = max(len(ga.strides) - 1, 1)
     markers = dict(zip(GAIT_COLOURS, "osD^vP<X*>h", strict=False))
     idx = np.array([i for i, _ in known], int)
@@ -233,8 +235,8 @@ def support_strip(intervals: dict, fps: float, n_frames: int, path: str | Path,
     states = support_states(intervals, n_frames)
     counts = np.bincount(states, minlength=16)
     feet = np.array([bin(m).count("1") for m in range(16)])
-    fig, (cax, ax) = plt.subplots(2, 1, figsize=(14, 4.3), sharex=True,
-                                  gridspec_kw={"height_ratios": [0.8, 1]})
+    fig, (cax, ax) = subplots(2, 1, figsize=(14, 4.3), sharex=True,
+                              gridspec_kw={"height_ratios": [0.8, 1]})
     fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.39, hspace=0.08)
     change = np.flatnonzero(np.diff(states)) + 1
     starts = np.concatenate([[0], change]).astype(int)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..gait import locomotion
-from .common import save_figure, styled
+from .common import save_figure, styled, subplots
 
 ROLE_COLOURS = {"walk": "#a6d96a", "run": "#74add1", "fast": "#f46d43"}
 CLASS_LINES = {"ungulate": "--", "graviportal": ":"}
@@ -27,9 +27,7 @@ H_RANGE = (0.1, 5.0)
 @styled
 def model_figure(bodies: dict[str, tuple[float, str]], path: str | Path) -> None:
     """Draw the model for ``bodies`` (name -> (hip height in m, class)) into ``path``."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11.5, 5.6))
+    fig, axes = subplots(1, 2, figsize=(11.5, 5.6))
     fig.subplots_adjust(left=0.065, right=0.985, top=0.93, bottom=0.25, wspace=0.2)
     for ax, in_speed in zip(axes, (False, True), strict=True):
         _panel(ax, bodies, in_speed)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.limbs import LIMBS
-from .common import LIMB_COLOURS, plt, save_figure, styled
+from .common import LIMB_COLOURS, save_figure, styled, subplots
 
 MARKERS = {"LF": "o", "RF": "o", "LH": "s", "RH": "s"}
 #: Strides whose lengths are written beside their mark (the rest are drawn, unlabelled).
@@ -61,7 +61,7 @@ def footprint_plot(prints: dict, path_xy: np.ndarray, ga, path: str | Path,
     y_ext = float(np.ptp(every[:, 1])) if len(every) > 1 else 1.0
     # to scale: the figure as tall as the prints' spread across the travel needs
     height = float(np.clip(11.2 * (1.6 * y_ext + 0.1 * x_ext) / max(x_ext, 1e-9) + 1.8, 3.2, 9))
-    fig, ax = plt.subplots(figsize=(14, height))
+    fig, ax = subplots(figsize=(14, height))
     fig.subplots_adjust(left=0.06, right=0.78, top=1 - 0.5 / height, bottom=0.75 / height)
     unit = f" ({units})" if units else ""
     where: dict[str, dict[int, np.ndarray]] = {}

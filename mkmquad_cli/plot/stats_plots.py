@@ -9,9 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.lines import Line2D
 
 from ..core.text import mpl_escape
-from .common import plt, save_figure, styled
+from .common import save_figure, styled, subplots
 
 MARKERS = {"walk": "o", "amble": "D", "pace": "s", "trot": "^", "canter": "v",
            "transverse_gallop": "P", "rotary_gallop": "X", "half_bound": "<", "bound": ">",
@@ -39,11 +41,11 @@ def froude_figure(df, path: str | Path, body_class: str | None = None) -> dict:
     rows = df[df["froude"].notna() & (df["froude"] > 0) & df["gait"].notna()] \
         if "froude" in df.columns else df.iloc[:0]
     bc = model_class(body_class)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    fig, axes = subplots(1, 2, figsize=(12, 4.8))
     fig.subplots_adjust(left=0.07, right=0.8, top=0.88, bottom=0.12, wspace=0.28)
     who = _animal(rows) if len(rows) else rows.get("file", [])
     animals = list(dict.fromkeys(who))
-    cmap = plt.get_cmap("tab10" if len(animals) <= 10 else "turbo")
+    cmap = colormaps["tab10" if len(animals) <= 10 else "turbo"]
     colour = {a: cmap(i / max(len(animals) - 1, 1) if len(animals) > 10 else i)
               for i, a in enumerate(animals)}
     fr_all = rows["froude"].to_numpy(float) if len(rows) else np.array([0.1, 5.0])
@@ -80,13 +82,13 @@ def froude_figure(df, path: str | Path, body_class: str | None = None) -> dict:
         ax.xaxis.set_major_formatter(plain)
     axes[1].yaxis.set_major_formatter(plain)
     axes[1].yaxis.set_minor_formatter(plain)
-    handles = [plt.Line2D([], [], ls="", marker=MARKERS.get(g, "o"), color="0.4",
+    handles = [Line2D([], [], ls="", marker=MARKERS.get(g, "o"), color="0.4",
                           label=g.replace("_", " ")) for g in dict.fromkeys(rows["gait"])] \
         if len(rows) else []
-    handles += [plt.Line2D([], [], ls="", marker="o", color=colour[a],
+    handles += [Line2D([], [], ls="", marker="o", color=colour[a],
                            label=mpl_escape(a)[:40]) for a in animals[:MAX_LEGEND]]
     if len(animals) > MAX_LEGEND:
-        handles.append(plt.Line2D([], [], ls="", label=f"... {len(animals) - MAX_LEGEND} more"))
+        handles.append(Line2D([], [], ls="", label=f"... {len(animals) - MAX_LEGEND} more"))
     h1, l1 = axes[1].get_legend_handles_labels()
     fig.legend(handles=handles + h1, loc="center right", fontsize=7, frameon=False)
     fig.suptitle(f"{len(rows)} strides of {len(animals)} animal(s) against the Froude number",

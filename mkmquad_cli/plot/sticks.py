@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.collections import LineCollection
+from matplotlib.lines import Line2D
 
 from ..core.limbs import LIMBS
 from ..core.text import mpl_escape
-from .common import LIMB_COLOURS, plt, save_figure, styled
+from .common import LIMB_COLOURS, save_figure, styled, subplots
 
 
 def _side_axes(pos: np.ndarray, up=None) -> tuple[np.ndarray, np.ndarray]:
@@ -43,8 +44,8 @@ def stick_figures(bodies: list[tuple[str, np.ndarray, np.ndarray, dict]], path: 
     time (with ``fps``, else its frame) and how far the body has travelled since the first one,
     and a scale bar gives the size."""
     per_body = isinstance(frames, list)
-    fig, axes = plt.subplots(len(bodies), 1, figsize=(14, 2.4 * len(bodies) + 0.9),
-                             squeeze=False)
+    fig, axes = subplots(len(bodies), 1, figsize=(14, 2.4 * len(bodies) + 0.9),
+                         squeeze=False)
     fig.subplots_adjust(left=0.06, right=0.99, top=1 - 0.55 / (2.4 * len(bodies) + 0.9),
                         bottom=0.75 / (2.4 * len(bodies) + 0.9), hspace=0.5)
     unit = f" ({units})" if units else ""
@@ -95,10 +96,10 @@ def stick_figures(bodies: list[tuple[str, np.ndarray, np.ndarray, dict]], path: 
                       fontsize=7)
         ax.set_ylabel(f"up{unit}", fontsize=7)
         ax.tick_params(labelsize=7)
-    handles = [plt.Line2D([], [], color=LIMB_COLOURS[k], lw=1.5, label=k) for k in LIMBS]
-    handles += [plt.Line2D([], [], color="0.35", lw=1.2, label="body"),
-                plt.Line2D([], [], ls="", marker="o", ms=5, color="0.3", label="foot in support"),
-                plt.Line2D([], [], ls="", marker="o", ms=5, color="0.3", mfc="white",
+    handles = [Line2D([], [], color=LIMB_COLOURS[k], lw=1.5, label=k) for k in LIMBS]
+    handles += [Line2D([], [], color="0.35", lw=1.2, label="body"),
+                Line2D([], [], ls="", marker="o", ms=5, color="0.3", label="foot in support"),
+                Line2D([], [], ls="", marker="o", ms=5, color="0.3", mfc="white",
                            label="foot in swing")]
     fig.legend(handles=handles, loc="lower center", ncol=7, fontsize=8, frameon=False)
     fig.suptitle("Side view, poses left to right (travel removed); filled feet are in support",

@@ -118,8 +118,9 @@ def test_the_real_tables_are_pandas_bytes(tmp_path, name):
 
 
 @pytest.mark.slow
-def test_analyze_imports_no_pandas(tmp_path):
-    """The whole command in one process (no fork): its modules afterwards."""
+def test_analyze_imports_no_pandas_nor_pyplot(tmp_path):
+    """The whole command in one process (no fork): its modules afterwards. Its figures are
+    matplotlib Figures of its own (plot.common.figure): pyplot is not imported either."""
     probe = ("import json, runpy, sys\n"
              "sys.argv = ['mkmquad', 'analyze', sys.argv[1], '-o', sys.argv[2]]\n"
              "try:\n    runpy.run_module('mkmquad_cli', run_name='__main__')\n"
@@ -131,6 +132,7 @@ def test_analyze_imports_no_pandas(tmp_path):
     mods = json.loads(out.strip().splitlines()[-1])
     assert "matplotlib" in mods and "mkmquad_cli.pipelines.analyze" in mods
     assert [m for m in mods if m.split(".")[0] in ("pandas", "pyarrow")] == []
+    assert "matplotlib.pyplot" not in mods and "matplotlib.figure" in mods
     assert (tmp_path / "a" / "strides.csv").stat().st_size > 0
     assert np.loadtxt(tmp_path / "a" / "joint_angles.csv", delimiter=",", skiprows=1,
                       usecols=(4, 5, 6)).shape[1] == 3

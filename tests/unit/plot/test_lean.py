@@ -15,7 +15,7 @@ from matplotlib.ticker import AutoLocator, MaxNLocator
 from PIL import Image
 
 from mkmquad_cli.plot import common, lean
-from mkmquad_cli.plot.common import plt, save_figure
+from mkmquad_cli.plot.common import figure, save_figure, subplots
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -33,32 +33,29 @@ def _drawn_labels(axis) -> list[str]:
 
 def test_in_view_ticks_are_the_drawn_ones_with_the_same_labels():
     rng = np.random.default_rng(28)
-    fig, ax = plt.subplots()
+    fig, ax = subplots()
     left_out = 0
-    try:
-        for _ in range(400):
-            scale = 10.0 ** rng.uniform(-4, 5)
-            a = rng.uniform(-2, 2) * scale
-            b = a + abs(rng.normal()) * scale * 10 ** rng.uniform(-3, 1) + 1e-12 * scale
-            for inner in (AutoLocator(), MaxNLocator(4)):
-                ax.set_ylim(a, b)
-                ax.yaxis.set_major_locator(inner)
-                full = inner()
-                plain = _drawn_labels(ax.yaxis)
-                ax.yaxis.set_major_locator(lean.InViewLocator(inner))
-                kept = ax.yaxis.get_major_locator()()
-                left_out += len(full) - len(kept)
-                assert ((kept >= min(a, b) - 1e-6 * abs(b - a))
-                        & (kept <= max(a, b) + 1e-6 * abs(b - a))).all()
-                assert _drawn_labels(ax.yaxis) == plain, (a, b)
-        assert left_out > 400  # the ticks past the view's ends, about one at each
-    finally:
-        plt.close(fig)
+    for _ in range(400):
+        scale = 10.0 ** rng.uniform(-4, 5)
+        a = rng.uniform(-2, 2) * scale
+        b = a + abs(rng.normal()) * scale * 10 ** rng.uniform(-3, 1) + 1e-12 * scale
+        for inner in (AutoLocator(), MaxNLocator(4)):
+            ax.set_ylim(a, b)
+            ax.yaxis.set_major_locator(inner)
+            full = inner()
+            plain = _drawn_labels(ax.yaxis)
+            ax.yaxis.set_major_locator(lean.InViewLocator(inner))
+            kept = ax.yaxis.get_major_locator()()
+            left_out += len(full) - len(kept)
+            assert ((kept >= min(a, b) - 1e-6 * abs(b - a))
+                    & (kept <= max(a, b) + 1e-6 * abs(b - a))).all()
+            assert _drawn_labels(ax.yaxis) == plain, (a, b)
+    assert left_out > 400  # the ticks past the view's ends, about one at each
 
 
 def _figure():
     """Shared axes, a log axis, a colorbar, axes with and without labels, a legend."""
-    fig, axes = plt.subplots(2, 2, figsize=(7, 4.5), sharex="col")
+    fig, axes = subplots(2, 2, figsize=(7, 4.5), sharex="col")
     t = np.linspace(0, 9.3, 400)
     axes[0, 0].plot(t, np.sin(t) * 37.0, label="sine")
     axes[1, 0].plot(t, np.cos(t) * 0.012, label="cosine")
@@ -111,17 +108,14 @@ def test_font_height_metrics_are_matplotlibs_own():
     """The hook's answer is what Text._get_layout reads from the font without it."""
     from matplotlib.font_manager import FontProperties
 
-    fig = plt.figure(dpi=common.DPI)
-    try:
-        renderer = lean.Canvas(fig).get_renderer()
-        for size in (7, 8, 10):
-            ascent, descent, gap = renderer._get_font_height_metrics(FontProperties(size=size))
-            text = fig.text(0, 0, "Hg", fontsize=size)
-            plain = FigureCanvasAgg(fig).get_renderer()
-            assert not hasattr(plain, "_get_font_height_metrics")
-            box_lean = text.get_window_extent(renderer)
-            box_plain = text.get_window_extent(plain)
-            assert box_lean.bounds == pytest.approx(box_plain.bounds, abs=0)
-            assert ascent > 0 and descent > 0 and gap >= 0
-    finally:
-        plt.close(fig)
+    fig = figure(dpi=common.DPI)
+    renderer = lean.Canvas(fig).get_renderer()
+    for size in (7, 8, 10):
+        ascent, descent, gap = renderer._get_font_height_metrics(FontProperties(size=size))
+        text = fig.text(0, 0, "Hg", fontsize=size)
+        plain = FigureCanvasAgg(fig).get_renderer()
+        assert not hasattr(plain, "_get_font_height_metrics")
+        box_lean = text.get_window_extent(renderer)
+        box_plain = text.get_window_extent(plain)
+        assert box_lean.bounds == pytest.approx(box_plain.bounds, abs=0)
+        assert ascent > 0 and descent > 0 and gap >= 0
