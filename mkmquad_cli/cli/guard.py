@@ -72,16 +72,28 @@ def run_guarded(command: Callable[[], None], argv: list[str] | None = None) -> N
             _, status = os.waitpid(pid, 0)
             break
         except ChildProcessError:
-            sys.exit(3)
+            _leave(3)
         except InterruptedError:
             continue
     if os.WIFSIGNALED(status):
         sig = os.WTERMSIG(status)
         if sig in (signal.SIGINT, signal.SIGTERM):
-            sys.exit(128 + sig)
+            _leave(128 + sig)
         sys.stderr.write(crash_message(sig, argv) + "\n")
-        sys.exit(3)
-    sys.exit(os.WEXITSTATUS(status))
+        _leave(3)
+    _leave(os.WEXITSTATUS(status))
+
+
+def _leave(code: int) -> None:
+    """The waiting parent ends at once, its interpreter not torn down: it holds nothing to
+    close but its standard streams, and freeing every imported module's objects is CPU no one
+    sees (~20-40 ms after analyze's imports; the child ends the same way)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more to say there
+            pass
+    os._exit(code)
 
 
 def crash_message(sig: int, argv: list[str]) -> str:

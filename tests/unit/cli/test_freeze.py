@@ -50,3 +50,29 @@ def test_a_command_process_freezes_its_imports(fork):
     # freeze leaves every object alive then frozen (the typer and mkmquad modules: thousands)
     assert after > 1000 and after >= before
     assert (before > 1000) == fork
+
+
+LEAVE = """
+import atexit, sys
+from mkmquad_cli.cli.guard import run_guarded
+
+atexit.register(lambda: sys.stderr.write("torn down\\n"))
+
+def command():
+    sys.stdout.write("the child's output")
+    sys.stderr.write("the child's warning\\n")
+    raise SystemExit(7)
+
+run_guarded(command)
+"""
+
+
+def test_the_waiting_parent_ends_at_once_with_the_childs_status():
+    """The parent is not torn down (its atexit handlers and module teardown skipped: CPU no
+    one sees), the child's output and exit status come through whole."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("MKMQUAD_NO_FORK", None)
+    r = subprocess.run([sys.executable, "-c", LEAVE], capture_output=True, text=True, env=env)
+    assert r.returncode == 7
+    assert r.stdout == "the child's output"
+    assert r.stderr == "the child's warning\n"
