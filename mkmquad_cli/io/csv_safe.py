@@ -74,9 +74,15 @@ def _column_text(values: list, float_format: str | None) -> list[str]:
     a blank among them is a float column (each cell by ``float_format``, else its shortest
     repr: an int there reads 12.0); numbers alone, ints; anything else as text (`csv_text`),
     blank where missing."""
-    if all(type(v) is float for v in values):  # the common case, quickly (the same text)
+    # the common cases, quickly (the same text as the general rules below)
+    if all(type(v) is float for v in values):
         fmt = (lambda v: float_format % v) if float_format else float.__repr__
         return ["" if v != v else fmt(v) for v in values]
+    if all(type(v) is int for v in values):
+        return [str(v) for v in values]
+    if all(type(v) is str for v in values):
+        safe = {v: csv_text(v) for v in set(values)}  # a column of a few names, repeated
+        return [safe[v] for v in values]
     present = [v for v in values if not _missing(v)]
     if all(_is_number(v) for v in present):
         if len(present) < len(values) or any(not isinstance(v, numbers.Integral)
