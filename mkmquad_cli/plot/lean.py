@@ -4,14 +4,16 @@ matplotlib builds every tick (three lines and two texts) in Python, also the one
 of the view that its locators give and the axis then leaves out (`InViewLocator`); it measures
 the tick labels of an axis without a label to place the label (`lean_axes`); and with
 matplotlib >= 3.11 each text measured reads two tables of its font file's header for the
-font's ascent and descent (`Canvas`: once per font and size). Each changes no pixel (tested on
-analyze's figures: tests/unit/plot/test_lean.py).
+font's ascent and descent (`Canvas`: once per font and size), and each figure's renderer
+measures again the strings the figures before it measured (`Renderer`: once per process). Each
+changes no pixel (tested on analyze's figures: tests/unit/plot/test_lean.py).
 """
 
 from __future__ import annotations
 
 import functools
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.ticker import Locator, NullLocator
@@ -71,10 +73,35 @@ class InViewLocator(Locator):
 class Renderer(RendererAgg):
     """Agg's renderer, answering the hook through which matplotlib's text layout asks a
     renderer for a font's ascent, descent and line gap (its PDF and PS renderers answer it;
-    without an answer each text measured reads them from the font's tables again)."""
+    without an answer each text measured reads them from the font's tables again), and
+    measuring a plain string once per process: matplotlib caches a measure per renderer, and
+    each figure has its own ("0", "time (s)", "LF" again in the next figure)."""
 
     def _get_font_height_metrics(self, prop):
         return _height_metrics(prop.copy(), self.dpi)
+
+    def get_text_width_height_descent(self, s, prop, ismath):
+        if ismath:  # mathtext and TeX measured as Agg does
+            return super().get_text_width_height_descent(s, prop, ismath)
+        from matplotlib.font_manager import fontManager
+
+        # what Agg's measure depends on: the string, the font files (as rcParams resolve the
+        # family now), the size, the dpi, the hinting and kerning
+        key = (s, tuple(fontManager._find_fonts_by_props(prop)), prop.get_size_in_points(),
+               self.dpi, matplotlib.rcParams["text.hinting"],
+               matplotlib.rcParams["text.kerning_factor"])
+        hit = _MEASURED.get(key)
+        if hit is None:
+            if len(_MEASURED) >= MEASURED_MAX:
+                _MEASURED.clear()
+            hit = _MEASURED[key] = super().get_text_width_height_descent(s, prop, ismath)
+        return hit
+
+
+#: Plain strings measured by `Renderer` (width, height, descent in pixels), by what the
+#: measure depends on; emptied when full.
+_MEASURED: dict = {}
+MEASURED_MAX = 4096
 
 
 @functools.lru_cache(maxsize=64)

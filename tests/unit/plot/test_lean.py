@@ -119,3 +119,31 @@ def test_font_height_metrics_are_matplotlibs_own():
         box_plain = text.get_window_extent(plain)
         assert box_lean.bounds == pytest.approx(box_plain.bounds, abs=0)
         assert ascent > 0 and descent > 0 and gap >= 0
+
+
+def test_text_measures_are_aggs_own_across_figures_and_fonts():
+    """A string measured once per process gives what a plain Agg renderer measures, at other
+    sizes, dpis and hinting, and follows the font rcParams resolve now (not the one cached)."""
+    import matplotlib
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    strings = ["0", "time (s)", "LF — point LeftHand_end", "−0.06", "β < 50 %"]
+    for dpi in (72, common.DPI):
+        for hinting in ("no_hinting", "default"):
+            with matplotlib.rc_context({"text.hinting": hinting}):
+                for size in (7, 9):
+                    prop = FontProperties(size=size)
+                    for s in strings:
+                        ours = [lean.Renderer(50, 50, dpi).get_text_width_height_descent(
+                            s, prop, False) for _ in range(2)]  # measured, then cached
+                        plain = RendererAgg(50, 50, dpi).get_text_width_height_descent(
+                            s, prop, False)
+                        assert ours[0] == ours[1] == plain, (s, dpi, hinting, size)
+    prop = FontProperties(family="sans-serif", size=9)
+    wide = lean.Renderer(50, 50, 100).get_text_width_height_descent("mmmm", prop, False)
+    with matplotlib.rc_context({"font.sans-serif": ["DejaVu Sans Mono"]}):
+        mono = lean.Renderer(50, 50, 100).get_text_width_height_descent("mmmm", prop, False)
+        assert mono == RendererAgg(50, 50, 100).get_text_width_height_descent("mmmm", prop,
+                                                                               False)
+    assert mono != wide
