@@ -147,3 +147,23 @@ def test_text_measures_are_aggs_own_across_figures_and_fonts():
         assert mono == RendererAgg(50, 50, 100).get_text_width_height_descent("mmmm", prop,
                                                                                False)
     assert mono != wide
+
+
+def test_a_pyplot_figure_saved_is_closed_there_and_looks_the_same(tmp_path):
+    """save_figure takes a caller's pyplot figure too: drawn as one of ours, then closed."""
+    import matplotlib.pyplot as plt
+
+    def draw(fig):
+        ax = fig.add_subplot()
+        ax.plot([0, 1, 3], [2, 0, 1], label="a line")
+        ax.set_title("the same either way", fontsize=9)
+        ax.legend()
+
+    theirs = plt.figure(figsize=(4, 3))
+    draw(theirs)
+    save_figure(theirs, tmp_path / "pyplot.png")
+    assert not plt.fignum_exists(theirs.number)
+    ours = figure(figsize=(4, 3))
+    draw(ours)
+    save_figure(ours, tmp_path / "ours.png")
+    assert np.array_equal(_pixels(tmp_path / "pyplot.png"), _pixels(tmp_path / "ours.png"))
