@@ -27,6 +27,8 @@ base = set(sys.modules)
 if sys.argv[2] == "import":
     import mkmquad_cli.cli.app
 else:
+    import mkmquad_cli.cli.guard as guard  # the command imports it too
+    guard._leave = sys.exit  # the waiting parent raises SystemExit (not os._exit): we print
     sys.argv = ["mkmquad", *sys.argv[2:]]
     try:
         runpy.run_module("mkmquad_cli", run_name="__main__")
