@@ -15,7 +15,7 @@ from matplotlib.ticker import AutoLocator, MaxNLocator
 from PIL import Image
 
 from mkmquad_cli.plot import common, lean
-from mkmquad_cli.plot.common import plt, save_figure
+from mkmquad_cli.plot.common import figure, save_figure, subplots
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -33,32 +33,29 @@ def _drawn_labels(axis) -> list[str]:
 
 def test_in_view_ticks_are_the_drawn_ones_with_the_same_labels():
     rng = np.random.default_rng(28)
-    fig, ax = plt.subplots()
+    fig, ax = subplots()
     left_out = 0
-    try:
-        for _ in range(400):
-            scale = 10.0 ** rng.uniform(-4, 5)
-            a = rng.uniform(-2, 2) * scale
-            b = a + abs(rng.normal()) * scale * 10 ** rng.uniform(-3, 1) + 1e-12 * scale
-            for inner in (AutoLocator(), MaxNLocator(4)):
-                ax.set_ylim(a, b)
-                ax.yaxis.set_major_locator(inner)
-                full = inner()
-                plain = _drawn_labels(ax.yaxis)
-                ax.yaxis.set_major_locator(lean.InViewLocator(inner))
-                kept = ax.yaxis.get_major_locator()()
-                left_out += len(full) - len(kept)
-                assert ((kept >= min(a, b) - 1e-6 * abs(b - a))
-                        & (kept <= max(a, b) + 1e-6 * abs(b - a))).all()
-                assert _drawn_labels(ax.yaxis) == plain, (a, b)
-        assert left_out > 400  # the ticks past the view's ends, about one at each
-    finally:
-        plt.close(fig)
+    for _ in range(400):
+        scale = 10.0 ** rng.uniform(-4, 5)
+        a = rng.uniform(-2, 2) * scale
+        b = a + abs(rng.normal()) * scale * 10 ** rng.uniform(-3, 1) + 1e-12 * scale
+        for inner in (AutoLocator(), MaxNLocator(4)):
+            ax.set_ylim(a, b)
+            ax.yaxis.set_major_locator(inner)
+            full = inner()
+            plain = _drawn_labels(ax.yaxis)
+            ax.yaxis.set_major_locator(lean.InViewLocator(inner))
+            kept = ax.yaxis.get_major_locator()()
+            left_out += len(full) - len(kept)
+            assert ((kept >= min(a, b) - 1e-6 * abs(b - a))
+                    & (kept <= max(a, b) + 1e-6 * abs(b - a))).all()
+            assert _drawn_labels(ax.yaxis) == plain, (a, b)
+    assert left_out > 400  # the ticks past the view's ends, about one at each
 
 
 def _figure():
     """Shared axes, a log axis, a colorbar, axes with and without labels, a legend."""
-    fig, axes = plt.subplots(2, 2, figsize=(7, 4.5), sharex="col")
+    fig, axes = subplots(2, 2, figsize=(7, 4.5), sharex="col")
     t = np.linspace(0, 9.3, 400)
     axes[0, 0].plot(t, np.sin(t) * 37.0, label="sine")
     axes[1, 0].plot(t, np.cos(t) * 0.012, label="cosine")
@@ -111,17 +108,62 @@ def test_font_height_metrics_are_matplotlibs_own():
     """The hook's answer is what Text._get_layout reads from the font without it."""
     from matplotlib.font_manager import FontProperties
 
-    fig = plt.figure(dpi=common.DPI)
-    try:
-        renderer = lean.Canvas(fig).get_renderer()
-        for size in (7, 8, 10):
-            ascent, descent, gap = renderer._get_font_height_metrics(FontProperties(size=size))
-            text = fig.text(0, 0, "Hg", fontsize=size)
-            plain = FigureCanvasAgg(fig).get_renderer()
-            assert not hasattr(plain, "_get_font_height_metrics")
-            box_lean = text.get_window_extent(renderer)
-            box_plain = text.get_window_extent(plain)
-            assert box_lean.bounds == pytest.approx(box_plain.bounds, abs=0)
-            assert ascent > 0 and descent > 0 and gap >= 0
-    finally:
-        plt.close(fig)
+    fig = figure(dpi=common.DPI)
+    renderer = lean.Canvas(fig).get_renderer()
+    for size in (7, 8, 10):
+        ascent, descent, gap = renderer._get_font_height_metrics(FontProperties(size=size))
+        text = fig.text(0, 0, "Hg", fontsize=size)
+        plain = FigureCanvasAgg(fig).get_renderer()
+        assert not hasattr(plain, "_get_font_height_metrics")
+        box_lean = text.get_window_extent(renderer)
+        box_plain = text.get_window_extent(plain)
+        assert box_lean.bounds == pytest.approx(box_plain.bounds, abs=0)
+        assert ascent > 0 and descent > 0 and gap >= 0
+
+
+def test_text_measures_are_aggs_own_across_figures_and_fonts():
+    """A string measured once per process gives what a plain Agg renderer measures, at other
+    sizes, dpis and hinting, and follows the font rcParams resolve now (not the one cached)."""
+    import matplotlib
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    strings = ["0", "time (s)", "LF — point LeftHand_end", "−0.06", "β < 50 %"]
+    for dpi in (72, common.DPI):
+        for hinting in ("no_hinting", "default"):
+            with matplotlib.rc_context({"text.hinting": hinting}):
+                for size in (7, 9):
+                    prop = FontProperties(size=size)
+                    for s in strings:
+                        ours = [lean.Renderer(50, 50, dpi).get_text_width_height_descent(
+                            s, prop, False) for _ in range(2)]  # measured, then cached
+                        plain = RendererAgg(50, 50, dpi).get_text_width_height_descent(
+                            s, prop, False)
+                        assert ours[0] == ours[1] == plain, (s, dpi, hinting, size)
+    prop = FontProperties(family="sans-serif", size=9)
+    wide = lean.Renderer(50, 50, 100).get_text_width_height_descent("mmmm", prop, False)
+    with matplotlib.rc_context({"font.sans-serif": ["DejaVu Sans Mono"]}):
+        mono = lean.Renderer(50, 50, 100).get_text_width_height_descent("mmmm", prop, False)
+        assert mono == RendererAgg(50, 50, 100).get_text_width_height_descent("mmmm", prop,
+                                                                               False)
+    assert mono != wide
+
+
+def test_a_pyplot_figure_saved_is_closed_there_and_looks_the_same(tmp_path):
+    """save_figure takes a caller's pyplot figure too: drawn as one of ours, then closed."""
+    import matplotlib.pyplot as plt
+
+    def draw(fig):
+        ax = fig.add_subplot()
+        ax.plot([0, 1, 3], [2, 0, 1], label="a line")
+        ax.set_title("the same either way", fontsize=9)
+        ax.legend()
+
+    theirs = plt.figure(figsize=(4, 3))
+    draw(theirs)
+    save_figure(theirs, tmp_path / "pyplot.png")
+    assert not plt.fignum_exists(theirs.number)
+    ours = figure(figsize=(4, 3))
+    draw(ours)
+    save_figure(ours, tmp_path / "ours.png")
+    assert np.array_equal(_pixels(tmp_path / "pyplot.png"), _pixels(tmp_path / "ours.png"))
