@@ -784,23 +784,39 @@ INLINE void root_speed(Drive *S, const Tables *T, Py_ssize_t c, double dt, doubl
     }
 }
 
-/* Which legs are down, touched down and lifted in this step (Drive._ground_turn) */
+/* Which legs of a block's characters are down, touched down and lifted in this step
+ * (Drive._ground_turn): leg by leg, character j */
 typedef struct {
-    char down[4], landed[4], lifted[4];
+    char down[4][BLOCK], landed[4][BLOCK], lifted[4][BLOCK];
 } Down;
 
-INLINE void ground_turn(Drive *S, Py_ssize_t c, Down *D)
+/* Drive._ground_turn for the block's characters c0.. c0 + n, one leg at a time (vector
+ * loops: each row read, chosen and written back whole) */
+INLINE void ground_turn(Drive *S, Py_ssize_t c0, int n, Down *D)
 {
     Py_ssize_t C = S->C;
+    const double *restrict yaw = &FC(S, F_YAW, c0);
     for (int leg = 0; leg < 4; leg++) {
-        char *was = &S->was_down[leg * C + c];
-        int down = AT2(S->stance, leg, c, C) || MODE(S, leg, c) != LOCKED;
-        D->down[leg] = (char)down;
-        D->landed[leg] = down && !*was;
-        D->lifted[leg] = !down && *was;
-        if (D->landed[leg])
-            FL(S, L_YAW_DOWN, leg, c) = FC(S, F_YAW, c);
-        *was = (char)down;
+        const char *restrict stance = &AT2(S->stance, leg, c0, C);
+        const int64_t *restrict mode = &MODE(S, leg, c0);
+        char *restrict was = &S->was_down[leg * C + c0];
+        double *restrict yaw_down = &FL(S, L_YAW_DOWN, leg, c0);
+        char before[BLOCK];
+        EACH
+            before[j] = was[j];
+        EACH {
+            char down = (stance[j] != 0) | (mode[j] != LOCKED);
+            char up = before[j] != 0;
+            D->down[leg][j] = down;
+            D->landed[leg][j] = down & (up == 0);
+            D->lifted[leg][j] = (down == 0) & up;
+            before[j] = down;
+        }
+        EACH
+            was[j] = before[j];
+        EACH /* (only where one lands: most rows are left clean) */
+            if (D->landed[leg][j])
+                yaw_down[j] = yaw[j];
     }
 }
 
@@ -821,13 +837,13 @@ INLINE double swing_share(const Drive *S, Py_ssize_t c, int leg, int k, double *
 }
 
 /* Drive._stance_shift and _swing_shift of one leg's tip (3) into shift (x, z) */
-INLINE void leg_shift(Drive *S, Py_ssize_t c, int leg, int k, const Down *D,
+INLINE void leg_shift(Drive *S, Py_ssize_t c, int leg, int k, const Down *D, int j,
                       const double tip[3], double shift[2])
 {
     Py_ssize_t C = S->C;
     double l = FL(S, L_LEG, leg, c), mid = FC(S, F_MID, c);
     double gx = LEG(S->girdles, 0, leg, c, C), gz = LEG(S->girdles, 2, leg, c, C);
-    if (D->down[leg]) { /* (R(−a) − I)(p − pivot), p halfway from the touchdown */
+    if (D->down[leg][j]) { /* (R(−a) − I)(p − pivot), p halfway from the touchdown */
         double half = l * 0.5;
         double x = LAYER(S, Y_TIP_DOWN, 0, leg, c) + tip[0];
         x *= half;
@@ -848,7 +864,7 @@ INLINE void leg_shift(Drive *S, Py_ssize_t c, int leg, int k, const Down *D,
         shift[1] /= l;
         return;
     }
-    if (D->lifted[leg]) /* it takes its last stance shift along */
+    if (D->lifted[leg][j]) /* it takes its last stance shift along */
         for (int i = 0; i < 2; i++)
             LAYER(S, Y_SHIFT_UP, i, leg, c) = LAYER(S, Y_SHIFT_UP_LAST, i, leg, c);
     double swing_s, sw = swing_share(S, c, leg, k, &swing_s);
@@ -881,11 +897,11 @@ INLINE void leg_shift(Drive *S, Py_ssize_t c, int leg, int k, const Down *D,
 
 /* Drive._turn_tips for character c's tips (leg, component), layer k's timing; whether it
  * turned them */
-INLINE int turn_tips(Drive *S, Py_ssize_t c, int k, const Down *D, double tip[4][3])
+INLINE int turn_tips(Drive *S, Py_ssize_t c, int k, const Down *D, int j, double tip[4][3])
 {
     int turned = FC(S, F_OMEGA, c) != 0.0;
     for (int leg = 0; leg < 4; leg++) {
-        if (D->landed[leg]) {
+        if (D->landed[leg][j]) {
             LAYER(S, Y_TIP_DOWN, 0, leg, c) = tip[leg][0];
             LAYER(S, Y_TIP_DOWN, 1, leg, c) = tip[leg][2];
         }
@@ -897,13 +913,43 @@ INLINE int turn_tips(Drive *S, Py_ssize_t c, int k, const Down *D, double tip[4]
         return 0;
     for (int leg = 0; leg < 4; leg++) {
         double shift[2];
-        leg_shift(S, c, leg, k, D, tip[leg], shift);
+        leg_shift(S, c, leg, k, D, j, tip[leg], shift);
         for (int i = 0; i < 2; i++)
             LAYER(S, Y_SHIFT_UP_LAST, i, leg, c) = shift[i];
         tip[leg][0] += shift[0];
         tip[leg][2] += shift[1];
     }
     return 1;
+}
+
+/* One of a leg's half-planes (v0, v1, v2: its components, n characters) turned about the
+ * axis by the angle of sine sin_t and cosine cos_t where `turned` (Rodrigues' formula:
+ * v·cos + (axis × v)·sin + axis·along·(1 − cos)); a loop of its own, so that it is a vector
+ * loop (no pointer it writes is read through another) */
+INLINE void turn_plane(double *restrict v0, double *restrict v1, double *restrict v2, int n,
+                       const blk axis[3], const double *sin_t, const double *cos_t,
+                       const double *one_cos, const double *turned)
+{
+    blk v[3], r[3];
+    EACH
+        v[0][j] = v0[j], v[1][j] = v1[j], v[2][j] = v2[j];
+    EACH {
+        double k0 = axis[0][j], k1 = axis[1][j], k2 = axis[2][j];
+        double x = v[0][j], y = v[1][j], z = v[2][j];
+        double along = k0 * x;
+        along += k1 * y;
+        along += k2 * z;
+        double side[3] = {k1 * z - k2 * y, k2 * x - k0 * z, k0 * y - k1 * x};
+        for (int i = 0; i < 3; i++) {
+            double q = v[i][j] * cos_t[j];
+            q += side[i] * sin_t[j];
+            double a = axis[i][j] * along;
+            a *= one_cos[j];
+            r[i][j] = turned[j] != 0.0 ? q + a : v[i][j];
+        }
+    }
+    EACH
+        v0[j] = r[0][j], v1[j] = r[1][j], v2[j] = r[2][j];
 }
 
 /* The rest of Drive._sweep for one leg of a block's characters, one operation at a time
@@ -941,47 +987,37 @@ INLINE void sweep_leg(Drive *S, Py_ssize_t c0, int n, int leg, blk tip[3][4],
         double inv = 1.0 / np_maximum(sin_t[j], 1e-300);
         axis[0][j] = x * inv, axis[1][j] = y * inv, axis[2][j] = z * inv;
     }
-    for (int p = 0; p < 3; p++) { /* v·cos + (axis × v)·sin + axis·along·(1 − cos) */
-        double *restrict v0 = &LEG(S->plane[p], 0, leg, c0, C);
-        double *restrict v1 = &LEG(S->plane[p], 1, leg, c0, C);
-        double *restrict v2 = &LEG(S->plane[p], 2, leg, c0, C);
-        EACH {
-            double k0 = axis[0][j], k1 = axis[1][j], k2 = axis[2][j];
-            double x = v0[j], y = v1[j], z = v2[j];
-            double along = k0 * x;
-            along += k1 * y;
-            along += k2 * z;
-            double side[3] = {k1 * z - k2 * y, k2 * x - k0 * z, k0 * y - k1 * x};
-            double v[3] = {x, y, z}, r[3];
-            for (int i = 0; i < 3; i++) {
-                double q = v[i] * cos_t[j];
-                q += side[i] * sin_t[j];
-                double a = axis[i][j] * along;
-                a *= one_cos[j];
-                r[i] = q + a;
-            }
-            int turned = ok[j] != 0.0 && sin_t[j] > 1e-12;
-            v0[j] = turned ? r[0] : x;
-            v1[j] = turned ? r[1] : y;
-            v2[j] = turned ? r[2] : z;
-        }
-    }
+    blk turned;
+    EACH
+        turned[j] = (ok[j] != 0.0) & (sin_t[j] > 1e-12) ? 1.0 : 0.0;
+    for (int p = 0; p < 3; p++)
+        turn_plane(&LEG(S->plane[p], 0, leg, c0, C), &LEG(S->plane[p], 1, leg, c0, C),
+                   &LEG(S->plane[p], 2, leg, c0, C), n, axis, sin_t, cos_t, one_cos, turned);
     double *restrict s0 = &LEG(S->scalars, 0, leg, c0, C), *restrict s1 = &LEG(S->scalars, 1,
                                                                                leg, c0, C);
     double *restrict s2 = &LEG(S->scalars, 2, leg, c0, C);
     double *restrict e0 = &LEG(S->direction, 0, leg, c0, C);
     double *restrict e1 = &LEG(S->direction, 1, leg, c0, C);
     double *restrict e2 = &LEG(S->direction, 2, leg, c0, C);
+    blk side[3], dir[3]; /* (read, chosen and written back whole: vector loops) */
+    EACH
+        side[0][j] = s0[j], side[1][j] = s1[j], side[2][j] = s2[j];
+    EACH
+        dir[0][j] = e0[j], dir[1][j] = e1[j], dir[2][j] = e2[j];
     EACH { /* the leg's triangle keeps its shape: its upper and distal sides scale alike */
         double ratio = length[j] / np_maximum(was[j], 1e-12);
+        double u = np_minimum(side[0][j] * ratio, 1.0), d = np_minimum(side[1][j] * ratio, 1.0);
         int keep = ok[j] != 0.0;
-        s0[j] = keep ? np_minimum(s0[j] * ratio, 1.0) : s0[j];
-        s1[j] = keep ? np_minimum(s1[j] * ratio, 1.0) : s1[j];
-        s2[j] = keep ? length[j] : s2[j];
-        e0[j] = keep ? after[0][j] : e0[j];
-        e1[j] = keep ? after[1][j] : e1[j];
-        e2[j] = keep ? after[2][j] : e2[j];
+        side[0][j] = keep ? u : side[0][j];
+        side[1][j] = keep ? d : side[1][j];
+        side[2][j] = keep ? length[j] : side[2][j];
+        for (int i = 0; i < 3; i++)
+            dir[i][j] = keep ? after[i][j] : dir[i][j];
     }
+    EACH
+        s0[j] = side[0][j], s1[j] = side[1][j], s2[j] = side[2][j];
+    EACH
+        e0[j] = dir[0][j], e1[j] = dir[1][j], e2[j] = dir[2][j];
 }
 
 /* Drive._sweep (with `_sweep_factors`) for the block's characters c0.. c0 + n */
@@ -1039,7 +1075,7 @@ INLINE void sweep(Drive *S, const Tables *T, Py_ssize_t c0, int n, const double 
         for (int leg = 0; leg < 4; leg++)
             for (int i = 0; i < 3; i++)
                 t[leg][i] = tip[i][leg][j];
-        if (turn_tips(S, c0 + j, w[j] > 0.0, &D[j], t))
+        if (turn_tips(S, c0 + j, w[j] > 0.0, D, j, t))
             for (int leg = 0; leg < 4; leg++)
                 for (int i = 0; i < 3; i++)
                     tip[i][leg][j] = t[leg][i];
@@ -1055,7 +1091,7 @@ INLINE void after_block(Drive *S, const Tables *T, Py_ssize_t c0, int n, double 
     Py_ssize_t C = S->C;
     double w[BLOCK];
     int64_t incoming[BLOCK];
-    Down D[BLOCK];
+    Down D;
     for (int j = 0; j < n; j++) {
         Py_ssize_t c = c0 + j;
         if (R != NULL)
@@ -1068,16 +1104,27 @@ INLINE void after_block(Drive *S, const Tables *T, Py_ssize_t c0, int n, double 
         w[j] = FC(S, F_W, c) = blend_weight(S, c, t);
         incoming[j] = S->next_motion[c] > 0 ? S->next_motion[c] : 0;
         root_speed(S, T, c, dt, w[j], incoming[j]);
-        ground_turn(S, c, &D[j]);
     }
-    sweep(S, T, c0, n, w, incoming, D);
-    for (int j = 0; j < n; j++) {
-        Py_ssize_t c = c0 + j;
-        int k = w[j] > 0.0;
-        if (FLAG(S, G_DRIVEN, c)) /* a swinging leg's frames to touchdown, the model's */
-            for (int leg = 0; leg < 4; leg++)
-                if (!AT2(S->stance, leg, c, C) && MODE(S, leg, c) == LOCKED)
-                    AT2(S->to_touchdown, leg, c, C) = LAYER(S, Y_TO_TOUCHDOWN, k, leg, c);
+    ground_turn(S, c0, n, &D);
+    sweep(S, T, c0, n, w, incoming, &D);
+    for (int leg = 0; leg < 4; leg++) { /* a driven swinging leg's frames to touchdown, the
+                                           model's (vector loops, as ground_turn's) */
+        const char *restrict stance = &AT2(S->stance, leg, c0, C);
+        const char *restrict driven = &FLAG(S, G_DRIVEN, c0);
+        const int64_t *restrict mode = &MODE(S, leg, c0);
+        const double *restrict ya = &LAYER(S, Y_TO_TOUCHDOWN, 0, leg, c0);
+        const double *restrict yb = &LAYER(S, Y_TO_TOUCHDOWN, 1, leg, c0);
+        double *restrict to_touchdown = &AT2(S->to_touchdown, leg, c0, C);
+        blk tt;
+        EACH
+            tt[j] = to_touchdown[j];
+        EACH {
+            double model = w[j] > 0.0 ? yb[j] : ya[j];
+            int on = (driven[j] != 0) & (stance[j] == 0) & (mode[j] == LOCKED);
+            tt[j] = on ? model : tt[j];
+        }
+        EACH
+            to_touchdown[j] = tt[j];
     }
 }
 
