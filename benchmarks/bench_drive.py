@@ -2,6 +2,7 @@
 benchmark with speed commands instead of named gaits keeps its characters per core").
 
 Run:  python benchmarks/bench_drive.py [--rounds 3] [--sizes 1,100,1000,10000] [--steps 60]
+      python benchmarks/bench_drive.py --against /work/main [--rounds 3] [--stages]
 
 The scene is bench_engine.py's (the dog, horse and bear bodies on a bumpy height map, walk,
 trot and gallop loops, a quarter of them with a concurrent action). Two peers in the same run,
@@ -19,27 +20,53 @@ stage's CPU time too (µs per character-step, median over the rounds; each stage
 apart, ~1 µs of clock a call: at one character that is most of it): the drive's `before`
 (without the gait changes' planning), the posture (with a driven crowd's `after`, which runs in
 its pass), place, legs (with the contacts) and the joint rotations.
+
+``--against CHECKOUT`` runs the same crowds of another checkout in the same process (its
+`mkmquad_cli` imported under another name with its own built `_mkmquad_engine`, as
+bench_engine.py's ``--against``): per size and round the four crowds (each tree's named and
+driven) are stepped in turn, the order rotated step by step so that each crowd takes each place
+in it alike (a crowd stepped right after another pays for the other's cache: with the order
+only reversed, two identical trees' named crowds differed by ~5%); it prints both trees' rows
+and their driven / named ratios side by side.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_engine as be  # noqa: E402
 
-from mkmquad_cli.engine.drive import Drive  # noqa: E402
-from mkmquad_cli.gait.locomotion import body_class, speed_at  # noqa: E402
-from mkmquad_cli.pipelines.repertoire import standing_hip_height  # noqa: E402
-
 PATTERNS = ("digitigrade", "unguligrade", "plantigrade")  # bench_engine's pattern codes 2, 3, 1
+
+
+def drive_kit(package: str = "mkmquad_cli") -> SimpleNamespace:
+    """What the driven crowd uses of a package (this tree's, or another checkout's)."""
+    def mod(name):
+        return importlib.import_module(f"{package}.{name}")
+
+    loco = mod("gait.locomotion")
+    return SimpleNamespace(Drive=mod("engine.drive").Drive, body_class=loco.body_class,
+                           speed_at=loco.speed_at,
+                           standing_hip_height=mod("pipelines.repertoire").standing_hip_height)
+
+
+def scene(package: str = "mkmquad_cli"):
+    """bench_engine's scene of a package, with its drive's parts (``sc.d``)."""
+    sc = be.scene(be.kit(package))
+    sc.d = drive_kit(package)
+    return sc
 
 
 class DrivenRun(be.Run):
@@ -49,14 +76,15 @@ class DrivenRun(be.Run):
 
     def __init__(self, sc, count: int, seed: int, steps: int, compiled: bool = True):
         super().__init__(sc, count, seed, steps, compiled)
-        crowd = self.crowd
+        crowd, d = self.crowd, sc.d
         rng = np.random.default_rng(seed + 1000)
         pattern = [PATTERNS[i % 3] for i in range(count)]
-        classes = [body_class("ungulate" if p == "unguligrade" else "mammal") for p in pattern]
-        hip = np.array([standing_hip_height(sc.targets[i % 3], pattern[i]) for i in range(count)])
+        classes = [d.body_class("ungulate" if p == "unguligrade" else "mammal") for p in pattern]
+        hip = np.array([d.standing_hip_height(sc.targets[i % 3], pattern[i])
+                        for i in range(count)])
         rep = np.tile(np.array([[0], [1], [2]]), (1, count))
         gaits = [sc.gaits[n] for n in be.NAMES]
-        self.drive = Drive(crowd, hip, np.ones(count), classes, rep, gaits)
+        self.drive = d.Drive(crowd, hip, np.ones(count), classes, rep, gaits)
         crowd.drive = self.drive
         # in each role's band (Froude numbers), and the one it is asked for at its switch
         bands = np.array([[0.15, 0.35], [0.8, 1.6], [3.0, 5.0]])
@@ -64,8 +92,8 @@ class DrivenRun(be.Run):
         fr_now = rng.uniform(bands[role, 0], bands[role, 1])
         nxt = np.where(role == 2, 1, np.where(role == 0, 1, rng.choice([0, 2], count)))
         fr_then = rng.uniform(bands[nxt, 0], bands[nxt, 1])
-        self.drive.cruise(slice(None), speed_at(fr_now, hip))
-        self.speed_then = speed_at(fr_then, hip)
+        self.drive.cruise(slice(None), d.speed_at(fr_now, hip))
+        self.speed_then = d.speed_at(fr_then, hip)
         self.asked = np.zeros(count, bool)
         # the gait changes the model asks for are planned in Python inside the step (the
         # compiled drive calls `_change_gaits` only in a step with changes): timed apart, as
@@ -130,6 +158,23 @@ def measure(sc, cls, count, steps, seed, stages: bool = False) -> dict:
     spent = _timed_stages(run) if stages else {}
     for _ in range(steps):
         run.step()
+    return _result(run, steps, spent, stages)
+
+
+def measure_together(crowds: dict, count, steps, seed, stages: bool = False) -> dict:
+    """`measure` of each of ``crowds`` ({key: (scene, Run class)}), stepped in turn: the
+    order rotated by one each step (each crowd in each place alike)."""
+    runs = {key: cls(sc, count, seed, steps, True) for key, (sc, cls) in crowds.items()}
+    spent = {key: _timed_stages(run) if stages else {} for key, run in runs.items()}
+    keys = list(runs)
+    for f in range(steps):
+        i = (f + seed) % len(keys)
+        for key in keys[i:] + keys[:i]:
+            runs[key].step()
+    return {key: _result(run, steps, spent[key], stages) for key, run in runs.items()}
+
+
+def _result(run, steps, spent, stages) -> dict:
     if stages:
         spent["before"] -= getattr(run, "planning_s", 0.0)  # (timed apart: "commands")
     changes = len(run.transitions) + len(getattr(run, "drive", None).transitions
@@ -140,16 +185,32 @@ def measure(sc, cls, count, steps, seed, stages: bool = False) -> dict:
             **{k: v / steps for k, v in spent.items()}}
 
 
+def against_scene(checkout: Path):
+    """``checkout``'s scene: its package copied under another name, its own compiled stages
+    (bench_engine's `other_kernel`; None: its numpy step)."""
+    tmp = Path(tempfile.mkdtemp())
+    shutil.copytree(Path(checkout) / "mkmquad_cli", tmp / "mkmquad_against")
+    sys.path.insert(0, str(tmp))
+    theirs = be.other_kernel(checkout)
+    if theirs is not None:
+        importlib.import_module("mkmquad_against.engine.kernel").load = lambda: theirs
+    return scene("mkmquad_against"), tmp
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--sizes", default="1,100,1000,10000")
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--stages", action="store_true", help="each stage's CPU time too")
+    ap.add_argument("--against", type=Path, help="another checkout, in the same process")
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     be.CLOCK_S = be.clock_s()
-    sc = be.scene(be.kit())
+    sc = scene()
+    if a.against is not None:
+        against(sc, a, sizes)
+        return
     peers = {"named": be.Run, "driven": DrivenRun}
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start; CPU time "
           "of the step, the compiled stages")
@@ -188,6 +249,46 @@ def main() -> None:
                 print(f"{n:6d} {p:>7} " + "  ".join(
                     f"{k} {np.median([x[k] for x in res[n, p]]) * 1e6 / n:.3f}"
                     for k in STAGES))
+    print("SUMMARY " + json.dumps(summary))
+
+
+
+def against(sc, a, sizes) -> None:
+    """`main` with ``a.against``'s crowds in the same rounds (`measure_together`)."""
+    other, tmp = against_scene(a.against)
+    trees = {"this": sc, "other": other}
+    crowds = {(t, p): (s, cls) for t, s in trees.items()
+              for p, cls in (("named", be.Run), ("driven", DrivenRun))}
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start; this tree "
+          f"against {a.against}, the four crowds stepped in turn")
+    measure_together(crowds, 12, 40, 0)  # warm-up
+    res = {n: [] for n in sizes}
+    for r in range(a.rounds):
+        for n in sizes if r % 2 == 0 else sizes[::-1]:
+            res[n].append(measure_together(crowds, n, a.steps, r, a.stages))
+    print(f"load average {os.getloadavg()[0]:.1f} at the end; {a.rounds} rounds, median "
+          "(min-max)")
+    summary = {"rounds": a.rounds, "against": str(a.against)}
+    for n in sizes:
+        for t in trees:
+            rs = res[n]
+            for p in ("named", "driven"):
+                step = be.stats([x[t, p]["step"] for x in rs])
+                print(f"{n:6d} {t:>5} {p:>7} {be.fmt(step, 1e6 / n, 3):>24} us/char-step "
+                      f"{n * be.BUDGET / step[0]:8.0f} chars/core@60Hz")
+            ratio, full = (be.stats([x[t, "driven"][k] / x[t, "named"][k] for x in rs])
+                           for k in ("step", "full"))
+            print(f"{n:6d} {t:>5} driven / named: {be.fmt(ratio, 1, 3)}x the step, "
+                  f"{be.fmt(full, 1, 3)}x with the gait changes' planning")
+            summary.setdefault(str(n), {})[t] = {"driven_over_named": round(ratio[0], 3),
+                                                 "with_planning": round(full[0], 3)}
+        if a.stages:
+            for t in trees:
+                for p in ("named", "driven"):
+                    print(f"{n:6d} {t:>5} {p:>7} " + "  ".join(
+                        f"{k} {np.median([x[t, p][k] for x in res[n]]) * 1e6 / n:.3f}"
+                        for k in STAGES))
+    shutil.rmtree(tmp, ignore_errors=True)
     print("SUMMARY " + json.dumps(summary))
 
 
