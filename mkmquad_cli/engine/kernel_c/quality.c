@@ -1,43 +1,10 @@
 /* The foot metrics of a recorded crowd (engine/quality.py, `crowd_figures`): the C twin of
- * numpy's `_pass`, one character at a time, frame by frame, the same arithmetic in numpy's
- * order (the same bits: a test compares the two). */
+ * numpy's `_pass`, a block of characters at a time, frame by frame, each character's
+ * arithmetic numpy's in numpy's order (the same bits: a test compares the two). */
 #include "kernel.h"
 
 /* The figures of the rows of `whole` and `part` (quality.FIGURES' order). */
 enum { SLIDE, SKATING, POP, PENETRATION, FIGURES };
-
-/* Frame i's worst foot (numpy's `max(axis=1, initial=0.0)`, `sum(axis=1)`, `-min(axis=1)`)
- * folded into the character's figures over all frames (column c of whole, C apart) and over
- * each of its windows t0 … t1 - 1 (columns of part, T apart), as numpy's
- * `max(axis=0, initial=0.0)` of `where(window, worst, 0.0)`; skating counts from frame 1. */
-static inline void fold(Py_ssize_t i, double slide, double skating, double below,
-                        double *whole, Py_ssize_t c, Py_ssize_t C, double *part,
-                        const char *windows, Py_ssize_t t0, Py_ssize_t t1, Py_ssize_t T)
-{
-    AT2(whole, SLIDE, c, C) = np_maximum(AT2(whole, SLIDE, c, C), slide);
-    AT2(whole, PENETRATION, c, C) = np_maximum(AT2(whole, PENETRATION, c, C), below);
-    if (i >= 1)
-        AT2(whole, SKATING, c, C) += skating;
-    for (Py_ssize_t t = t0; t < t1; t++) {
-        int in = windows[i * T + t] != 0;
-        AT2(part, SLIDE, t, T) = np_maximum(AT2(part, SLIDE, t, T), in ? slide : 0.0);
-        AT2(part, PENETRATION, t, T) = np_maximum(AT2(part, PENETRATION, t, T),
-                                                  in ? below : 0.0);
-        if (i >= 1)
-            AT2(part, SKATING, t, T) += in ? skating : 0.0;
-    }
-}
-
-/* The same for the pop's largest squared second difference at frame i (1 … F - 2). */
-static inline void fold_pop(Py_ssize_t i, double jump2, double *whole, Py_ssize_t c,
-                            Py_ssize_t C, double *part, const char *windows, Py_ssize_t t0,
-                            Py_ssize_t t1, Py_ssize_t T)
-{
-    AT2(whole, POP, c, C) = np_maximum(AT2(whole, POP, c, C), jump2);
-    for (Py_ssize_t t = t0; t < t1; t++)
-        AT2(part, POP, t, T) = np_maximum(AT2(part, POP, t, T),
-                                          windows[i * T + t] ? jump2 : 0.0);
-}
 
 /* numpy's last steps: the pop's root / dt, the penetration never below 0 nor -0.0 */
 static inline void finish(double *out, Py_ssize_t i, Py_ssize_t n, double dt)
@@ -46,113 +13,165 @@ static inline void finish(double *out, Py_ssize_t i, Py_ssize_t n, double dt)
     AT2(out, PENETRATION, i, n) = np_maximum(AT2(out, PENETRATION, i, n), 0.0) + 0.0;
 }
 
-/* The largest over the feet of |p_i - 2 p_(i-1) + p_(i-2)|², the squares summed in numpy's
- * order ((x² + y²) + z²). */
-static inline double second_difference2(double now[3][4], double before[3][4],
-                                        double first[3][4])
-{
-    double worst = 0.0;
-    for (int j = 0; j < 4; j++) {
-        double s = 0.0;
-        for (int k = 0; k < 3; k++) {
-            double d = 2 * before[k][j];
-            d = now[k][j] - d;
-            d += first[k][j];
-            d *= d;
-            s = k == 0 ? d : s + d;
-        }
-        worst = np_maximum(worst, s);
-    }
-    return worst;
-}
-
-/* Character c's figures (tips (F, 3, 4, C), legs (4, C)) over all frames and its windows. */
-/* quality.CONTACT_LEGLEN and SKATE_LEGLEN_PER_FRAME (from Python), and the skate limit's
- * square widened both ways by far more than rounding (see `moved`) */
+/* quality.CONTACT_LEGLEN and SKATE_LEGLEN_PER_FRAME (from Python) */
 typedef struct {
-    double contact, skate, skate2_below, skate2_above;
+    double contact, skate;
 } Limits;
 
-/* The largest slide of frame i that can change a figure: the least of the character's
- * figure so far and its windows' that hold frame i (a NaN figure no slide changes). */
-static inline double slide_bar(const double *whole, Py_ssize_t c, Py_ssize_t C,
-                               const double *part, const char *windows, Py_ssize_t i,
-                               Py_ssize_t t0, Py_ssize_t t1, Py_ssize_t T)
+/* Characters a pass takes, frame by frame: a frame's rows of the block's tips are read QB
+ * consecutive values at a time (one character's frames lie 12 C values apart: frame after
+ * frame, character after character, every load was another cache line and page), each
+ * character's arithmetic the same operations in the same order as one at a time, in loops
+ * over the block that the compiler turns into vector instructions. */
+enum { QB = 256 };
+
+typedef struct {
+    double p[3][3][4][QB];   /* the tips in leg lengths at frames i, i - 1, i - 2, in turn */
+    double anchor[2][4][QB]; /* x, z where the current down run began */
+    double down[4][QB];      /* 1 where the foot was down at the frame before */
+    double under[QB];        /* the terrain under one foot's tips (looked up) */
+    /* frame i's worst foot: numpy's max(axis=1, initial=0.0) of the slides, the sum of the
+     * skating feet, min(axis=1) of the heights, the pop's largest squared second difference */
+    double slide[QB], skating[QB], lowest[QB], jump2[QB];
+    double whole[FIGURES][QB]; /* the characters' figures over all frames, so far */
+} Block;
+
+/* Frame i of foot j for the block's n characters (from a): its tips in leg lengths, its
+ * height over the terrain, the down run's anchor, its slide and whether it skates. */
+INLINE void foot_frame(Block *B, const double *tips, const double *legs, const Terrain *ground,
+                       const double *heights, const Limits *lim, Py_ssize_t i, int j,
+                       Py_ssize_t a, Py_ssize_t n, Py_ssize_t C)
 {
-    double bar = AT2(whole, SLIDE, c, C);
-    bar = bar == bar ? bar : INFINITY;
-    for (Py_ssize_t t = t0; t < t1; t++) {
-        double w = AT2(part, SLIDE, t, T);
-        if (windows[i * T + t] && w == w && w < bar)
-            bar = w;
+    /* (restrict: the block's rows are distinct, the recording only read) */
+    const double *restrict x = &tips[(i * 12 + j) * C + a], *restrict y = x + 4 * C,
+        *restrict z = x + 8 * C, *restrict leg = &legs[j * C + a];
+    const double *restrict under = B->under; /* given (the run's own), or looked up */
+    if (heights != NULL)
+        under = &heights[(i * 4 + j) * C + a];
+    else
+        for (Py_ssize_t c = 0; c < n; c++)
+            B->under[c] = terrain_at(ground, x[c], z[c]);
+    double *restrict px = B->p[i % 3][0][j], *restrict py = B->p[i % 3][1][j],
+        *restrict pz = B->p[i % 3][2][j];
+    const double *restrict bx = B->p[(i + 2) % 3][0][j], *restrict bz = B->p[(i + 2) % 3][2][j];
+    double *restrict ax = B->anchor[0][j], *restrict az = B->anchor[1][j];
+    double *restrict down_before = B->down[j], *restrict lowest = B->lowest;
+    double *restrict slides = B->slide, *restrict skating = B->skating;
+    const double contact = lim->contact, skate = lim->skate;
+#pragma GCC ivdep
+    for (Py_ssize_t c = 0; c < n; c++) {
+        double nx = x[c] / leg[c], nz = z[c] / leg[c];
+        px[c] = nx;
+        py[c] = y[c] / leg[c];
+        pz[c] = nz;
+        double h = y[c] - under[c];
+        h /= leg[c];
+        lowest[c] = np_minimum(lowest[c], h); /* (+inf at foot 0: h) */
+        int down = h <= contact, was = down_before[c] != 0.0;
+        ax[c] = down & !was ? nx : ax[c];
+        az[c] = down & !was ? nz : az[c];
+        double dx = nx - ax[c], dz = nz - az[c]; /* √(dx² + dz²): quality._ground_length's */
+        double slide = sqrt(dx * dx + dz * dz);
+        slides[c] = down ? np_maximum(slides[c], slide) : slides[c];
+        double mx = nx - bx[c], mz = nz - bz[c];
+        int skates = down & was & (sqrt(mx * mx + mz * mz) > skate);
+        skating[c] += skates ? 1.0 : 0.0;
+        down_before[c] = down ? 1.0 : 0.0;
     }
-    return bar;
 }
 
-/* √(dx² + dz²) > skate, exactly as numpy's side (quality._ground_length; not hypot, which
- * numpy runs as SIMD code on some CPUs): the square decides where it is clearly on one side,
- * the root near the limit. */
-static inline int moved(double dx, double dz, const Limits *lim)
+/* The largest over the feet of |p_i - 2 p_(i-1) + p_(i-2)|² (frame i >= 2), the squares
+ * summed in numpy's order ((x² + y²) + z²). */
+INLINE void second_differences(Block *B, Py_ssize_t i, Py_ssize_t n)
 {
-    double s2 = dx * dx + dz * dz;
-    if (s2 > lim->skate2_above)
-        return 1;
-    if (s2 < lim->skate2_below)
-        return 0;
-    return sqrt(s2) > lim->skate;
+    double *restrict worst = B->jump2;
+    for (Py_ssize_t c = 0; c < n; c++)
+        worst[c] = 0.0;
+    for (int j = 0; j < 4; j++) {
+        const double *restrict now[3], *restrict before[3], *restrict first[3];
+        for (int k = 0; k < 3; k++) {
+            now[k] = B->p[i % 3][k][j];
+            before[k] = B->p[(i + 2) % 3][k][j];
+            first[k] = B->p[(i + 1) % 3][k][j];
+        }
+#pragma GCC ivdep
+        for (Py_ssize_t c = 0; c < n; c++) {
+            double s = 0.0;
+            for (int k = 0; k < 3; k++) {
+                double d = 2 * before[k][c];
+                d = now[k][c] - d;
+                d += first[k][c];
+                d *= d;
+                s = k == 0 ? d : s + d;
+            }
+            worst[c] = np_maximum(worst[c], s);
+        }
+    }
 }
 
-static void character(const double *tips, const double *legs, const Terrain *ground,
-                      const double *heights, const Limits *lim, Py_ssize_t f, double dt, Py_ssize_t c, Py_ssize_t C,
-                      double *whole, double *part, const char *windows, Py_ssize_t t0,
-                      Py_ssize_t t1, Py_ssize_t T)
+/* Frame i's worst foot folded into the block's figures over all frames; the skating counts
+ * from frame 1, the pop (of frame i - 1) from frame 2. */
+INLINE void fold_whole(Block *B, Py_ssize_t i, Py_ssize_t n)
 {
-    double p[3][3][4]; /* the tips in leg lengths at frames i, i - 1 and i - 2, in turn */
-    double anchor[2][4] = {{0.0}}; /* x, z where the current down run began */
-    int down_before[4] = {0, 0, 0, 0};
-    for (int k = 0; k < FIGURES; k++)
-        AT2(whole, k, c, C) = 0.0;
-    for (Py_ssize_t t = t0; t < t1; t++)
+    for (Py_ssize_t c = 0; c < n; c++) {
+        B->whole[SLIDE][c] = np_maximum(B->whole[SLIDE][c], B->slide[c]);
+        B->whole[PENETRATION][c] = np_maximum(B->whole[PENETRATION][c], -B->lowest[c]);
+        B->whole[SKATING][c] += i >= 1 ? B->skating[c] : 0.0;
+        B->whole[POP][c] = i >= 2 ? np_maximum(B->whole[POP][c], B->jump2[c])
+                                  : B->whole[POP][c];
+    }
+}
+
+/* ... and into each window t (columns of part, T apart) that holds the frame: numpy's
+ * max(axis=0, initial=0.0) of where(window, worst, 0.0), in the windows of the block's
+ * characters (transitions first[a] … first[a + n] - 1). */
+INLINE void fold_windows(const Block *B, Py_ssize_t i, const int64_t *first, Py_ssize_t a,
+                         Py_ssize_t n, double *part, const char *windows, Py_ssize_t T)
+{
+    for (Py_ssize_t c = 0; c < n; c++)
+        for (Py_ssize_t t = first[a + c]; t < first[a + c + 1]; t++) {
+            int in = windows[i * T + t] != 0;
+            AT2(part, SLIDE, t, T) = np_maximum(AT2(part, SLIDE, t, T), in ? B->slide[c] : 0.0);
+            AT2(part, PENETRATION, t, T) = np_maximum(AT2(part, PENETRATION, t, T),
+                                                      in ? -B->lowest[c] : 0.0);
+            if (i >= 1)
+                AT2(part, SKATING, t, T) += in ? B->skating[c] : 0.0;
+            if (i >= 2)
+                AT2(part, POP, t, T) = np_maximum(AT2(part, POP, t, T),
+                                                  windows[(i - 1) * T + t] ? B->jump2[c] : 0.0);
+        }
+}
+
+/* Characters a … a + n - 1 (tips (F, 3, 4, C), legs (4, C)): their figures over all frames
+ * (whole, (4, C)) and over their windows (part, (4, T)). */
+CLONES static void block(Block *B, const double *tips, const double *legs,
+                         const Terrain *ground, const double *heights, const Limits *lim,
+                         Py_ssize_t f, double dt, Py_ssize_t a, Py_ssize_t n, Py_ssize_t C,
+                         double *whole, double *part, const char *windows,
+                         const int64_t *first, Py_ssize_t T)
+{
+    memset(B, 0, sizeof *B);
+    for (Py_ssize_t t = first[a]; t < first[a + n]; t++)
         for (int k = 0; k < FIGURES; k++)
             AT2(part, k, t, T) = 0.0;
     for (Py_ssize_t i = 0; i < f; i++) {
-        double(*now)[4] = p[i % 3], (*before)[4] = p[(i + 2) % 3], (*first)[4] = p[(i + 1) % 3];
-        double slide = 0.0, skating = 0.0, lowest = 0.0;
-        /* a foot's slide clearly under the bar cannot change a figure: its root is skipped
-         * (and the frame's worst foot still gives the same figures) */
-        double bar = slide_bar(whole, c, C, part, windows, i, t0, t1, T);
-        double bar2 = bar * bar * (1.0 - 1e-9);
-        for (int j = 0; j < 4; j++) {
-            double leg = AT2(legs, j, c, C);
-            const double *tip = &tips[(i * 12 + j) * C + c]; /* x; y, z 4 C and 8 C on */
-            for (int k = 0; k < 3; k++)
-                now[k][j] = tip[k * 4 * C] / leg;
-            /* the terrain under the tip: given (the run's own), or looked up */
-            double under = heights != NULL ? heights[(i * 4 + j) * C + c]
-                                           : terrain_at(ground, tip[0], tip[8 * C]);
-            double h = tip[4 * C] - under;
-            h /= leg;
-            lowest = j == 0 ? h : np_minimum(lowest, h);
-            int down = h <= lim->contact;
-            if (down && (i == 0 || !down_before[j])) {
-                anchor[0][j] = now[0][j];
-                anchor[1][j] = now[2][j];
-            }
-            double dx = now[0][j] - anchor[0][j], dz = now[2][j] - anchor[1][j];
-            if (down && !(dx * dx + dz * dz < bar2))
-                slide = np_maximum(slide, sqrt(dx * dx + dz * dz));
-            if (i >= 1 && down && down_before[j]
-                && moved(now[0][j] - before[0][j], now[2][j] - before[2][j], lim))
-                skating += 1.0;
-            down_before[j] = down;
+        for (Py_ssize_t c = 0; c < n; c++) {
+            B->slide[c] = B->skating[c] = 0.0;
+            B->lowest[c] = INFINITY;
         }
-        fold(i, slide, skating, -lowest, whole, c, C, part, windows, t0, t1, T);
+        for (int j = 0; j < 4; j++)
+            foot_frame(B, tips, legs, ground, heights, lim, i, j, a, n, C);
         if (i >= 2)
-            fold_pop(i - 1, second_difference2(now, before, first), whole, c, C, part, windows,
-                     t0, t1, T);
+            second_differences(B, i, n);
+        fold_whole(B, i, n);
+        fold_windows(B, i, first, a, n, part, windows, T);
     }
-    finish(whole, c, C, dt);
-    for (Py_ssize_t t = t0; t < t1; t++)
+    for (Py_ssize_t c = 0; c < n; c++) {
+        for (int k = 0; k < FIGURES; k++)
+            AT2(whole, k, a + c, C) = B->whole[k][c];
+        finish(whole, a + c, C, dt);
+    }
+    for (Py_ssize_t t = first[a]; t < first[a + n]; t++)
         finish(part, t, T, dt);
 }
 
@@ -171,8 +190,6 @@ PyObject *k_quality(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "O!nnnd(dd)O!", &PyTuple_Type, &arrays, &f, &C, &T, &dt,
                           &lim.contact, &lim.skate, &PyTuple_Type, &spec))
         return NULL;
-    lim.skate2_below = lim.skate * lim.skate * (1.0 - 1e-9);
-    lim.skate2_above = lim.skate * lim.skate * (1.0 + 1e-9);
     Views v = {.n = 0, .stage = "quality"};
     Terrain ground;
     Py_ssize_t n_arrays = PyTuple_Size(arrays);
@@ -200,11 +217,17 @@ PyObject *k_quality(PyObject *self, PyObject *args)
                             "0 to at most T");
             goto fail;
         }
+    Block *B = PyMem_Malloc(sizeof *B);
+    if (B == NULL) {
+        PyErr_NoMemory();
+        goto fail;
+    }
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c = 0; c < C; c++)
-        character(tips, legs, &ground, heights, &lim, f, dt, c, C, whole, part, windows, first[c],
-                  first[c + 1], T);
+    for (Py_ssize_t a = 0; a < C; a += QB)
+        block(B, tips, legs, &ground, heights, &lim, f, dt, a, C - a < QB ? C - a : QB, C,
+              whole, part, windows, first, T);
     Py_END_ALLOW_THREADS
+    PyMem_Free(B);
     views_release(&v);
     Py_RETURN_NONE;
 fail:

@@ -242,6 +242,36 @@ def test_the_compiled_pass_gives_numpys_bits(crowd_runs, kind):
 
 
 @needs_kernel
+def test_the_compiled_pass_gives_numpys_bits_over_several_blocks():
+    """A crowd of several of the compiled pass's blocks of characters (quality.c's QB, 256)
+    and a partial last one, over a height map: looked up and given heights, windows of
+    characters in every block (several per character, one at the last), a NaN foot; the same
+    bits as numpy's pass."""
+    rng = np.random.default_rng(11)
+    f, c = 30, 2 * 256 + 37
+    ground = HeightMap(rng.normal(0, 0.03, (50, 50)), cell=0.5)
+    x, z = rng.uniform(0, 20, (2, 4, c))
+    walk = np.cumsum(rng.normal(0, 0.002, (f, 2, 4, c)), axis=0)
+    tips = np.empty((f, 3, 4, c))
+    tips[:, 0], tips[:, 2] = x + walk[:, 0], z + walk[:, 1]
+    tips[:, 1] = ground(tips[:, 0], tips[:, 2]) + rng.uniform(-0.01, 0.03, (f, 4, c))
+    tips[4, 1, 3, 300] = np.nan
+    legs = rng.uniform(0.4, 1.2, (4, c))
+    chars = np.array([0, 255, 256, 256, 511, 512, 530, c - 1, 7, 300])
+    windows = rng.random((f, len(chars))) < 0.6
+    heights = np.ascontiguousarray(ground(tips[:, 0], tips[:, 2]))
+    for given in (None, heights):
+        a = crowd_figures(tips, legs, ground, 1 / 60, chars, windows,
+                          kernel=engine_kernel.load(), heights=given)
+        b = crowd_figures(tips, legs, ground, 1 / 60, chars, windows, kernel=None,
+                          heights=given)
+        assert np.isnan(a[0]["pop_leglen_s"][300])
+        for x_, y_ in zip(a, b, strict=True):
+            for k in x_:
+                np.testing.assert_array_equal(x_[k], y_[k], err_msg=k)
+
+
+@needs_kernel
 def test_a_wrong_call_of_the_compiled_pass_is_an_exception():
     k = engine_kernel.load()
     spec, lim = engine_kernel.terrain_spec(Flat()), (0.02, 0.001)
@@ -258,8 +288,8 @@ def test_a_wrong_call_of_the_compiled_pass_is_an_exception():
 
 @needs_kernel
 def test_the_compiled_pass_decides_the_skate_limit_and_the_largest_slide_as_numpy():
-    """Feet moving within 1e-15 of the skate limit per frame, and slides that tie (the
-    compiled pass skips the roots it can decide without: the same bits)."""
+    """Feet moving within 1e-15 of the skate limit per frame, and slides that tie: the
+    same bits."""
     rng = np.random.default_rng(7)
     f, c = 50, 40
     legs = rng.uniform(0.4, 1.2, (4, c))
