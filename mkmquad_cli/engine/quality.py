@@ -206,16 +206,43 @@ def _ground_length(dx: np.ndarray, dz: np.ndarray) -> np.ndarray:
     return np.sqrt(dx, out=dx)
 
 
+#: The figures of a character's (or window's) report, in its order.
+REPORTED = (*FIGURES, "clamped_frames")
+
+
 def _columns(figures: dict) -> list[list]:
     """`crowd_figures`' arrays (and clamped_frames) as lists of Python numbers."""
-    return [list(map(kind, figures[k].tolist()))
-            for k, kind in {**FIGURES, "clamped_frames": int}.items()]
+    kinds = {**FIGURES, "clamped_frames": int}
+    return [list(map(kinds[k], figures[k].tolist())) for k in REPORTED]
 
 
-def _report(slide, skating, pop, penetration, clamped) -> dict:
-    """One character's (or window's) figures as the report gives them (FIGURES' order)."""
-    return {"slide_leglen": slide, "skating_frames": skating, "pop_leglen_s": pop,
-            "penetration_leglen": penetration, "clamped_frames": clamped}
+def _reports(columns: list[list]) -> list[dict]:
+    """Each character's (or window's) figures as the report gives them (FIGURES' order, then
+    clamped_frames), from `_columns`."""
+    return [{"slide_leglen": slide, "skating_frames": skating, "pop_leglen_s": pop,
+             "penetration_leglen": penetration, "clamped_frames": clamped}
+            for slide, skating, pop, penetration, clamped in zip(*columns, strict=True)]
+
+
+def _by_character(names, transitions) -> tuple[np.ndarray, list]:
+    """Each character's transitions (a transition names a character; a name several
+    characters may share), characters in order, each one's in the order given: their
+    characters (T,) and the transitions (T)."""
+    position = dict(zip(names, range(len(names)), strict=True))
+    if len(position) == len(names):  # one character a name (the usual): looked up at once
+        who = np.array([position.get(tr["character"], -1) for tr in transitions], np.int64)
+        k = np.flatnonzero(who >= 0)
+        chars = who[k]
+    else:
+        index: dict = {}
+        for c, name in enumerate(names):
+            index.setdefault(name, []).append(c)
+        pairs = [(c, k) for k, tr in enumerate(transitions)
+                 for c in index.get(tr["character"], ())]
+        chars = np.array([c for c, _ in pairs], np.int64)
+        k = np.array([k for _, k in pairs], np.int64)
+    by_char = np.argsort(chars, kind="stable")
+    return chars[by_char], [transitions[i] for i in k[by_char].tolist()]
 
 
 def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.ndarray,
@@ -231,32 +258,28 @@ def quality(tips: np.ndarray, legs: np.ndarray, ground, dt: float, clamped: np.n
     t = np.arange(f) * dt
     out = {"contact_leglen": CONTACT_LEGLEN, "skate_leglen_per_frame": SKATE_LEGLEN_PER_FRAME,
            "characters": {}, "transitions": []}
-    index: dict = {}
-    for c, name in enumerate(names):
-        index.setdefault(name, []).append(c)
-    # each character's transitions, characters in order, each one's in the order given
-    pairs = [(c, k) for k, tr in enumerate(transitions) for c in index.get(tr["character"], ())]
-    chars = np.array([c for c, _ in pairs], np.int64)
-    by_char = np.argsort(chars, kind="stable")
-    chars = chars[by_char]
-    trs = [transitions[pairs[i][1]] for i in by_char.tolist()]
-    ends = [tr["switch_s"] + tr["blend_s"] + settle_s for tr in trs]
+    chars, trs = _by_character(names, transitions)
+    ends = (np.array([tr["switch_s"] for tr in trs], float)
+            + np.array([tr["blend_s"] for tr in trs], float) + settle_s)
     windows = ((t[:, None] >= np.array([tr["at_s"] for tr in trs], float) - 1e-9)
-               & (t[:, None] <= np.array(ends, float) + 1e-9))  # (F, T)
+               & (t[:, None] <= ends + 1e-9))  # (F, T)
     whole, part = crowd_figures(tips, legs, ground, dt, chars, windows, kernel=kernel,
                                 heights=heights)
     per_frame = clamped.sum(axis=1)  # (F, C) legs clamped
     whole["clamped_frames"] = per_frame.sum(axis=0)
-    part["clamped_frames"] = (per_frame[:, chars] * windows).sum(axis=0)
+    part["clamped_frames"] = np.einsum("ft,ft->t", per_frame[:, chars], windows)
     # the report: a dict per character and per transition (its Python is most of the cost at
-    # one character, a third at 10,000)
-    characters = out["characters"]
-    for name, *fig in zip(names, *_columns(whole), strict=True):
-        characters[name] = _report(*fig)
+    # one character, half at 10,000)
+    columns = _columns(whole)
+    out["characters"] = dict(zip(names, _reports(columns), strict=True))
     out["transitions"] = [{"character": tr["character"], "from": tr["from_gait"],
-                           "to": tr["to_gait"], "from_s": tr["at_s"], "to_s": float(end),
-                           **_report(*fig)}
-                          for tr, end, *fig in zip(trs, ends, *_columns(part), strict=True)]
-    figs = list(out["characters"].values())
-    out["worst"] = {k: max(fg[k] for fg in figs) for k in figs[0]} if figs else {}
+                           "to": tr["to_gait"], "from_s": tr["at_s"], "to_s": end, **report}
+                          for tr, end, report in zip(trs, ends.tolist(),
+                                                     _reports(_columns(part)), strict=True)]
+    figs = out["characters"]
+    if len(figs) == len(names):  # one character a name: each figure's worst is its column's
+        out["worst"] = {k: max(col) for k, col in zip(REPORTED, columns, strict=True)} \
+            if figs else {}
+    else:
+        out["worst"] = {k: max(fg[k] for fg in figs.values()) for k in REPORTED}
     return out
