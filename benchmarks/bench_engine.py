@@ -55,7 +55,13 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-import numpy as np
+# One thread for OpenBLAS (before numpy loads it): CPU time counts every thread of the
+# process, and the step and the metrics run on one; an OpenBLAS worker woken by a matrix
+# product spin-waits after it, and its CPU would be counted as theirs (seen once while this
+# benchmark ran on the shared machine). The animate runs' processes inherit it.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
