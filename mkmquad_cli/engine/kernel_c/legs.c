@@ -202,45 +202,59 @@ INLINE void turn(double v[3], const double axis[3], double cos, double sin)
     }
 }
 
-/* Adaptation._follow_drop for one character: its drop x[0..1] (fore, hind, at stride C in the
- * crowd's state) and rate v follow the need foreseen GIRDLE_AHEAD_S ahead from each leg's signed
- * need raw[4] and the ones of the last step (before, (4, C), updated) */
-INLINE void follow_drop(const double need[2], const double raw[4], double *x, double *v,
-                        double *before, Py_ssize_t C, double dt)
+/* Adaptation._follow_drop for the block's characters c0 … c0 + n - 1: their drops (fore,
+ * hind: drop, (2, C)) and rates (drop_v) follow the need foreseen GIRDLE_AHEAD_S ahead from
+ * each leg's signed need raw[4] and the ones of the last step (before, (4, C), updated), at
+ * least the stance legs' need[2]; each step a loop over the block (vector instructions; the
+ * branches of one character as selects, the same operations per character) */
+INLINE void drops_n(Py_ssize_t c0, int n, Py_ssize_t C, double need[2][BLOCK],
+                    double raw[4][BLOCK], double *drop, double *drop_v, double *before,
+                    double dt)
 {
-    double ahead[4];
+    double ahead[4][BLOCK];
     for (int leg = 0; leg < 4; leg++) {
-        double *b = before + leg * C;
-        double rate = np_maximum(raw[leg] - *b, 0.0);
-        rate /= dt;
-        if (!(raw[leg] > 0.5 * NO_NEED && *b > 0.5 * NO_NEED))
-            rate = 0.0;
-        rate *= GIRDLE_AHEAD_S;
-        ahead[leg] = rate + raw[leg];
-        *b = raw[leg];
+        double *restrict b = before + leg * C + c0, *restrict ah = ahead[leg];
+        const double *restrict r = raw[leg];
+#pragma GCC ivdep
+        for (int c = 0; c < n; c++) {
+            double rate = np_maximum(r[c] - b[c], 0.0);
+            rate /= dt;
+            rate = r[c] > 0.5 * NO_NEED && b[c] > 0.5 * NO_NEED ? rate : 0.0;
+            rate *= GIRDLE_AHEAD_S;
+            ah[c] = rate + r[c];
+            b[c] = r[c];
+        }
     }
+    const double w = GIRDLE_OMEGA;
     for (int g = 0; g < 2; g++) {
-        double *xg = x + g * C, *vg = v + g * C;
+        double *restrict x = drop + g * C + c0, *restrict v = drop_v + g * C + c0;
+        const double *restrict want = need[g], *restrict a0 = ahead[2 * g],
+                               *restrict a1 = ahead[2 * g + 1];
         if (dt <= 0.0) {
-            *xg = need[g];
-            *vg = 0.0;
+            for (int c = 0; c < n; c++) {
+                x[c] = want[c];
+                v[c] = 0.0;
+            }
             continue;
         }
-        double target = np_maximum(need[g], np_maximum(ahead[2 * g], ahead[2 * g + 1]));
-        double w = GIRDLE_OMEGA, prev = *xg;
-        double a = target - *xg;
-        a *= w * w;
-        a -= *vg * (2.0 * w);
-        a *= dt;
-        *vg += a;
-        *xg += *vg * dt;
-        if (*xg < need[g]) { /* a stance leg's need binds */
-            *xg = need[g];
-            *vg = (need[g] - prev) / dt;
-        }
-        if (*xg < 0.0) { /* never above the rest height */
-            *xg = 0.0;
-            *vg = 0.0;
+#pragma GCC ivdep
+        for (int c = 0; c < n; c++) {
+            double target = np_maximum(want[c], np_maximum(a0[c], a1[c]));
+            double prev = x[c];
+            double a = target - x[c];
+            a *= w * w;
+            a -= v[c] * (2.0 * w);
+            a *= dt;
+            double vn = v[c] + a;
+            double xn = x[c] + vn * dt;
+            const int binds = xn < want[c]; /* a stance leg's need binds */
+            double bound = want[c] - prev;
+            bound /= dt;
+            vn = binds ? bound : vn;
+            xn = binds ? want[c] : xn;
+            const int above = xn < 0.0; /* never above the rest height */
+            x[c] = above ? 0.0 : xn;
+            v[c] = above ? 0.0 : vn;
         }
     }
 }
@@ -1119,49 +1133,75 @@ INLINE double foot_weight(int planted, double down_s, double progress)
     return planted ? beta : np_minimum(1.0 - smoothstep01(progress / FOOT_RELEASE), beta);
 }
 
-/* Adaptation._lower_girdles for character c: the drop the stance legs need follows
- * (_follow_drop); a dropping body comes down rigidly, the hind girdle by translation and the
- * fore one by a pitch about the hind girdle (root and body in place; the caller then puts
- * the shoulders of a character that dropped on its body: girdle_at).
+/* What Adaptation._lower_girdles reads and writes (the crowd's arrays). */
+typedef struct {
+    double *root, *body, *drop, *drop_v, *raw_need;
+    const double *shoulder, *wrist, *reach2, *progress, *down_s;
+    const char *planted;
+    Py_ssize_t C;
+} Girdles;
+
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* Leg `leg`'s signed need of the block's characters (from c0): how far its girdle must come
+ * down for the wrist to be within the upper leg's reach (need, the stance legs', else 0;
+ * foreseen, also the second halves of swings', else NO_NEED); a touchdown's raw need reset
+ * (no rate across it). A loop over the block (vector instructions). */
+INLINE void leg_needs(const Girdles *G, int leg, Py_ssize_t c0, int n, double need[BLOCK],
+                      double foreseen[BLOCK])
+{
+    const Py_ssize_t C = G->C;
+    const double *restrict s0 = ROW(G->shoulder, 0), *restrict s1 = ROW(G->shoulder, 1),
+                           *restrict s2 = ROW(G->shoulder, 2), *restrict w0 = ROW(G->wrist, 0),
+                           *restrict w1 = ROW(G->wrist, 1), *restrict w2 = ROW(G->wrist, 2);
+    const Py_ssize_t o = (Py_ssize_t)leg * C + c0;
+    const char *restrict planted = G->planted + o;
+    const double *restrict reach2 = G->reach2 + o, *restrict progress = G->progress + o,
+                           *restrict down_s = G->down_s + o;
+    double *restrict raw = G->raw_need + o;
+#pragma GCC ivdep
+    for (int c = 0; c < n; c++) {
+        double v0 = s0[c] - w0[c], vu = s1[c] - w1[c], v2 = s2[c] - w2[c];
+        double horiz2 = v0 * v0 + vu * vu + v2 * v2; /* inner3's order */
+        horiz2 -= vu * vu;
+        horiz2 = np_maximum(horiz2, 0.0);
+        const int reach = horiz2 <= reach2[c], stance = planted[c] != 0;
+        double m = reach2[c] - horiz2;
+        m = sqrt(np_maximum(m, 0.0));
+        m = vu - m;
+        foreseen[c] = reach & (stance | (progress[c] >= 0.5)) ? m : NO_NEED;
+        need[c] = reach & stance ? m : 0.0;
+        raw[c] = stance & (down_s[c] <= 0.0) ? NO_NEED : raw[c];
+    }
+}
+#undef ROW
+
+/* Adaptation._lower_girdles for the block's characters c0 … c0 + n - 1: the drop the stance
+ * legs need follows (_follow_drop: drops_n); a dropping body comes down rigidly, the hind
+ * girdle by translation and the fore one by a pitch about the hind girdle (root and body in
+ * place; the caller then puts the shoulders of a character that dropped on its body:
+ * girdle_at).
  *
  * numpy moves the whole crowd when any character drops; here a character that does not drop
  * is left as it is. numpy's identity turn gives it back its root as hind + (root − hind) and
  * its shoulders from that root: the same to rounding (~1e-16 of the body's place). */
-INLINE void lower_girdles(Py_ssize_t c, Py_ssize_t C, double *root, double *body,
-                          const double *shoulder, const double *wrist, const char *planted,
-                          const double *reach2, const double *progress, const double *down_s,
-                          double *drop, double *drop_v, double *raw_need, double dt)
+INLINE void lower_girdles_n(const Girdles *G, Py_ssize_t c0, int n, double dt)
 {
-    double need[4], foreseen[4];
-    for (int leg = 0; leg < 4; leg++) {
-        double v[3];
-        for (int i = 0; i < 3; i++)
-            v[i] = LEG(shoulder, i, leg, c, C) - LEG(wrist, i, leg, c, C);
-        double vu = v[1];
-        double horiz2 = inner3(v, v);
-        horiz2 -= vu * vu;
-        horiz2 = np_maximum(horiz2, 0.0);
-        double r2 = AT2(reach2, leg, c, C);
-        int reach = horiz2 <= r2, stance = AT2(planted, leg, c, C);
-        double n = r2 - horiz2;
-        n = sqrt(np_maximum(n, 0.0));
-        n = vu - n;
-        /* the signed need foreseen: the stance legs' and the second halves of swings' */
-        foreseen[leg] = reach && (stance || AT2(progress, leg, c, C) >= 0.5) ? n : NO_NEED;
-        need[leg] = reach && stance ? n : 0.0;
-        if (stance && AT2(down_s, leg, c, C) <= 0.0) /* touched down: no rate across it */
-            AT2(raw_need, leg, c, C) = NO_NEED;
+    const Py_ssize_t C = G->C;
+    double need[4][BLOCK], foreseen[4][BLOCK], want[2][BLOCK];
+    for (int leg = 0; leg < 4; leg++)
+        leg_needs(G, leg, c0, n, need[leg], foreseen[leg]);
+    for (int g = 0; g < 2; g++)
+        for (int c = 0; c < n; c++)
+            want[g][c] = np_maximum(np_maximum(need[2 * g][c], need[2 * g + 1][c]), 0.0);
+    drops_n(c0, n, C, want, foreseen, G->drop, G->drop_v, G->raw_need, dt);
+    for (int c = 0; c < n; c++) {
+        double fore_drop = AT2(G->drop, 0, c0 + c, C), hind_drop = AT2(G->drop, 1, c0 + c, C);
+        if (fore_drop > 0.0 || hind_drop > 0.0)
+            lower_rigidly(c0 + c, C, G->root, G->body, G->shoulder, fore_drop, hind_drop);
+        /* (its shoulders from the body: girdle_at, leg by leg, after every character's drop) */
     }
-    double want[2] = {np_maximum(np_maximum(need[0], need[1]), 0.0),
-                      np_maximum(np_maximum(need[2], need[3]), 0.0)};
-    follow_drop(want, foreseen, drop + c, drop_v + c, raw_need + c, C, dt);
-    double fore_drop = AT2(drop, 0, c, C), hind_drop = AT2(drop, 1, c, C);
-    if (!(fore_drop > 0.0) && !(hind_drop > 0.0))
-        return;
-    lower_rigidly(c, C, root, body, shoulder, fore_drop, hind_drop);
-    /* (its shoulders from the body: girdle_at, leg by leg, after every character's drop) */
 }
-
 
 /* What legs_after's joints pass reads (the crowd's arrays). */
 typedef struct {
@@ -1353,6 +1393,8 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
     const Reach R = {body, shoulder, moved, tip_ground, reach_max, upper, distal, plane_upper,
                      plane_distal, plane_leg, progress, land_u, planted, planned, landing,
                      wrist, ext, elbow, phalanx, clamped, C};
+    const Girdles G = {root, body, drop, drop_v, raw_need, shoulder, wrist, reach2, progress,
+                       down_s, planted, C};
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
         const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
@@ -1394,9 +1436,7 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                     LEG(wrist, i, leg, c, C) = w;
                 }
             }
-        for (Py_ssize_t c = c0; c < c1; c++)
-            lower_girdles(c, C, root, body, shoulder, wrist, planted, reach2, progress, down_s,
-                          drop, drop_v, raw_need, dt);
+        lower_girdles_n(&G, c0, (int)(c1 - c0), dt);
         for (int leg = 0; leg < 4; leg++)
             for (Py_ssize_t c = c0; c < c1; c++)
                 if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
