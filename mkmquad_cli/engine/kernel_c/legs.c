@@ -1124,19 +1124,68 @@ INLINE double smoothstep01(double u)
     return m;
 }
 
-/* Adaptation._eased_foot's weight β of a foot's stance posture: a smoothstep over FOOT_EASE_S
- * after touchdown (down_s) while planted, falling back over FOOT_RELEASE of the swing from the
- * β its stance reached (down_s counts on through the swing) */
-INLINE double foot_weight(int planted, double down_s, double progress)
+
+/* What legs_after's wrists pass reads and writes (the crowd's arrays). */
+typedef struct {
+    const double *shoulder, *ext, *moved, *foot, *down_s, *progress;
+    const char *planted;
+    const int64_t *pattern;
+    double *wrist, *elbow, *phalanx;
+    Py_ssize_t C;
+} Follow;
+
+#define ROW(A, i) ((A) + ((Py_ssize_t)(i) * 4 + leg) * C + c0)
+
+/* Leg `leg`'s wrists of the block's characters (from c0) after the contacts: the wrist
+ * follows its tip (the contacts moved it); a planted foot keeps its posture, eased in after
+ * touchdown and out after lift-off where it is not the motion's (numpy eases when any
+ * character has a pattern: for one without, by a shift of 0). The motion's hip and wrist go
+ * into the elbow and phalanx outputs (for a planned swing's fold; every one is written
+ * later). Each step a loop over the block, a character's branches as selects. */
+INLINE void leg_wrists(const Follow *F, int leg, Py_ssize_t c0, int n)
 {
-    double beta = smoothstep01(down_s / FOOT_EASE_S);
-    return planted ? beta : np_minimum(1.0 - smoothstep01(progress / FOOT_RELEASE), beta);
+    const Py_ssize_t C = F->C, o = (Py_ssize_t)leg * C + c0;
+    const char *restrict planted = F->planted + o;
+    const int64_t *restrict pattern = F->pattern + c0;
+    const double *restrict down_s = F->down_s + o, *restrict progress = F->progress + o;
+    /* Adaptation._eased_foot's weight β of a foot's stance posture: a smoothstep over
+     * FOOT_EASE_S after touchdown (down_s) while planted, falling back over FOOT_RELEASE of
+     * the swing from the β its stance reached (down_s counts on through the swing) */
+    double beta[BLOCK];
+#pragma GCC ivdep
+    for (int c = 0; c < n; c++) {
+        double held = smoothstep01(down_s[c] / FOOT_EASE_S);
+        double released = np_minimum(1.0 - smoothstep01(progress[c] / FOOT_RELEASE), held);
+        beta[c] = planted[c] ? held : released;
+    }
+    for (int i = 0; i < 3; i++) {
+        const double *restrict tip = ROW(F->ext, i), *restrict tip_m = ROW(F->moved, i),
+                               *restrict foot = ROW(F->foot, i), *restrict top = ROW(F->shoulder, i);
+        double *restrict wrist = ROW(F->wrist, i), *restrict hip_m = ROW(F->elbow, i),
+                         *restrict wrist_m = ROW(F->phalanx, i);
+#pragma GCC ivdep
+        for (int c = 0; c < n; c++) {
+            double w_m = wrist[c];
+            hip_m[c] = top[c];
+            wrist_m[c] = w_m;
+            double w = w_m + (tip[c] - tip_m[c]);
+            double ft = foot[c];
+            double shift = ft - (tip_m[c] - w_m);
+            shift *= beta[c];
+            const int eased = pattern[c] != 0;
+            double w_eased = w - shift, ft_eased = (tip_m[c] - w_m) + shift;
+            w = eased ? w_eased : w;
+            ft = eased ? ft_eased : ft;
+            wrist[c] = planted[c] ? tip[c] - ft : w;
+        }
+    }
 }
+#undef ROW
 
 /* What Adaptation._lower_girdles reads and writes (the crowd's arrays). */
 typedef struct {
-    double *root, *body, *drop, *drop_v, *raw_need;
-    const double *shoulder, *wrist, *reach2, *progress, *down_s;
+    double *root, *body, *drop, *drop_v, *raw_need, *shoulder;
+    const double *wrist, *reach2, *progress, *down_s;
     const char *planted;
     Py_ssize_t C;
 } Girdles;
@@ -1333,6 +1382,33 @@ INLINE void leg_reach(const Reach *R, int leg, Py_ssize_t c0, int n, double land
 }
 #undef ROW
 
+/* legs_after's passes, a block of characters at a time (its rows stay in cache): leg by
+ * leg where the legs are apart (each array row in order: fewer memory streams), the girdles,
+ * which join a character's legs, between */
+CLONES static void legs_after_all(const Follow *F, const Girdles *G, const Reach *R,
+                                  const Joints *J, const double *girdles, double dt,
+                                  double land_at)
+{
+    const Py_ssize_t C = F->C;
+    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) {
+        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
+        const int n = (int)(c1 - c0);
+        for (int leg = 0; leg < 4; leg++)
+            leg_wrists(F, leg, c0, n);
+        lower_girdles_n(G, c0, n, dt);
+        for (int leg = 0; leg < 4; leg++)
+            for (Py_ssize_t c = c0; c < c1; c++)
+                if (AT2(G->drop, 0, c, C) > 0.0 || AT2(G->drop, 1, c, C) > 0.0) /* it dropped */
+                    girdle_at(G->body, girdles, G->root, leg, c, C, G->shoulder);
+        for (int leg = 0; leg < 4; leg++)
+            leg_reach(R, leg, c0, n, land_at);
+        /* the joints by two spheres, in a pass of their own, each operation over the block's
+         * characters at once (vector instructions) */
+        for (int leg = 0; leg < 4; leg++)
+            leg_joints(J, leg, c0, n, R->elbow, R->phalanx, R->clamped);
+    }
+}
+
 /* legs_after((root, body, shoulder, wrist, ext, moved tip, stance foot, planted, tip_ground,
  *             drop, drop_v, reach2, reach_max, upper, lengths, girdles, rigid, plane_upper,
  *             plane_distal, plane_leg world, distal, the contacts' planned, progress, landing
@@ -1340,7 +1416,7 @@ INLINE void leg_reach(const Reach *R, int leg, Py_ssize_t c0, int n, double land
  *             clamped), dt, C,
  *             contacts.LAND_AT[, binding]):
  * Adaptation._legs from the contacts on (root, body, shoulder, wrist, ext, drop in place) */
-CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
+PyObject *k_legs_after(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *arrays, *binding = NULL;
@@ -1395,60 +1471,11 @@ CLONES PyObject *k_legs_after(PyObject *self, PyObject *args)
                      wrist, ext, elbow, phalanx, clamped, C};
     const Girdles G = {root, body, drop, drop_v, raw_need, shoulder, wrist, reach2, progress,
                        down_s, planted, C};
+    const Follow F = {shoulder, ext, moved, foot, down_s, progress, planted, pattern, wrist,
+                      elbow, phalanx, C};
     Py_BEGIN_ALLOW_THREADS
-    for (Py_ssize_t c0 = 0; c0 < C; c0 += BLOCK) { /* a block's rows stay in cache */
-        const Py_ssize_t c1 = c0 + BLOCK < C ? c0 + BLOCK : C;
-        /* leg by leg, then character by character where the legs are apart (each array row in
-         * order: fewer memory streams); the girdles, which join a character's legs, between */
-        for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++) {
-                int stance = AT2(planted, leg, c, C);
-                if (AT2(planned, leg, c, C) && !stance) {
-                    /* the motion's hip and wrist, for the planned swing's fold, kept meanwhile in
-                     * the elbow and phalanx outputs (written last) */
-                    double a[3];
-                    leg_get(shoulder, leg, c, C, a);
-                    leg_put(elbow, leg, c, C, a);
-                    leg_get(wrist, leg, c, C, a);
-                    leg_put(phalanx, leg, c, C, a);
-                }
-                /* the wrist follows its tip (the contacts moved it); a planted foot keeps its
-                 * posture, eased in after touchdown and out after lift-off where it is not the
-                 * motion's (numpy eases when any character has a pattern: for one without, by
-                 * a shift of 0) */
-                int eased = pattern[c] != 0;
-                double beta = 0.0;
-                if (eased)
-                    beta = foot_weight(stance, AT2(down_s, leg, c, C), AT2(progress, leg, c, C));
-                for (int i = 0; i < 3; i++) {
-                    double tip = LEG(ext, i, leg, c, C), tip_m = LEG(moved, i, leg, c, C);
-                    double w_m = LEG(wrist, i, leg, c, C);
-                    double w = w_m + (tip - tip_m);
-                    double ft = LEG(foot, i, leg, c, C);
-                    if (eased) {
-                        double shift = ft - (tip_m - w_m);
-                        shift *= beta;
-                        w -= shift;
-                        ft = (tip_m - w_m) + shift;
-                    }
-                    if (stance)
-                        w = tip - ft;
-                    LEG(wrist, i, leg, c, C) = w;
-                }
-            }
-        lower_girdles_n(&G, c0, (int)(c1 - c0), dt);
-        for (int leg = 0; leg < 4; leg++)
-            for (Py_ssize_t c = c0; c < c1; c++)
-                if (AT2(drop, 0, c, C) > 0.0 || AT2(drop, 1, c, C) > 0.0) /* it dropped */
-                    girdle_at(body, girdles, root, leg, c, C, shoulder);
-        for (int leg = 0; leg < 4; leg++)
-            leg_reach(&R, leg, c0, (int)(c1 - c0), land_at);
-        /* the joints by two spheres, in a pass of their own, each operation over the block's
-         * characters at once (vector instructions) */
-        for (int leg = 0; leg < 4; leg++)
-            leg_joints(&(const Joints){shoulder, wrist, ext, lengths, rigid, planted, C}, leg,
-                       c0, (int)(c1 - c0), elbow, phalanx, clamped);
-    }
+    legs_after_all(&F, &G, &R, &(const Joints){shoulder, wrist, ext, lengths, rigid, planted, C},
+                   girdles, dt, land_at);
     Py_END_ALLOW_THREADS
     views_release(&v);
     Py_RETURN_NONE;
