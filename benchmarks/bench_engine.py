@@ -33,10 +33,11 @@ under another name in the same process, with its own compiled stages: its built
 turn, each step's order alternated, ``--rounds`` runs per size; it prints the ratio of their
 median step times per round (median and range), each compiled stage's median time per
 character for both trees, the ratio of their metrics on their recorded feet (this tree's
-compiled twin and numpy pass against the other's `quality`, alternated, 5 times each) and how
-far apart their feet are. Stepped in one process, the two trees meet the same load: the
-ratios of a run spread ~1%, where separate processes alternated spread 10-40% on this
-shared machine.
+compiled twin and numpy pass against the other's `quality`, alternated, 5 times each), the
+characters one core runs at 60 Hz on each tree's full path (its median step plus its metrics
+over the run's steps) and how far apart their feet are. Stepped in one process, the two
+trees meet the same load: the ratios of a run spread ~1%, where separate processes
+alternated spread 10-40% on this shared machine.
 """
 
 from __future__ import annotations
@@ -402,7 +403,8 @@ def against(checkout: Path, sizes, steps: int, compiled: bool, rounds: int = 1) 
           "(min-max) over rounds of each run's median step; the speed-up per round")
     print(f"{'chars':>6} {'this ms/step':>22} {'other ms/step':>22} {'speed-up':>18} "
           f"{'metrics ms: this compiled':>25} {'this numpy':>10} {'other':>9} "
-          f"{'speed-ups':>13} {'feet apart (max)':>16}")
+          f"{'speed-ups':>13} {'chars/core@60Hz: this':>21} {'other':>6} "
+          f"{'feet apart (max)':>16}")
     for n in sizes:
         a = [np.median(runs["this"].step_cpu) for runs in res[n]]
         b = [np.median(runs["other"].step_cpu) for runs in res[n]]
@@ -418,9 +420,12 @@ def against(checkout: Path, sizes, steps: int, compiled: bool, rounds: int = 1) 
                 met[who, comp].append(time.process_time() - t0)
         mc, mn, mo = (float(np.median(v)) for v in met.values())
         apart = max(float(np.abs(rs["this"].feet - rs["other"].feet).max()) for rs in res[n])
+        # the full path (the median step plus the metrics spread over the run's steps), as
+        # `bench`'s column
+        core = [n * BUDGET / (stats(x)[0] + m / steps) for x, m in ((a, mc), (b, mo))]
         print(f"{n:6d} {fmt(stats(a), 1e3, 3):>22} {fmt(stats(b), 1e3, 3):>22} "
               f"{fmt(ratio, 1, 3):>18} {mc * 1e3:25.2f} {mn * 1e3:10.2f} {mo * 1e3:9.2f} "
-              f"{mo / mc:6.1f} {mo / mn:6.1f} {apart:16.3g}")
+              f"{mo / mc:6.1f} {mo / mn:6.1f} {core[0]:21.0f} {core[1]:6.0f} {apart:16.3g}")
         for who in ("this", "other"):  # each stage's median call, us per character
             spent = [rs[who].crowd.kernel.spent for rs in res[n]
                      if isinstance(rs[who].crowd.kernel, StageTimes)]
