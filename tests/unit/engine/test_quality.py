@@ -201,18 +201,24 @@ def test_animate_metrics_report_the_per_character_figures(name):
     assert len(got["transitions"]) == len(an.transitions) > 0
 
 
-@pytest.mark.parametrize("kernel", PASSES)
-def test_a_heightmap_crowd_of_several_passes(kernel):
-    """A crowd larger than one pass (CHUNK) over a height map, every foot near the ground."""
-    rng = np.random.default_rng(5)
-    f, c = 40, 700
+def heightmap_walk(rng, f: int, c: int):
+    """A height map, ``c`` characters' feet (F, 3, 4, C) wandering near it (1 cm under to 3 cm
+    over) and their legs' lengths (4, C)."""
     ground = HeightMap(rng.normal(0, 0.03, (50, 50)), cell=0.5)
     x, z = rng.uniform(0, 20, (2, 4, c))
     walk = np.cumsum(rng.normal(0, 0.002, (f, 2, 4, c)), axis=0)
     tips = np.empty((f, 3, 4, c))
     tips[:, 0], tips[:, 2] = x + walk[:, 0], z + walk[:, 1]
     tips[:, 1] = ground(tips[:, 0], tips[:, 2]) + rng.uniform(-0.01, 0.03, (f, 4, c))
-    legs = rng.uniform(0.4, 1.2, (4, c))
+    return ground, tips, rng.uniform(0.4, 1.2, (4, c))
+
+
+@pytest.mark.parametrize("kernel", PASSES)
+def test_a_heightmap_crowd_of_several_passes(kernel):
+    """A crowd larger than one pass (CHUNK) over a height map, every foot near the ground."""
+    rng = np.random.default_rng(5)
+    f, c = 40, 700
+    ground, tips, legs = heightmap_walk(rng, f, c)
     clamped = rng.random((f, 4, c)) < 0.05
     names = [f"c{i}" for i in range(c)]
     trs = [{"character": f"c{i}", "at_s": 0.1, "switch_s": 0.2, "blend_s": 0.1,
@@ -249,14 +255,8 @@ def test_the_compiled_pass_gives_numpys_bits_over_several_blocks():
     bits as numpy's pass."""
     rng = np.random.default_rng(11)
     f, c = 30, 2 * 256 + 37
-    ground = HeightMap(rng.normal(0, 0.03, (50, 50)), cell=0.5)
-    x, z = rng.uniform(0, 20, (2, 4, c))
-    walk = np.cumsum(rng.normal(0, 0.002, (f, 2, 4, c)), axis=0)
-    tips = np.empty((f, 3, 4, c))
-    tips[:, 0], tips[:, 2] = x + walk[:, 0], z + walk[:, 1]
-    tips[:, 1] = ground(tips[:, 0], tips[:, 2]) + rng.uniform(-0.01, 0.03, (f, 4, c))
+    ground, tips, legs = heightmap_walk(rng, f, c)
     tips[4, 1, 3, 300] = np.nan
-    legs = rng.uniform(0.4, 1.2, (4, c))
     chars = np.array([0, 255, 256, 256, 511, 512, 530, c - 1, 7, 300])
     windows = rng.random((f, len(chars))) < 0.6
     heights = np.ascontiguousarray(ground(tips[:, 0], tips[:, 2]))
