@@ -170,7 +170,7 @@ class _Fields:
         p = Path(v)
         p = p if p.is_absolute() else self.path.parent / p
         if check and not p.is_file():
-            self.fail(key, f"names {v!r}, which is not a file (looked for {p})")
+            self.fail(key, f"names {v!r}, which is not a file (looked for {str(p)!r})")
         return p
 
     def unknown(self, allowed: set[str]) -> None:

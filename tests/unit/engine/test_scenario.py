@@ -84,6 +84,17 @@ def test_toml_errors_carry_the_line(tmp_path):
     assert e.value.line == 3 and str(p) in str(e.value)
 
 
+def test_a_missing_file_whose_name_holds_a_newline_is_named_on_one_line(tmp_path):
+    """A motion path with an escaped newline (a corrupted byte made one, found by
+    test_corrupted_bytes): the error names the path it looked for escaped, on one line."""
+    p = tmp_path / "s.toml"
+    p.write_text(HERD.replace("../s4d/v1.0_synth_walk.s4d", "../s4d/v1.0_s\\nth_walk.s4d"))
+    (tmp_path / "horse.toml").write_bytes((FOLDER / "horse.toml").read_bytes())
+    with pytest.raises(ScenarioError) as e:
+        read_scenario(p)
+    assert "which is not a file (looked for '" in e.value.message and "\n" not in e.value.message
+
+
 def test_truncations_at_every_byte(tmp_path):
     raw = HERD.encode()
     results = [read_or_clean_error(tmp_path, raw[:n]) for n in spread(range(len(raw)), fast=150)]
