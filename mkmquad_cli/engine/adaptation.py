@@ -27,6 +27,14 @@ GIRDLE_OMEGA = 20.0
 #: stance: 0 to 2.3 cm in a frame, and on), and a drop that waited for it to bind jumped with
 #: it (the trunk's velocity by 1.5 m/s in a frame).
 GIRDLE_AHEAD_S = 0.05
+#: A drop still going down when its follower would turn it back (a need let go: its stance
+#: leg lifted) slows at most at max(GIRDLE_RELEASE_ACCEL, v² / (2·GIRDLE_RELEASE_OVER)), in
+#: upper-leg reaches (the girdle's left leg's) per second² and reaches: it goes on down a
+#: little, at most GIRDLE_RELEASE_OVER, rather than turn back in a frame (a dog's walk -> trot
+#: let its fore girdle go while it came down at 0.58 m/s, and the trunk's velocity changed by
+#: 1.16 leg lengths/s in that frame against the sweep's bound of 0.75; now 0.56).
+GIRDLE_RELEASE_ACCEL = 50.0
+GIRDLE_RELEASE_OVER = 0.04
 #: The raw need of a girdle with no stance leg that can reach (character units).
 NO_NEED = -1e9
 
@@ -468,7 +476,9 @@ class Adaptation:
         raw_before, 0) / dt · GIRDLE_AHEAD_S), ``raw`` (4, C) each leg's signed need (below 0
         before it binds; NO_NEED for a leg not standing, or not about to), its rate 0 on the
         step it comes in: it starts down before the need binds and returns to it when the
-        need falls (a stretched leg lifts); while the need binds, it moves with it. In place
+        need falls (a stretched leg lifts), going on down a little first if it was still
+        coming down (GIRDLE_RELEASE_ACCEL, GIRDLE_RELEASE_OVER); while the need binds, it
+        moves with it. In place
         on the crowd's state (``_drop``, ``_drop_v``, ``_raw_need``); returns the drop."""
         x, v, dt = self._drop, self._drop_v, self._dt
         before = self._raw_need
@@ -499,6 +509,15 @@ class Adaptation:
         a = np.subtract(target, x, out=ws("a", x.shape))
         a *= w * w
         a -= np.multiply(v, 2.0 * w, out=ws("damp", x.shape))
+        # a drop going down slows at most at max(RELEASE_ACCEL, v² / (2 RELEASE_OVER)) reaches
+        reach = np.sqrt(self._reach2[::2], out=ws("girdle_reach", x.shape))  # LF's, LH's
+        slow = np.multiply(v, v, out=ws("slow", x.shape))
+        slow /= np.multiply(reach, 2.0 * GIRDLE_RELEASE_OVER, out=ws("over", x.shape))
+        np.maximum(slow, np.multiply(reach, GIRDLE_RELEASE_ACCEL, out=reach), out=slow)
+        np.negative(slow, out=slow)
+        going = np.greater(v, 0.0, out=ws("going", x.shape, bool))
+        going &= np.less(a, slow, out=ws("turned", x.shape, bool))
+        np.copyto(a, slow, where=going)
         a *= dt
         v += a
         x += np.multiply(v, dt, out=a)

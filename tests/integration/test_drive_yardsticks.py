@@ -65,14 +65,11 @@ UP_BAND = {("walk", "trot"): (0.3, 0.6), ("walk", "amble"): (0.15, 0.35)}
 
 #: The ramp begun later (its first hold 4.0 + 0.13 k s, k = 1...5), so that its changes come at
 #: other points of the strides; those that do not hold yet, with what was measured.
-BEAR_RAMP = ("the bear's walk -> trot transition stride has double footfalls on three feet (the "
-             "blended motion's paw dips toward the ground and rises again as the walk's "
-             "footfall meets the trot's swing), and the change is read in that gap's middle at "
-             "Fr 0.67")
-BEAR_DUTY = ("the bear's first gallop stride has a hind duty factor 6.2 points under the "
-             "next one's, at speed rising (one frame of its 28 is 3.6): its hind stances are "
-             "short (its right hind 0.18 of the stride, 0.22 after)")
-BEAR_TROT = ("the bear's first trot stride has a hind duty factor 8.5 points under the next "
+BEAR_DUTY = ("the bear's gallop strides' hind duty factors vary from one stride to the next by "
+             "up to 6 points at speed rising (one frame of its 27-29 is 3.4-3.7: 19.8, 24.1, "
+             "22.3, 22.8, 17.7 ... begun at 4.13 s), and three of those steps are rises of "
+             "4.3-6.0 points; its hind stances last 5 to 8 frames (the cause is not traced yet)")
+BEAR_TROT = ("the bear's first trot stride has a hind duty factor 8.6 points under the next "
              "one's (one frame of its 33 is 3.0): the change's blended flags come on while the "
              "hind tips still fly (the left hind's 8 cm up at 4.5 m/s), and a landing begun "
              "there puts the left hind down six frames later, 11 cm short of its motion's "
@@ -80,9 +77,8 @@ BEAR_TROT = ("the bear's first trot stride has a hind duty factor 8.5 points und
              "where its tip is still), it lands four frames late, and the sweep's slides "
              "reach 1.23% on two cells")
 BEAR_BOTH = ("the bear's first trot stride's hind duty factor is 2.7 points under the next "
-             "one's (one frame of its 37 is 2.7), and its first gallop stride's 4.5 under the "
-             "next one's: short hind stances in the transition strides, as begun at 4.39 and "
-             "4.13 s")
+             "one's (one frame of its 37 is 2.7), and its gallop strides' vary as begun at "
+             "4.13 s: short hind stances in the transition strides, as begun at 4.39 s")
 CAT_RAMP = ("the cat's walk -> trot reads at Fr 0.602, the issue's band ending at 0.6: the "
             "engine changes at the model's 0.50, the plan then waits for its break state and "
             "plays its transitional states while the speed goes on rising, and the change is "
@@ -101,7 +97,7 @@ LATER = [("cat", 4.13),
          ("dog", 4.13), ("dog", 4.26), ("dog", 4.39), ("dog", 4.52), ("dog", 4.65),
          ("horse", 4.13), ("horse", 4.26), ("horse", 4.39), ("horse", 4.52), ("horse", 4.65),
          pytest.param("bear", 4.13, marks=pytest.mark.xfail(strict=True, reason=BEAR_DUTY)),
-         pytest.param("bear", 4.26, marks=pytest.mark.xfail(strict=True, reason=BEAR_RAMP)),
+         ("bear", 4.26),
          pytest.param("bear", 4.39, marks=pytest.mark.xfail(strict=True, reason=BEAR_TROT)),
          pytest.param("bear", 4.52, marks=pytest.mark.xfail(strict=True, reason=BEAR_BOTH)),
          pytest.param("bear", 4.65, marks=pytest.mark.xfail(strict=True, reason=BEAR_DUTY))]

@@ -14,9 +14,12 @@
 
 /* encode/leg_geometry.REACH_TOLERANCE */
 #define REACH_TOLERANCE 1e-9
-/* engine/adaptation.GIRDLE_OMEGA, GIRDLE_AHEAD_S, NO_NEED */
+/* engine/adaptation.GIRDLE_OMEGA, GIRDLE_AHEAD_S, GIRDLE_RELEASE_ACCEL, GIRDLE_RELEASE_OVER,
+ * NO_NEED */
 #define GIRDLE_OMEGA 20.0
 #define GIRDLE_AHEAD_S 0.05
+#define GIRDLE_RELEASE_ACCEL 50.0
+#define GIRDLE_RELEASE_OVER 0.04
 #define NO_NEED -1e9
 /* engine/ground.GROUND_OMEGA, MAX_ROLL_SIN */
 #define GROUND_OMEGA 15.0
@@ -209,7 +212,7 @@ INLINE void turn(double v[3], const double axis[3], double cos, double sin)
  * branches of one character as selects, the same operations per character) */
 INLINE void drops_n(Py_ssize_t c0, int n, Py_ssize_t C, double need[2][BLOCK],
                     double raw[4][BLOCK], double *drop, double *drop_v, double *before,
-                    double dt)
+                    const double *reach2, double dt)
 {
     double ahead[4][BLOCK];
     for (int leg = 0; leg < 4; leg++) {
@@ -230,6 +233,7 @@ INLINE void drops_n(Py_ssize_t c0, int n, Py_ssize_t C, double need[2][BLOCK],
         double *restrict x = drop + g * C + c0, *restrict v = drop_v + g * C + c0;
         const double *restrict want = need[g], *restrict a0 = ahead[2 * g],
                                *restrict a1 = ahead[2 * g + 1];
+        const double *restrict r2 = reach2 + 2 * g * C + c0; /* the girdle's left leg's */
         if (dt <= 0.0) {
             for (int c = 0; c < n; c++) {
                 x[c] = want[c];
@@ -244,6 +248,12 @@ INLINE void drops_n(Py_ssize_t c0, int n, Py_ssize_t C, double need[2][BLOCK],
             double a = target - x[c];
             a *= w * w;
             a -= v[c] * (2.0 * w);
+            /* a drop going down slows at most at max(RELEASE_ACCEL, v² / (2 RELEASE_OVER)) */
+            double reach = sqrt(r2[c]);
+            double slow = v[c] * v[c];
+            slow /= reach * (2.0 * GIRDLE_RELEASE_OVER);
+            slow = -np_maximum(slow, reach * GIRDLE_RELEASE_ACCEL);
+            a = v[c] > 0.0 && a < slow ? slow : a;
             a *= dt;
             double vn = v[c] + a;
             double xn = x[c] + vn * dt;
@@ -1243,7 +1253,7 @@ INLINE void lower_girdles_n(const Girdles *G, Py_ssize_t c0, int n, double dt)
     for (int g = 0; g < 2; g++)
         for (int c = 0; c < n; c++)
             want[g][c] = np_maximum(np_maximum(need[2 * g][c], need[2 * g + 1][c]), 0.0);
-    drops_n(c0, n, C, want, foreseen, G->drop, G->drop_v, G->raw_need, dt);
+    drops_n(c0, n, C, want, foreseen, G->drop, G->drop_v, G->raw_need, G->reach2, dt);
     for (int c = 0; c < n; c++) {
         double fore_drop = AT2(G->drop, 0, c0 + c, C), hind_drop = AT2(G->drop, 1, c0 + c, C);
         if (fore_drop > 0.0 || hind_drop > 0.0)

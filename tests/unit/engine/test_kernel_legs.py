@@ -141,3 +141,19 @@ def test_a_binding_follows_arrays_that_change():
         k.place(good[:6] + (np.zeros(9, bool),) + good[7:], spec, 0.0, bind)
     with pytest.raises(ValueError, match="PyCapsule"):
         k.place(good, spec, 0.0, object())
+
+
+def test_the_compiled_girdle_constants_are_adaptations():
+    """legs.c's #defines of the girdles' follower (GIRDLE_*, NO_NEED) have the values of
+    engine/adaptation.py's constants of the same names: the twins read them apart."""
+    import re
+    from pathlib import Path
+
+    from mkmquad_cli.engine import adaptation
+
+    source = (Path(adaptation.__file__).parent / "kernel_c" / "legs.c").read_text()
+    defined = dict(re.findall(r"^#define ((?:GIRDLE_\w+)|NO_NEED) (\S+)$", source, re.M))
+    assert {"GIRDLE_OMEGA", "GIRDLE_AHEAD_S", "GIRDLE_RELEASE_ACCEL", "GIRDLE_RELEASE_OVER",
+            "NO_NEED"} <= set(defined)
+    for name, value in defined.items():
+        assert float(value) == getattr(adaptation, name), name

@@ -195,15 +195,23 @@ def test_the_girdle_drop_follows_the_need_without_a_jump():
     """A stance leg's need to lower its girdle rises for 10 frames, then vanishes at once (the
     stretched leg lifts): the drop never falls below the need, returns to zero within half a
     second, and its velocity changes between frames by the follower's bound (ω² x + 2ω v)·dt,
-    a third of what following the need at once would (the trunk jumped so, issue 19)."""
+    a third of what following the need at once would (the trunk jumped so, issue 19); let go,
+    it goes on down a little first, slowing at the release's bound."""
     from types import SimpleNamespace
 
     from mkmquad_cli.core.workspace import Workspace
-    from mkmquad_cli.engine.adaptation import GIRDLE_OMEGA, NO_NEED, Adaptation
+    from mkmquad_cli.engine.adaptation import (
+        GIRDLE_OMEGA,
+        GIRDLE_RELEASE_ACCEL,
+        GIRDLE_RELEASE_OVER,
+        NO_NEED,
+        Adaptation,
+    )
 
     dt = 1.0 / FPS
+    reach = 1.0  # the upper legs' reach
     state = SimpleNamespace(_drop=np.zeros((2, 1)), _drop_v=np.zeros((2, 1)), _dt=dt,
-                            _raw_need=np.full((4, 1), NO_NEED))
+                            _raw_need=np.full((4, 1), NO_NEED), _reach2=np.full((4, 1), reach ** 2))
     rate = 3.0  # units per second, as a dragged leg makes it
     need = [min(k, 10) * rate * dt if k <= 10 else 0.0 for k in range(60)]
     ws, out = Workspace(), []
@@ -220,6 +228,11 @@ def test_the_girdle_drop_follows_the_need_without_a_jump():
     assert dv.max() <= bound * 1.01
     at_once = np.abs(np.diff(need, 2)).max() / dt
     assert dv.max() < at_once / 3
+    # let go while coming down at `rate`, it goes on down, slowing at most at
+    # max(RELEASE_ACCEL, rate² / (2 RELEASE_OVER)) reaches, and at most RELEASE_OVER further
+    slow = max(GIRDLE_RELEASE_ACCEL * reach, rate * rate / (2 * GIRDLE_RELEASE_OVER * reach))
+    assert dv[9] <= slow * dt * 1.01 < bound / 2  # (the frame after the release)
+    assert out[10] <= out.max() <= out[10] + rate * dt + GIRDLE_RELEASE_OVER * reach
 
 
 def test_plane_heights_are_the_triangles_heights():
