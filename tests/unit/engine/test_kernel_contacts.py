@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from engine_twins import Twins, needs_kernel, terrains
+from tiers import tiered
 
 from mkmquad_cli.core.workspace import Workspace
 from mkmquad_cli.engine import kernel
@@ -158,7 +159,7 @@ def gait_inputs(c: int, frames: int, terrain, seed: int):
         yield ext, stance, swing_s, base, changing, shoulder
 
 
-@pytest.mark.parametrize("name", sorted(terrains()))
+@pytest.mark.parametrize("name", tiered(sorted(terrains()), fast=1))
 def test_update_on_hand_made_inputs_reaches_every_branch_and_agrees(name):
     terrain = terrains()[name]
     spec, k = kernel.terrain_spec(terrain), kernel.load()
@@ -268,8 +269,9 @@ def _compared_run(count, terrain, actions, steps, seed=0):
     return events.n
 
 
-@pytest.mark.parametrize("name", sorted(terrains()))
-@pytest.mark.parametrize("count,actions", [(1, False), (1, True), (30, True), (30, False)])
+@pytest.mark.parametrize("name, count, actions", tiered(
+    [(name, count, actions) for name in sorted(terrains())
+     for count, actions in [(1, False), (1, True), (30, True), (30, False)]], fast=4))
 def test_the_compiled_contacts_step_the_crowd_as_numpy(name, count, actions):
     n = _compared_run(count, name, actions, 160, seed=count)
     if count == 1:  # (its one motion changes, or not: with actions, no landing)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from engine_twins import Twins, needs_kernel
+from tiers import tiered
 
 pytestmark = needs_kernel
 
@@ -64,7 +65,7 @@ def _agree(tw: Twins, steps: int = STEPS) -> dict:
     return seen
 
 
-@pytest.mark.parametrize("terrain", ["flat", "slope", "heightmap"])
+@pytest.mark.parametrize("terrain", tiered(["flat", "slope", "heightmap"], fast=1))
 def test_a_crowd_agrees_on_every_terrain(terrain):
     """30 characters of every foot pattern, one with a short leg and one with undefined
     half-planes: the same poses and state as numpy's."""
@@ -76,7 +77,7 @@ def test_a_crowd_agrees_on_every_terrain(terrain):
     assert seen["clamped"] and seen["dropping"] and seen["planted"], seen
 
 
-@pytest.mark.parametrize("pattern", [0, 1, 2, 3])
+@pytest.mark.parametrize("pattern", tiered([0, 1, 2, 3], fast=2))
 def test_one_character_agrees_with_every_foot_pattern(pattern):
     """One character (numpy's crowd-wide branches are then its own), each foot pattern (0:
     numpy's `_stance_foot` returns early), an action and a gait change."""
