@@ -343,7 +343,7 @@ class FootContacts:
         tip_v = np.subtract(ext, self.prev_tip, out=ws("tip_v", ext.shape))  # × dt
         self.prev_tip[...] = ext
         tips = self._tips(ws, clear_m, tip_v, job.dt)
-        self._lift_off(ws, job, clear_m, tip_v, warm)
+        self._lift_off(ws, job, tips, warm)
         height, ground, touch_h = self._move_swings(ws, job, tips, warm)
         self._touch_down(ws, job, tips, height, ground, touch_h, warm)
         self.tip_ground = ground  # the terrain under every tip, for the caller
@@ -352,9 +352,10 @@ class FootContacts:
         self.started = True
         return self.planted
 
-    def _lift_off(self, ws, job, clear_m, tip_v, warm) -> None:
+    def _lift_off(self, ws, job, tips: Tips, warm) -> None:
         """The planted feet that lift this step (``planted`` cleared, their swings begun)."""
         ext, stance, dt, shape = job.ext, job.stance, job.dt, job.stance.shape
+        clear_m, tip_v = tips.clear_m, tips.v
         planted, s = self.planted, self.progress
         # Lift-off: a planted foot lifts when the motion no longer supports it and its tip has
         # left the ground (risen above the contact height, or gone LEAVE_LEGLEN from the
